@@ -1,0 +1,1 @@
+"""Gymnasium environments of seamless-sim, registered on import."""

@@ -1,0 +1,1 @@
+"""Subcommands of the ``seamless-sim`` command line."""
