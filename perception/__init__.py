@@ -1,0 +1,30 @@
+"""Mood perception from Kinect skeleton and face streams: LMA features, body states, face CNN and HMM.
+
+This package does not import MuJoCo (it runs on recorded data alone). Heavy modules (torch, OpenCV) are
+imported lazily: ``import perception`` is cheap, and names load on first use.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from perception.errors import MalformedInputError, PerceptionError
+
+# Public name -> defining module. Each module adds its own names here.
+_EXPORTS: dict[str, str] = {}
+
+__all__ = ["MalformedInputError", "PerceptionError", *_EXPORTS]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'perception' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
