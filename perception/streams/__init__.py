@@ -1,0 +1,1 @@
+"""Skeleton and face streams: recorded sources (files, video) and seeded synthetic sources."""
