@@ -12,7 +12,15 @@ from typing import Any
 from perception.errors import MalformedInputError, PerceptionError
 
 # Public name -> defining module. Each module adds its own names here.
-_EXPORTS: dict[str, str] = {}
+_EXPORTS: dict[str, str] = {
+    "FaceDetector": "perception.streams.face",
+    "FaceSequence": "perception.streams.face",
+    "read_faces": "perception.streams.face",
+    "write_faces": "perception.streams.face",
+    "FaceTraits": "perception.streams.synthetic_face",
+    "SyntheticFace": "perception.streams.synthetic_face",
+    "synthesize_faces": "perception.streams.synthetic_face",
+}
 
 __all__ = ["MalformedInputError", "PerceptionError", *_EXPORTS]
 

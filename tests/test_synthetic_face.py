@@ -1,0 +1,158 @@
+"""Synthetic faces: determinism, chunking, mood-driven expressions, score vectors, rendering and detection."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from perception.streams.face import FaceDetector, FaceSequence
+from perception.streams.synthetic_face import (
+    FaceTraits,
+    SyntheticFace,
+    render_face,
+    render_scene,
+    synthesize_faces,
+    synthetic_face_dataset,
+)
+from perception.thesis import FER_CLASSES, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
+
+SEED = 7031
+NEUTRAL = FER_CLASSES.index("neutral")
+
+
+def _long(mood: int, expressiveness: float, seconds: float = 300.0, seed: int = SEED) -> FaceSequence:
+    rng = np.random.default_rng(seed)
+    face = SyntheticFace(rng, FaceTraits.sample(rng, expressiveness=expressiveness), images=False)
+    return face.step(mood, seconds)
+
+
+def test_same_seed_same_frames_and_different_seed_differs():
+    a = synthesize_faces(np.repeat([0, 1], 30), np.random.default_rng(SEED))
+    b = synthesize_faces(np.repeat([0, 1], 30), np.random.default_rng(SEED))
+    c = synthesize_faces(np.repeat([0, 1], 30), np.random.default_rng(SEED + 1))
+    np.testing.assert_array_equal(a.images, b.images)
+    np.testing.assert_array_equal(a.scores, b.scores)
+    np.testing.assert_array_equal(a.labels, b.labels)
+    assert not np.array_equal(a.images, c.images)
+
+
+def test_chunked_steps_equal_one_long_call():
+    moods = [0] * 25 + [1] * 15 + [0] * 10  # 100 ms chunks
+    chunked = SyntheticFace(np.random.default_rng(SEED))
+    parts = [chunked.step(m, 0.1) for m in moods]
+    assert all(len(p) == 3 for p in parts)  # 30 Hz: 3 frames per 100 ms
+    joined = FaceSequence.concat(parts)
+    whole = synthesize_faces(np.repeat(moods, 3), np.random.default_rng(SEED))
+    np.testing.assert_allclose(joined.t, np.arange(150) / 30.0, atol=1e-12)
+    np.testing.assert_array_equal(joined.t, whole.t)
+    np.testing.assert_array_equal(joined.labels, whole.labels)
+    np.testing.assert_array_equal(joined.images, whole.images)
+    np.testing.assert_array_equal(joined.scores, whole.scores)
+    assert chunked.time == pytest.approx(5.0)
+
+
+def test_frame_times_at_other_rates_and_zero_duration():
+    face = SyntheticFace(np.random.default_rng(SEED), fps=25.0, images=False)
+    assert len(face.step(0, 0.0)) == 0
+    seq = FaceSequence.concat([face.step(0, 0.1) for _ in range(100)])
+    assert len(seq) == 250  # 10 s at 25 Hz, 2 or 3 frames per chunk
+    np.testing.assert_allclose(seq.t, np.arange(250) / 25.0, atol=1e-12)
+
+
+def test_shown_emotion_follows_mood_and_neutral_is_common():
+    pos, neg = _long(0, 0.6).labels, _long(1, 0.6).labels
+    pos_group = np.isin(pos, POSITIVE_EMOTIONS).mean(), np.isin(pos, NEGATIVE_EMOTIONS).mean()
+    neg_group = np.isin(neg, POSITIVE_EMOTIONS).mean(), np.isin(neg, NEGATIVE_EMOTIONS).mean()
+    print(f"positive mood: pos {pos_group[0]:.2f} neg {pos_group[1]:.2f}; negative: pos {neg_group[0]:.2f} neg {neg_group[1]:.2f}")
+    assert pos_group[0] > 0.4 and pos_group[1] < 0.15
+    assert neg_group[1] > 0.4 and neg_group[0] < 0.15
+    for labels in (pos, neg):
+        assert 0.25 < (labels == NEUTRAL).mean() < 0.6
+    # Expressions come in episodes, not a new class every frame (mean episode 1.2 s = 36 frames).
+    runs = 1 + np.count_nonzero(np.diff(pos))
+    assert len(pos) / runs > 15
+
+
+def test_expressiveness_means_less_neutral_and_clearer_scores():
+    low, high = _long(0, 0.1), _long(0, 0.95)
+    assert (low.labels == NEUTRAL).mean() > (high.labels == NEUTRAL).mean() + 0.1
+    acc_low = (low.scores.argmax(1) == low.labels).mean()
+    acc_high = (high.scores.argmax(1) == high.labels).mean()
+    conf_low, conf_high = low.scores.max(1).mean(), high.scores.max(1).mean()
+    print(f"score top-1 agreement {acc_low:.3f} (e=0.1) {acc_high:.3f} (e=0.95); confidence {conf_low:.2f} {conf_high:.2f}")
+    assert 0.55 < acc_low < acc_high and acc_high > 0.9
+    assert conf_high > conf_low + 0.1
+
+
+def test_scores_group_confidence_separates_moods():
+    # SPEC section 3 builds a_pp / a_nn from the mean confidence of positive / negative top-class frames:
+    # mood-congruent expressions are stronger, so each mood's own group scores higher.
+    def group_conf(seq: FaceSequence) -> tuple[float, float]:
+        top, conf = seq.scores.argmax(1), seq.scores.max(1)
+        return conf[np.isin(top, POSITIVE_EMOTIONS)].mean(), conf[np.isin(top, NEGATIVE_EMOTIONS)].mean()
+
+    pp, pn = group_conf(_long(0, 0.6))
+    np_, nn = group_conf(_long(1, 0.6))
+    print(f"a_pp/a_nn positive mood {pp:.3f}/{pn:.3f}, negative mood {np_:.3f}/{nn:.3f}")
+    assert pp > np_ + 0.05 and nn > pn + 0.05
+
+
+def test_rendered_classes_differ_consistently():
+    # A nearest-class-mean classifier on raw pixels (after per-image standardisation) beats chance clearly
+    # on new persons: the classes carry learnable shape cues.
+    def standardise(x: np.ndarray) -> np.ndarray:
+        x = x.reshape(len(x), -1).astype(np.float64)
+        x -= x.mean(1, keepdims=True)
+        return x / (x.std(1, keepdims=True) + 1e-6)
+
+    x, y = synthetic_face_dataset(700, np.random.default_rng(SEED))
+    xt, yt = synthetic_face_dataset(350, np.random.default_rng(SEED + 1))
+    assert np.array_equal(np.bincount(y), np.full(7, 100))
+    means = np.stack([standardise(x[y == c]).mean(0) for c in range(7)])
+    pred = np.argmin(((standardise(xt)[:, None, :] - means[None]) ** 2).sum(-1), axis=1)
+    acc = (pred == yt).mean()
+    print(f"nearest-class-mean accuracy on new persons: {acc:.3f}")
+    assert acc > 0.25  # chance is 1/7; the CNN test in test_face.py shows how much more is learnable
+
+
+def test_render_options_and_validation():
+    rng = np.random.default_rng(SEED)
+    t = FaceTraits()
+    a = render_face(t, 3, np.random.default_rng(0), jitter=False)
+    b = render_face(t, 3, np.random.default_rng(0), jitter=False)
+    assert a.shape == (48, 48) and a.dtype == np.uint8
+    np.testing.assert_array_equal(a, b)
+    # Zero intensity is the neutral face.
+    c = render_face(t, 3, np.random.default_rng(0), jitter=False, intensity=0.0)
+    d = render_face(t, NEUTRAL, np.random.default_rng(0), jitter=False)
+    np.testing.assert_array_equal(c, d)
+    with pytest.raises(ValueError, match="expression class"):
+        render_face(t, 7, rng)
+    with pytest.raises(ValueError, match="FaceTraits.skin"):
+        FaceTraits(skin=300.0)
+    with pytest.raises(ValueError, match="mood must be 0"):
+        SyntheticFace(rng).step(2, 0.1)
+    with pytest.raises(ValueError, match="duration"):
+        SyntheticFace(rng).step(0, -0.1)
+    with pytest.raises(ValueError, match="mood must be a 1-D"):
+        synthesize_faces(np.array([0, 1, 2]), rng)
+    with pytest.raises(ValueError, match="classes"):
+        synthetic_face_dataset(10, rng, classes=(9,))
+
+
+def test_haar_detector_finds_most_rendered_scenes():
+    rng = np.random.default_rng(SEED)
+    det = FaceDetector()
+    hits = 0
+    n = 35
+    for i in range(n):
+        frame, box = render_scene(
+            FaceTraits.sample(rng), i % 7, rng, face_size=float(rng.uniform(80, 140)),
+            center=(float(rng.uniform(100, 220)), float(rng.uniform(90, 130))),
+        )  # fmt: skip
+        found = det.detect(frame)
+        if found is not None:
+            hits += 1
+            assert abs(found[2] - box[2]) < 0.3 * box[2]
+    print(f"Haar detections: {hits}/{n}")
+    assert hits >= 0.75 * n
