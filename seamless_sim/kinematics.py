@@ -192,7 +192,8 @@ def fk_head(q_neck: np.ndarray) -> np.ndarray:
     """Pose of the head site (centre of the eyes screen) in the robot frame.
 
     The neck yaw joint turns about the robot's z axis on the trunk centre line; the neck roll joint (the
-    thesis' name for the nodding DOF) turns about the yawed lateral axis, positive = nod down.
+    thesis' name for the nodding DOF) turns about the yawed lateral axis ``robot.NECK_ROLL_HEIGHT`` above it,
+    positive = nod down.
 
     Args:
         q_neck: (..., 2) as ``[neck_roll, neck_yaw]`` in [rad].
@@ -208,9 +209,11 @@ def fk_head(q_neck: np.ndarray) -> np.ndarray:
     Ry = np.zeros_like(Rz)
     Ry[..., 0, 0], Ry[..., 0, 2], Ry[..., 1, 1], Ry[..., 2, 0], Ry[..., 2, 2] = cr, sr, 1.0, -sr, cr
     R = Rz @ Ry
+    pivot = np.array([0.0, 0.0, robot.NECK_ROLL_HEIGHT])  # nodding axis, above the yaw joint
     T = np.zeros(q_neck.shape[:-1] + (4, 4))
     T[..., :3, :3] = R
-    T[..., :3, 3] = R @ np.asarray(robot.HEAD_OFFSET) + [0.0, 0.0, robot.SHOULDER_HEIGHT + robot.NECK_OFFSET]
+    yaw_joint = [0.0, 0.0, robot.SHOULDER_HEIGHT + robot.NECK_OFFSET]
+    T[..., :3, 3] = yaw_joint + Rz @ pivot + R @ (np.asarray(robot.HEAD_OFFSET) - pivot)
     T[..., 3, 3] = 1.0
     return T
 

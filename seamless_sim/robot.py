@@ -40,6 +40,7 @@ __all__ = [
     "LinkSpec",
     "MIRROR_SIGN",
     "NECK_OFFSET",
+    "NECK_ROLL_HEIGHT",
     "SHOULDER_HEIGHT",
     "SHOULDER_OFFSET",
     "UPPER_ARM_LENGTH",
@@ -56,11 +57,14 @@ LOWER_ARM_LENGTH = 0.270  # L_LA [m]
 HAND_LENGTH = 0.145  # L_h: wrist centre to the hand tip (the DH "hand" frame) [m]
 SHOULDER_HEIGHT = 1.20  # shoulder line above the floor [m]
 
-# Neck and head (choice: a compact pan-tilt neck on top of the trunk, screen face forward).
-# Neck yaw axis sits on the trunk centre line NECK_OFFSET above the shoulder line; the head site
-# (centre of the "eyes" screen) is HEAD_OFFSET from the neck joint, in the robot frame at zero neck angles.
-NECK_OFFSET = 0.10  # [m] shoulder line -> neck joints
-HEAD_OFFSET = (0.06, 0.0, 0.16)  # [m] neck joints -> head site (screen centre)
+# Neck and head (choice: a pan-tilt neck on top of the trunk, screen facing forward). The neck yaw joint sits on
+# the trunk centre line NECK_OFFSET above the shoulder line; the nodding axis (the thesis' "roll") runs through
+# the head's centre of mass NECK_ROLL_HEIGHT above the yaw joint, because the 0.2 Nm neck gear (Table 3-1) could not
+# hold an unbalanced head. The head site (centre of the "eyes" screen) is HEAD_OFFSET from the yaw joint, in the
+# robot frame at zero neck angles.
+NECK_OFFSET = 0.10  # [m] shoulder line -> neck yaw joint
+NECK_ROLL_HEIGHT = 0.14  # [m] neck yaw joint -> nodding axis
+HEAD_OFFSET = (0.06, 0.0, 0.16)  # [m] neck yaw joint -> head site (screen centre)
 
 
 @dataclass(frozen=True)
@@ -136,6 +140,9 @@ class Drive:
         resolution_deg: Output position resolution in [deg] for drives with their own encoder.
         driver: Motor driver (thesis Table 3-7).
         source: Where the figures come from.
+        stall_torque: Motor stall torque at the nominal voltage in [Nm] (motor side).
+        nominal_voltage: Supply voltage in [V]; the driver's voltage clamp, which bounds the speed.
+        efficiency: Gear efficiency (output torque / (motor torque x ratio)).
     """
 
     motor: str
@@ -148,10 +155,15 @@ class Drive:
     resolution_deg: float = 0.0
     driver: str = ""
     source: str = ""
+    stall_torque: float = 0.0
+    nominal_voltage: float = 24.0
+    efficiency: float = 0.7
 
     def __post_init__(self) -> None:
         if self.ratio <= 0 or self.torque_limit <= 0 or self.no_load_rpm <= 0:
             raise InvalidInputError(f"drive {self.motor}: ratio, torque_limit and no_load_rpm must be positive")
+        if self.stall_torque <= 0 or self.output_stall_torque < self.torque_limit:
+            raise InvalidInputError(f"drive {self.motor}: output stall torque must be >= the torque limit")
         if (self.hall_steps > 0) == (self.resolution_deg > 0):
             raise InvalidInputError(f"drive {self.motor}: give exactly one of hall_steps and resolution_deg")
 
@@ -168,6 +180,11 @@ class Drive:
         return math.radians(self.resolution_deg)
 
     @property
+    def output_stall_torque(self) -> float:
+        """Stall torque at the gear output in [Nm]: motor stall torque x ratio x efficiency."""
+        return self.stall_torque * self.ratio * self.efficiency
+
+    @property
     def armature(self) -> float:
         """Rotor inertia reflected to the output in [kg m^2]."""
         return self.rotor_inertia * self.ratio**2
@@ -175,31 +192,37 @@ class Drive:
 
 # Drives. Neck and shoulder: thesis Tables 3-1..3-3. Elbow and wrist: the thesis' Tables 3-4/3-5 are images,
 # so these are SPEC.md's suggested Maxon flat drives (choice). Hall steps = 6 x pole pairs (Maxon catalogue:
-# EC 60 flat 7 pole pairs, EC 45 flat 8, EC 32 flat 4). Rotor inertias: Maxon catalogue values for these motors.
+# EC 60 flat 7 pole pairs, EC 45 flat 8, EC 32 flat 4). Rotor inertias: Maxon catalogue order of magnitude for
+# these motors (choice). Stall torques (choice, the thesis gives none): 4.5 x the nominal torque, the ratio of the
+# Maxon EC 45 flat 30 W data sheet (253 / 55.3 mNm); only the top of the torque-speed line depends on it, because
+# the gear's continuous rating saturates the torque well below stall.
 DRIVES: dict[str, Drive] = {
     "neck_roll": Drive(
         "Maxon EC 32 flat 15 W (267121)", "GS 38 A 100:1 (110456)", 100.0, 0.2, 4530.0, 20.3e-7,
-        hall_steps=24, driver="ESCON 36/3 EC", source="thesis Table 3-1",
+        hall_steps=24, driver="ESCON 36/3 EC", source="thesis Table 3-1", stall_torque=0.115,
     ),
     "neck_yaw": Drive(
         "Maxon EC 32 flat 15 W (267121)", "GS 38 A 30:1 (110454)", 30.0, 0.2, 4530.0, 20.3e-7,
-        hall_steps=24, driver="ESCON 36/3 EC", source="thesis Table 3-2",
+        hall_steps=24, driver="ESCON 36/3 EC", source="thesis Table 3-2", stall_torque=0.115,
     ),
     "shoulder": Drive(
         "Maxon EC 60 flat 100 W (408057)", "GP 52 C 113:1 (223095)", 113.0, 30.0, 4250.0, 1210e-7,
-        hall_steps=42, driver="ESCON Module 50/4 EC-S", source="thesis Table 3-3",
+        hall_steps=42, driver="ESCON Module 50/4 EC-S", source="thesis Table 3-3", stall_torque=1.02,
     ),
     "elbow": Drive(
         "Maxon EC 45 flat 50 W", "planetary 100:1", 100.0, 8.0, 6110.0, 135e-7,
         hall_steps=48, driver="ESCON 36/3 EC", source="choice (SPEC.md section 2; thesis Table 3-4 illegible)",
+        stall_torque=0.38,
     ),
     "wrist": Drive(
         "Maxon EC 32 flat 15 W", "planetary 100:1", 100.0, 2.0, 4530.0, 20.3e-7,
         hall_steps=24, driver="ESCON 36/3 EC", source="choice (SPEC.md section 2; thesis Table 3-5 illegible)",
+        stall_torque=0.115,
     ),
     "gripper": Drive(
         "Dynamixel RX-24F", "193:1 (built in)", 193.0, 2.6, 126.0 * 193.0, 1.0e-7,
         resolution_deg=0.29, driver="RS485 bus", source="thesis Table 3-6",
+        stall_torque=2.6 / 193.0, nominal_voltage=12.0, efficiency=1.0,
     ),
 }
 _ARM_DRIVE = ("shoulder", "shoulder", "elbow", "elbow", "wrist", "wrist")

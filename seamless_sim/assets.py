@@ -1,0 +1,50 @@
+"""Where the generated model files live, and how to (re)write or check them."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+__all__ = ["ASSET_DIR", "REPO_ROOT", "SCENE_XML", "ROBOT_XML", "ROBOT_URDF", "WEIGHTS_DIR", "check", "generate", "write"]
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+ASSET_DIR = REPO_ROOT / "assets" / "seamless"
+WEIGHTS_DIR = REPO_ROOT / "assets" / "weights"
+ROBOT_XML = ASSET_DIR / "seamless.xml"
+SCENE_XML = ASSET_DIR / "scene.xml"
+ROBOT_URDF = ASSET_DIR / "seamless.urdf"
+
+
+def _generators() -> dict[Path, Callable[[], str]]:
+    from seamless_sim import model
+
+    return {ROBOT_XML: model.robot_mjcf, SCENE_XML: model.scene_mjcf, ROBOT_URDF: model.urdf}
+
+
+def generate() -> dict[Path, str]:
+    """Text of every generated model file, keyed by its path."""
+    return {path: gen() for path, gen in _generators().items()}
+
+
+def write(directory: Path | None = None) -> list[Path]:
+    """Write the generated files (into ``directory`` instead of ``assets/seamless`` if given).
+
+    Returns:
+        The paths written.
+    """
+    out = []
+    for path, text in generate().items():
+        target = path if directory is None else Path(directory) / path.name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(text)
+        out.append(target)
+    return out
+
+
+def check() -> list[Path]:
+    """Committed files that differ from what the generator writes (empty when all are current)."""
+    stale = []
+    for path, text in generate().items():
+        if not path.exists() or path.read_text() != text:
+            stale.append(path)
+    return stale
