@@ -1,0 +1,565 @@
+"""Experiment II (thesis 4.2): mood perception vs human judges, paired t-tests.
+
+Parts (``--part``), each writing ``OUT/<part>.json`` and its PNG plots:
+
+* ``thesis``: re-computes the thesis' paired t-tests (Tables 4-4 and 4-5) from the typed-in tables
+  (``experiments/data/thesis_tables.json``), from the raw (x, y) pairs and from the printed d column,
+  audits every printed column, sum and statistic, and checks the p-values against the thesis' t table
+  (Appendix B).
+
+A new part is a function ``run_<part>(args, out_dir) -> dict`` added to ``PARTS`` (and its flags to ``main``).
+
+Usage::
+
+    .venv/bin/python experiments/exp2_mood.py --part thesis --out experiments/results/exp2
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import platform
+import statistics
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from seamless_sim import stats
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+DEFAULT_DATA = HERE / "data" / "thesis_tables.json"
+DEFAULT_OUT = HERE / "results" / "exp2"
+
+# Printed x, y, d carry 3 decimals: |x - y - d| can reach 0.0005 (y rounded) + 0.0005 (d rounded).
+_ROW_TOL = 0.001 + 1e-9
+# Thesis 4.2.1: 42 male + 133 female judges; every human score should be a whole number of them, in %.
+_N_JUDGES = 42 + 133
+
+
+def _rel(path: str | Path) -> str:
+    """``path`` relative to the repository root where it lies inside it (keeps committed results portable)."""
+    p = Path(path).resolve()
+    return str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(p)
+
+
+def _num(s: str) -> float:
+    return float(s)
+
+
+def _decimals(s: str) -> int:
+    return len(s.split(".")[1]) if "." in s else 0
+
+
+def _fmt(v: float, like: str) -> str:
+    """``v`` printed with as many decimals as the thesis string ``like``."""
+    return f"{v:.{_decimals(like)}f}"
+
+
+def _digits_changed(a: str, b: str) -> int | None:
+    """How many characters differ between two equally long number strings (None if the lengths differ)."""
+    return sum(c != d for c, d in zip(a, b, strict=True)) if len(a) == len(b) else None
+
+
+def _is_adjacent_transposition(a: str, b: str) -> bool:
+    diff = [i for i, (c, d) in enumerate(zip(a, b, strict=False)) if c != d]
+    return (
+        len(a) == len(b)
+        and len(diff) == 2
+        and diff[1] == diff[0] + 1
+        and a[diff[0]] == b[diff[1]]
+        and a[diff[1]] == b[diff[0]]
+    )
+
+
+def _on_judge_grid(y: float, decimals: int = 3) -> bool:
+    """True if y (in %, rounded to ``decimals``) is k / 175 * 100 for a whole number k of judges."""
+    k = y * _N_JUDGES / 100.0
+    return abs(k - round(k)) <= 0.5 * 10.0**-decimals * _N_JUDGES / 100.0 + 1e-9
+
+
+def _test_summary(res: stats.PairedTTestResult, printed: dict) -> dict:
+    out = {"n": res.n, "df": res.df, "dbar": res.mean, "S_D": res.sd, "t": res.t, "p": res.p}
+    out["t_rounded"] = _fmt(res.t, printed["t"])
+    out["p_rounded"] = _fmt(res.p, printed["p"])
+    out["reproduces_printed_t"] = out["t_rounded"] == printed["t"]
+    out["reproduces_printed_p"] = out["p_rounded"] == printed["p"]
+    return out
+
+
+def _from_summary(dbar: float, sd: float, n: int, printed: dict, how: str) -> dict:
+    """Compute t = dbar / (S_D / sqrt(n)) and its two-sided p from given (printed) intermediate values."""
+    t = dbar / (sd / math.sqrt(n))
+    p = stats.t_two_sided_p(t, n - 1)
+    return {
+        "how": how,
+        "dbar": dbar,
+        "S_D": sd,
+        "t": t,
+        "p": p,
+        "t_rounded": _fmt(t, printed["t"]),
+        "p_rounded": _fmt(p, printed["p"]),
+        "reproduces_printed_t": _fmt(t, printed["t"]) == printed["t"],
+        "reproduces_printed_p": _fmt(p, printed["p"]) == printed["p"],
+    }
+
+
+def _repair_candidates(xs: str, ys: str, ds: str) -> list[dict]:
+    """The three single-field repairs that make d = x - y hold for one row, with evidence for each."""
+    x, y, d = _num(xs), _num(ys), _num(ds)
+    cands = [("x", xs, f"{y + d:.3f}"), ("y", ys, f"{x - d:.3f}"), ("d", ds, f"{x - y:.3f}")]
+    out = []
+    for field, printed, repaired in cands:
+        c = {
+            "field": field,
+            "printed": printed,
+            "repaired": repaired,
+            "characters_changed": _digits_changed(printed, repaired),
+            "adjacent_transposition": _is_adjacent_transposition(printed, repaired),
+        }
+        if field == "y":
+            c["repaired_y_on_175_judge_grid"] = _on_judge_grid(_num(repaired))
+        out.append(c)
+    return out
+
+
+def _pick_repair(row: dict, printed_d_in_dbar: bool) -> dict | None:
+    """The repair the evidence singles out, with the reason; None where the table cannot decide.
+
+    The printed dbar is the mean of the printed d column, so d is what the thesis computed with and the copy
+    error is in x or y. Every human score is a share of the 175 judges (k / 175 * 100 %), which tells them
+    apart.
+    """
+    if not printed_d_in_dbar:
+        return None
+    by = {c["field"]: c for c in row["candidates"]}
+    if not row["printed_y_on_175_judge_grid"] and by["y"]["repaired_y_on_175_judge_grid"]:
+        why = "the printed y is not a whole number of the 175 judges; y = x - d is"
+        return {**by["y"], "reason": why}
+    if row["printed_y_on_175_judge_grid"] and not by["y"]["repaired_y_on_175_judge_grid"]:
+        why = "the printed y is a whole number of the 175 judges and y = x - d is not, so x is the copy error"
+        return {**by["x"], "reason": why}
+    return None
+
+
+def _same_value_elsewhere(value: str, tables: dict) -> list[str]:
+    """Where else in the two tables' x and y columns the printed string occurs (as 'Table 4-4 x clip 5')."""
+    return [
+        f"Table {name} {col} clip {clip}"
+        for name, tab in tables.items()
+        for col in ("x", "y")
+        for clip, s in zip(tab["clip"], tab[col], strict=True)
+        if s == value
+    ]
+
+
+def analyse_table(name: str, tab: dict, other: dict | None, tables: dict) -> dict:
+    """Audit one thesis t-test table and re-compute its statistics every way the printed numbers allow.
+
+    Args:
+        name: Table name ("4-4").
+        tab: The table as typed in (strings, see experiments/data/thesis_tables.json).
+        other: The other table, to detect columns copied from it.
+        tables: All tables by name, to find where else a suspect printed value occurs.
+
+    Returns:
+        A JSON-ready dict of every check and number.
+    """
+    printed = tab["printed"]
+    n = len(tab["x"])
+    if n != printed["n"]:
+        raise ValueError(f"table {name}: {n} rows but the thesis says n = {printed['n']}")
+    x = np.array([_num(s) for s in tab["x"]])
+    y = np.array([_num(s) for s in tab["y"]])
+    d = np.array([_num(s) for s in tab["d"]])
+    dd = np.array([_num(s) for s in tab["d_minus_dbar"]])
+    dd2 = np.array([_num(s) for s in tab["d_minus_dbar_sq"]])
+    res: dict = {"title": tab["title"], "mood": tab["mood"], "n": n, "df": n - 1, "printed": printed}
+
+    # --- d = x - y, row by row
+    rows = []
+    for i in range(n):
+        if abs(x[i] - y[i] - d[i]) > _ROW_TOL:
+            rows.append(
+                {
+                    "clip": tab["clip"][i],
+                    "x": tab["x"][i],
+                    "y": tab["y"][i],
+                    "printed_d": tab["d"][i],
+                    "x_minus_y": round(float(x[i] - y[i]), 3),
+                    "printed_y_on_175_judge_grid": _on_judge_grid(y[i]),
+                    "candidates": _repair_candidates(tab["x"][i], tab["y"][i], tab["d"][i]),
+                }
+            )
+    res["rows_with_d_not_x_minus_y"] = rows
+    off_grid = [tab["clip"][i] for i in range(n) if not _on_judge_grid(y[i])]
+    res["human_scores_off_175_judge_grid"] = off_grid
+
+    # --- dbar: which d column went into it?
+    dbar_p = _num(printed["dbar"])
+    res["dbar"] = {
+        "printed": printed["dbar"],
+        "mean_printed_d": float(d.mean()),
+        "mean_x_minus_y": float((x - y).mean()),
+        "printed_d_reproduces": _fmt(d.mean(), printed["dbar"]) == printed["dbar"],
+        "x_minus_y_reproduces": _fmt((x - y).mean(), printed["dbar"]) == printed["dbar"],
+    }
+    for r in rows:
+        r["picked_repair"] = _pick_repair(r, res["dbar"]["printed_d_reproduces"])
+        for c in r["candidates"]:
+            if c["field"] in ("x", "y"):
+                c["printed_value_also_at"] = [
+                    w
+                    for w in _same_value_elsewhere(c["printed"], tables)
+                    if w != f"Table {name} {c['field']} clip {r['clip']}"
+                ]
+
+    # --- the d - dbar and (d - dbar)^2 columns
+    dev = d - d.mean()
+    dev_ok = np.abs(dd - dev) <= 0.001 + 1e-9
+    sq_ok = np.abs(dd2 - dd**2) <= np.abs(dd) * 0.001 + 0.0005 + 1e-9  # square of a value rounded to 0.001
+    col = {
+        "rows_matching_d_minus_dbar": int(dev_ok.sum()),
+        "rows_matching_square_of_printed_d_minus_dbar": int(sq_ok.sum()),
+        "sum_printed_d_minus_dbar": round(float(dd.sum()), 3),
+        "sum_printed_squares": round(float(dd2.sum()), 3),
+        "sum_squares_from_printed_d": float(np.sum(dev**2)),
+        "sum_squares_from_x_minus_y": float(np.sum(((x - y) - (x - y).mean()) ** 2)),
+        "printed_SUM": printed["sum_sq"],
+        "printed_SUM_is_sum_of_printed_squares": f"{dd2.sum():.3f}" == printed["sum_sq"],
+        "printed_SUM_minus_SS_of_printed_d": float(_num(printed["sum_sq"]) - np.sum(dev**2)),
+    }
+    if other is not None:
+        m = min(n, len(other["d_minus_dbar"]))
+        col["d_minus_dbar_copied_from_other_table"] = tab["d_minus_dbar"][:m] == other["d_minus_dbar"][
+            :m
+        ] and n <= len(other["d_minus_dbar"])
+        col["squares_copied_from_other_table"] = tab["d_minus_dbar_sq"][:m] == other["d_minus_dbar_sq"][
+            :m
+        ] and n <= len(other["d_minus_dbar_sq"])
+    res["deviation_columns"] = col
+
+    # --- S_D
+    sd_d = float(np.std(d, ddof=1))
+    res["S_D"] = {
+        "printed": printed["S_D"],
+        "from_printed_d": sd_d,
+        "from_x_minus_y": float(np.std(x - y, ddof=1)),
+        "from_printed_SUM": math.sqrt(_num(printed["sum_sq"]) / (n - 1)),
+        "from_printed_squares_column": math.sqrt(dd2.sum() / (n - 1)),
+    }
+    if printed["S_D"] is not None:
+        res["S_D"]["printed_d_rounds_to_printed"] = _fmt(sd_d, printed["S_D"]) == printed["S_D"]
+        res["S_D"]["printed_d_truncates_to_printed"] = math.floor(
+            sd_d * 10 ** _decimals(printed["S_D"])
+        ) / 10 ** _decimals(printed["S_D"]) == _num(printed["S_D"])
+
+    # --- t and p, every way
+    ways = {
+        "raw_pairs": _test_summary(stats.paired_t_test(x, y), printed),
+        "printed_d": _test_summary(stats.paired_t_test_from_differences(d), printed),
+        "printed_dbar_and_SUM": _from_summary(
+            dbar_p, math.sqrt(_num(printed["sum_sq"]) / (n - 1)), n, printed, "dbar and SUM as printed"
+        ),
+        "printed_dbar_and_squares_column": _from_summary(
+            dbar_p,
+            math.sqrt(dd2.sum() / (n - 1)),
+            n,
+            printed,
+            "dbar as printed, S_D from the printed squares",
+        ),
+    }
+    if printed["S_D"] is not None:
+        ways["printed_dbar_and_S_D"] = _from_summary(
+            dbar_p, _num(printed["S_D"]), n, printed, "dbar and S_D as printed"
+        )
+    picked = [r["picked_repair"] for r in rows if r["picked_repair"] is not None]
+    if picked:
+        xr, yr = x.copy(), y.copy()
+        for r in rows:
+            rep = r["picked_repair"]
+            if rep is not None:
+                i = tab["clip"].index(r["clip"])
+                (xr if rep["field"] == "x" else yr)[i] = _num(rep["repaired"])
+        ways["repaired_raw_pairs"] = _test_summary(stats.paired_t_test(xr, yr), printed)
+        ways["repaired_raw_pairs"]["repairs"] = [
+            {"clip": r["clip"], "field": r["picked_repair"]["field"], "value": r["picked_repair"]["repaired"]}
+            for r in rows
+            if r["picked_repair"] is not None
+        ]
+    res["t_test"] = ways
+    return res
+
+
+def _critical(tab_b: dict, df: int) -> tuple[list[float], list[str]]:
+    row = tab_b["rows"].get(str(df))
+    if row is None:
+        raise ValueError(f"Appendix B has no row for df = {df}")
+    return [_num(s) for s in row], row
+
+
+def appendix_b_p(tab_b: dict, t: float, df: int) -> dict:
+    """What the thesis' t table (Appendix B) says about the two-sided p of ``t``, against the exact p.
+
+    Args:
+        tab_b: Appendix B as typed in.
+        t: The statistic.
+        df: Degrees of freedom.
+
+    Returns:
+        The bracketing columns, linear and log-linear interpolation of p, and the exact p.
+    """
+    crit, _ = _critical(tab_b, df)
+    two = [_num(s) for s in tab_b["two_tails"]]
+    at = abs(t)
+    j = max(i for i, c in enumerate(crit) if c <= at)  # columns increase with t
+    out = {"df": df, "t": t, "exact_p": stats.t_two_sided_p(t, df)}
+    if j + 1 >= len(crit):
+        out.update({"bracket_p": [0.0, two[-1]], "bracket_t": [crit[-1], math.inf]})
+        return out
+    t0, t1, p0, p1 = crit[j], crit[j + 1], two[j], two[j + 1]
+    w = (at - t0) / (t1 - t0)
+    out.update(
+        {
+            "bracket_t": [t0, t1],
+            "bracket_p": [p1, p0],
+            "linear_interpolation_p": p0 + w * (p1 - p0),
+            "log_linear_interpolation_p": math.exp(math.log(p0) + w * (math.log(p1) - math.log(p0))),
+            "exact_critical_t": [stats.t_ppf(1 - p0 / 2, df), stats.t_ppf(1 - p1 / 2, df)],
+        }
+    )
+    return out
+
+
+def audit_appendix_b(tab_b: dict) -> list[dict]:
+    """Every Appendix B entry that differs from the exact quantile rounded to the printed decimals."""
+    cum = [_num(s) for s in tab_b["cumulative_probability"]]
+    bad = []
+    for key, row in tab_b["rows"].items():
+        for c, s in zip(cum, row, strict=True):
+            exact = statistics.NormalDist().inv_cdf(c) if key == "Z" else stats.t_ppf(c, float(key))
+            if _fmt(exact, s) != s:
+                bad.append({"df": key, "cumulative_probability": c, "printed": s, "exact": exact})
+    return bad
+
+
+def plot_tables(results: dict, tables: dict, path: Path) -> None:
+    """Paired scores per clip (top) and differences with the printed d (bottom), one column per table."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex="col", gridspec_kw={"height_ratios": [3, 2]})
+    for k, (name, tab) in enumerate(tables.items()):
+        r = results[name]
+        clip = np.array(tab["clip"])
+        x = np.array([_num(s) for s in tab["x"]])
+        y = np.array([_num(s) for s in tab["y"]])
+        d = np.array([_num(s) for s in tab["d"]])
+        bad = {row["clip"] for row in r["rows_with_d_not_x_minus_y"]}
+        ax = axes[0, k]
+        ax.vlines(clip, np.minimum(x, y), np.maximum(x, y), color="0.7", lw=2, zorder=1)
+        ax.scatter(clip, x, color="tab:blue", label="model (x)", zorder=2)
+        ax.scatter(clip, y, color="tab:orange", marker="s", label="human judges (y)", zorder=2)
+        ax.set_ylabel("accuracy [%]")
+        ax.set_ylim(0, 105)
+        tt = r["t_test"]
+        ax.set_title(
+            f"Table {name} ({tab['mood']} clips, n = {r['n']}): thesis t = {r['printed']['t']}, "
+            f"p = {r['printed']['p']}\n"
+            f"from raw (x, y): t = {tt['raw_pairs']['t']:.4f}, p = {tt['raw_pairs']['p']:.4f}; "
+            f"from printed d: t = {tt['printed_d']['t']:.4f}, p = {tt['printed_d']['p']:.4f}",
+            fontsize=9,
+        )
+        ax.legend(loc="lower left", fontsize=8)
+        ax = axes[1, k]
+        colors = ["tab:red" if c in bad else "tab:green" for c in clip]
+        ax.bar(clip, d, color=colors, alpha=0.6, label="printed d")
+        ax.scatter(clip, x - y, color="k", marker="_", s=200, label="x - y from printed x, y")
+        ax.axhline(d.mean(), color="tab:green", ls="--", lw=1, label=f"mean printed d = {d.mean():.4f}")
+        ax.axhline(0, color="k", lw=0.5)
+        for row in r["rows_with_d_not_x_minus_y"]:
+            rep = row.get("picked_repair")
+            note = f"d={row['printed_d']}\nx-y={row['x_minus_y']:.3f}"
+            if rep:
+                note += f"\n{rep['field']} {rep['printed']}->{rep['repaired']}?"
+            ax.annotate(
+                note,
+                (row["clip"], _num(row["printed_d"])),
+                fontsize=7,
+                color="tab:red",
+                xytext=(4, 4),
+                textcoords="offset points",
+                bbox={"fc": "white", "alpha": 0.85, "lw": 0},
+            )
+        ax.set_xlabel("clip")
+        ax.set_ylabel("d = x - y [%]")
+        ax.set_xticks(clip)
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.28), ncol=3, fontsize=7, frameon=False)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def _print_report(res: dict) -> None:
+    for name, r in res["tables"].items():
+        print(
+            f"\nTable {name} ({r['mood']}, n = {r['n']}, df = {r['df']}): printed t = {r['printed']['t']}, "
+            f"p = {r['printed']['p']}"
+        )
+        print(f"  {'computed from':<48} {'dbar':>9} {'S_D':>9} {'t':>8} {'p':>9}  t/p rounded  = printed?")
+        for key, w in r["t_test"].items():
+            lab = w.get("how", key.replace("_", " "))
+            if "repairs" in w:
+                lab += " " + ", ".join(f"{q['field']}{q['clip']}={q['value']}" for q in w["repairs"])
+            ok = (
+                ("yes" if w["reproduces_printed_t"] else "no")
+                + "/"
+                + ("yes" if w["reproduces_printed_p"] else "no")
+            )
+            print(
+                f"  {lab:<48} {w['dbar']:9.4f} {w['S_D']:9.4f} {w['t']:8.4f} {w['p']:9.5f}  "
+                f"{w['t_rounded']:>5} {w['p_rounded']:>6}  {ok}"
+            )
+        for row in r["rows_with_d_not_x_minus_y"]:
+            rep = row["picked_repair"]
+            print(
+                f"  clip {row['clip']}: printed d = {row['printed_d']} but x - y = {row['x_minus_y']:.3f}"
+                + (
+                    f"; copy error {rep['field']} {rep['printed']} -> {rep['repaired']} ({rep['reason']})"
+                    if rep
+                    else ""
+                )
+            )
+        db = r["dbar"]
+        print(
+            f"  dbar printed {db['printed']}: mean of printed d {db['mean_printed_d']:.4f}, "
+            f"mean of x - y {db['mean_x_minus_y']:.4f}"
+        )
+        c = r["deviation_columns"]
+        print(
+            f"  d - dbar column: {c['rows_matching_d_minus_dbar']}/{r['n']} rows match d - dbar "
+            f"(column sum {c['sum_printed_d_minus_dbar']}); "
+            f"printed squares sum to {c['sum_printed_squares']}, "
+            f"printed SUM = {c['printed_SUM']}, SS of printed d = {c['sum_squares_from_printed_d']:.3f}"
+        )
+        if c.get("d_minus_dbar_copied_from_other_table"):
+            print("  the d - dbar and (d - dbar)^2 columns are the other table's first rows, verbatim")
+        sd = r["S_D"]
+        print(
+            f"  S_D {'printed ' + sd['printed'] if sd['printed'] else 'not printed'}: "
+            f"from printed d {sd['from_printed_d']:.5f}, "
+            f"from x - y {sd['from_x_minus_y']:.5f}, from printed SUM {sd['from_printed_SUM']:.5f}"
+        )
+        b = r["appendix_b"]
+        print(
+            f"  Appendix B row df = {b['df']}: {b['bracket_t'][0]} <= |t| < {b['bracket_t'][1]} gives only "
+            f"{b['bracket_p'][0]} < p < {b['bracket_p'][1]}; linear interpolation p = "
+            f"{b['linear_interpolation_p']:.4f}, log-linear {b['log_linear_interpolation_p']:.4f}, "
+            f"exact {b['exact_p']:.5f}"
+        )
+    print("\nAppendix B entries that differ from the exact quantile:")
+    for e in res["appendix_b_errors"]:
+        print(
+            f"  df = {e['df']}, t_{e['cumulative_probability']}: "
+            f"printed {e['printed']}, exact {e['exact']:.4f}"
+        )
+    cl = res["text_claims"]
+    print(
+        f"\nText: model > 70 % on {cl['model_clips_over_70']['computed']} clips (thesis "
+        f"{cl['model_clips_over_70']['printed']}), humans on {cl['human_clips_over_70']['computed']} "
+        f"(thesis {cl['human_clips_over_70']['printed']})"
+    )
+
+
+def run_thesis(args: argparse.Namespace, out_dir: Path) -> dict:
+    """Part (a): the thesis' own tables."""
+    data_path = Path(args.data)
+    raw = data_path.read_bytes()
+    data = json.loads(raw)
+    tables = data["tables"]
+    names = list(tables)
+    res: dict = {"data_file": _rel(data_path), "data_sha256": hashlib.sha256(raw).hexdigest(), "tables": {}}
+    for i, name in enumerate(names):
+        other = tables[names[1 - i]] if len(names) == 2 else None
+        r = analyse_table(name, tables[name], other, tables)
+        r["appendix_b"] = appendix_b_p(data["appendix_b"], r["t_test"]["printed_d"]["t"], r["df"])
+        res["tables"][name] = r
+    res["appendix_b_errors"] = audit_appendix_b(data["appendix_b"])
+    claims = data["text_claims"]
+    xs = [_num(s) for t in tables.values() for s in t["x"]]
+    ys = [_num(s) for t in tables.values() for s in t["y"]]
+    res["text_claims"] = {
+        "model_clips_over_70": {
+            "printed": claims["model_clips_over_70_percent"],
+            "computed": sum(v > 70 for v in xs),
+        },
+        "human_clips_over_70": {
+            "printed": claims["human_clips_over_70_percent"],
+            "computed": sum(v > 70 for v in ys),
+        },
+        "accuracy_positive_is_clip": [
+            c
+            for c, s in zip(tables["4-4"]["clip"], tables["4-4"]["x"], strict=True)
+            if _num(s) == _num(claims["accuracy_positive_percent"])
+        ],
+        "accuracy_negative_is_clip": [
+            c
+            for c, s in zip(tables["4-5"]["clip"], tables["4-5"]["x"], strict=True)
+            if _num(s) == _num(claims["accuracy_negative_percent"])
+        ],
+        "n_judges": _N_JUDGES,
+    }
+    _print_report(res)
+    png = out_dir / "thesis_pairs.png"
+    plot_tables(res["tables"], tables, png)
+    res["plots"] = [png.name]
+    print(f"\nwrote {png}")
+    return res
+
+
+# Part name -> runner(args, out_dir) -> JSON-ready results; each part writes OUT/<part>.json.
+PARTS: dict[str, Callable[[argparse.Namespace, Path], dict]] = {"thesis": run_thesis}
+
+
+def _jsonable(v: object) -> object:
+    if isinstance(v, dict):
+        return {str(k): _jsonable(w) for k, w in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(w) for w in v]
+    if isinstance(v, (np.floating, float)):
+        f = float(v)
+        return f if math.isfinite(f) else str(f)
+    if isinstance(v, (np.integer, np.bool_)):
+        return v.item()
+    return v
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--part", choices=sorted(PARTS), default="thesis", help="which part to run")
+    parser.add_argument("--data", default=str(DEFAULT_DATA), help="typed-in thesis tables (JSON)")
+    parser.add_argument("--out", default=str(DEFAULT_OUT), help="output directory for JSON and PNG files")
+    args = parser.parse_args(argv)
+    out_dir = Path(args.out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    results = PARTS[args.part](args, out_dir)
+    config = {
+        "command": "experiments/exp2_mood.py " + " ".join(sys.argv[1:] if argv is None else argv),
+        "args": {**vars(args), "data": _rel(args.data), "out": _rel(args.out)},
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+    }
+    path = out_dir / f"{args.part}.json"
+    path.write_text(json.dumps(_jsonable({"config": config, "results": results}), indent=1) + "\n")
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
