@@ -20,6 +20,16 @@ _EXPORTS: dict[str, str] = {
     "FaceTraits": "perception.streams.synthetic_face",
     "SyntheticFace": "perception.streams.synthetic_face",
     "synthesize_faces": "perception.streams.synthetic_face",
+    "SkeletonFrame": "perception.streams.skeleton",
+    "SkeletonSequence": "perception.streams.skeleton",
+    "read_skeleton": "perception.streams.skeleton",
+    "write_skeleton": "perception.streams.skeleton",
+    "LMAFeatures": "perception.lma",
+    "lma_features": "perception.lma",
+    "lma_features_from_points": "perception.lma",
+    "BodyStates": "perception.states",
+    "BodyStateTracker": "perception.states",
+    "body_states": "perception.states",
 }
 
 __all__ = ["MalformedInputError", "PerceptionError", *_EXPORTS]

@@ -1,0 +1,571 @@
+"""Laban Movement Analysis (LMA) features of the head-hands triangle and the elbows, one row every 100 ms.
+
+The features of thesis section 3.2.3 (SPEC.md section 3), computed by :func:`lma_features` from a Kinect
+:class:`~perception.streams.skeleton.SkeletonSequence`, or by :func:`lma_features_from_points` from plain point
+tracks (for example the robot's own head and hand sites, issue 5):
+
+=================== ====== ===================================================================================
+feature             unit   definition (per 100 ms step ``n``; all windows centred on the step)
+=================== ====== ===================================================================================
+``dx, dy, dz``      m      triangle centroid (head, left hand, right hand) minus the reference point
+                           (SpineBase), along the feature axes (below); mean over the step's frames
+``l1, l2, l3``      m      side lengths: ``l1`` = head-left hand, ``l2`` = left hand-right hand,
+                           ``l3`` = right hand-head; mean over the step's frames
+``shoulder_width``  m      ShoulderLeft-ShoulderRight distance, median over the 1 s motion window
+``speed``           m/s    mean speed of both hands (mean over hands, then over the 0.5 s speed window)
+``motion``          m/s    the same per-frame both-hand speed, median over the 1 s motion window
+                           (the "hands moving" gate of :mod:`perception.states`)
+``direction_change`` rad   elbow-angle frequency magnitude over the 2 s window, see below
+=================== ====== ===================================================================================
+
+Axes and signs: ``dy`` is the vertical offset (positive = above SpineBase). With the default
+:data:`AXES_KINECT` (a person facing the Kinect), ``dx`` is along camera +x (toward the person's right) and
+``dz`` is along camera -z, i.e. **toward the camera = in front of the person** (positive = hands and head
+ahead of the pelvis, matching the positive dz of thesis Table 3-9). Other frames pass ``axes`` (rows: the
+unit vectors of dx, dy, dz in the input frame), e.g. :data:`AXES_X_FORWARD_Z_UP` for a z-up, x-forward frame
+(the robot's). All features are unchanged by translating the input.
+
+Signal path (every number here is a module constant):
+
+1. **Resampling** onto a uniform 30 Hz grid aligned with the 100 ms steps (frame ``k`` at ``t0 + k/30``;
+   step ``n`` = frames ``3n .. 3n+2``, covering ``[t0 + 0.1 n, t0 + 0.1 (n+1))``). Each joint is linearly
+   interpolated between its tracked samples across gaps (dropped frames or untracked joints) of at most
+   :data:`MAX_GAP` = 0.5 s; longer gaps stay missing (NaN) and are never filled or held.
+2. **Smoothing**: a Gaussian of :data:`SMOOTH_SIGMA` = 50 ms (-1 dB at 1.5 Hz) on every coordinate, which
+   keeps 5 mm Kinect jitter from showing up as about 0.35 m/s of fake hand speed.
+3. **Per frame**: triangle, shoulder width, hand speeds (central differences), elbow angles (interior angle
+   at the elbow between the upper arm and the forearm, shoulder-elbow-wrist, in rad; pi = straight arm).
+4. **Per step**: the windowed statistics of the table above. ``direction_change``: for each elbow, the
+   angle over the :data:`DC_WINDOW` = 2 s window (61 frames) centred on the step is weighted by a Hann
+   window, its weighted linear trend is removed (a slow monotonic bend is not a change of direction), and
+   its single-sided amplitude spectrum ``2 |sum_k w_k r_k exp(-2 pi i f t_k)| / sum_k w_k`` (in rad: a
+   sinusoid of amplitude ``a`` reads ``a``) is evaluated on the 2x zero-padded bin grid ``f = 0.5, 0.75,
+   ..., 5 Hz`` (``k >= 1`` of the 2 s window; 5 Hz bounds human gesture). The feature is the maximum over
+   ``f`` of the **sum of both elbows' amplitudes** (one elbow available: twice its amplitude). An elbow
+   counts for a window when at least half of the window's weight has data.
+
+Missing data: a step's shape features need the head, both hands, the reference point and both shoulders in
+at least one of its frames; speed/motion need one hand. Where a feature cannot be computed it is NaN and
+``valid`` is False (the state classifier then flags the step, it never guesses).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from perception.streams.skeleton import JOINT_INDEX, SkeletonSequence
+from perception.thesis import KINECT_FPS, STATE_PERIOD
+
+__all__ = [
+    "AXES_KINECT",
+    "AXES_X_FORWARD_Z_UP",
+    "CONTEXT_FRAMES",
+    "DC_FREQS",
+    "DC_WINDOW",
+    "FEATURE_FPS",
+    "FRAMES_PER_STEP",
+    "MAX_GAP",
+    "MOTION_WINDOW",
+    "SMOOTH_SIGMA",
+    "SPEED_WINDOW",
+    "LMAFeatures",
+    "direction_change",
+    "elbow_angle",
+    "lma_features",
+    "lma_features_from_points",
+    "step_grid",
+    "triangle_features",
+]
+
+FEATURE_FPS = KINECT_FPS  # feature grid rate [Hz]
+FRAMES_PER_STEP = int(round(FEATURE_FPS * STATE_PERIOD))  # 3
+MAX_GAP = 0.5  # [s] longest gap interpolated
+SMOOTH_SIGMA = 0.05  # [s] Gaussian smoothing of positions
+SPEED_WINDOW = 0.5  # [s] mean hand speed window (15 frames)
+MOTION_WINDOW = 1.0  # [s] median hand speed window for the moving gate and shoulder width (31 frames)
+DC_WINDOW = 2.0  # [s] elbow-angle spectrum window (61 frames)
+DC_FREQS = np.arange(0.5, 5.0 + 1e-9, 0.25)  # [Hz] spectrum evaluation grid
+DC_FREQS.setflags(write=False)
+_DC_MIN_WEIGHT = 0.5  # fraction of the window weight an elbow needs
+_GRID_TOL = 1e-6  # [s] a timestamp this close to a grid point sits on it
+_STEP_EPS = 1e-6  # fraction of a step: float slack when assigning times to steps
+
+# Rows: unit vectors of (dx, dy, dz) in the input frame.
+AXES_KINECT = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]])
+AXES_KINECT.setflags(write=False)
+AXES_X_FORWARD_Z_UP = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+AXES_X_FORWARD_Z_UP.setflags(write=False)
+
+_SMOOTH_RADIUS = int(np.ceil(3 * SMOOTH_SIGMA * FEATURE_FPS))  # 5 frames
+_SPEED_HALF = int(round(SPEED_WINDOW * FEATURE_FPS / 2))  # 7 -> 15 frames
+_MOTION_HALF = int(round(MOTION_WINDOW * FEATURE_FPS / 2))  # 15 -> 31 frames
+_DC_HALF = int(round(DC_WINDOW * FEATURE_FPS / 2))  # 30 -> 61 frames
+# Grid frames needed on each side of a step's frames (used by the online tracker as well).
+CONTEXT_FRAMES = max(_DC_HALF, _MOTION_HALF, _SPEED_HALF + 1) + _SMOOTH_RADIUS + 1
+
+# Feature joints, in the order of the internal (T, 10, 3) array.
+_REF, _HEAD, _SH_L, _EL_L, _WR_L, _HA_L, _SH_R, _EL_R, _WR_R, _HA_R = range(10)
+_KINECT_FEATURE_JOINTS = np.array(
+    [JOINT_INDEX[n] for n in (
+        "SpineBase", "Head", "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
+        "ShoulderRight", "ElbowRight", "WristRight", "HandRight",
+    )]
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class LMAFeatures:
+    """LMA features per 100 ms step (module docstring for the definitions).
+
+    Attributes:
+        t: Step start times, shape (N,), [s]; step ``n`` covers ``[t[n], t[n] + 0.1)``.
+        dx, dy, dz: Triangle centroid minus reference point along the feature axes, shape (N,), [m].
+        l1, l2, l3: Triangle sides head-left hand, left hand-right hand, right hand-head, shape (N,), [m].
+        shoulder_width: Shoulder-to-shoulder distance, shape (N,), [m].
+        speed: Mean speed of both hands over the speed window, shape (N,), [m/s].
+        motion: Median both-hand speed over the motion window, shape (N,), [m/s].
+        direction_change: Combined elbow-angle amplitude spectrum peak, shape (N,), [rad].
+        valid: Shape, shoulder width, speed and motion all known, shape (N,), bool. Features are NaN exactly
+            where they could not be computed (``direction_change`` may be NaN where ``valid`` is True when
+            no elbow was seen).
+    """
+
+    t: np.ndarray
+    dx: np.ndarray
+    dy: np.ndarray
+    dz: np.ndarray
+    l1: np.ndarray
+    l2: np.ndarray
+    l3: np.ndarray
+    shoulder_width: np.ndarray
+    speed: np.ndarray
+    motion: np.ndarray
+    direction_change: np.ndarray
+    valid: np.ndarray
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            a = np.array(getattr(self, f.name), copy=True)
+            a.setflags(write=False)
+            object.__setattr__(self, f.name, a)
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def as_array(self) -> np.ndarray:
+        """The ten features as columns, shape (N, 10): dx dy dz l1 l2 l3 shoulder_width speed motion dc."""
+        return np.stack([getattr(self, n) for n in self.names()], axis=1)
+
+    @staticmethod
+    def names() -> tuple[str, ...]:
+        """Feature names in :meth:`as_array` column order."""
+        return ("dx", "dy", "dz", "l1", "l2", "l3", "shoulder_width", "speed", "motion", "direction_change")
+
+    def select(self, index: slice | np.ndarray) -> LMAFeatures:
+        """A subset of the steps."""
+        return LMAFeatures(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
+
+
+# ---------------------------------------------------------------------------------------------------- per frame
+def triangle_features(
+    head: np.ndarray,
+    left_hand: np.ndarray,
+    right_hand: np.ndarray,
+    reference: np.ndarray,
+    *,
+    axes: np.ndarray = AXES_KINECT,
+) -> dict[str, np.ndarray]:
+    """Centroid offsets and side lengths of the head-left hand-right hand triangle, batched.
+
+    Args:
+        head: Head positions, shape (..., 3), [m].
+        left_hand: Left hand positions, shape (..., 3), [m].
+        right_hand: Right hand positions, shape (..., 3), [m].
+        reference: Reference point (SpineBase), shape (..., 3), [m].
+        axes: Rows = unit vectors of dx, dy, dz in the input frame, shape (3, 3).
+
+    Returns:
+        ``{"dx", "dy", "dz", "l1", "l2", "l3"}``, each shape (...,), [m]; NaN where an input is NaN.
+    """
+    head, lh, rh, ref = (np.asarray(a, dtype=np.float64) for a in (head, left_hand, right_hand, reference))
+    off = (head + lh + rh) / 3.0 - ref
+    d = off @ np.asarray(axes, dtype=np.float64).T
+    return {
+        "dx": d[..., 0],
+        "dy": d[..., 1],
+        "dz": d[..., 2],
+        "l1": np.linalg.norm(head - lh, axis=-1),
+        "l2": np.linalg.norm(lh - rh, axis=-1),
+        "l3": np.linalg.norm(rh - head, axis=-1),
+    }
+
+
+def elbow_angle(shoulder: np.ndarray, elbow: np.ndarray, wrist: np.ndarray) -> np.ndarray:
+    """Interior elbow angle between upper arm and forearm, batched.
+
+    Args:
+        shoulder: Shoulder positions, shape (..., 3), [m].
+        elbow: Elbow positions, shape (..., 3), [m].
+        wrist: Wrist (or hand) positions, shape (..., 3), [m].
+
+    Returns:
+        Angle in [0, pi] rad (pi = straight arm), shape (...,); NaN where an input is NaN or a segment has
+        zero length.
+    """
+    a = np.asarray(shoulder, dtype=np.float64) - elbow
+    b = np.asarray(wrist, dtype=np.float64) - elbow
+    na = np.linalg.norm(a, axis=-1)
+    nb = np.linalg.norm(b, axis=-1)
+    den = na * nb
+    ok = den > 1e-12
+    cos = np.divide(np.einsum("...i,...i->...", a, b), den, out=np.full(den.shape, np.nan), where=ok)
+    return np.arccos(np.clip(cos, -1.0, 1.0))
+
+
+def direction_change(angles: np.ndarray, *, fps: float = FEATURE_FPS) -> np.ndarray:
+    """Elbow-angle direction-change magnitude of whole windows (the per-step statistic of this module).
+
+    Args:
+        angles: Elbow angles of each window, shape (..., E, K) with E elbows (1 or 2) and K samples at
+            ``fps``, [rad]; NaN = missing sample.
+        fps: Sample rate [Hz].
+
+    Returns:
+        Peak over :data:`DC_FREQS` of the summed single-sided amplitude spectra of the E elbows, scaled to
+        two elbows (``2 / E_available``), shape (...,), [rad]; NaN where no elbow has enough data.
+    """
+    angles = np.asarray(angles, dtype=np.float64)
+    k = angles.shape[-1]
+    tau = (np.arange(k) - (k - 1) / 2.0) / fps
+    hann = np.hanning(k + 2)[1:-1]
+    amp = _amplitude_spectrum(angles, tau, hann)  # (..., E, F), NaN for unusable elbows
+    usable = np.isfinite(amp[..., 0])  # (..., E)
+    n_use = usable.sum(axis=-1)
+    total = np.where(usable[..., None], amp, 0.0).sum(axis=-2)  # (..., F)
+    peak = total.max(axis=-1)
+    scale = np.divide(2.0, n_use, out=np.full(n_use.shape, np.nan), where=n_use > 0)
+    return peak * scale
+
+
+def _amplitude_spectrum(x: np.ndarray, tau: np.ndarray, hann: np.ndarray) -> np.ndarray:
+    """Hann-weighted, linearly detrended single-sided amplitude spectrum of windows ``x`` (..., K) [rad]."""
+    m = np.isfinite(x)
+    w = hann * m
+    xz = np.where(m, x, 0.0)
+    s0 = w.sum(axis=-1)
+    s1 = (w * tau).sum(axis=-1)
+    s2 = (w * tau * tau).sum(axis=-1)
+    sy = (w * xz).sum(axis=-1)
+    sty = (w * tau * xz).sum(axis=-1)
+    ok = s0 >= _DC_MIN_WEIGHT * hann.sum()
+    den = s0 * s2 - s1 * s1
+    ok &= den > 1e-12 * np.maximum(s0, 1e-300) ** 2
+    s0_ = np.where(ok, s0, 1.0)
+    den_ = np.where(ok, den, 1.0)
+    slope = (s0_ * sty - s1 * sy) / den_
+    icpt = (sy - slope * s1) / s0_
+    r = (xz - icpt[..., None] - slope[..., None] * tau) * w
+    phase = np.exp(-2j * np.pi * np.outer(tau, DC_FREQS))  # (K, F)
+    amp = 2.0 * np.abs(r @ phase) / s0_[..., None]
+    return np.where(ok[..., None], amp, np.nan)
+
+
+# ---------------------------------------------------------------------------------------------------- grid
+def step_grid(t: np.ndarray, t0: float | None = None) -> tuple[float, int]:
+    """The 100 ms step grid of a recording.
+
+    Args:
+        t: Frame times, shape (T,), [s], increasing.
+        t0: Start of step 0 [s]; ``None`` = the multiple of 100 ms at or just before ``t[0]`` (so that a
+            recording starting at 0 s with its first frame dropped keeps its steps).
+
+    Returns:
+        ``(t0, n_steps)``: every frame lies in one of the ``n_steps`` steps ``[t0 + 0.1 n, t0 + 0.1 (n+1))``.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    if t.size == 0:
+        return (0.0 if t0 is None else float(t0)), 0
+    if t0 is None:
+        t0 = np.floor(t[0] / STATE_PERIOD + _STEP_EPS) * STATE_PERIOD
+    t0 = float(t0)
+    if t[0] < t0 - _GRID_TOL:
+        raise ValueError(f"t0={t0} is after the first frame (t={t[0]})")
+    n = int(np.floor((t[-1] - t0) / STATE_PERIOD + _STEP_EPS)) + 1
+    return t0, n
+
+
+# ---------------------------------------------------------------------------------------------------- public
+def lma_features(
+    seq: SkeletonSequence,
+    *,
+    t0: float | None = None,
+    steps: tuple[int, int] | None = None,
+) -> LMAFeatures:
+    """LMA features of a Kinect skeleton sequence, one row per 100 ms step.
+
+    Args:
+        seq: The skeleton sequence (untracked joints and dropped frames allowed).
+        t0: Start of step 0 [s]; see :func:`step_grid`.
+        steps: ``(n_start, n_stop)`` to compute only those steps of the grid (the online tracker uses it);
+            ``None`` = all steps.
+
+    Returns:
+        The features; ``len == n_steps`` of :func:`step_grid` (or ``n_stop - n_start``).
+    """
+    pos = seq.xyz[:, _KINECT_FEATURE_JOINTS]
+    valid = seq.tracked[:, _KINECT_FEATURE_JOINTS]
+    return _features(seq.t, pos, valid, None, AXES_KINECT, t0, steps)
+
+
+def lma_features_from_points(
+    t: np.ndarray,
+    head: np.ndarray,
+    left_hand: np.ndarray,
+    right_hand: np.ndarray,
+    shoulder_left: np.ndarray,
+    shoulder_right: np.ndarray,
+    reference: np.ndarray,
+    *,
+    left_elbow: np.ndarray | None = None,
+    right_elbow: np.ndarray | None = None,
+    left_wrist: np.ndarray | None = None,
+    right_wrist: np.ndarray | None = None,
+    elbow_angles: np.ndarray | None = None,
+    axes: np.ndarray = AXES_KINECT,
+    t0: float | None = None,
+) -> LMAFeatures:
+    """LMA features from plain point tracks (e.g. a robot's head and hand sites), one row per 100 ms step.
+
+    Args:
+        t: Sample times, shape (T,), [s], strictly increasing (any rate; resampled to 30 Hz).
+        head: Head positions, shape (T, 3), [m]; NaN = missing sample.
+        left_hand: Left hand positions, shape (T, 3), [m].
+        right_hand: Right hand positions, shape (T, 3), [m].
+        shoulder_left: Left shoulder positions, shape (T, 3), [m].
+        shoulder_right: Right shoulder positions, shape (T, 3), [m].
+        reference: Reference point for the centroid offsets (SpineBase, or the robot's trunk base),
+            shape (T, 3), [m].
+        left_elbow: Optional elbow positions, shape (T, 3), [m]; with the shoulders and wrists (or hands)
+            they give the elbow angles.
+        right_elbow: Optional, as ``left_elbow``.
+        left_wrist: Optional wrist positions, shape (T, 3), [m]; the hand is used when missing.
+        right_wrist: Optional, as ``left_wrist``.
+        elbow_angles: Optional interior elbow angles (left, right), shape (T, 2), [rad] (pi = straight),
+            e.g. from joint encoders; overrides the elbow positions. Without either, ``direction_change``
+            is NaN.
+        axes: Rows = unit vectors of dx, dy, dz in the input frame, shape (3, 3); e.g.
+            :data:`AXES_X_FORWARD_Z_UP` for a z-up frame with x pointing forward.
+        t0: Start of step 0 [s]; see :func:`step_grid`.
+
+    Returns:
+        The features.
+
+    Raises:
+        ValueError: Shapes disagree or ``t`` is not strictly increasing.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    if t.ndim != 1:
+        raise ValueError(f"t: expected shape (T,), got {t.shape}")
+    if t.size > 1 and not (np.diff(t) > 0).all():
+        raise ValueError("t: not strictly increasing")
+    n = t.shape[0]
+    nan3 = np.full((n, 3), np.nan)
+
+    def arr(name: str, a: np.ndarray | None) -> np.ndarray:
+        if a is None:
+            return nan3
+        a = np.asarray(a, dtype=np.float64)
+        if a.shape != (n, 3):
+            raise ValueError(f"{name}: expected shape ({n}, 3), got {a.shape}")
+        return a
+
+    pos = np.stack(
+        [
+            arr("reference", reference),
+            arr("head", head),
+            arr("shoulder_left", shoulder_left),
+            arr("left_elbow", left_elbow),
+            arr("left_wrist", left_wrist),
+            arr("left_hand", left_hand),
+            arr("shoulder_right", shoulder_right),
+            arr("right_elbow", right_elbow),
+            arr("right_wrist", right_wrist),
+            arr("right_hand", right_hand),
+        ],
+        axis=1,
+    )
+    angles = None
+    if elbow_angles is not None:
+        angles = np.asarray(elbow_angles, dtype=np.float64)
+        if angles.shape != (n, 2):
+            raise ValueError(f"elbow_angles: expected shape ({n}, 2), got {angles.shape}")
+    axes = np.asarray(axes, dtype=np.float64)
+    if axes.shape != (3, 3):
+        raise ValueError(f"axes: expected shape (3, 3), got {axes.shape}")
+    return _features(t, pos, np.isfinite(pos).all(axis=-1), angles, axes, t0, None)
+
+
+# ---------------------------------------------------------------------------------------------------- core
+def _features(
+    t: np.ndarray,
+    pos: np.ndarray,
+    valid: np.ndarray,
+    angles: np.ndarray | None,
+    axes: np.ndarray,
+    t0: float | None,
+    steps: tuple[int, int] | None,
+) -> LMAFeatures:
+    t0, n_total = step_grid(t, t0)
+    n_start, n_stop = (0, n_total) if steps is None else steps
+    n = max(n_stop - n_start, 0)
+    if n == 0:
+        e = np.zeros(0)
+        return LMAFeatures(e, e, e, e, e, e, e, e, e, e, e, np.zeros(0, dtype=bool))
+    fps = FEATURE_FPS
+    fs = FRAMES_PER_STEP
+    # Grid frames [k_lo, k_hi) cover the steps' frames plus the context every window needs.
+    k_lo = fs * n_start - CONTEXT_FRAMES
+    k_hi = fs * n_stop + CONTEXT_FRAMES
+    grid = t0 + np.arange(k_lo, k_hi) / fps
+    pos_g = _resample(t, pos, valid, grid)
+    pos_g = _smooth(pos_g)
+
+    tri = triangle_features(pos_g[:, _HEAD], pos_g[:, _HA_L], pos_g[:, _HA_R], pos_g[:, _REF], axes=axes)
+    sw = np.linalg.norm(pos_g[:, _SH_L] - pos_g[:, _SH_R], axis=-1)
+    hand_speed = _speed(pos_g[:, [_HA_L, _HA_R]]) * fps  # (K, 2) [m/s]
+    both = _nanmean(hand_speed, axis=1)  # (K,)
+    if angles is None:
+        wl = np.where(np.isfinite(pos_g[:, _WR_L]), pos_g[:, _WR_L], pos_g[:, _HA_L])
+        wr = np.where(np.isfinite(pos_g[:, _WR_R]), pos_g[:, _WR_R], pos_g[:, _HA_R])
+        ang = np.stack(
+            [elbow_angle(pos_g[:, _SH_L], pos_g[:, _EL_L], wl), elbow_angle(pos_g[:, _SH_R], pos_g[:, _EL_R], wr)],
+            axis=1,
+        )
+    else:
+        ang = _smooth(_resample(t, angles[:, :, None], np.isfinite(angles), grid))[:, :, 0]
+
+    # Local grid index of each step's first frame, and of its centre frame.
+    first = fs * np.arange(n_start, n_stop) - k_lo
+    centre = first + fs // 2
+    shape = {}
+    step_idx = first[:, None] + np.arange(fs)
+    for name, v in tri.items():
+        shape[name] = _nanmean(v[step_idx], axis=1)
+    sw_step = _nanmedian(_windows(sw, centre, _MOTION_HALF))
+    speed = _nanmean(_windows(both, centre, _SPEED_HALF), axis=1)
+    motion = _nanmedian(_windows(both, centre, _MOTION_HALF))
+    ang_w = np.stack([_windows(ang[:, e], centre, _DC_HALF) for e in range(2)], axis=1)  # (N, 2, 61)
+    dc = direction_change(ang_w, fps=fps)
+
+    valid_step = np.isfinite(sw_step) & np.isfinite(speed) & np.isfinite(motion)
+    for v in shape.values():
+        valid_step &= np.isfinite(v)
+    t_steps = t0 + np.arange(n_start, n_stop) * STATE_PERIOD
+    return LMAFeatures(
+        t=t_steps,
+        dx=shape["dx"],
+        dy=shape["dy"],
+        dz=shape["dz"],
+        l1=shape["l1"],
+        l2=shape["l2"],
+        l3=shape["l3"],
+        shoulder_width=sw_step,
+        speed=speed,
+        motion=motion,
+        direction_change=dc,
+        valid=valid_step,
+    )
+
+
+def _resample(t: np.ndarray, x: np.ndarray, valid: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """Linear interpolation of each joint's valid samples onto ``grid`` across gaps <= MAX_GAP.
+
+    Args:
+        t: Sample times (T,). x: Values (T, J, C). valid: (T, J). grid: (K,).
+
+    Returns:
+        (K, J, C), NaN where a grid time is outside the joint's samples or inside a longer gap.
+    """
+    n_j, n_c = x.shape[1], x.shape[2]
+    out = np.full((grid.shape[0], n_j, n_c), np.nan)
+    for j in range(n_j):
+        sel = valid[:, j]
+        tv = t[sel]
+        m = tv.shape[0]
+        if m == 0:
+            continue
+        xv = x[sel, j]
+        i = np.searchsorted(tv, grid)
+        il = np.clip(i - 1, 0, m - 1)
+        ir = np.clip(i, 0, m - 1)
+        on_sample = (np.abs(grid - tv[il]) <= _GRID_TOL) | (np.abs(tv[ir] - grid) <= _GRID_TOL)
+        inside = (i > 0) & (i < m) & (tv[ir] - tv[il] <= MAX_GAP + _GRID_TOL)
+        ok = on_sample | inside
+        if not ok.any():
+            continue
+        g = grid[ok]
+        for c in range(n_c):
+            out[ok, j, c] = np.interp(g, tv, xv[:, c])
+    return out
+
+
+_KERNEL = np.exp(-0.5 * (np.arange(-_SMOOTH_RADIUS, _SMOOTH_RADIUS + 1) / (SMOOTH_SIGMA * FEATURE_FPS)) ** 2)
+_KERNEL /= _KERNEL.sum()
+_KERNEL.setflags(write=False)
+
+
+def _smooth(x: np.ndarray) -> np.ndarray:
+    """NaN-aware Gaussian smoothing along axis 0; missing samples stay missing (no gap filling)."""
+    m = np.isfinite(x)
+    r = _SMOOTH_RADIUS
+    pad = [(r, r)] + [(0, 0)] * (x.ndim - 1)
+    xz = np.pad(np.where(m, x, 0.0), pad)
+    mz = np.pad(m.astype(np.float64), pad)
+    k = x.shape[0]
+    num = np.zeros_like(x, dtype=np.float64)
+    den = np.zeros_like(x, dtype=np.float64)
+    for i, w in enumerate(_KERNEL):
+        num += w * xz[i : i + k]
+        den += w * mz[i : i + k]
+    return np.divide(num, den, out=np.full(x.shape, np.nan), where=m)
+
+
+def _speed(p: np.ndarray) -> np.ndarray:
+    """Per-frame displacement magnitude [m/frame] by central differences (one-sided at gaps); (K, H, 3)."""
+    nan = np.full((1,) + p.shape[1:], np.nan)
+    fwd = np.concatenate([p[1:] - p[:-1], nan])
+    bwd = np.concatenate([nan, p[1:] - p[:-1]])
+    f_ok = np.isfinite(fwd).all(axis=-1, keepdims=True)
+    b_ok = np.isfinite(bwd).all(axis=-1, keepdims=True)
+    v = np.where(f_ok & b_ok, 0.5 * (np.where(f_ok, fwd, 0.0) + np.where(b_ok, bwd, 0.0)), np.nan)
+    v = np.where(f_ok & ~b_ok, fwd, v)
+    v = np.where(b_ok & ~f_ok, bwd, v)
+    return np.linalg.norm(v, axis=-1)
+
+
+def _windows(a: np.ndarray, centres: np.ndarray, half: int) -> np.ndarray:
+    """Rows ``a[c - half .. c + half]`` for each centre, NaN outside ``a``; shape (N, 2 half + 1)."""
+    idx = centres[:, None] + np.arange(-half, half + 1)
+    ok = (idx >= 0) & (idx < a.shape[0])
+    return np.where(ok, a[np.clip(idx, 0, a.shape[0] - 1)], np.nan)
+
+
+def _nanmean(a: np.ndarray, axis: int) -> np.ndarray:
+    m = np.isfinite(a)
+    cnt = m.sum(axis=axis)
+    s = np.where(m, a, 0.0).sum(axis=axis)
+    return np.divide(s, cnt, out=np.full(cnt.shape, np.nan), where=cnt > 0)
+
+
+def _nanmedian(a: np.ndarray) -> np.ndarray:
+    """Row-wise median of finite values of (N, K), NaN for rows without any."""
+    m = np.isfinite(a)
+    cnt = m.sum(axis=1)
+    srt = np.sort(np.where(m, a, np.inf), axis=1)  # finite values first
+    lo = np.clip((cnt - 1) // 2, 0, a.shape[1] - 1)
+    hi = np.clip(cnt // 2, 0, a.shape[1] - 1)
+    rows = np.arange(a.shape[0])
+    med = 0.5 * (srt[rows, lo] + srt[rows, hi])
+    return np.where(cnt > 0, med, np.nan)

@@ -1,0 +1,241 @@
+"""The ten body states of thesis Table 3-10 (A..J), one every 100 ms, from LMA features (Eq. 3-1..3-4).
+
+Each valid step is first split by the **hands-moving gate** (the thesis does not define it):
+the step is *mobile* when the median both-hand speed over the 1 s window centred on it
+(:attr:`perception.lma.LMAFeatures.motion`) is at least :data:`MOTION_SPEED_MIN` = 0.15 m/s. The median (not
+the mean) keeps a quick posture change (under half a second) from counting as a gesture, and keeps the
+turning points of a slow oscillation inside the gesture. 0.15 m/s lies between what a still person shows
+after smoothing 5 mm Kinect jitter (about 0.05 m/s) and the slowest gesturing of the low-speed states.
+
+=====  ==================================================  ======================================
+state  condition                                           Table 3-10
+=====  ==================================================  ======================================
+A      mobile, direction_change >= 0.488, speed < 0.39     high direction change, low speed
+B      mobile, direction_change >= 0.488, speed >= 0.39    high direction change, high speed
+C      mobile, direction_change < 0.488, speed < 0.39      low direction change, low speed
+D      mobile, direction_change < 0.488, speed >= 0.39     low direction change, high speed
+E      still, l2 <= 0.19, dy >= 0.14                       closed, raised
+F      still, l2 >= shoulder width, dy < 0.14              opened, normal
+G      still, 0.19 < l2 < shoulder width, dy >= 0.14       neutral, raised
+H      still, l2 <= 0.19, dy < 0.14                        closed, normal
+I      still, l2 >= shoulder width, dy >= 0.14             opened, raised
+J      still, 0.19 < l2 < shoulder width, dy < 0.14        neutral, normal
+=====  ==================================================  ======================================
+
+Eq. 3-2 overlaps at its boundaries; here ``l2 <= 0.19`` is closed first, then ``l2 >= shoulder width`` is
+opened, and anything between is neutral.
+
+Steps without usable data (see :mod:`perception.lma`: a long tracking gap, or no frame at all) get label
+``-1`` and ``valid == False``; so do mobile steps where no elbow angle could be measured. Consumers such as
+the HMM must treat them as missing observations (no emission), never as a state.
+
+:func:`body_states` works on a whole recording; :class:`BodyStateTracker` gives the same labels online,
+chunk by chunk, each step :data:`LATENCY` seconds after its end (its features need that much future data).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from perception.lma import (
+    CONTEXT_FRAMES,
+    FEATURE_FPS,
+    FRAMES_PER_STEP,
+    MAX_GAP,
+    LMAFeatures,
+    lma_features,
+    step_grid,
+)
+from perception.streams.skeleton import SkeletonSequence
+from perception.thesis import (
+    BODY_STATES,
+    DIRECTION_CHANGE_HIGH,
+    HAND_SPEED_HIGH,
+    L2_CLOSED_MAX,
+    RAISED_DY_MIN,
+    STATE_PERIOD,
+)
+
+__all__ = [
+    "INVALID",
+    "LATENCY",
+    "MOTION_SPEED_MIN",
+    "BodyStateTracker",
+    "BodyStates",
+    "body_states",
+    "classify",
+]
+
+MOTION_SPEED_MIN = 0.15  # [m/s] hands moving (mobile) if the median both-hand speed reaches this
+INVALID = -1  # label of a step without usable data
+# Online delay: a step is final once data reaches its last window frame plus an interpolation gap.
+LATENCY = (CONTEXT_FRAMES - FRAMES_PER_STEP // 2) / FEATURE_FPS + MAX_GAP
+
+
+@dataclass(frozen=True)
+class BodyStates:
+    """Body states per 100 ms step.
+
+    Attributes:
+        t: Step start times, shape (N,), [s]; step ``n`` covers ``[t[n], t[n] + 0.1)``.
+        labels: State per step, shape (N,), int64: 0..9 for A..J, :data:`INVALID` (-1) without usable data.
+        valid: ``labels >= 0``, shape (N,), bool.
+        mobile: Hands moving (states A-D), shape (N,), bool (False where invalid).
+        features: The LMA features the labels come from.
+    """
+
+    t: np.ndarray
+    labels: np.ndarray
+    valid: np.ndarray
+    mobile: np.ndarray
+    features: LMAFeatures
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def letters(self) -> str:
+        """The labels as a string of letters A..J, ``-`` for invalid steps."""
+        return "".join(BODY_STATES[i] if i >= 0 else "-" for i in self.labels.tolist())
+
+    @staticmethod
+    def concatenate(parts: list[BodyStates]) -> BodyStates:
+        """Join consecutive results (e.g. the tracker's outputs) in time order."""
+        parts = [p for p in parts if len(p)]
+        if not parts:
+            return _empty_states()
+        feats = LMAFeatures(
+            **{n: np.concatenate([getattr(p.features, n) for p in parts]) for n in ("t", "valid", *LMAFeatures.names())}
+        )
+        return BodyStates(
+            t=np.concatenate([p.t for p in parts]),
+            labels=np.concatenate([p.labels for p in parts]),
+            valid=np.concatenate([p.valid for p in parts]),
+            mobile=np.concatenate([p.mobile for p in parts]),
+            features=feats,
+        )
+
+
+def classify(features: LMAFeatures) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 3-1..3-4 and Table 3-10 on per-step features.
+
+    Args:
+        features: LMA features, N steps.
+
+    Returns:
+        ``(labels, mobile)``: labels (N,) int64 in -1..9 and the mobile flags (N,) bool.
+    """
+    f = features
+    ok = f.valid.copy()
+    with np.errstate(invalid="ignore"):
+        mobile = ok & (f.motion >= MOTION_SPEED_MIN)
+        high_dc = f.direction_change >= DIRECTION_CHANGE_HIGH
+        high_v = f.speed >= HAND_SPEED_HIGH
+        raised = f.dy >= RAISED_DY_MIN
+        closed = f.l2 <= L2_CLOSED_MAX
+        opened = ~closed & (f.l2 >= f.shoulder_width)
+    ok &= ~(mobile & ~np.isfinite(f.direction_change))
+    mobile &= ok
+    # Mobile: A (hi dc, lo v) = 0, B (hi, hi) = 1, C (lo, lo) = 2, D (lo, hi) = 3.
+    mob_label = np.where(high_dc, 0, 2) + high_v.astype(np.int64)
+    # Still: E closed+raised 4, F opened+normal 5, G neutral+raised 6, H closed+normal 7,
+    # I opened+raised 8, J neutral+normal 9.
+    still_label = np.where(
+        closed, np.where(raised, 4, 7), np.where(opened, np.where(raised, 8, 5), np.where(raised, 6, 9))
+    )
+    labels = np.where(mobile, mob_label, still_label).astype(np.int64)
+    labels[~ok] = INVALID
+    return labels, mobile
+
+
+def body_states(seq: SkeletonSequence, *, t0: float | None = None) -> BodyStates:
+    """Body states A..J of a skeleton recording, one per 100 ms step.
+
+    Args:
+        seq: The recording (dropped frames and untracked joints allowed).
+        t0: Start of step 0 [s]; ``None`` = the multiple of 100 ms at or before the first frame.
+
+    Returns:
+        The states; ``t`` are step start times.
+    """
+    feats = lma_features(seq, t0=t0)
+    return _states(feats)
+
+
+def _states(feats: LMAFeatures) -> BodyStates:
+    labels, mobile = classify(feats)
+    return BodyStates(t=feats.t, labels=labels, valid=labels >= 0, mobile=mobile, features=feats)
+
+
+def _empty_states() -> BodyStates:
+    e = np.zeros(0)
+    feats = LMAFeatures(e, e, e, e, e, e, e, e, e, e, e, np.zeros(0, dtype=bool))
+    return BodyStates(e, np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool), np.zeros(0, dtype=bool), feats)
+
+
+class BodyStateTracker:
+    """Online body states: push skeleton chunks, get each 100 ms step once its features are final.
+
+    The labels equal those of :func:`body_states` on the concatenated stream (the same code computes them
+    on a buffer of the last few seconds). A step is emitted :data:`LATENCY` seconds after its end, or by
+    :meth:`flush` at the end of the stream. Cost per push: one feature computation over the buffer.
+
+    Args:
+        t0: Start of step 0 [s]; ``None`` = the multiple of 100 ms at or before the first frame pushed.
+    """
+
+    def __init__(self, t0: float | None = None) -> None:
+        self._t0 = t0
+        self._t = np.zeros(0)
+        self._xyz = np.zeros((0, 25, 3))
+        self._tracked = np.zeros((0, 25), dtype=bool)
+        self._next = 0  # next step to emit
+        self._last_t = -np.inf
+
+    @property
+    def n_emitted(self) -> int:
+        """Steps emitted so far."""
+        return self._next
+
+    def push(self, chunk: SkeletonSequence) -> BodyStates:
+        """Add frames (later than every frame pushed before) and return the steps that became final.
+
+        Raises:
+            ValueError: The chunk starts at or before the last frame pushed.
+        """
+        if len(chunk):
+            if chunk.t[0] <= self._last_t:
+                raise ValueError(f"chunk starts at t={chunk.t[0]}, not after the last frame (t={self._last_t})")
+            if self._t0 is None:
+                self._t0 = step_grid(chunk.t)[0]
+            self._t = np.concatenate([self._t, chunk.t])
+            self._xyz = np.concatenate([self._xyz, chunk.xyz])
+            self._tracked = np.concatenate([self._tracked, chunk.tracked])
+            self._last_t = float(chunk.t[-1])
+        if self._t0 is None or not len(self._t):
+            return _empty_states()
+        # Step n is final when data reaches its last window frame plus one interpolation gap.
+        n_final = int(np.floor((self._last_t - self._t0 - LATENCY) / STATE_PERIOD + 1e-6))
+        return self._emit(n_final)
+
+    def flush(self) -> BodyStates:
+        """Return the remaining steps (end of stream: their windows end with the data)."""
+        if self._t0 is None or not len(self._t):
+            return _empty_states()
+        _, n_total = step_grid(np.array([self._last_t]), self._t0)
+        return self._emit(n_total)
+
+    def _emit(self, n_stop: int) -> BodyStates:
+        if n_stop <= self._next:
+            return _empty_states()
+        seq = SkeletonSequence(self._t, self._xyz, self._tracked)
+        feats = lma_features(seq, t0=self._t0, steps=(self._next, n_stop))
+        self._next = n_stop
+        # Keep only the frames later steps can still see (their first window frame minus one gap).
+        keep_from = self._t0 + (FRAMES_PER_STEP * self._next - CONTEXT_FRAMES) / FEATURE_FPS - MAX_GAP - 0.05
+        i = int(np.searchsorted(self._t, keep_from, side="left"))
+        if i > 0:
+            self._t, self._xyz, self._tracked = self._t[i:], self._xyz[i:], self._tracked[i:]
+        return _states(feats)
