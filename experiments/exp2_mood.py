@@ -277,22 +277,74 @@ def analyse_table(name: str, tab: dict, other: dict | None, tables: dict) -> dic
         ways["printed_dbar_and_S_D"] = _from_summary(
             dbar_p, _num(printed["S_D"]), n, printed, "dbar and S_D as printed"
         )
-    picked = [r["picked_repair"] for r in rows if r["picked_repair"] is not None]
-    if picked:
-        xr, yr = x.copy(), y.copy()
-        for r in rows:
-            rep = r["picked_repair"]
-            if rep is not None:
-                i = tab["clip"].index(r["clip"])
-                (xr if rep["field"] == "x" else yr)[i] = _num(rep["repaired"])
+    xr, yr = x.copy(), y.copy()
+    repairs = []
+    for r in rows:
+        rep = r["picked_repair"]
+        if rep is not None:
+            i = tab["clip"].index(r["clip"])
+            (xr if rep["field"] == "x" else yr)[i] = _num(rep["repaired"])
+            repairs.append({"clip": r["clip"], "field": rep["field"], "value": rep["repaired"]})
+    if repairs:
         ways["repaired_raw_pairs"] = _test_summary(stats.paired_t_test(xr, yr), printed)
-        ways["repaired_raw_pairs"]["repairs"] = [
-            {"clip": r["clip"], "field": r["picked_repair"]["field"], "value": r["picked_repair"]["repaired"]}
-            for r in rows
-            if r["picked_repair"] is not None
-        ]
+        ways["repaired_raw_pairs"]["repairs"] = repairs
+    if all(_on_judge_grid(v) for v in yr):
+        ways["full_precision_judges"] = reconstruct_full_precision(tab, xr, yr, repairs)
     res["t_test"] = ways
     return res
+
+
+def _trunc(v: float, like: str) -> str:
+    """``v`` truncated toward zero to as many decimals as ``like`` (how a hand copy of more digits reads)."""
+    k = 10 ** _decimals(like)
+    return _fmt(math.trunc(v * k) / k, like)
+
+
+def reconstruct_full_precision(tab: dict, x: np.ndarray, y: np.ndarray, repairs: list[dict]) -> dict:
+    """Re-do the thesis' arithmetic with each human score as the exact share k / 175 of the judges.
+
+    The printed y are those shares rounded to 3 decimals; a spreadsheet would have carried all digits. Every
+    intermediate column is compared with the printed one to the printed decimals.
+
+    Args:
+        tab: The table as typed in.
+        x: Model scores (repaired where a copy error was found), shape (n,).
+        y: Human scores (repaired likewise), shape (n,), each on the 175-judge grid.
+        repairs: The repairs applied, for the record.
+
+    Returns:
+        Numbers, per-column match counts and the t-test of the reconstruction.
+    """
+    printed = tab["printed"]
+    k = np.round(y * _N_JUDGES / 100.0)
+    y_exact = k * 100.0 / _N_JUDGES
+    d = x - y_exact
+    res = stats.paired_t_test(x, y_exact)
+    dev = d - res.mean
+    ss = float(np.sum(dev**2))
+
+    def matches(values: np.ndarray, col: str) -> int:
+        return sum(_fmt(v, s) == s for v, s in zip(values, tab[col], strict=True))
+
+    out = _test_summary(res, printed)
+    out.update(
+        {
+            "how": "y = k / 175 exactly" + (" after the repairs" if repairs else ""),
+            "judges_per_clip": [int(v) for v in k],
+            "repairs": repairs,
+            "rows_matching_printed_d": matches(d, "d"),
+            "rows_matching_printed_d_minus_dbar": matches(dev, "d_minus_dbar"),
+            "rows_matching_printed_squares": matches(dev**2, "d_minus_dbar_sq"),
+            "sum_squares": ss,
+            "sum_squares_matches_printed_SUM": _fmt(ss, printed["sum_sq"]) == printed["sum_sq"],
+            "dbar_rounded": _fmt(res.mean, printed["dbar"]),
+            "dbar_truncated": _trunc(res.mean, printed["dbar"]),
+        }
+    )
+    if printed["S_D"] is not None:
+        out["S_D_rounded"] = _fmt(res.sd, printed["S_D"])
+        out["S_D_truncated"] = _trunc(res.sd, printed["S_D"])
+    return out
 
 
 def _critical(tab_b: dict, df: int) -> tuple[list[float], list[str]]:
@@ -425,6 +477,22 @@ def _print_report(res: dict) -> None:
             print(
                 f"  {lab:<48} {w['dbar']:9.4f} {w['S_D']:9.4f} {w['t']:8.4f} {w['p']:9.5f}  "
                 f"{w['t_rounded']:>5} {w['p_rounded']:>6}  {ok}"
+            )
+        fp = r["t_test"].get("full_precision_judges")
+        if fp:
+            n = r["n"]
+            print(
+                f"  with y = k/175 exactly: printed d {fp['rows_matching_printed_d']}/{n}, "
+                f"d - dbar {fp['rows_matching_printed_d_minus_dbar']}/{n}, "
+                f"squares {fp['rows_matching_printed_squares']}/{n} rows match to the last digit; "
+                f"SUM {fp['sum_squares']:.4f} ({'=' if fp['sum_squares_matches_printed_SUM'] else '!='} "
+                f"printed {r['printed']['sum_sq']}); "
+                f"dbar {fp['dbar']:.6f} rounds to {fp['dbar_rounded']}, truncates to {fp['dbar_truncated']}"
+                + (
+                    f"; S_D {fp['S_D']:.5f} rounds to {fp['S_D_rounded']}, truncates to {fp['S_D_truncated']}"
+                    if "S_D_rounded" in fp
+                    else ""
+                )
             )
         for row in r["rows_with_d_not_x_minus_y"]:
             rep = row["picked_repair"]

@@ -384,6 +384,18 @@ def test_exp2_thesis_part_writes_json_and_plot(tmp_path, capsys):
     assert not t45["deviation_columns"]["printed_SUM_is_sum_of_printed_squares"]
     assert t44["deviation_columns"]["printed_SUM_is_sum_of_printed_squares"]
     assert t44["S_D"]["printed_d_truncates_to_printed"] and not t44["S_D"]["printed_d_rounds_to_printed"]
+    # with every human score the exact share k / 175 of the judges and the two copy errors repaired, the
+    # printed d column and SUM of both tables (and Table 4-4's deviation columns) come out to the last digit
+    fp44, fp45 = t44["t_test"]["full_precision_judges"], t45["t_test"]["full_precision_judges"]
+    assert fp44["repairs"] == [{"clip": 4, "field": "y", "value": "41.714"}]
+    assert fp45["repairs"] == [{"clip": 8, "field": "x", "value": "96.130"}]
+    assert fp44["judges_per_clip"][3] == 73
+    assert fp44["rows_matching_printed_d"] == fp44["rows_matching_printed_d_minus_dbar"] == 15
+    assert fp44["rows_matching_printed_squares"] == 15 and fp44["sum_squares_matches_printed_SUM"]
+    assert fp45["rows_matching_printed_d"] == 13 and fp45["sum_squares_matches_printed_SUM"]
+    assert fp44["dbar_truncated"] == "14.0047" != fp44["dbar_rounded"]
+    assert fp44["S_D_truncated"] == "26.677" != fp44["S_D_rounded"]
+    assert fp44["reproduces_printed_t"] and fp44["reproduces_printed_p"] and fp45["reproduces_printed_p"]
     b = t44["appendix_b"]
     assert b["bracket_p"] == [0.05, 0.1] and b["linear_interpolation_p"] == pytest.approx(0.0646, abs=1e-4)
     errs = {(e["df"], e["printed"]) for e in res["appendix_b_errors"]}
