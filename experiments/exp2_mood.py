@@ -616,7 +616,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
-    results = PARTS[args.part](args, out_dir)
+    try:
+        results = PARTS[args.part](args, out_dir)
+    except (OSError, ValueError, KeyError) as exc:  # a missing or malformed data file: one line, no traceback
+        print(f"exp2_mood.py: error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 2
     config = {
         "command": "experiments/exp2_mood.py " + " ".join(sys.argv[1:] if argv is None else argv),
         "args": {**vars(args), "data": _rel(args.data), "out": _rel(args.out)},

@@ -434,3 +434,10 @@ def test_typed_tables_match_the_thesis_text():
     first, last = b["source_lines"]["rows"]
     rows = [lines[i - 1].split("\t") for i in range(first, last + 1)]
     assert [[k] + v for k, v in b["rows"].items()] == rows
+
+
+def test_exp2_missing_data_file_exits_nonzero_with_one_line(tmp_path, capsys):
+    mod = _load_script()
+    assert mod.main(["--data", str(tmp_path / "missing.json"), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("exp2_mood.py: error: FileNotFoundError") and "\n" not in err
