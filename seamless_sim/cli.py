@@ -37,7 +37,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the process exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s")
+    # Our loggers speak at INFO; third-party ones (PyOpenGL, matplotlib) only at WARNING.
+    logging.basicConfig(level=logging.WARNING, format="%(message)s")
+    for name in ("seamless_sim", "perception", "envs"):
+        logging.getLogger(name).setLevel(logging.DEBUG if args.verbose else logging.INFO)
     try:
         return int(args._run(args) or 0)
     except (SeamlessError, OSError, ValueError) as exc:

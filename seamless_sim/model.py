@@ -20,6 +20,7 @@ __all__ = [
     "BALL_RADIUS",
     "BOXES",
     "FINGER_NAMES",
+    "GRASP_OFFSET",
     "HAND_SITES",
     "BodySpec",
     "GeomSpec",
@@ -45,9 +46,13 @@ PERSON_X = 1.60  # [m] where the person stands (used to aim the kinect camera)
 
 # --- hand and gripper (choice) ------------------------------------------------------------------------------
 PALM_LENGTH = 0.070  # [m] wrist centre to finger hinges, along the hand's x axis
-FINGER_RADIAL = 0.030  # [m] finger hinge distance from the hand axis
-FINGER_LENGTH = 0.075  # [m]
-FINGER_SPLAY = math.radians(35.0)  # [rad] outward tilt of an open finger (grip joint = 0)
+FINGER_RADIAL = 0.042  # [m] finger hinge distance from the hand axis (outside the ball, so the fingers can cage it)
+FINGER_LENGTH = 0.055  # [m] proximal segment
+FINGER_TIP_LENGTH = 0.035  # [m] distal segment, bent inwards by FINGER_TIP_BEND
+FINGER_TIP_BEND = math.radians(45.0)
+FINGER_SPLAY = math.radians(25.0)  # [rad] outward tilt of an open finger (grip joint = 0)
+# A gripped ball rests against the palm: its centre lies this far behind the hand-tip site, along the hand axis.
+GRASP_OFFSET = robot.HAND_LENGTH - (PALM_LENGTH + 0.036)
 FINGER_NAMES = ("grip", "finger2", "finger3")  # finger 1's joint is the actuated <arm>_grip
 HAND_SITES = {"left": "left_hand", "right": "right_hand"}
 
@@ -55,7 +60,7 @@ _GREY, _DARK, _WHITE, _ACCENT = "0.62 0.64 0.67 1", "0.18 0.19 0.21 1", "0.92 0.
 
 
 def _fmt(x: float) -> str:
-    s = f"{x:.6f}".rstrip("0").rstrip(".")
+    s = f"{x:.10f}".rstrip("0").rstrip(".")
     return "0" if s in ("-0", "") else s
 
 
@@ -197,8 +202,10 @@ def _arm_bodies(arm: str) -> list[BodySpec]:
             b.mass, b.com, b.inertia = m, (0.035, 0, 0), _cylinder_inertia(m, 0.035, PALM_LENGTH, 0)
             b.geoms.append(GeomSpec(f"{jname}_wrist", "sphere", (0.032,), rgba=_DARK))
             b.geoms.append(
-                GeomSpec(f"{arm}_palm", "cylinder", (0.036,), (0.015, 0, 0, PALM_LENGTH, 0, 0), rgba=_DARK)
+                GeomSpec(f"{arm}_palm", "cylinder", (0.036,), (0.015, 0, 0, PALM_LENGTH - 0.01, 0, 0), rgba=_DARK)
             )
+            b.geoms.append(GeomSpec(f"{arm}_palm_plate", "cylinder", (0.05,), (PALM_LENGTH - 0.012, 0, 0,
+                                    PALM_LENGTH, 0, 0), rgba=_DARK))  # fmt: skip
             b.sites.append((robot_hand_site(arm), (robot.HAND_LENGTH, 0.0, 0.0), None))
         bodies.append(b)
     bodies.extend(_finger_bodies(arm, f"{names[-1]}_link"))
@@ -235,8 +242,12 @@ def _finger_bodies(arm: str, hand_body: str) -> list[BodySpec]:
         jname = f"{arm}_{fname}"
         b = BodySpec(f"{jname}_link", hand_body, T, jname, "gripper" if k == 0 else "finger", (lo, hi))
         b.mass, b.com = m, (FINGER_LENGTH / 2, 0, 0)
-        b.inertia = _cylinder_inertia(m, r, FINGER_LENGTH, 0)
-        b.geoms.append(GeomSpec(f"{jname}_pad", "capsule", (r,), (0.006, 0, 0, FINGER_LENGTH, 0, 0), rgba=_WHITE))
+        b.inertia = _cylinder_inertia(m, r, FINGER_LENGTH + FINGER_TIP_LENGTH, 0)
+        b.geoms.append(GeomSpec(f"{jname}_proximal", "capsule", (r,), (0.006, 0, 0, FINGER_LENGTH, 0, 0),
+                                rgba=_WHITE))  # fmt: skip
+        tip = (FINGER_LENGTH + FINGER_TIP_LENGTH * math.cos(FINGER_TIP_BEND),
+               FINGER_TIP_LENGTH * math.sin(FINGER_TIP_BEND), 0.0)  # fmt: skip
+        b.geoms.append(GeomSpec(f"{jname}_distal", "capsule", (r,), (FINGER_LENGTH, 0, 0, *tip), rgba=_WHITE))
         out.append(b)
     return out
 
@@ -337,8 +348,9 @@ def robot_mjcf(servos: bool = True) -> str:
     """
     root = ET.Element("mujoco", model="seamless")
     _el(root, "compiler", angle="radian", autolimits="true")
+    # noslip removes the slow creep of soft contacts, so a gripped ball stays put instead of sliding out.
     _el(root, "option", timestep=_fmt(servo.CONTROL_PERIOD), integrator="implicitfast", cone="elliptic",
-        impratio="10")  # fmt: skip
+        impratio="10", noslip_iterations="2")  # fmt: skip
     default = _el(root, "default")
     top = _el(default, "default", class_="seamless")
     _el(top, "geom", solref="0.004 1", solimp="0.95 0.99 0.001")

@@ -43,7 +43,9 @@ __all__ = [
     "passive_parameters",
     "StepMetrics",
     "joint_loads",
+    "STEP_TESTS",
     "quantize",
+    "step_response",
     "step_metrics",
     "tuned_gains",
 ]
@@ -214,11 +216,16 @@ def tuned_gains() -> dict[str, ServoTuning]:
             armature=armature,
             damping=damping,
             frictionloss=frictionloss,
-            nominal=(drive.nominal_voltage, drive.output_stall_torque, drive.speed_limit),
+            nominal=(drive.nominal_voltage, _sig(drive.output_stall_torque), _sig(drive.speed_limit)),
             torque_limit=drive.torque_limit,
-            kp=kp, ki=ki, kd=kd, slewmax=slew, imax=imax, inertia=I, omega=omega,
+            kp=_sig(kp), ki=_sig(ki), kd=_sig(kd), slewmax=_sig(slew), imax=_sig(imax), inertia=I, omega=omega,
         )  # fmt: skip
     return out
+
+
+def _sig(x: float, digits: int = 4) -> float:
+    """Round to ``digits`` significant digits (the gains are written into the MJCF; keep them readable)."""
+    return float(f"{x:.{digits - 1}e}")
 
 
 def quantize(q: np.ndarray, resolution: np.ndarray) -> np.ndarray:
@@ -305,3 +312,70 @@ def step_metrics(joint: str, t: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: 
         peak_torque=float(np.max(np.abs(tau))),
         reversals=reversals,
     )
+
+
+# One 30 deg step per servo type (left arm; the right arm mirrors it), from a pose where the move is free of
+# collisions and loads the joint with gravity where it has any.
+STEP_TESTS: dict[str, tuple[float, dict[str, float]]] = {
+    "neck_roll": (30.0, {}),
+    "neck_yaw": (30.0, {}),
+    "left_q1": (-30.0, {}),  # arm swings forward against gravity
+    "left_q2": (-30.0, {}),  # abduction against gravity
+    "left_q3": (-30.0, {"left_q4": -0.8}),  # rotates the bent forearm
+    "left_q4": (-30.0, {"left_q1": -1.2}),  # elbow flexion with the upper arm raised forward
+    "left_q5": (30.0, {"left_q4": -0.8}),
+    "left_q6": (-30.0, {}),
+    "left_grip": (30.0, {}),
+}
+
+
+def step_response(joint: str, amplitude_deg: float | None = None, *, duration: float = 3.0,
+                  pose: dict[str, float] | None = None) -> tuple[StepMetrics, dict[str, np.ndarray]]:  # fmt: skip
+    """Run a position step on one joint of the robot model (servos in native MuJoCo stepping).
+
+    The robot first settles for 1.5 s at ``pose`` (other joints at zero), then the joint's target jumps by
+    ``amplitude_deg``.
+
+    Args:
+        joint: Joint name.
+        amplitude_deg: Step in [deg]; default from ``STEP_TESTS``.
+        duration: Recorded time after the step in [s].
+        pose: Initial targets by joint name; default from ``STEP_TESTS``.
+
+    Returns:
+        The metrics and the traces (``t``, ``q``, ``qd``, ``tau``, ``target``).
+    """
+    import mujoco
+
+    from seamless_sim import model
+
+    default_amp, default_pose = STEP_TESTS.get(joint, (30.0, {}))
+    amp = math.radians(default_amp if amplitude_deg is None else amplitude_deg)
+    pose = default_pose if pose is None else pose
+    m = _robot_model(model.robot_mjcf())
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    for name, v in pose.items():
+        d.qpos[m.jnt_qposadr[m.joint(name).id]] = v
+        d.ctrl[m.actuator(name).id] = v
+    mujoco.mj_step(m, d, nstep=1500)
+    a, j = m.actuator(joint).id, m.joint(joint).id
+    qa, va = m.jnt_qposadr[j], m.jnt_dofadr[j]
+    q0 = float(d.ctrl[a])
+    target = q0 + amp
+    d.ctrl[a] = target
+    n = int(round(duration / m.opt.timestep))
+    tr = {k: np.empty(n) for k in ("t", "q", "qd", "tau")}
+    t0 = d.time
+    for i in range(n):
+        mujoco.mj_step(m, d)
+        tr["t"][i], tr["q"][i], tr["qd"][i], tr["tau"][i] = d.time - t0, d.qpos[qa], d.qvel[va], d.actuator_force[a]
+    tr["target"] = np.full(n, target)
+    return step_metrics(joint, tr["t"], tr["q"], tr["qd"], tr["tau"], q0, target), tr
+
+
+@functools.cache
+def _robot_model(xml: str):  # compiled once per process
+    import mujoco
+
+    return mujoco.MjModel.from_xml_string(xml)

@@ -23,7 +23,7 @@
       </geometry>
     </collision>
     <visual name="shoulder_bar_visual">
-      <origin xyz="0 0 0" rpy="0 -1.570796 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 -1.5707963268 -1.5707963268" />
       <geometry>
         <cylinder radius="0.04" length="0.36" />
       </geometry>
@@ -32,7 +32,7 @@
       </material>
     </visual>
     <visual name="pedestal_visual">
-      <origin xyz="0 0 -0.795" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.795" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.08" length="0.81" />
       </geometry>
@@ -41,7 +41,7 @@
       </material>
     </visual>
     <collision name="pedestal">
-      <origin xyz="0 0 -0.795" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.795" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.08" length="0.81" />
       </geometry>
@@ -65,10 +65,10 @@
     <inertial>
       <origin xyz="0 0 -0.03" rpy="0 0 0" />
       <mass value="0.25" />
-      <inertia ixx="0.000131" ixy="0" ixz="0" iyy="0.000131" iyz="0" izz="0.000112" />
+      <inertia ixx="0.00013125" ixy="0" ixz="0" iyy="0.00013125" iyz="0" izz="0.0001125" />
     </inertial>
     <visual name="neck_visual">
-      <origin xyz="0 0 -0.005" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.005" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.03" length="0.13" />
       </geometry>
@@ -77,7 +77,7 @@
       </material>
     </visual>
     <collision name="neck">
-      <origin xyz="0 0 -0.005" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.005" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.03" length="0.13" />
       </geometry>
@@ -88,7 +88,7 @@
     <child link="neck_yaw_link" />
     <origin xyz="0 0 0.1" rpy="0 0 0" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.396263" upper="1.396263" effort="0.2" velocity="15.812683" />
+    <limit lower="-1.3962634016" upper="1.3962634016" effort="0.2" velocity="15.8126830231" />
   </joint>
   <link name="neck_roll_link">
     <inertial>
@@ -121,7 +121,7 @@
       </material>
     </visual>
     <visual name="left_eye_visual">
-      <origin xyz="0.06 -0.032 0.035" rpy="0 1.570796 0" />
+      <origin xyz="0.06 -0.032 0.035" rpy="0 1.5707963268 0" />
       <geometry>
         <cylinder radius="0.016" length="0.002" />
       </geometry>
@@ -130,7 +130,7 @@
       </material>
     </visual>
     <visual name="right_eye_visual">
-      <origin xyz="0.06 -0.032 -0.035" rpy="0 1.570796 0" />
+      <origin xyz="0.06 -0.032 -0.035" rpy="0 1.5707963268 0" />
       <geometry>
         <cylinder radius="0.016" length="0.002" />
       </geometry>
@@ -142,24 +142,24 @@
   <joint name="neck_roll" type="revolute">
     <parent link="neck_yaw_link" />
     <child link="neck_roll_link" />
-    <origin xyz="0 0 0.14" rpy="-1.570796 0 0" />
+    <origin xyz="0 0 0.14" rpy="-1.5707963268 0 0" />
     <axis xyz="0 0 1" />
-    <limit lower="-0.523599" upper="0.523599" effort="0.2" velocity="4.743805" />
+    <limit lower="-0.5235987756" upper="0.5235987756" effort="0.2" velocity="4.7438049069" />
   </joint>
   <link name="head" />
   <joint name="head_site" type="fixed">
     <parent link="neck_roll_link" />
     <child link="head" />
-    <origin xyz="0.06 -0.02 0" rpy="1.570796 0 0" />
+    <origin xyz="0.06 -0.02 0" rpy="1.5707963268 0 0" />
   </joint>
   <link name="left_q1_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0" />
       <mass value="0.6" />
-      <inertia ixx="0.000709" ixy="0" ixz="0" iyy="0.000709" iyz="0" izz="0.000607" />
+      <inertia ixx="0.00070875" ixy="0" ixz="0" iyy="0.00070875" iyz="0" izz="0.0006075" />
     </inertial>
     <visual name="left_q1_drum_visual">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.045" length="0.09" />
       </geometry>
@@ -168,7 +168,7 @@
       </material>
     </visual>
     <collision name="left_q1_drum">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.045" length="0.09" />
       </geometry>
@@ -177,18 +177,18 @@
   <joint name="left_q1" type="revolute">
     <parent link="trunk" />
     <child link="left_q1_link" />
-    <origin xyz="0 0.2 0" rpy="0 1.570796 1.570796" />
+    <origin xyz="0 0.2 0" rpy="0 1.5707963268 1.5707963268" />
     <axis xyz="0 0 1" />
-    <limit lower="-3.141593" upper="1.047198" effort="30" velocity="3.938575" />
+    <limit lower="-3.1415926536" upper="1.0471975512" effort="30" velocity="3.9385748607" />
   </joint>
   <link name="left_q2_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0" />
       <mass value="0.4" />
-      <inertia ixx="0.000373" ixy="0" ixz="0" iyy="0.000373" iyz="0" izz="0.00032" />
+      <inertia ixx="0.0003733333" ixy="0" ixz="0" iyy="0.0003733333" iyz="0" izz="0.00032" />
     </inertial>
     <visual name="left_q2_drum_visual">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.04" length="0.08" />
       </geometry>
@@ -197,7 +197,7 @@
       </material>
     </visual>
     <collision name="left_q2_drum">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.04" length="0.08" />
       </geometry>
@@ -206,18 +206,18 @@
   <joint name="left_q2" type="revolute">
     <parent link="left_q1_link" />
     <child link="left_q2_link" />
-    <origin xyz="0 0 0" rpy="0 1.570796 1.570796" />
+    <origin xyz="0 0 0" rpy="0 1.5707963268 1.5707963268" />
     <axis xyz="0 0 1" />
-    <limit lower="-2.792527" upper="0.523599" effort="30" velocity="3.938575" />
+    <limit lower="-2.7925268032" upper="0.5235987756" effort="30" velocity="3.9385748607" />
   </joint>
   <link name="left_q3_link">
     <inertial>
       <origin xyz="0 0 -0.126" rpy="0 0 0" />
       <mass value="1.4" />
-      <inertia ixx="0.009855" ixy="0" ixz="0" iyy="0.009855" iyz="0" izz="0.001417" />
+      <inertia ixx="0.0098554167" ixy="0" ixz="0" iyy="0.0098554167" iyz="0" izz="0.0014175" />
     </inertial>
     <visual name="left_q3_upper_arm_visual">
-      <origin xyz="0 0 -0.135" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.135" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.045" length="0.26" />
       </geometry>
@@ -226,7 +226,7 @@
       </material>
     </visual>
     <collision name="left_q3_upper_arm">
-      <origin xyz="0 0 -0.135" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.135" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.045" length="0.26" />
       </geometry>
@@ -235,18 +235,18 @@
   <joint name="left_q3" type="revolute">
     <parent link="left_q2_link" />
     <child link="left_q3_link" />
-    <origin xyz="0 -0.28 0" rpy="0 -1.570796 1.570796" />
+    <origin xyz="0 -0.28 0" rpy="0 -1.5707963268 1.5707963268" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.570796" upper="1.570796" effort="8" velocity="6.398377" />
+    <limit lower="-1.5707963268" upper="1.5707963268" effort="8" velocity="6.3983770378" />
   </joint>
   <link name="left_q4_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0" />
       <mass value="0.3" />
-      <inertia ixx="0.000268" ixy="0" ixz="0" iyy="0.000268" iyz="0" izz="0.000217" />
+      <inertia ixx="0.0002683" ixy="0" ixz="0" iyy="0.0002683" iyz="0" izz="0.0002166" />
     </inertial>
     <visual name="left_q4_drum_visual">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.038" length="0.08" />
       </geometry>
@@ -255,7 +255,7 @@
       </material>
     </visual>
     <collision name="left_q4_drum">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.038" length="0.08" />
       </geometry>
@@ -264,18 +264,18 @@
   <joint name="left_q4" type="revolute">
     <parent link="left_q3_link" />
     <child link="left_q4_link" />
-    <origin xyz="0 0 0" rpy="-1.570796 0 0" />
+    <origin xyz="0 0 0" rpy="-1.5707963268 0 0" />
     <axis xyz="0 0 1" />
-    <limit lower="-2.530727" upper="0" effort="8" velocity="6.398377" />
+    <limit lower="-2.5307274154" upper="0" effort="8" velocity="6.3983770378" />
   </joint>
   <link name="left_q5_link">
     <inertial>
       <origin xyz="0 0 -0.1215" rpy="0 0 0" />
       <mass value="0.8" />
-      <inertia ixx="0.005149" ixy="0" ixz="0" iyy="0.005149" iyz="0" izz="0.000578" />
+      <inertia ixx="0.0051488" ixy="0" ixz="0" iyy="0.0051488" iyz="0" izz="0.0005776" />
     </inertial>
     <visual name="left_q5_forearm_visual">
-      <origin xyz="0 0 -0.1325" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.1325" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.038" length="0.251" />
       </geometry>
@@ -284,7 +284,7 @@
       </material>
     </visual>
     <collision name="left_q5_forearm">
-      <origin xyz="0 0 -0.1325" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.1325" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.038" length="0.251" />
       </geometry>
@@ -293,15 +293,15 @@
   <joint name="left_q5" type="revolute">
     <parent link="left_q4_link" />
     <child link="left_q5_link" />
-    <origin xyz="0 -0.27 0" rpy="0 1.570796 -1.570796" />
+    <origin xyz="0 -0.27 0" rpy="0 1.5707963268 -1.5707963268" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.570796" upper="1.570796" effort="2" velocity="4.743805" />
+    <limit lower="-1.5707963268" upper="1.5707963268" effort="2" velocity="4.7438049069" />
   </joint>
   <link name="left_q6_link">
     <inertial>
       <origin xyz="0.035 0 0" rpy="0 0 0" />
       <mass value="0.35" />
-      <inertia ixx="0.000214" ixy="0" ixz="0" iyy="0.00025" iyz="0" izz="0.00025" />
+      <inertia ixx="0.000214375" ixy="0" ixz="0" iyy="0.0002501042" iyz="0" izz="0.0002501042" />
     </inertial>
     <visual name="left_q6_wrist_visual">
       <origin xyz="0 0 0" rpy="0 0 0" />
@@ -319,27 +319,42 @@
       </geometry>
     </collision>
     <visual name="left_palm_visual">
-      <origin xyz="0.0425 0 0" rpy="0 1.570796 0" />
+      <origin xyz="0.0375 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.036" length="0.055" />
+        <cylinder radius="0.036" length="0.045" />
       </geometry>
       <material name="left_palm_material">
         <color rgba="0.18 0.19 0.21 1" />
       </material>
     </visual>
     <collision name="left_palm">
-      <origin xyz="0.0425 0 0" rpy="0 1.570796 0" />
+      <origin xyz="0.0375 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.036" length="0.055" />
+        <cylinder radius="0.036" length="0.045" />
+      </geometry>
+    </collision>
+    <visual name="left_palm_plate_visual">
+      <origin xyz="0.064 0 0" rpy="0 1.5707963268 0" />
+      <geometry>
+        <cylinder radius="0.05" length="0.012" />
+      </geometry>
+      <material name="left_palm_plate_material">
+        <color rgba="0.18 0.19 0.21 1" />
+      </material>
+    </visual>
+    <collision name="left_palm_plate">
+      <origin xyz="0.064 0 0" rpy="0 1.5707963268 0" />
+      <geometry>
+        <cylinder radius="0.05" length="0.012" />
       </geometry>
     </collision>
   </link>
   <joint name="left_q6" type="revolute">
     <parent link="left_q5_link" />
     <child link="left_q6_link" />
-    <origin xyz="0 0 0" rpy="0 -1.570796 -1.570796" />
+    <origin xyz="0 0 0" rpy="0 -1.5707963268 -1.5707963268" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.22173" upper="1.22173" effort="2" velocity="4.743805" />
+    <limit lower="-1.2217304764" upper="1.2217304764" effort="2" velocity="4.7438049069" />
   </joint>
   <link name="left_hand" />
   <joint name="left_hand_site" type="fixed">
@@ -349,101 +364,146 @@
   </joint>
   <link name="left_grip_link">
     <inertial>
-      <origin xyz="0.0375 0 0" rpy="0 0 0" />
+      <origin xyz="0.0275 0 0" rpy="0 0 0" />
       <mass value="0.02" />
-      <inertia ixx="0.000001" ixy="0" ixz="0" iyy="0.00001" iyz="0" izz="0.00001" />
+      <inertia ixx="0.00000081" ixy="0" ixz="0" iyy="0.000013905" iyz="0" izz="0.000013905" />
     </inertial>
-    <visual name="left_grip_pad_visual">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <visual name="left_grip_proximal_visual">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
       </geometry>
-      <material name="left_grip_pad_material">
+      <material name="left_grip_proximal_material">
         <color rgba="0.92 0.92 0.90 1" />
       </material>
     </visual>
-    <collision name="left_grip_pad">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <collision name="left_grip_proximal">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
+      </geometry>
+    </collision>
+    <visual name="left_grip_distal_visual">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
+      </geometry>
+      <material name="left_grip_distal_material">
+        <color rgba="0.92 0.92 0.90 1" />
+      </material>
+    </visual>
+    <collision name="left_grip_distal">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
       </geometry>
     </collision>
   </link>
   <joint name="left_grip" type="revolute">
     <parent link="left_q6_link" />
     <child link="left_grip_link" />
-    <origin xyz="0.07 0.03 0" rpy="3.141593 0 0.610865" />
+    <origin xyz="0.07 0.042 0" rpy="3.1415926536 0 0.436332313" />
     <axis xyz="0 0 1" />
-    <limit lower="0" upper="1.396263" effort="2.6" velocity="13.194689" />
+    <limit lower="0" upper="1.3962634016" effort="2.6" velocity="13.1946891451" />
   </joint>
   <link name="left_finger2_link">
     <inertial>
-      <origin xyz="0.0375 0 0" rpy="0 0 0" />
+      <origin xyz="0.0275 0 0" rpy="0 0 0" />
       <mass value="0.02" />
-      <inertia ixx="0.000001" ixy="0" ixz="0" iyy="0.00001" iyz="0" izz="0.00001" />
+      <inertia ixx="0.00000081" ixy="0" ixz="0" iyy="0.000013905" iyz="0" izz="0.000013905" />
     </inertial>
-    <visual name="left_finger2_pad_visual">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <visual name="left_finger2_proximal_visual">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
       </geometry>
-      <material name="left_finger2_pad_material">
+      <material name="left_finger2_proximal_material">
         <color rgba="0.92 0.92 0.90 1" />
       </material>
     </visual>
-    <collision name="left_finger2_pad">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <collision name="left_finger2_proximal">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
+      </geometry>
+    </collision>
+    <visual name="left_finger2_distal_visual">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
+      </geometry>
+      <material name="left_finger2_distal_material">
+        <color rgba="0.92 0.92 0.90 1" />
+      </material>
+    </visual>
+    <collision name="left_finger2_distal">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
       </geometry>
     </collision>
   </link>
   <joint name="left_finger2" type="revolute">
     <parent link="left_q6_link" />
     <child link="left_finger2_link" />
-    <origin xyz="0.07 -0.015 0.025981" rpy="-0.956846 -0.519829 -0.336767" />
+    <origin xyz="0.07 -0.021 0.036373067" rpy="-1.0035890186 -0.3747051476 -0.2290616907" />
     <axis xyz="0 0 1" />
-    <limit lower="0" upper="1.396263" effort="2.6" velocity="13.194689" />
+    <limit lower="0" upper="1.3962634016" effort="2.6" velocity="13.1946891451" />
     <mimic joint="left_grip" multiplier="1" offset="0" />
   </joint>
   <link name="left_finger3_link">
     <inertial>
-      <origin xyz="0.0375 0 0" rpy="0 0 0" />
+      <origin xyz="0.0275 0 0" rpy="0 0 0" />
       <mass value="0.02" />
-      <inertia ixx="0.000001" ixy="0" ixz="0" iyy="0.00001" iyz="0" izz="0.00001" />
+      <inertia ixx="0.00000081" ixy="0" ixz="0" iyy="0.000013905" iyz="0" izz="0.000013905" />
     </inertial>
-    <visual name="left_finger3_pad_visual">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <visual name="left_finger3_proximal_visual">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
       </geometry>
-      <material name="left_finger3_pad_material">
+      <material name="left_finger3_proximal_material">
         <color rgba="0.92 0.92 0.90 1" />
       </material>
     </visual>
-    <collision name="left_finger3_pad">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <collision name="left_finger3_proximal">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
+      </geometry>
+    </collision>
+    <visual name="left_finger3_distal_visual">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
+      </geometry>
+      <material name="left_finger3_distal_material">
+        <color rgba="0.92 0.92 0.90 1" />
+      </material>
+    </visual>
+    <collision name="left_finger3_distal">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
       </geometry>
     </collision>
   </link>
   <joint name="left_finger3" type="revolute">
     <parent link="left_q6_link" />
     <child link="left_finger3_link" />
-    <origin xyz="0.07 -0.015 -0.025981" rpy="0.956846 0.519829 -0.336767" />
+    <origin xyz="0.07 -0.021 -0.036373067" rpy="1.0035890186 0.3747051476 -0.2290616907" />
     <axis xyz="0 0 1" />
-    <limit lower="0" upper="1.396263" effort="2.6" velocity="13.194689" />
+    <limit lower="0" upper="1.3962634016" effort="2.6" velocity="13.1946891451" />
     <mimic joint="left_grip" multiplier="1" offset="0" />
   </joint>
   <link name="right_q1_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0" />
       <mass value="0.6" />
-      <inertia ixx="0.000709" ixy="0" ixz="0" iyy="0.000709" iyz="0" izz="0.000607" />
+      <inertia ixx="0.00070875" ixy="0" ixz="0" iyy="0.00070875" iyz="0" izz="0.0006075" />
     </inertial>
     <visual name="right_q1_drum_visual">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.045" length="0.09" />
       </geometry>
@@ -452,7 +512,7 @@
       </material>
     </visual>
     <collision name="right_q1_drum">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.045" length="0.09" />
       </geometry>
@@ -461,18 +521,18 @@
   <joint name="right_q1" type="revolute">
     <parent link="trunk" />
     <child link="right_q1_link" />
-    <origin xyz="0 -0.2 0" rpy="0 1.570796 -1.570796" />
+    <origin xyz="0 -0.2 0" rpy="0 1.5707963268 -1.5707963268" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.047198" upper="3.141593" effort="30" velocity="3.938575" />
+    <limit lower="-1.0471975512" upper="3.1415926536" effort="30" velocity="3.9385748607" />
   </joint>
   <link name="right_q2_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0" />
       <mass value="0.4" />
-      <inertia ixx="0.000373" ixy="0" ixz="0" iyy="0.000373" iyz="0" izz="0.00032" />
+      <inertia ixx="0.0003733333" ixy="0" ixz="0" iyy="0.0003733333" iyz="0" izz="0.00032" />
     </inertial>
     <visual name="right_q2_drum_visual">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.04" length="0.08" />
       </geometry>
@@ -481,7 +541,7 @@
       </material>
     </visual>
     <collision name="right_q2_drum">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.04" length="0.08" />
       </geometry>
@@ -490,18 +550,18 @@
   <joint name="right_q2" type="revolute">
     <parent link="right_q1_link" />
     <child link="right_q2_link" />
-    <origin xyz="0 0 0" rpy="0 1.570796 1.570796" />
+    <origin xyz="0 0 0" rpy="0 1.5707963268 1.5707963268" />
     <axis xyz="0 0 1" />
-    <limit lower="-2.792527" upper="0.523599" effort="30" velocity="3.938575" />
+    <limit lower="-2.7925268032" upper="0.5235987756" effort="30" velocity="3.9385748607" />
   </joint>
   <link name="right_q3_link">
     <inertial>
       <origin xyz="0 0 -0.126" rpy="0 0 0" />
       <mass value="1.4" />
-      <inertia ixx="0.009855" ixy="0" ixz="0" iyy="0.009855" iyz="0" izz="0.001417" />
+      <inertia ixx="0.0098554167" ixy="0" ixz="0" iyy="0.0098554167" iyz="0" izz="0.0014175" />
     </inertial>
     <visual name="right_q3_upper_arm_visual">
-      <origin xyz="0 0 -0.135" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.135" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.045" length="0.26" />
       </geometry>
@@ -510,7 +570,7 @@
       </material>
     </visual>
     <collision name="right_q3_upper_arm">
-      <origin xyz="0 0 -0.135" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.135" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.045" length="0.26" />
       </geometry>
@@ -519,18 +579,18 @@
   <joint name="right_q3" type="revolute">
     <parent link="right_q2_link" />
     <child link="right_q3_link" />
-    <origin xyz="0 -0.28 0" rpy="0 -1.570796 1.570796" />
+    <origin xyz="0 -0.28 0" rpy="0 -1.5707963268 1.5707963268" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.570796" upper="1.570796" effort="8" velocity="6.398377" />
+    <limit lower="-1.5707963268" upper="1.5707963268" effort="8" velocity="6.3983770378" />
   </joint>
   <link name="right_q4_link">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0" />
       <mass value="0.3" />
-      <inertia ixx="0.000268" ixy="0" ixz="0" iyy="0.000268" iyz="0" izz="0.000217" />
+      <inertia ixx="0.0002683" ixy="0" ixz="0" iyy="0.0002683" iyz="0" izz="0.0002166" />
     </inertial>
     <visual name="right_q4_drum_visual">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.038" length="0.08" />
       </geometry>
@@ -539,7 +599,7 @@
       </material>
     </visual>
     <collision name="right_q4_drum">
-      <origin xyz="0 0 0" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 0" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.038" length="0.08" />
       </geometry>
@@ -548,18 +608,18 @@
   <joint name="right_q4" type="revolute">
     <parent link="right_q3_link" />
     <child link="right_q4_link" />
-    <origin xyz="0 0 0" rpy="-1.570796 0 0" />
+    <origin xyz="0 0 0" rpy="-1.5707963268 0 0" />
     <axis xyz="0 0 1" />
-    <limit lower="0" upper="2.530727" effort="8" velocity="6.398377" />
+    <limit lower="0" upper="2.5307274154" effort="8" velocity="6.3983770378" />
   </joint>
   <link name="right_q5_link">
     <inertial>
       <origin xyz="0 0 -0.1215" rpy="0 0 0" />
       <mass value="0.8" />
-      <inertia ixx="0.005149" ixy="0" ixz="0" iyy="0.005149" iyz="0" izz="0.000578" />
+      <inertia ixx="0.0051488" ixy="0" ixz="0" iyy="0.0051488" iyz="0" izz="0.0005776" />
     </inertial>
     <visual name="right_q5_forearm_visual">
-      <origin xyz="0 0 -0.1325" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.1325" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.038" length="0.251" />
       </geometry>
@@ -568,7 +628,7 @@
       </material>
     </visual>
     <collision name="right_q5_forearm">
-      <origin xyz="0 0 -0.1325" rpy="0 0 -1.570796" />
+      <origin xyz="0 0 -0.1325" rpy="0 0 -1.5707963268" />
       <geometry>
         <cylinder radius="0.038" length="0.251" />
       </geometry>
@@ -577,15 +637,15 @@
   <joint name="right_q5" type="revolute">
     <parent link="right_q4_link" />
     <child link="right_q5_link" />
-    <origin xyz="0 -0.27 0" rpy="0 1.570796 -1.570796" />
+    <origin xyz="0 -0.27 0" rpy="0 1.5707963268 -1.5707963268" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.570796" upper="1.570796" effort="2" velocity="4.743805" />
+    <limit lower="-1.5707963268" upper="1.5707963268" effort="2" velocity="4.7438049069" />
   </joint>
   <link name="right_q6_link">
     <inertial>
       <origin xyz="0.035 0 0" rpy="0 0 0" />
       <mass value="0.35" />
-      <inertia ixx="0.000214" ixy="0" ixz="0" iyy="0.00025" iyz="0" izz="0.00025" />
+      <inertia ixx="0.000214375" ixy="0" ixz="0" iyy="0.0002501042" iyz="0" izz="0.0002501042" />
     </inertial>
     <visual name="right_q6_wrist_visual">
       <origin xyz="0 0 0" rpy="0 0 0" />
@@ -603,27 +663,42 @@
       </geometry>
     </collision>
     <visual name="right_palm_visual">
-      <origin xyz="0.0425 0 0" rpy="0 1.570796 0" />
+      <origin xyz="0.0375 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.036" length="0.055" />
+        <cylinder radius="0.036" length="0.045" />
       </geometry>
       <material name="right_palm_material">
         <color rgba="0.18 0.19 0.21 1" />
       </material>
     </visual>
     <collision name="right_palm">
-      <origin xyz="0.0425 0 0" rpy="0 1.570796 0" />
+      <origin xyz="0.0375 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.036" length="0.055" />
+        <cylinder radius="0.036" length="0.045" />
+      </geometry>
+    </collision>
+    <visual name="right_palm_plate_visual">
+      <origin xyz="0.064 0 0" rpy="0 1.5707963268 0" />
+      <geometry>
+        <cylinder radius="0.05" length="0.012" />
+      </geometry>
+      <material name="right_palm_plate_material">
+        <color rgba="0.18 0.19 0.21 1" />
+      </material>
+    </visual>
+    <collision name="right_palm_plate">
+      <origin xyz="0.064 0 0" rpy="0 1.5707963268 0" />
+      <geometry>
+        <cylinder radius="0.05" length="0.012" />
       </geometry>
     </collision>
   </link>
   <joint name="right_q6" type="revolute">
     <parent link="right_q5_link" />
     <child link="right_q6_link" />
-    <origin xyz="0 0 0" rpy="0 -1.570796 -1.570796" />
+    <origin xyz="0 0 0" rpy="0 -1.5707963268 -1.5707963268" />
     <axis xyz="0 0 1" />
-    <limit lower="-1.22173" upper="1.22173" effort="2" velocity="4.743805" />
+    <limit lower="-1.2217304764" upper="1.2217304764" effort="2" velocity="4.7438049069" />
   </joint>
   <link name="right_hand" />
   <joint name="right_hand_site" type="fixed">
@@ -633,91 +708,136 @@
   </joint>
   <link name="right_grip_link">
     <inertial>
-      <origin xyz="0.0375 0 0" rpy="0 0 0" />
+      <origin xyz="0.0275 0 0" rpy="0 0 0" />
       <mass value="0.02" />
-      <inertia ixx="0.000001" ixy="0" ixz="0" iyy="0.00001" iyz="0" izz="0.00001" />
+      <inertia ixx="0.00000081" ixy="0" ixz="0" iyy="0.000013905" iyz="0" izz="0.000013905" />
     </inertial>
-    <visual name="right_grip_pad_visual">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <visual name="right_grip_proximal_visual">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
       </geometry>
-      <material name="right_grip_pad_material">
+      <material name="right_grip_proximal_material">
         <color rgba="0.92 0.92 0.90 1" />
       </material>
     </visual>
-    <collision name="right_grip_pad">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <collision name="right_grip_proximal">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
+      </geometry>
+    </collision>
+    <visual name="right_grip_distal_visual">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
+      </geometry>
+      <material name="right_grip_distal_material">
+        <color rgba="0.92 0.92 0.90 1" />
+      </material>
+    </visual>
+    <collision name="right_grip_distal">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
       </geometry>
     </collision>
   </link>
   <joint name="right_grip" type="revolute">
     <parent link="right_q6_link" />
     <child link="right_grip_link" />
-    <origin xyz="0.07 0.03 0" rpy="3.141593 0 0.610865" />
+    <origin xyz="0.07 0.042 0" rpy="3.1415926536 0 0.436332313" />
     <axis xyz="0 0 1" />
-    <limit lower="0" upper="1.396263" effort="2.6" velocity="13.194689" />
+    <limit lower="0" upper="1.3962634016" effort="2.6" velocity="13.1946891451" />
   </joint>
   <link name="right_finger2_link">
     <inertial>
-      <origin xyz="0.0375 0 0" rpy="0 0 0" />
+      <origin xyz="0.0275 0 0" rpy="0 0 0" />
       <mass value="0.02" />
-      <inertia ixx="0.000001" ixy="0" ixz="0" iyy="0.00001" iyz="0" izz="0.00001" />
+      <inertia ixx="0.00000081" ixy="0" ixz="0" iyy="0.000013905" iyz="0" izz="0.000013905" />
     </inertial>
-    <visual name="right_finger2_pad_visual">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <visual name="right_finger2_proximal_visual">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
       </geometry>
-      <material name="right_finger2_pad_material">
+      <material name="right_finger2_proximal_material">
         <color rgba="0.92 0.92 0.90 1" />
       </material>
     </visual>
-    <collision name="right_finger2_pad">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <collision name="right_finger2_proximal">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
+      </geometry>
+    </collision>
+    <visual name="right_finger2_distal_visual">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
+      </geometry>
+      <material name="right_finger2_distal_material">
+        <color rgba="0.92 0.92 0.90 1" />
+      </material>
+    </visual>
+    <collision name="right_finger2_distal">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
       </geometry>
     </collision>
   </link>
   <joint name="right_finger2" type="revolute">
     <parent link="right_q6_link" />
     <child link="right_finger2_link" />
-    <origin xyz="0.07 -0.015 0.025981" rpy="-0.956846 -0.519829 -0.336767" />
+    <origin xyz="0.07 -0.021 0.036373067" rpy="-1.0035890186 -0.3747051476 -0.2290616907" />
     <axis xyz="0 0 1" />
-    <limit lower="0" upper="1.396263" effort="2.6" velocity="13.194689" />
+    <limit lower="0" upper="1.3962634016" effort="2.6" velocity="13.1946891451" />
     <mimic joint="right_grip" multiplier="1" offset="0" />
   </joint>
   <link name="right_finger3_link">
     <inertial>
-      <origin xyz="0.0375 0 0" rpy="0 0 0" />
+      <origin xyz="0.0275 0 0" rpy="0 0 0" />
       <mass value="0.02" />
-      <inertia ixx="0.000001" ixy="0" ixz="0" iyy="0.00001" iyz="0" izz="0.00001" />
+      <inertia ixx="0.00000081" ixy="0" ixz="0" iyy="0.000013905" iyz="0" izz="0.000013905" />
     </inertial>
-    <visual name="right_finger3_pad_visual">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <visual name="right_finger3_proximal_visual">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
       </geometry>
-      <material name="right_finger3_pad_material">
+      <material name="right_finger3_proximal_material">
         <color rgba="0.92 0.92 0.90 1" />
       </material>
     </visual>
-    <collision name="right_finger3_pad">
-      <origin xyz="0.0405 0 0" rpy="0 1.570796 0" />
+    <collision name="right_finger3_proximal">
+      <origin xyz="0.0305 0 0" rpy="0 1.5707963268 0" />
       <geometry>
-        <cylinder radius="0.009" length="0.087" />
+        <cylinder radius="0.009" length="0.067" />
+      </geometry>
+    </collision>
+    <visual name="right_finger3_distal_visual">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
+      </geometry>
+      <material name="right_finger3_distal_material">
+        <color rgba="0.92 0.92 0.90 1" />
+      </material>
+    </visual>
+    <collision name="right_finger3_distal">
+      <origin xyz="0.0673743687 0.0123743687 0" rpy="0 -1.5707963268 -2.3561944902" />
+      <geometry>
+        <cylinder radius="0.009" length="0.053" />
       </geometry>
     </collision>
   </link>
   <joint name="right_finger3" type="revolute">
     <parent link="right_q6_link" />
     <child link="right_finger3_link" />
-    <origin xyz="0.07 -0.015 -0.025981" rpy="0.956846 0.519829 -0.336767" />
+    <origin xyz="0.07 -0.021 -0.036373067" rpy="1.0035890186 0.3747051476 -0.2290616907" />
     <axis xyz="0 0 1" />
-    <limit lower="0" upper="1.396263" effort="2.6" velocity="13.194689" />
+    <limit lower="0" upper="1.3962634016" effort="2.6" velocity="13.1946891451" />
     <mimic joint="right_grip" multiplier="1" offset="0" />
   </joint>
 </robot>
