@@ -30,6 +30,9 @@ _EXPORTS: dict[str, str] = {
     "BodyStates": "perception.states",
     "BodyStateTracker": "perception.states",
     "body_states": "perception.states",
+    "BodyTraits": "perception.streams.synthetic_body",
+    "SyntheticBody": "perception.streams.synthetic_body",
+    "synthesize_body": "perception.streams.synthetic_body",
 }
 
 __all__ = ["MalformedInputError", "PerceptionError", *_EXPORTS]

@@ -12,7 +12,8 @@ feature             unit   definition (per 100 ms step ``n``; all windows centre
 ``l1, l2, l3``      m      side lengths: ``l1`` = head-left hand, ``l2`` = left hand-right hand,
                            ``l3`` = right hand-head; mean over the step's frames
 ``shoulder_width``  m      ShoulderLeft-ShoulderRight distance, median over the 1 s motion window
-``speed``           m/s    mean speed of both hands (mean over hands, then over the 0.5 s speed window)
+``speed``           m/s    speed of both hands: mean over the two hands per frame, median over the 0.5 s
+                           speed window (the median ignores the brief peak of a posture change)
 ``motion``          m/s    the same per-frame both-hand speed, median over the 1 s motion window
                            (the "hands moving" gate of :mod:`perception.states`)
 ``direction_change`` rad   elbow-angle frequency magnitude over the 2 s window, see below
@@ -31,10 +32,13 @@ Signal path (every number here is a module constant):
    step ``n`` = frames ``3n .. 3n+2``, covering ``[t0 + 0.1 n, t0 + 0.1 (n+1))``). Each joint is linearly
    interpolated between its tracked samples across gaps (dropped frames or untracked joints) of at most
    :data:`MAX_GAP` = 0.5 s; longer gaps stay missing (NaN) and are never filled or held.
-2. **Smoothing**: a Gaussian of :data:`SMOOTH_SIGMA` = 50 ms (-1 dB at 1.5 Hz) on every coordinate, which
-   keeps 5 mm Kinect jitter from showing up as about 0.35 m/s of fake hand speed.
+2. **Smoothing**: a Gaussian of :data:`SMOOTH_SIGMA` = 50 ms (-1 dB at 1.5 Hz) on every coordinate used for
+   the triangle, the shoulder width and the hand speeds; it keeps 5 mm Kinect jitter from showing up as about
+   0.35 m/s of fake hand speed. The elbow angles use the unsmoothed positions (jitter spreads over all
+   spectral bins, about 0.01 rad each, and smoothing would damp the gesture band).
 3. **Per frame**: triangle, shoulder width, hand speeds (central differences), elbow angles (interior angle
-   at the elbow between the upper arm and the forearm, shoulder-elbow-wrist, in rad; pi = straight arm).
+   at the elbow between the upper arm and the forearm, shoulder-elbow-wrist, in rad; pi = straight arm;
+   the hand stands in for a missing wrist).
 4. **Per step**: the windowed statistics of the table above. ``direction_change``: for each elbow, the
    angle over the :data:`DC_WINDOW` = 2 s window (61 frames) centred on the step is weighted by a Hann
    window, its weighted linear trend is removed (a slow monotonic bend is not a change of direction), and
@@ -124,7 +128,7 @@ class LMAFeatures:
         dx, dy, dz: Triangle centroid minus reference point along the feature axes, shape (N,), [m].
         l1, l2, l3: Triangle sides head-left hand, left hand-right hand, right hand-head, shape (N,), [m].
         shoulder_width: Shoulder-to-shoulder distance, shape (N,), [m].
-        speed: Mean speed of both hands over the speed window, shape (N,), [m/s].
+        speed: Both-hand speed (mean over the hands, median over the speed window), shape (N,), [m/s].
         motion: Median both-hand speed over the motion window, shape (N,), [m/s].
         direction_change: Combined elbow-angle amplitude spectrum peak, shape (N,), [rad].
         valid: Shape, shoulder width, speed and motion all known, shape (N,), bool. Features are NaN exactly
@@ -429,22 +433,24 @@ def _features(
     k_lo = fs * n_start - CONTEXT_FRAMES
     k_hi = fs * n_stop + CONTEXT_FRAMES
     grid = t0 + np.arange(k_lo, k_hi) / fps
-    pos_g = _resample(t, pos, valid, grid)
-    pos_g = _smooth(pos_g)
+    raw_g = _resample(t, pos, valid, grid)
+    pos_g = _smooth(raw_g)
 
     tri = triangle_features(pos_g[:, _HEAD], pos_g[:, _HA_L], pos_g[:, _HA_R], pos_g[:, _REF], axes=axes)
     sw = np.linalg.norm(pos_g[:, _SH_L] - pos_g[:, _SH_R], axis=-1)
     hand_speed = _speed(pos_g[:, [_HA_L, _HA_R]]) * fps  # (K, 2) [m/s]
     both = _nanmean(hand_speed, axis=1)  # (K,)
+    # Elbow angles from unsmoothed positions: the spectrum needs no smoothing (joint jitter spreads over all
+    # bins, about 0.01 rad each) and smoothing would damp the gesture band (-1 dB at 1.5 Hz).
     if angles is None:
-        wl = np.where(np.isfinite(pos_g[:, _WR_L]), pos_g[:, _WR_L], pos_g[:, _HA_L])
-        wr = np.where(np.isfinite(pos_g[:, _WR_R]), pos_g[:, _WR_R], pos_g[:, _HA_R])
+        wl = np.where(np.isfinite(raw_g[:, _WR_L]), raw_g[:, _WR_L], raw_g[:, _HA_L])
+        wr = np.where(np.isfinite(raw_g[:, _WR_R]), raw_g[:, _WR_R], raw_g[:, _HA_R])
         ang = np.stack(
-            [elbow_angle(pos_g[:, _SH_L], pos_g[:, _EL_L], wl), elbow_angle(pos_g[:, _SH_R], pos_g[:, _EL_R], wr)],
+            [elbow_angle(raw_g[:, _SH_L], raw_g[:, _EL_L], wl), elbow_angle(raw_g[:, _SH_R], raw_g[:, _EL_R], wr)],
             axis=1,
         )
     else:
-        ang = _smooth(_resample(t, angles[:, :, None], np.isfinite(angles), grid))[:, :, 0]
+        ang = _resample(t, angles[:, :, None], np.isfinite(angles), grid)[:, :, 0]
 
     # Local grid index of each step's first frame, and of its centre frame.
     first = fs * np.arange(n_start, n_stop) - k_lo
@@ -454,7 +460,7 @@ def _features(
     for name, v in tri.items():
         shape[name] = _nanmean(v[step_idx], axis=1)
     sw_step = _nanmedian(_windows(sw, centre, _MOTION_HALF))
-    speed = _nanmean(_windows(both, centre, _SPEED_HALF), axis=1)
+    speed = _nanmedian(_windows(both, centre, _SPEED_HALF))
     motion = _nanmedian(_windows(both, centre, _MOTION_HALF))
     ang_w = np.stack([_windows(ang[:, e], centre, _DC_HALF) for e in range(2)], axis=1)  # (N, 2, 61)
     dc = direction_change(ang_w, fps=fps)
