@@ -489,11 +489,21 @@ def _resample(t: np.ndarray, x: np.ndarray, valid: np.ndarray, grid: np.ndarray)
     """Linear interpolation of each joint's valid samples onto ``grid`` across gaps <= MAX_GAP.
 
     Args:
-        t: Sample times (T,). x: Values (T, J, C). valid: (T, J). grid: (K,).
+        t: Sample times (T,). x: Values (T, J, C). valid: (T, J). grid: (K,), uniform at FEATURE_FPS.
 
     Returns:
         (K, J, C), NaN where a grid time is outside the joint's samples or inside a longer gap.
     """
+    if t.size and grid.size:
+        k = (t - grid[0]) * FEATURE_FPS
+        ki = np.rint(k)
+        if (np.abs(k - ki) <= _GRID_TOL * FEATURE_FPS).all() and (t.size < 2 or (np.diff(ki) > 0).all()):
+            return _resample_on_grid(ki.astype(np.int64), x, valid, grid.size)
+    return _resample_interp(t, x, valid, grid)
+
+
+def _resample_interp(t: np.ndarray, x: np.ndarray, valid: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """:func:`_resample` for samples at any times: ``np.interp`` per joint and coordinate."""
     n_j, n_c = x.shape[1], x.shape[2]
     out = np.full((grid.shape[0], n_j, n_c), np.nan)
     for j in range(n_j):
@@ -515,6 +525,31 @@ def _resample(t: np.ndarray, x: np.ndarray, valid: np.ndarray, grid: np.ndarray)
         for c in range(n_c):
             out[ok, j, c] = np.interp(g, tv, xv[:, c])
     return out
+
+
+def _resample_on_grid(idx: np.ndarray, x: np.ndarray, valid: np.ndarray, k: int) -> np.ndarray:
+    """:func:`_resample` for samples that sit on grid points ``idx`` (the usual 30 Hz stream), vectorised."""
+    reach = int(np.floor(MAX_GAP * FEATURE_FPS + 1e-6))  # farther samples cannot bracket a fillable point
+    sel = (idx >= -reach) & (idx < k + reach)
+    idx, x, valid = idx[sel] + reach, x[sel], valid[sel]
+    n = k + 2 * reach
+    n_j, n_c = x.shape[1], x.shape[2]
+    vals = np.full((n, n_j, n_c), np.nan)
+    have = np.zeros((n, n_j), dtype=bool)
+    vals[idx] = np.where(valid[..., None], x, np.nan)
+    have[idx] = valid
+    pos = np.arange(n)[:, None]
+    prev = np.maximum.accumulate(np.where(have, pos, -1), axis=0)
+    nxt = np.minimum.accumulate(np.where(have, pos, n)[::-1], axis=0)[::-1]
+    ok = (prev >= 0) & (nxt < n) & (nxt - prev <= reach)
+    p = np.where(ok, prev, 0)
+    q = np.where(ok, nxt, 0)
+    span = np.maximum(q - p, 1)
+    w = ((pos - p) / span)[..., None]
+    cols = np.arange(n_j)[None, :]
+    out = vals[p, cols] * (1.0 - w) + vals[q, cols] * w
+    out = np.where(ok[..., None], out, np.nan)
+    return out[reach : reach + k]
 
 
 _KERNEL = np.exp(-0.5 * (np.arange(-_SMOOTH_RADIUS, _SMOOTH_RADIUS + 1) / (SMOOTH_SIGMA * FEATURE_FPS)) ** 2)

@@ -242,3 +242,21 @@ def test_points_api_matches_skeleton_features_in_a_robot_frame() -> None:
     with pytest.raises(ValueError, match="not strictly increasing"):
         lma_features_from_points(seq.t[::-1], *[pts["Head"]] * 6)
     assert AXES_KINECT.shape == (3, 3) and DC_WINDOW == 2.0
+
+
+def test_fast_on_grid_resampling_equals_interpolation() -> None:
+    from perception import lma
+
+    rng = np.random.default_rng(SEED + 2)
+    n = 200
+    keep = rng.random(n) > 0.15
+    t = (np.arange(n) / 30.0)[keep] + 0.4
+    x = rng.normal(size=(t.size, 4, 3))
+    valid = rng.random((t.size, 4)) > 0.2
+    valid[40:70, 1] = False  # a gap longer than MAX_GAP for one joint
+    grid = 0.3 + np.arange(-20, 240) / 30.0
+    fast = lma._resample(t, x, valid, grid)
+    slow = lma._resample_interp(t, x, valid, grid)
+    np.testing.assert_array_equal(np.isnan(fast), np.isnan(slow))
+    np.testing.assert_allclose(fast, slow, atol=1e-12, equal_nan=True)
+    assert np.isnan(fast).any() and np.isfinite(fast).any()

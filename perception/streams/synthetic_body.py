@@ -707,7 +707,7 @@ class SyntheticBody:
         fore_dir = fore / np.linalg.norm(fore, axis=-1, keepdims=True)
         wrists = elbows + fore_dir * tr.forearm
         tips = hands + fore_dir * tr.hand_tip
-        side = np.cross(fore_dir, m)  # thumb points across the palm
+        side = _cross(fore_dir, m)  # thumb points across the palm
         side *= np.array([1.0, -1.0])[None, :, None]
         thumbs = hands + tr.thumb * (0.5 * fore_dir + 0.866 * side)
         for i, s in enumerate(("Left", "Right")):
@@ -759,12 +759,19 @@ class SyntheticBody:
 
 def _tangent_axes(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors perpendicular to ``direction`` (..., 3): roughly horizontal and roughly vertical."""
-    up = np.array([0.0, 1.0, 0.0])
-    e1 = np.cross(up, direction)
-    n1 = np.linalg.norm(e1, axis=-1, keepdims=True)
+    # e1 = up x direction with up = +y
+    e1 = np.stack([direction[..., 2], np.zeros(direction.shape[:-1]), -direction[..., 0]], axis=-1)
+    n1 = np.sqrt((e1 * e1).sum(-1, keepdims=True))
     e1 = np.where(n1 > 1e-6, e1 / np.maximum(n1, 1e-12), np.array([1.0, 0.0, 0.0]))
-    e2 = np.cross(direction, e1)
+    e2 = _cross(direction, e1)
     return e1, e2
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` along the last axis without its axis juggling (it dominates small batches)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def synthesize_body(
