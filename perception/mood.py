@@ -83,6 +83,8 @@ DEFAULT_MIN_PROB = 1e-3  # face-derived a_pp, a_nn are clipped to [this, 1 - thi
 _TIE_TOL = 1e-7  # log-probability differences up to this count as ties
 _SCAN_MAX_BATCH = 256  # two-state batches at least this big use the time loop instead of the scan
 _SCAN_BASE = 32  # scan sub-problems this small run as a plain Python loop
+_CHUNK_MIN = 64  # chunked Viterbi: at least this many steps per chunk (else the plain scan)
+_MAX_LANES = 8192  # chunked Viterbi: at most this many chunks side by side
 _clip = np._core.umath.clip  # the clip ufunc itself: np.clip's Python wrapper costs more than small calls
 _ROW_SUM_TOL = 1e-6
 
@@ -155,7 +157,8 @@ def _check_stochastic(name: str, arr: NDArray[np.float64], n_states: int) -> Non
 
 
 def _as_obs(obs: ArrayLike, n_symbols: int) -> NDArray[np.intp]:
-    """Validate observations; masked entries and ``MISSING`` become ``MISSING``. Returns an intp array."""
+    """Validate observations. Returns an intp array where masked entries and ``MISSING`` become ``n_symbols``
+    (the index of the "no evidence" column of the extended emission tables)."""
     mask = None
     if isinstance(obs, np.ma.MaskedArray):
         mask = np.ma.getmaskarray(obs)
@@ -179,13 +182,16 @@ def _as_obs(obs: ArrayLike, n_symbols: int) -> NDArray[np.intp]:
     out = data.astype(np.intp, copy=True)
     if mask is not None:
         out[mask] = MISSING
-    bad = (out < MISSING) | (out >= n_symbols)
-    if bad.any():
+    lo, hi = (int(out.min()), int(out.max())) if out.size else (0, 0)
+    if lo < MISSING or hi >= n_symbols:
+        bad = (out < MISSING) | (out >= n_symbols)
         i = _first_bad(bad)
         raise MalformedInputError(
             f"obs{_fmt_index(i)} = {out[i]} is out of range: symbols are 0..{n_symbols - 1}, "
             f"or {MISSING} for a missing observation"
         )
+    if lo == MISSING:
+        out[out == MISSING] = n_symbols
     return out
 
 
@@ -252,66 +258,213 @@ def _clamp_scan(d0: float, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> 
     return out
 
 
-def _viterbi2_diff_scan(
-    d0: float,
-    lo: NDArray[np.float64] | float,
-    hi: NDArray[np.float64] | float,
-    c_stay: NDArray[np.float64] | float,
-    c_switch: NDArray[np.float64] | float,
-    ediff: NDArray[np.float64],
-) -> NDArray[np.float64]:
-    """Every ``d_n`` (T,) of the two-state max-product recursion, by the clamp scan.
+def _step_params(
+    lo: NDArray[np.float64] | float, hi: NDArray[np.float64] | float, k: NDArray[np.float64]
+) -> tuple[Any, Any, NDArray[np.float64], Any]:
+    """Rewrite ``d' = max(d, lo) - max(d, hi) + k`` as ``d' = rho clip(d, a, b) + c`` with ``a <= b``.
 
-    Per step n = 1..T-1 (arrays of length T-1, or scalars): ``lo = la10 - la00``, ``hi = la11 - la01``,
-    ``c_stay = la00 - la11``, ``c_switch = la10 - la01``, ``ediff[n] = le_n(0) - le_n(1)``.
-    ``d_n = max(d, lo) - max(d, hi) + la00 - la01 + ediff_n``, which is ``clip(d, lo, hi) + c_stay + e`` when
-    ``lo <= hi`` and ``-clip(d, hi, lo) + c_switch + e`` otherwise.
+    ``lo <= hi`` (staying is likelier than switching twice): ``rho = 1, a = lo, b = hi, c = k - hi``.
+    ``lo > hi`` (switching favoured): ``rho = -1, a = hi, b = lo, c = k + lo``. Returns ``(a, b, c, flip)``
+    with ``flip`` = (rho == -1), a bool (scalar) or bool array, False when no step flips.
     """
-    n_steps = ediff.shape[0]
-    d = np.empty(n_steps)
+    flip = np.greater(lo, hi)
+    if not np.any(flip):
+        return lo, hi, np.subtract(k, hi), False
+    a = np.minimum(lo, hi)
+    b = np.maximum(lo, hi)
+    c = np.where(flip, np.add(k, lo), np.subtract(k, hi))
+    return a, b, c, flip
+
+
+def _signed_clamp_prefix(d0: float, a: Any, b: Any, c: NDArray[np.float64], flip: Any) -> NDArray[np.float64]:
+    """All values of ``d_n = rho_n clip(d_{n-1}, a_n, b_n) + c_n`` (``rho = -1`` where ``flip``) from ``d0``.
+
+    Args are per step n = 1..m: arrays of length m (``a``, ``b``, ``flip`` may be scalars). Returns
+    (m + 1,) with ``d[0] = d0``. A running sign and a cumulative sum reduce it to the pure clamp recursion
+    of :func:`_clamp_scan`: with ``sigma_n = rho_1 ... rho_n`` and ``u_n = sigma_n d_n``,
+    ``u_n = clip(u_{n-1}, a', b') + sigma_n c_n`` where ``[a', b'] = sigma_{n-1} [a_n, b_n]`` (sorted).
+    """
+    m = c.shape[0]
+    d = np.empty(m + 1)
     d[0] = d0
-    if n_steps == 1:
+    if m == 0:
         return d
-    e = ediff[1:]
-    scalar = np.ndim(lo) == 0 and np.ndim(hi) == 0
-    switch = (lo > hi) if scalar else np.greater(lo, hi)
-    if not np.any(switch):
-        cum = np.add(c_stay, e)
-        np.cumsum(cum, out=cum)
-        lo_s = np.empty_like(cum)
-        hi_s = np.empty_like(cum)
-        lo_s[0] = lo if scalar else lo[0]
-        hi_s[0] = hi if scalar else hi[0]
-        np.subtract(lo if scalar else lo[1:], cum[:-1], out=lo_s[1:])
-        np.subtract(hi if scalar else hi[1:], cum[:-1], out=hi_s[1:])
-        big_d = _clamp_scan(d0, lo_s, hi_s)
-        np.add(big_d, cum, out=d[1:])
+    if not np.any(flip):
+        cum = np.cumsum(c)
+        lo_s = np.empty(m)
+        hi_s = np.empty(m)
+        scalar = np.ndim(a) == 0
+        lo_s[0] = a if scalar else a[0]
+        hi_s[0] = b if scalar else b[0]
+        np.subtract(a if scalar else a[1:], cum[:-1], out=lo_s[1:])
+        np.subtract(b if scalar else b[1:], cum[:-1], out=hi_s[1:])
+        np.add(_clamp_scan(d0, lo_s, hi_s), cum, out=d[1:])
         return d
-    # Steps that favour switching flip the sign of d; track the running sign sigma_n and work with
-    # u_n = sigma_n d_n, which then follows a pure (increasing) clamp-and-shift recursion.
-    e_shape = e.shape
-    switch = np.broadcast_to(switch, e_shape)
-    lo_a = np.broadcast_to(np.asarray(lo, dtype=np.float64), e_shape)
-    hi_a = np.broadcast_to(np.asarray(hi, dtype=np.float64), e_shape)
-    flips = np.cumsum(switch, dtype=np.int64)
-    sigma = 1.0 - 2.0 * (flips & 1)  # sigma_n after step n
-    sigma_prev = np.empty_like(sigma)
-    sigma_prev[0] = 1.0
-    sigma_prev[1:] = sigma[:-1]
-    a = np.minimum(lo_a, hi_a)
-    b = np.maximum(lo_a, hi_a)
-    c = np.where(switch, c_switch, c_stay) + e
-    pos = sigma_prev > 0
-    a2 = np.where(pos, a, -b)
-    b2 = np.where(pos, b, -a)
-    shift = sigma * c
-    cum = np.cumsum(shift)
-    prev = np.empty_like(cum)
+    flip_a = np.broadcast_to(flip, (m,))
+    a_a = np.broadcast_to(np.asarray(a, dtype=np.float64), (m,))
+    b_a = np.broadcast_to(np.asarray(b, dtype=np.float64), (m,))
+    sigma = 1.0 - 2.0 * (np.cumsum(flip_a, dtype=np.int64) & 1)  # sigma_n after step n
+    pos = np.empty(m, dtype=np.bool_)
+    pos[0] = True
+    pos[1:] = sigma[:-1] > 0
+    cum = np.cumsum(sigma * c)
+    prev = np.empty(m)
     prev[0] = 0.0
     prev[1:] = cum[:-1]
-    big_d = _clamp_scan(d0, a2 - prev, b2 - prev)
-    d[1:] = sigma * (big_d + cum)
+    lo_s = np.where(pos, a_a, -b_a) - prev
+    hi_s = np.where(pos, b_a, -a_a) - prev
+    d[1:] = sigma * (_clamp_scan(d0, lo_s, hi_s) + cum)
     return d
+
+
+def _viterbi2_diff_scan(
+    d0: float, lo: NDArray[np.float64] | float, hi: NDArray[np.float64] | float, k: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Every ``d_n`` (m + 1,) of the two-state max-product recursion ``d_n = max(d, lo) - max(d, hi) + k_n``.
+
+    Per step n = 1..m: ``lo = la10 - la00``, ``hi = la11 - la01`` (arrays or scalars) and
+    ``k = la00 - la01 + le_n(0) - le_n(1)`` (array), where ``d_n = delta_n(0) - delta_n(1)``.
+    """
+    a, b, c, flip = _step_params(lo, hi, k)
+    return _signed_clamp_prefix(d0, a, b, c, flip)
+
+
+def _lanes(x: Any, n_lanes: int, length: int) -> Any:
+    """First ``n_lanes * length`` entries of a per-step array as (length, n_lanes): lane j holds chunk j."""
+    if np.ndim(x) == 0:
+        return x
+    return np.ascontiguousarray(x[: n_lanes * length].reshape(n_lanes, length).T)
+
+
+def _viterbi2_chunked(
+    d0: float,
+    lo: Any,
+    hi: Any,
+    k: NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.intp]],
+    tol: float,
+    n_lanes: int,
+    want_d: bool,
+) -> tuple[NDArray[np.int8], NDArray[np.float64] | None, NDArray[np.float64], NDArray[np.float64]]:
+    """Two-state Viterbi over one long sequence, split into ``n_lanes`` chunks run side by side.
+
+    The recursion runs over time with numpy vectorised across chunks (one lane per chunk), so each numpy
+    call does ``n_lanes`` steps' worth of work:
+
+    1. Each chunk's composite map ``G(x) = clip(sigma x + C, lower, upper)`` (clamp maps compose into clamp
+       maps): its images of -BIG and +BIG give ``lower, upper``; ``sigma`` and ``C`` come from the steps'
+       signs and shifts.
+    2. The true value entering each chunk, from the chunk-level recursion ``F_c = G_c(F_{c-1})``
+       (:func:`_signed_clamp_prefix` over the composites: a scan).
+    3. The exact recursion from those entry values, storing ``d`` before every step; back-pointers for
+       all steps at once.
+    4. Back-tracking per chunk from both possible end states (two lanes), then the chunk-level
+       composition of the resulting maps {0,1} -> {0,1} (:func:`_backtrack2`), then the per-chunk pick.
+
+    The steps that do not fill a whole chunk (fewer than one chunk length) run through the scan.
+    Args as :func:`_viterbi2_diff_scan`, plus the tie tolerance; ``k`` may also be ``(table, symbols)``
+    for ``k = table[symbols]`` with constant ``lo, hi`` (gathered straight into the chunk layout). Returns
+    the path (m + 1,), all ``d`` (m + 1,) if ``want_d`` (else None), ``d`` before each step of the chunks
+    in chunk layout (length, n_lanes), and ``d`` over the remaining steps (from the last chunk's exit).
+    """
+    if isinstance(k, tuple):
+        table, sym = k
+        m = sym.shape[0]
+    else:
+        m = k.shape[0]
+    length = m // n_lanes
+    main = n_lanes * length
+    big = 1e300
+    if isinstance(k, tuple) and not np.any(np.greater(lo, hi)):
+        # Constant, staying favoured: c = k - hi per symbol, gathered straight into lanes.
+        a_l, b_l, flip_f, flips = lo, hi, False, False
+        c_table = table - hi
+        c_l = c_table[sym[:main].reshape(n_lanes, length).T]
+        rho_l = None
+        k_tail = table[sym[main:]]
+    else:
+        if isinstance(k, tuple):
+            k = table[sym]
+        a_f, b_f, c_f, flip_f = _step_params(lo, hi, k)
+        flips = bool(np.any(flip_f))
+        a_l, b_l = _lanes(a_f, n_lanes, length), _lanes(b_f, n_lanes, length)
+        c_l = _lanes(c_f, n_lanes, length)
+        rho_l = 1.0 - 2.0 * _lanes(np.broadcast_to(flip_f, (m,)), n_lanes, length) if flips else None
+        k_tail = k[main:]
+    a_row = (lambda i: a_l) if np.ndim(a_l) == 0 else (lambda i: a_l[i])
+    b_row = (lambda i: b_l) if np.ndim(b_l) == 0 else (lambda i: b_l[i])
+
+    # 1. Composite maps.
+    v_lo = np.full(n_lanes, -big)
+    v_hi = np.full(n_lanes, big)
+    for i in range(length):
+        for v in (v_lo, v_hi):
+            _clip(v, a_row(i), b_row(i), out=v)
+            if rho_l is not None:
+                v *= rho_l[i]
+            v += c_l[i]
+    lower = np.minimum(v_lo, v_hi)
+    upper = np.maximum(v_lo, v_hi)
+    if rho_l is None:
+        sigma = np.ones(n_lanes)
+        shift = c_l.sum(axis=0)
+    else:
+        # Interior maps x -> rho x + c compose to x -> sigma x + C with C = sum_i (rho_{i+1} ... rho_L) c_i.
+        neg = rho_l < 0
+        after = np.cumsum(neg[::-1], axis=0, dtype=np.int64)[::-1] - neg  # flips strictly after step i
+        shift = ((1.0 - 2.0 * (after & 1)) * c_l).sum(axis=0)
+        sigma = 1.0 - 2.0 * (neg.sum(axis=0) & 1)
+    # 2. Entry values: F_c = clip(sigma F + C, lower, upper) = rho' clip(F, a', b') + C.
+    pos = sigma > 0
+    ca = np.where(pos, lower - shift, shift - upper)
+    cb = np.where(pos, upper - shift, shift - lower)
+    exits = _signed_clamp_prefix(d0, ca, cb, shift, ~pos)  # (n_lanes + 1,): d0, then each chunk's exit
+    # 3. Exact recursion from the entry values.
+    d_prev = np.empty((length, n_lanes))
+    v = exits[:-1].copy()
+    for i in range(length):
+        d_prev[i] = v
+        _clip(v, a_row(i), b_row(i), out=v)
+        if rho_l is not None:
+            v *= rho_l[i]
+        v += c_l[i]
+    lo_l, hi_l = _lanes(lo, n_lanes, length), _lanes(hi, n_lanes, length)
+    psi0 = d_prev < np.subtract(lo_l, tol)
+    psi1 = d_prev < np.subtract(hi_l, tol)
+    # Remaining steps (fewer than one chunk): plain scan from the last exit.
+    tail_lo = lo if np.ndim(lo) == 0 else lo[main:]
+    tail_hi = hi if np.ndim(hi) == 0 else hi[main:]
+    d_tail = _viterbi2_diff_scan(float(v[-1]), tail_lo, tail_hi, k_tail)
+    last = int(d_tail[-1] < -tol)
+    x_tail = _backtrack2(
+        d_tail[:-1] < np.subtract(tail_lo, tol),
+        d_tail[:-1] < np.subtract(tail_hi, tol),
+        last,
+        with_swaps=flips,
+    )
+    # 4. Back-tracking: per chunk from both end states, then which end state each chunk really has.
+    diff = psi0 ^ psi1
+    x0 = np.empty((length, n_lanes), dtype=np.bool_)
+    x1 = np.empty((length, n_lanes), dtype=np.bool_)
+    cur0 = np.zeros(n_lanes, dtype=np.bool_)
+    cur1 = np.ones(n_lanes, dtype=np.bool_)
+    tmp = np.empty(n_lanes, dtype=np.bool_)
+    for i in range(length - 1, -1, -1):
+        np.logical_and(cur0, diff[i], out=tmp)
+        np.logical_xor(psi0[i], tmp, out=x0[i])
+        np.logical_and(cur1, diff[i], out=tmp)
+        np.logical_xor(psi0[i], tmp, out=x1[i])
+        cur0, cur1 = x0[i], x1[i]
+    ends = _backtrack2(x0[0, 1:], x1[0, 1:], int(x_tail[0]), with_swaps=True)  # state after each chunk
+    x_main = x0 ^ (ends.astype(np.bool_) & (x0 ^ x1))
+    path = np.empty(m + 1, dtype=np.int8)
+    path[:main] = x_main.T.reshape(-1)
+    path[main:] = x_tail
+    if not want_d:
+        return path, None, d_prev, d_tail
+    d = np.empty(m + 1)
+    d[:main] = d_prev.T.reshape(-1)
+    d[main:] = d_tail
+    return path, d, d_prev, d_tail
 
 
 def _backtrack2(
@@ -471,7 +624,7 @@ class DiscreteHMM:
             arr.setflags(write=False)
         self._log_start = np.log(np.maximum(self.startprob_, PROB_FLOOR))
         emit = np.maximum(self.emissionprob_, PROB_FLOOR)
-        # Column M (index -1, i.e. MISSING) is the "no evidence" symbol: probability 1 in every state.
+        # Column M (where validation puts MISSING) is the "no evidence" symbol: probability 1 in every state.
         self._emit_ext = np.concatenate([emit, np.ones((k, 1))], axis=1)
         self._log_emit_ext = np.log(self._emit_ext)
 
@@ -695,29 +848,50 @@ class DiscreteHMM:
     def _viterbi2_scan(
         self, prep: _Prepared, with_score: bool = False
     ) -> tuple[NDArray[np.int8], NDArray[np.float64] | None]:
-        """Two-state Viterbi by the clamp scan over the concatenated batch; optionally the path scores."""
+        """Two-state Viterbi over the concatenated batch: clamp scan, chunked lanes for long inputs."""
         b, n = prep.obs.shape
         tol = self.tie_tol
         flat, (la00, la01, la10, la11) = self._flat_components(prep)
-        ediff = self._ediff_steps(flat)
         lo = np.subtract(la10, la00)
         hi = np.subtract(la11, la01)
-        c_stay = np.subtract(la00, la11)
-        c_switch = np.subtract(la10, la01)
-        d0 = float(self._log_start[0] - self._log_start[1] + ediff[0])
-        d = _viterbi2_diff_scan(d0, lo, hi, c_stay, c_switch, ediff)
-        dp = d[:-1]
-        psi0 = dp < np.subtract(lo, tol)
-        psi1 = dp < np.subtract(hi, tol)
-        x = _backtrack2(psi0, psi1, int(d[-1] < -tol), with_swaps=bool(np.any(np.greater(lo, hi))))
+        m = flat.shape[0] - 1
+        table = self._log_emit_ext[0] - self._log_emit_ext[1]
+        d0 = float(self._log_start[0] - self._log_start[1] + table[flat[0]])
+        n_lanes = min(m // _CHUNK_MIN, _MAX_LANES)
+        constant = np.ndim(la00) == 0
+        single = b == 1 and constant
+        if n_lanes >= 2:
+            k_in: Any
+            if constant:
+                k_in = (table + (la00 - la01), flat[1:])
+            else:
+                k_in = np.add(np.subtract(la00, la01), table[flat[1:]])
+            want_d = with_score and not single
+            x, d, d_prev, d_tail = _viterbi2_chunked(d0, lo, hi, k_in, tol, n_lanes, want_d)
+        else:
+            d = _viterbi2_diff_scan(d0, lo, hi, np.add(np.subtract(la00, la01), table[flat[1:]]))
+            dp = d[:-1]
+            psi0 = dp < np.subtract(lo, tol)
+            psi1 = dp < np.subtract(hi, tol)
+            x = _backtrack2(psi0, psi1, int(d[-1] < -tol), with_swaps=bool(np.any(np.greater(lo, hi))))
+            single = False
         if not with_score:
             return x.reshape(b, n), None
         # delta_n(1) = delta_{n-1}(1) + max(d_{n-1} + la01, la11) + le_n(1); a reset step adds the previous
         # sequence's final max(d, 0) on top of its own start term, which the per-sequence sum takes back.
+        le1 = self._log_emit_ext[1]
+        if single:
+            # One sequence, constant transitions: the sum needs no time order (chunk layout + tail).
+            total = float(np.maximum(d_prev + la01, la11).sum())
+            total += float(np.maximum(d_tail[:-1] + la01, la11).sum())
+            counts = np.bincount(flat, minlength=le1.shape[0])
+            total += float(counts @ le1) + self._log_start[1] + max(float(d_tail[-1]), 0.0)
+            return x.reshape(b, n), np.array([total])
+        assert d is not None
         term = np.empty(flat.shape[0])
         term[0] = self._log_start[1]
-        np.maximum(dp + la01, la11, out=term[1:])
-        term += self._log_emit_ext[1][flat]
+        np.maximum(d[:-1] + la01, la11, out=term[1:])
+        term += le1[flat]
         ends = d[n - 1 :: n]  # d at the last step of each sequence
         score = term.reshape(b, n).sum(axis=1) + np.maximum(ends, 0.0)
         score[1:] -= np.maximum(ends[:-1], 0.0)

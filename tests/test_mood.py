@@ -295,7 +295,10 @@ def test_scan_equals_plain_recursion_long(n):
     # Constant transitions (the scalar fast path), sticky and switch-favouring.
     for a in ([[0.9, 0.1], [0.3, 0.7]], [[0.2, 0.8], [0.6, 0.4]]):
         prep = hmm._prepare(obs[:1], np.array(a))
-        np.testing.assert_array_equal(hmm._viterbi2_scan(prep)[0], hmm._viterbi_loop(prep))
+        plain = hmm._viterbi_loop(prep)
+        scanned, score = hmm._viterbi2_scan(prep, with_score=True)
+        np.testing.assert_array_equal(scanned, plain)
+        np.testing.assert_allclose(score, hmm._path_log_prob(prep, plain), rtol=1e-12, atol=1e-8)
 
 
 def test_masked_observations_are_missing():
