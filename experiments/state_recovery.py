@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from perception import BodyStateTracker, SkeletonSequence, SyntheticBody, body_states  # noqa: E402
+from perception import BodyStateTracker, SyntheticBody, body_states  # noqa: E402
 from perception.thesis import BODY_STATES, EMISSIONS, MOODS, STATE_PERIOD, TRIANGLE_BY_MOOD  # noqa: E402
 
 HERE = Path(__file__).parent
@@ -137,10 +137,12 @@ def main() -> int:
     story_s = args.persons * args.seconds
     timing["decode_realtime_factor"] = story_s / t_decode
 
-    print(f"persons {args.persons} x {args.seconds:.0f} s, mood switches every {args.switch[0]:g}-{args.switch[1]:g} s,"
-          f" noise {1e3 * args.noise:g} mm, {100 * args.drop:g} % dropped frames")  # fmt: skip
+    lo, hi = args.switch
+    print(f"persons {args.persons} x {args.seconds:.0f} s, mood switches every {lo:g}-{hi:g} s, "
+          f"noise {1e3 * args.noise:g} mm, {100 * args.drop:g} % dropped frames")  # fmt: skip
+    people = ", ".join(f"{100 * a:.1f}" for a in per_person)
     print(f"agreement with the intended states: {100 * agreement:.2f} % of {intended.size} steps "
-          f"(per person {', '.join(f'{100 * a:.1f}' for a in per_person)}); flagged steps {100 * (decoded < 0).mean():.2f} %")
+          f"(per person {people}); flagged steps {100 * (decoded < 0).mean():.2f} %")  # fmt: skip
     print("per-state recall: " + "  ".join(f"{k} {100 * v:.1f}" for k, v in recall.items() if v is not None))
     print("confusion (rows intended A..J, columns decoded A..J, -):")
     print("      " + " ".join(f"{c:>5}" for c in [*BODY_STATES, "-"]))
@@ -150,13 +152,15 @@ def main() -> int:
         print(f"{name}: state frequencies {freq[name]}")
         print(f"{' ' * len(name)}  emission row       {EMISSIONS[MOODS.index(name)].round(4).tolist()}")
         print(f"{' ' * len(name)}  mean triangle {triangle[name]} vs Table 3-9 {TRIANGLE_BY_MOOD[name]}")
-    print(f"generator {timing['generator_ms_per_step']:.3f} ms CPU per 100 ms step ({100 / timing['generator_ms_per_step']:.0f}x real time), "
-          f"online tracker {timing['tracker_ms_per_step']:.3f} ms per step ({100 / timing['tracker_ms_per_step']:.0f}x), "
+    gen, trk = timing["generator_ms_per_step"], timing["tracker_ms_per_step"]
+    print(f"generator {gen:.3f} ms CPU per 100 ms step ({100 / gen:.0f}x real time), "
+          f"online tracker {trk:.3f} ms per step ({100 / trk:.0f}x), "
           f"batch body_states {timing['decode_realtime_factor']:.0f}x real time")  # fmt: skip
 
     plot_confusion(cm, agreement, args.out / "confusion.png")
     out = {
-        "config": {k: (list(v) if isinstance(v, tuple) else (str(v) if isinstance(v, Path) else v)) for k, v in vars(args).items()},
+        "config": {k: (str(v) if isinstance(v, Path) else (list(v) if isinstance(v, tuple) else v))
+                   for k, v in vars(args).items()},  # fmt: skip
         "agreement": agreement,
         "per_person_agreement": per_person,
         "flagged_fraction": float((decoded < 0).mean()),

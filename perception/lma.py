@@ -1,8 +1,8 @@
 """Laban Movement Analysis (LMA) features of the head-hands triangle and the elbows, one row every 100 ms.
 
 The features of thesis section 3.2.3 (SPEC.md section 3), computed by :func:`lma_features` from a Kinect
-:class:`~perception.streams.skeleton.SkeletonSequence`, or by :func:`lma_features_from_points` from plain point
-tracks (for example the robot's own head and hand sites, issue 5):
+:class:`~perception.streams.skeleton.SkeletonSequence`, or by :func:`lma_features_from_points` from plain
+point tracks (for example the robot's own head and hand sites, issue 5):
 
 =================== ====== ===================================================================================
 feature             unit   definition (per 100 ms step ``n``; all windows centred on the step)
@@ -172,7 +172,7 @@ class LMAFeatures:
         return LMAFeatures(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
 
 
-# ---------------------------------------------------------------------------------------------------- per frame
+# ----------------------------------------------------------------------------------------------- per frame
 def triangle_features(
     head: np.ndarray,
     left_hand: np.ndarray,
@@ -300,7 +300,7 @@ def step_grid(t: np.ndarray, t0: float | None = None) -> tuple[float, int]:
     return t0, n
 
 
-# ---------------------------------------------------------------------------------------------------- public
+# -------------------------------------------------------------------------------------------------- public
 def lma_features(
     seq: SkeletonSequence,
     *,
@@ -445,10 +445,8 @@ def _features(
     if angles is None:
         wl = np.where(np.isfinite(raw_g[:, _WR_L]), raw_g[:, _WR_L], raw_g[:, _HA_L])
         wr = np.where(np.isfinite(raw_g[:, _WR_R]), raw_g[:, _WR_R], raw_g[:, _HA_R])
-        ang = np.stack(
-            [elbow_angle(raw_g[:, _SH_L], raw_g[:, _EL_L], wl), elbow_angle(raw_g[:, _SH_R], raw_g[:, _EL_R], wr)],
-            axis=1,
-        )
+        left = elbow_angle(raw_g[:, _SH_L], raw_g[:, _EL_L], wl)
+        ang = np.stack([left, elbow_angle(raw_g[:, _SH_R], raw_g[:, _EL_R], wr)], axis=1)
     else:
         ang = _resample(t, angles[:, :, None], np.isfinite(angles), grid)[:, :, 0]
 

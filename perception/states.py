@@ -106,9 +106,8 @@ class BodyStates:
         parts = [p for p in parts if len(p)]
         if not parts:
             return _empty_states()
-        feats = LMAFeatures(
-            **{n: np.concatenate([getattr(p.features, n) for p in parts]) for n in ("t", "valid", *LMAFeatures.names())}
-        )
+        names = ("t", "valid", *LMAFeatures.names())
+        feats = LMAFeatures(**{n: np.concatenate([getattr(p.features, n) for p in parts]) for n in names})
         return BodyStates(
             t=np.concatenate([p.t for p in parts]),
             labels=np.concatenate([p.labels for p in parts]),
@@ -207,7 +206,9 @@ class BodyStateTracker:
         """
         if len(chunk):
             if chunk.t[0] <= self._last_t:
-                raise ValueError(f"chunk starts at t={chunk.t[0]}, not after the last frame (t={self._last_t})")
+                raise ValueError(
+                    f"chunk starts at t={chunk.t[0]}, not after the last frame (t={self._last_t})"
+                )
             if self._t0 is None:
                 self._t0 = step_grid(chunk.t)[0]
             self._t = np.concatenate([self._t, chunk.t])

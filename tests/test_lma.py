@@ -40,7 +40,7 @@ BASE = {
 
 
 def skeleton(n_frames: int, fps: float = 30.0, **moves) -> SkeletonSequence:
-    """Static BASE pose; ``moves[name]`` (T, 3) replaces a joint's track (other joints at the origin + z 2)."""
+    """Static BASE pose; ``moves[name]`` (T, 3) replaces a joint's track (other joints at (0, 0, 2))."""
     xyz = np.zeros((n_frames, N_JOINTS, 3))
     xyz[:, :, 2] = 2.0
     for name, p in BASE.items():

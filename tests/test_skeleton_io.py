@@ -20,7 +20,7 @@ from perception.thesis import KINECT_JOINTS
 SEED = 20261213
 
 
-def _random_seq(rng: np.random.Generator, n: int = 40, drop: float = 0.1, untracked: float = 0.1) -> SkeletonSequence:
+def _random_seq(rng: np.random.Generator, n: int = 40, drop: float = 0.1, untracked: float = 0.1):
     keep = rng.random(n) >= drop
     keep[0] = True
     t = (np.arange(n) / 30.0)[keep]
@@ -152,7 +152,7 @@ def _csv_row(t: str, first: list[str] | None = None) -> list[str]:
         (_csv_text([_csv_row("0.0"), _csv_row("abc")]), r":4: t: not a number: 'abc'"),
         (_csv_text([_csv_row("0.0", ["nan", "0", "2", "1"])]), r":3: SpineBase_x: not finite: 'nan'"),
         (_csv_text([_csv_row("0.0", ["1", "", "2", "1"])]), r":3: SpineBase_y: not a number: ''"),
-        (_csv_text([_csv_row("0.0", ["1", "1", "2", "2"])]), r":3: SpineBase_tracked: expected 0 or 1, got '2'"),
+        (_csv_text([_csv_row("0.0", ["1", "1", "2", "2"])]), r":3: SpineBase_tracked: expected 0 or 1, got '2'"),  # noqa: E501
         (_csv_text([_csv_row("0.1"), _csv_row("0.1")]), r":4: t not strictly increasing"),
     ],
 )
@@ -225,7 +225,8 @@ def test_unknown_formats(tmp_path: Path) -> None:
 # ---------------------------------------------------------------------------------------------- NTU RGB+D
 def _joint_line(x: float, y: float, z: float, state: int = 2) -> str:
     # Real NTU joint lines: x y z depthX depthY colorX colorY orientationW X Y Z trackingState
-    return f"{x:.7g} {y:.7g} {z:.7g} 277.419 191.8218 1036.233 519.1677 -0.2285648 0.0199474 0.9705397 -0.07139592 {state}"
+    rest = "277.419 191.8218 1036.233 519.1677 -0.2285648 0.0199474 0.9705397 -0.07139592"
+    return f"{x:.7g} {y:.7g} {z:.7g} {rest} {state}"
 
 
 def _body_lines(body_id: int, base: np.ndarray, states: list[int] | None = None) -> list[str]:
@@ -252,7 +253,7 @@ def test_ntu_reader_keeps_one_body_and_drops_frames(tmp_path: Path) -> None:
     inferred = [2] * N_JOINTS
     inferred[JOINT_INDEX["HandLeft"]] = 1
     frames = [
-        [_body_lines(a, np.array([0.1, 0.2, 3.0]), inferred), _body_lines(b, np.array([1.0, 0.0, 4.0]), half)],
+        [_body_lines(a, np.array([0.1, 0.2, 3.0]), inferred), _body_lines(b, np.array([1.0, 0.0, 4.0]), half)],  # noqa: E501
         [],  # no body: a dropped frame
         [_body_lines(b, np.array([1.1, 0.0, 4.0]), half), _body_lines(a, np.array([0.2, 0.2, 3.0]))],
         [_body_lines(b, np.array([1.2, 0.0, 4.0]))],
@@ -265,7 +266,8 @@ def test_ntu_reader_keeps_one_body_and_drops_frames(tmp_path: Path) -> None:
     np.testing.assert_allclose(seq.xyz[0, 5], [0.15, 0.25, 3.05])
     assert seq.tracked[0, JOINT_INDEX["HandLeft"]]  # inferred counts by default
     strict = read_skeleton(path, min_tracking_state=2)
-    assert not strict.tracked[0, JOINT_INDEX["HandLeft"]] and np.isnan(strict.xyz[0, JOINT_INDEX["HandLeft"]]).all()
+    hl = JOINT_INDEX["HandLeft"]
+    assert not strict.tracked[0, hl] and np.isnan(strict.xyz[0, hl]).all()
     other = read_ntu_skeleton(path, body=b)
     np.testing.assert_allclose(other.t, [0.0, 2 / 30, 3 / 30])
     assert not other.tracked[0, :13].any() and other.tracked[2].all()
@@ -296,7 +298,8 @@ def test_ntu_round_trip_with_dropped_frames(tmp_path: Path) -> None:
 
 
 def _good_ntu_lines() -> list[str]:
-    return _ntu([[_body_lines(7, np.array([0.0, 0.0, 3.0]))], [_body_lines(7, np.array([0.0, 0.0, 3.0]))]]).splitlines()
+    body = _body_lines(7, np.array([0.0, 0.0, 3.0]))
+    return _ntu([[body], [body]]).splitlines()
 
 
 # Line numbers in the 2-frame good file: 1 frame count, 2 body count, 3 body info, 4 joint count,
@@ -314,7 +317,7 @@ def _edit(lines: list[str], lineno: int, new: str | None) -> list[str]:
     ("mutate", "match"),
     [
         (lambda ls: [], r":1: empty file: expected the frame count"),
-        (lambda ls: ls[:40], r":41: unexpected end of file: expected joint 8 \(ShoulderRight\) of body 0 in frame 1"),
+        (lambda ls: ls[:40], r":41: unexpected end of file: expected joint 8 \(ShoulderRight\) of body 0 in frame 1"),  # noqa: E501
         (lambda ls: ls[:3], r":4: unexpected end of file: expected joint count of body 0 in frame 0"),
         (lambda ls: _edit(ls, 1, "3"), r":58: unexpected end of file: expected body count of frame 2"),
         (lambda ls: _edit(ls, 1, "1"), r":30: trailing data after the last of 1 frames"),
@@ -323,19 +326,19 @@ def _edit(lines: list[str], lineno: int, new: str | None) -> list[str]:
         (lambda ls: _edit(ls, 1, "2 3"), r":1: frame count: expected 1 value, got 2"),
         (lambda ls: _edit(ls, 30, "7"), r":30: body count of frame 1: expected in 0..6, got 7"),
         (lambda ls: _edit(ls, 30, "2"), r":58: unexpected end of file: expected body 1 info line of frame 1"),
-        (lambda ls: _edit(ls, 3, "7 0 1 1 1 1 0 0.02 2"), r":3: body 0 info line of frame 0: expected 10 values, got 9"),
+        (lambda ls: _edit(ls, 3, "7 0 1 1 1 1 0 0.02 2"), r":3: body 0 info line of frame 0: expected 10 values, got 9"),  # noqa: E501
         (lambda ls: _edit(ls, 3, "7 0 1 1 1 1 0 nan 0.05 2"), r":3: leanX: not finite: 'nan'"),
         (lambda ls: _edit(ls, 3, "x7 0 1 1 1 1 0 0.1 0.05 2"), r":3: bodyID: not an integer: 'x7'"),
         (lambda ls: _edit(ls, 4, "24"), r":4: joint count: expected 25 \(Kinect V2\), got 24"),
         (lambda ls: _edit(ls, 4, "25.0"), r":4: joint count of body 0 in frame 0: not an integer: '25.0'"),
-        (lambda ls: _edit(ls, 9, _joint_line(0, 0, 3)[:-2]), r":9: joint 4 \(ShoulderLeft\).*expected 12 values, got 11"),
+        (lambda ls: _edit(ls, 9, _joint_line(0, 0, 3)[:-2]), r":9: joint 4 \(ShoulderLeft\).*expected 12 values, got 11"),  # noqa: E501
         (lambda ls: _edit(ls, 9, "0.1 abc" + _joint_line(0, 0, 3)[3:]), r":9: y: not a number: 'abc'"),
         (lambda ls: _edit(ls, 10, "NaN" + _joint_line(0, 0, 3)[1:]), r":10: x: not finite: 'NaN'"),
-        (lambda ls: _edit(ls, 11, _joint_line(0, 0, 3).replace("1036.233", "inf")), r":11: colorX: not finite: 'inf'"),
-        (lambda ls: _edit(ls, 12, _joint_line(0, 0, 3, state=3)), r":12: trackingState: expected 0, 1 or 2, got 3"),
-        (lambda ls: _edit(ls, 12, _joint_line(0, 0, 3)[:-1] + "2.0"), r":12: trackingState: not an integer: '2.0'"),
+        (lambda ls: _edit(ls, 11, _joint_line(0, 0, 3).replace("1036.233", "inf")), r":11: colorX: not finite: 'inf'"),  # noqa: E501
+        (lambda ls: _edit(ls, 12, _joint_line(0, 0, 3, state=3)), r":12: trackingState: expected 0, 1 or 2, got 3"),  # noqa: E501
+        (lambda ls: _edit(ls, 12, _joint_line(0, 0, 3)[:-1] + "2.0"), r":12: trackingState: not an integer: '2.0'"),  # noqa: E501
         (lambda ls: _edit(ls, 20, ""), r":20: joint 15 \(FootLeft\).*expected 12 values, got 0"),
-        (lambda ls: ls[:29] + ["1"] + ls[2:20], r":49: unexpected end of file: expected joint 16 \(HipRight\)"),
+        (lambda ls: ls[:29] + ["1"] + ls[2:20], r":49: unexpected end of file: expected joint 16 \(HipRight\)"),  # noqa: E501
     ],
 )
 def test_ntu_malformed_names_file_and_line(tmp_path: Path, mutate, match: str) -> None:
@@ -349,7 +352,8 @@ def test_ntu_duplicate_body_and_binary_garbage(tmp_path: Path) -> None:
     body = _body_lines(7, np.array([0.0, 0.0, 3.0]))
     path = tmp_path / "dup.skeleton"
     path.write_text(_ntu([[body, body]]))
-    with pytest.raises(MalformedInputError, match=re.escape(str(path)) + r":30: bodyID 7 appears twice in frame 0"):
+    dup = re.escape(str(path)) + r":30: bodyID 7 appears twice in frame 0"
+    with pytest.raises(MalformedInputError, match=dup):
         read_skeleton(path)
     junk = tmp_path / "junk.skeleton"
     junk.write_bytes(b"1\n\xff\xfe\x00binary")
@@ -368,3 +372,18 @@ def test_good_ntu_fixture_parses(tmp_path: Path) -> None:
     path.write_text("\n".join(_good_ntu_lines()) + "\n\n")  # trailing blank lines are fine
     seq = read_skeleton(path)
     assert len(seq) == 2 and seq.tracked.all()
+
+
+def test_public_names_import() -> None:
+    import importlib
+
+    import perception
+
+    mine = ("perception.streams.skeleton", "perception.lma", "perception.states", "perception.streams.synthetic_body")
+    for module in mine:
+        mod = importlib.import_module(module)
+        for name in mod.__all__:
+            assert hasattr(mod, name), f"{module}.{name}"
+    for name in ("read_skeleton", "write_skeleton", "SkeletonSequence", "body_states", "BodyStateTracker",
+                 "lma_features", "lma_features_from_points", "synthesize_body", "SyntheticBody", "BodyTraits"):  # fmt: skip
+        assert name in perception.__all__ and getattr(perception, name) is not None

@@ -11,7 +11,13 @@ from perception.states import INVALID, LATENCY, MOTION_SPEED_MIN, classify
 from perception.streams.skeleton import JOINT_INDEX as J
 from perception.streams.skeleton import N_JOINTS
 from perception.streams.synthetic_body import SyntheticBody
-from perception.thesis import BODY_STATES, DIRECTION_CHANGE_HIGH, HAND_SPEED_HIGH, L2_CLOSED_MAX, RAISED_DY_MIN
+from perception.thesis import (
+    BODY_STATES,
+    DIRECTION_CHANGE_HIGH,
+    HAND_SPEED_HIGH,
+    L2_CLOSED_MAX,
+    RAISED_DY_MIN,
+)
 
 SEED = 41
 FPS = 30.0
@@ -65,7 +71,8 @@ def circling(speed: float, freq: float = 0.8, n: int = 150) -> SkeletonSequence:
     circle = r * np.stack([np.cos(2 * np.pi * freq * t), np.sin(2 * np.pi * freq * t), np.zeros(n)], axis=1)
     for side, sx in (("Left", -1.0), ("Right", 1.0)):
         sh = np.array([sx * SHOULDER_X, 0.22, 2.0])
-        chain = {"Shoulder": sh, "Elbow": sh + [0, -0.28, 0], "Wrist": sh + [0, -0.28, -0.25], "Hand": sh + [0, -0.28, -0.32]}
+        el = sh + [0, -0.28, 0]
+        chain = {"Shoulder": sh, "Elbow": el, "Wrist": el + [0, 0, -0.25], "Hand": el + [0, 0, -0.32]}
         for name, p in chain.items():
             xyz[:, J[f"{name}{side}"]] = p + circle
     return SkeletonSequence(t, xyz)
@@ -162,7 +169,8 @@ def test_steps_without_data_are_flagged_never_guessed() -> None:
     tracked = np.array(seq.tracked)
     tracked[30:90, [J["HandLeft"], J["HandRight"]]] = False
     res2 = body_states(SkeletonSequence(seq.t, seq.xyz, tracked))
-    assert (res2.labels[13:28] == INVALID).all() and (res2.labels[:8] >= 0).all() and (res2.labels[33:] >= 0).all()
+    assert (res2.labels[13:28] == INVALID).all()
+    assert (res2.labels[:8] >= 0).all() and (res2.labels[33:] >= 0).all()
     assert len(body_states(SkeletonSequence.empty())) == 0
 
 

@@ -1,4 +1,4 @@
-"""Synthetic narrator: determinism, chunking, continuity, sensor model, emission frequencies, Table 3-9, round trip."""
+"""Synthetic narrator: determinism, chunks, continuity, sensors, state frequencies, Table 3-9, round trip."""
 
 from __future__ import annotations
 
@@ -48,7 +48,8 @@ def test_chunked_rendering_is_bit_identical_to_batch() -> None:
         t_before = body.time
         chunk = body.advance(moods[i : i + n])
         assert chunk.t[0] == pytest.approx(t_before) and chunk.states.shape == (n,)
-        assert (chunk.skeleton.t >= t_before - 1e-9).all() and (chunk.skeleton.t < t_before + n * STATE_PERIOD).all()
+        ts = chunk.skeleton.t
+        assert (ts >= t_before - 1e-9).all() and (ts < t_before + n * STATE_PERIOD).all()
         chunks.append(chunk)
         i += n
     joined = SkeletonSequence.concatenate([c.skeleton for c in chunks])
@@ -71,7 +72,8 @@ def test_motion_is_continuous_and_bones_are_rigid() -> None:
     hands = speed[:, [J["HandLeft"], J["HandRight"]]]
     # chunk boundaries (every 3 frames) look like any other frame
     at_boundary = hands[2::3].max()
-    assert at_boundary <= hands.max() + 1e-12 and np.percentile(hands[2::3], 99) < 1.5 * np.percentile(hands, 99)
+    assert at_boundary <= hands.max() + 1e-12
+    assert np.percentile(hands[2::3], 99) < 1.5 * np.percentile(hands, 99)
     acc = np.linalg.norm(np.diff(seq.xyz, 2, axis=0), axis=-1) * KINECT_FPS**2
     assert np.percentile(acc, 99.9) < 60.0  # [m/s^2]
     tr = body.traits

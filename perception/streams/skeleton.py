@@ -170,7 +170,9 @@ class SkeletonSequence:
                 )
         xyz = np.asarray(self.xyz)
         if xyz.shape != (n, N_JOINTS, 3):
-            raise MalformedInputError(f"SkeletonSequence.xyz: expected shape ({n}, {N_JOINTS}, 3), got {xyz.shape}")
+            raise MalformedInputError(
+                f"SkeletonSequence.xyz: expected shape ({n}, {N_JOINTS}, 3), got {xyz.shape}"
+            )
         if xyz.size and not np.issubdtype(xyz.dtype, np.number):
             raise MalformedInputError(f"SkeletonSequence.xyz: expected numbers, got dtype {xyz.dtype}")
         xyz = np.array(xyz, dtype=np.float64, copy=True, order="C")
@@ -202,7 +204,7 @@ class SkeletonSequence:
         xyz.setflags(write=False)
         object.__setattr__(self, "tracked", _frozen(tracked))
 
-    # ------------------------------------------------------------------ construction helpers
+    # -------------------------------------------------------------------------------- construction helpers
     @classmethod
     def empty(cls) -> SkeletonSequence:
         """A sequence with no frames."""
@@ -230,7 +232,7 @@ class SkeletonSequence:
             np.concatenate([s.tracked for s in seqs]),
         )
 
-    # ------------------------------------------------------------------ access
+    # ---------------------------------------------------------------------------------------------- access
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
@@ -260,7 +262,7 @@ class SkeletonSequence:
     def __getitem__(self, key: slice | np.ndarray | Sequence[int]) -> SkeletonSequence: ...
 
     def __getitem__(self, key):
-        """``seq[i]`` is frame ``i`` (:class:`SkeletonFrame`); a slice, index or bool array gives a sequence."""
+        """``seq[i]`` is frame ``i`` (a :class:`SkeletonFrame`); a slice, index or mask gives a sequence."""
         if isinstance(key, (int, np.integer)):
             i = int(key)
             return SkeletonFrame(float(self.t[i]), self.xyz[i], self.tracked[i])
@@ -292,7 +294,7 @@ class SkeletonSequence:
         return SkeletonSequence(self.t + float(dt), self.xyz, self.tracked)
 
 
-# ---------------------------------------------------------------------------------------------------- dispatch
+# ------------------------------------------------------------------------------------------------ dispatch
 def read_skeleton(
     path: str | Path, *, min_tracking_state: int = 1, body: int | None = None
 ) -> SkeletonSequence:
@@ -363,7 +365,7 @@ def write_skeleton(path: str | Path, seq: SkeletonSequence) -> Path:
     return path
 
 
-# ---------------------------------------------------------------------------------------------------- own .npz
+# ------------------------------------------------------------------------------------------------ own .npz
 def _write_npz(path: Path, seq: SkeletonSequence) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "wb") as f:
@@ -394,7 +396,9 @@ def _read_npz(path: Path) -> SkeletonSequence:
     if version.shape != () or version.dtype.kind not in "iu":
         raise MalformedInputError(f"{path}: version: expected an integer, got {version!r}")
     if int(version) != FORMAT_VERSION:
-        raise MalformedInputError(f"{path}: version: unsupported version {int(version)} (this reader: {FORMAT_VERSION})")
+        raise MalformedInputError(
+            f"{path}: version: unsupported version {int(version)} (this reader: {FORMAT_VERSION})"
+        )
     joints = data["joints"]
     if joints.dtype.kind != "U" or tuple(joints.tolist()) != KINECT_JOINTS:
         raise MalformedInputError(f"{path}: joints: expected the 25 Kinect V2 joint names in SDK order")
@@ -409,7 +413,7 @@ def _read_npz(path: Path) -> SkeletonSequence:
         raise MalformedInputError(f"{path}: {exc}") from None
 
 
-# ---------------------------------------------------------------------------------------------------- own .csv
+# ------------------------------------------------------------------------------------------------ own .csv
 def _write_csv(path: Path, seq: SkeletonSequence) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.StringIO()
@@ -474,7 +478,9 @@ def _read_csv(path: Path) -> SkeletonSequence:
     if bad.size:
         # Report the offending data line, not the frame index: count non-comment lines.
         i = int(bad[0]) + 1
-        raise MalformedInputError(f"{path}:{_csv_data_lineno(lines, i)}: t not strictly increasing ({ts[i - 1]!r} -> {ts[i]!r})")
+        raise MalformedInputError(
+            f"{path}:{_csv_data_lineno(lines, i)}: t not strictly increasing ({ts[i - 1]!r} -> {ts[i]!r})"
+        )
     xyz = np.array(rows, dtype=np.float64).reshape(len(ts), N_JOINTS, 3)
     return SkeletonSequence(t_arr, xyz, np.array(flags, dtype=bool).reshape(len(ts), N_JOINTS))
 
@@ -491,7 +497,7 @@ def _csv_data_lineno(lines: list[str], frame: int) -> int:
     return len(lines)
 
 
-# ---------------------------------------------------------------------------------------------------- NTU
+# ----------------------------------------------------------------------------------------------------- NTU
 def _read_lines(path: Path) -> list[str]:
     try:
         text = Path(path).read_bytes().decode("utf-8")
@@ -543,7 +549,8 @@ class _NtuCursor:
         self.i += 1
         if len(toks) != n_fields:
             raise MalformedInputError(
-                f"{self.path}:{lineno}: {what}: expected {n_fields} value{'s' * (n_fields != 1)}, got {len(toks)}"
+                f"{self.path}:{lineno}: {what}: expected {n_fields} value{'s' * (n_fields != 1)}, "
+                f"got {len(toks)}"
             )
         return toks, lineno
 
@@ -607,7 +614,8 @@ def read_ntu_skeleton(
             pos: list[float] = []
             states: list[int] = []
             for j in range(N_JOINTS):
-                jt, jl = cur.next(f"joint {j} ({KINECT_JOINTS[j]}) of body {b} in frame {f}", _NTU_JOINT_FIELDS)
+                what = f"joint {j} ({KINECT_JOINTS[j]}) of body {b} in frame {f}"
+                jt, jl = cur.next(what, _NTU_JOINT_FIELDS)
                 vals = [_parse_float(jt[k], path, jl, _NTU_JOINT_NAMES[k]) for k in range(11)]
                 state = _parse_int(jt[11], path, jl, "trackingState")
                 if state not in (0, 1, 2):
@@ -642,7 +650,10 @@ def read_ntu_skeleton(
     return SkeletonSequence(t, xyz, tracked)
 
 
-def _pick_body(bodies: dict[int, tuple[list[int], list[list[float]], list[list[int]]]], min_state: int) -> int:
+_Bodies = dict[int, tuple[list[int], list[list[float]], list[list[int]]]]
+
+
+def _pick_body(bodies: _Bodies, min_state: int) -> int:
     best_key: tuple[int, float, int] | None = None
     best_id = next(iter(bodies))
     for order, (body_id, (frames, pos, states)) in enumerate(bodies.items()):
@@ -687,7 +698,7 @@ def write_ntu_skeleton(path: str | Path, seq: SkeletonSequence, *, body_id: int 
         if off.any():
             i = int(np.flatnonzero(off)[0])
             raise MalformedInputError(
-                f"SkeletonSequence.t: frame {i} (t={seq.t[i]:.6g} s) is not on the 30 Hz grid needed by NTU files"
+                f"SkeletonSequence.t: frame {i} (t={seq.t[i]:.6g} s) is not on the 30 Hz grid of NTU files"
             )
         n_frames = int(idx[-1]) + 1
     else:

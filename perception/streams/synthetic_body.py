@@ -92,7 +92,9 @@ _L2_OPENED_MARGIN = 0.06
 _DY_RAISED = ((0.24, 0.40), (0.18, 0.24))
 _L2_OPENED_EXTRA = ((0.12, 0.40), (0.06, 0.20))
 # Forward offset of the hands by still state E..J [m] (hands ahead of the pelvis).
-_FORWARD = {4: (0.18, 0.26), 5: (0.0, 0.06), 6: (0.12, 0.22), 7: (0.08, 0.12), 8: (0.05, 0.20), 9: (0.06, 0.12)}
+_FORWARD = {
+    4: (0.18, 0.26), 5: (0.0, 0.06), 6: (0.12, 0.22), 7: (0.08, 0.12), 8: (0.05, 0.20), 9: (0.06, 0.12),
+}  # fmt: skip
 # Gesture base pose by mood: centroid height dy [m], hand distance l2 [m], hands forward [m].
 _GESTURE_BASE = (
     {"dy": (0.40, 0.50), "l2": (0.40, 0.60), "fwd": (0.04, 0.12)},
@@ -121,7 +123,9 @@ _HAND_GROUPS = (
     ("WristLeft", "HandLeft", "HandTipLeft", "ThumbLeft"),
     ("WristRight", "HandRight", "HandTipRight", "ThumbRight"),
 )
-_LIMB_JOINTS = ("ElbowLeft", "ElbowRight", "KneeLeft", "KneeRight", "AnkleLeft", "AnkleRight", "FootLeft", "FootRight")
+_LIMB_JOINTS = (
+    "ElbowLeft", "ElbowRight", "KneeLeft", "KneeRight", "AnkleLeft", "AnkleRight", "FootLeft", "FootRight",
+)  # fmt: skip
 _FLAKY_JOINTS = ("HandTipLeft", "ThumbLeft", "HandTipRight", "ThumbRight")
 
 
@@ -183,10 +187,12 @@ class BodyTraits:
                 raise PerceptionError(f"BodyTraits.{f.name}: expected a positive length [m], got {v!r}")
         pos = tuple(float(v) for v in self.position)
         if len(pos) != 3 or not all(math.isfinite(v) for v in pos):
-            raise PerceptionError(f"BodyTraits.position: expected 3 finite numbers [m], got {self.position!r}")
+            raise PerceptionError(f"BodyTraits.position: expected 3 finite numbers [m], got {self.position}")
         object.__setattr__(self, "position", pos)
         if not (abs(self.yaw) <= 0.5 and abs(self.lean) <= 0.3):
-            raise PerceptionError(f"BodyTraits: yaw {self.yaw!r} / lean {self.lean!r} rad out of range (|0.5|, |0.3|)")
+            raise PerceptionError(
+                f"BodyTraits: yaw {self.yaw!r} / lean {self.lean!r} rad out of range (|0.5|, |0.3|)"
+            )
         if self.shoulder_width < 0.27:
             raise PerceptionError(
                 f"BodyTraits.shoulder_width: {self.shoulder_width} m leaves no room for the neutral form "
@@ -227,7 +233,8 @@ class BodyTraits:
             vals["shoulder_width"] = max(vals["shoulder_width"], 0.30)
             pos = (rng.uniform(-0.3, 0.3), rng.uniform(-0.35, -0.1), rng.uniform(1.8, 2.8))
             try:
-                return cls(**vals, position=pos, yaw=float(rng.uniform(-0.15, 0.15)), lean=float(rng.uniform(0.0, 0.07)))
+                yaw, lean = float(rng.uniform(-0.15, 0.15)), float(rng.uniform(0.0, 0.07))
+                return cls(**vals, position=pos, yaw=yaw, lean=lean)
             except PerceptionError:
                 continue
         raise PerceptionError("BodyTraits.sample: no feasible body in 100 draws")  # pragma: no cover
@@ -390,9 +397,10 @@ class SyntheticBody:
         self._flaky = np.array([JOINT_INDEX[n] for n in _FLAKY_JOINTS])
         self._flaky_rate = float(flaky_rate)
         # Initial pose: arms hanging, hands beside the thighs.
-        self._init_hands = self._geo.hanging_hands(l2=self.traits.shoulder_width + 0.1, forward=0.03, raise_by=0.02)
+        sw = self.traits.shoulder_width
+        self._init_hands = self._geo.hanging_hands(sw + 0.1, forward=0.03, raise_by=0.02)
 
-    # ------------------------------------------------------------------------------------------------ public
+    # ---------------------------------------------------------------------------------------------- public
     @property
     def time(self) -> float:
         """Start time of the next step to render [s]."""
@@ -402,7 +410,7 @@ class SyntheticBody:
         """Render the next chunk.
 
         Args:
-            mood: The mood (0 positive, 1 negative) of every step of the chunk, or one mood per step, shape (n,).
+            mood: The mood (0 positive, 1 negative) of every step of the chunk, or one per step, shape (n,).
             duration: Chunk length [s], a whole number of 100 ms steps; default one step (or ``len(mood)``
                 steps for an array).
 
@@ -415,12 +423,15 @@ class SyntheticBody:
         """
         moods = np.atleast_1d(np.asarray(mood))
         if moods.ndim != 1 or moods.size == 0 or not np.isin(moods, (0, 1)).all():
-            raise PerceptionError(f"SyntheticBody.advance: mood must be 0 (positive) or 1 (negative), got {mood!r}")
+            raise PerceptionError(
+                f"SyntheticBody.advance: mood must be 0 (positive) or 1 (negative), got {mood!r}"
+            )
         if duration is not None:
             n = round(duration / STATE_PERIOD)
             if n < 1 or abs(n * STATE_PERIOD - duration) > 1e-6:
                 raise PerceptionError(
-                    f"SyntheticBody.advance: duration must be a positive multiple of {STATE_PERIOD} s, got {duration!r}"
+                    f"SyntheticBody.advance: duration must be a positive multiple of {STATE_PERIOD} s, "
+                    f"got {duration!r}"
                 )
             if moods.size == 1:
                 moods = np.repeat(moods, n)
@@ -429,7 +440,7 @@ class SyntheticBody:
         moods = moods.astype(np.int64)
         return self._render(moods)
 
-    # ------------------------------------------------------------------------------------------------ segments
+    # -------------------------------------------------------------------------------------------- segments
     def _new_segment(self, k0: int, mood: int) -> _Segment:
         r = self._r_seg
         state = int(r.choice(10, p=EMISSIONS[mood]))
@@ -477,9 +488,8 @@ class SyntheticBody:
                     phase=r.uniform(0, 2 * np.pi) + np.array([0.0, r.choice([0.0, np.pi])]),
                     axes_sign=np.array([1.0, r.choice([-1.0, 1.0])]),
                 )
-                d_target = np.clip(
-                    np.linalg.norm(target - geo.shoulders, axis=1), _ELLIPSE_MIN_REACH * geo.d_max, geo.d_max - 0.02
-                )
+                d_target = np.linalg.norm(target - geo.shoulders, axis=1)
+                d_target = np.clip(d_target, _ELLIPSE_MIN_REACH * geo.d_max, geo.d_max - 0.02)
             if state in (0, 2):
                 # Low-speed gestures start where the hands are and drift at most _SLOW_TRAVEL_MAX.
                 delta = target - start_hands
@@ -541,7 +551,10 @@ class SyntheticBody:
             if geo.reach_ok(hands) and self._posture_ok(hands, state):
                 return hands
         # The traits guarantee the hardest case with the upper bounds; fall back to a safe pose.
-        l2 = _L2_CLOSED[0] if closed else (sw + 0.1 if opened else (0.5 * (_L2_NEUTRAL_LO + sw - _L2_NEUTRAL_MARGIN)))
+        if closed:
+            l2 = _L2_CLOSED[0]
+        else:
+            l2 = sw + 0.1 if opened else 0.5 * (_L2_NEUTRAL_LO + sw - _L2_NEUTRAL_MARGIN)
         if raised:
             return geo.hands_at(_DY_RAISED[1][1], l2, fwd_lo)
         return geo.hanging_hands(l2, fwd_lo, raise_by=0.0)
@@ -598,8 +611,8 @@ class SyntheticBody:
             theta_b = geo.theta_of_d(reach)
             amp = seg.amp
             if seg.state == 0:
-                # A: while the arm is still more bent than its pumping pose (longer lever), pump less so that the
-                # hands stay slow.
+                # A: while the arm is still more bent than its pumping pose (longer lever), pump less so
+                # that the hands stay slow.
                 amp = amp * np.minimum(1.0, geo.lever(geo.theta_of_d(seg.target_d)) / geo.lever(theta_b))
             theta = theta_b + env * amp * np.sin(2 * np.pi * seg.freq * t_abs + seg.phase)
             theta = np.clip(theta, np.deg2rad(35.0), np.deg2rad(172.0))
@@ -631,7 +644,7 @@ class SyntheticBody:
             hands[sel] += w[sel, None, None] * self._offset(prev, k[sel], pd, pr)
         return hands
 
-    # ------------------------------------------------------------------------------------------------ render
+    # ---------------------------------------------------------------------------------------------- render
     def _render(self, moods: np.ndarray) -> BodyChunk:
         n = moods.size
         j0 = self._step
