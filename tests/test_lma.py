@@ -120,8 +120,8 @@ def test_direction_change_reads_elbow_oscillation_amplitude(amp: float, freq: fl
     moves = {**_arm_with_elbow_angle(theta, "Left"), **_arm_with_elbow_angle(theta, "Right")}
     f = lma_features(skeleton(n, **moves))
     inner = slice(12, -12)  # full 2 s windows
-    # both elbows -> sum of amplitudes 2 * amp (within smoothing and spectral scalloping)
-    np.testing.assert_allclose(f.direction_change[inner], 2 * amp, rtol=0.08)
+    # both elbows -> sum of amplitudes 2 * amp (within the spectral scalloping of the 0.25 Hz grid)
+    np.testing.assert_allclose(f.direction_change[inner], 2 * amp, rtol=0.03)
     # one elbow missing -> the other one counts twice
     moves_l = _arm_with_elbow_angle(theta, "Left")
     seq = skeleton(n, **moves_l)
@@ -129,7 +129,7 @@ def test_direction_change_reads_elbow_oscillation_amplitude(amp: float, freq: fl
     tracked = np.array(seq.tracked)
     tracked[:, J["ElbowRight"]] = False
     one = lma_features(SkeletonSequence(seq.t, xyz, tracked))
-    np.testing.assert_allclose(one.direction_change[inner], 2 * amp, rtol=0.08)
+    np.testing.assert_allclose(one.direction_change[inner], 2 * amp, rtol=0.03)
 
 
 def test_direction_change_ignores_slow_bends() -> None:

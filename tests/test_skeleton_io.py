@@ -379,11 +379,13 @@ def test_public_names_import() -> None:
 
     import perception
 
-    mine = ("perception.streams.skeleton", "perception.lma", "perception.states", "perception.streams.synthetic_body")
+    mine = ("perception.streams.skeleton", "perception.lma", "perception.states", "perception.streams.synthetic_body")  # noqa: E501
     for module in mine:
         mod = importlib.import_module(module)
         for name in mod.__all__:
             assert hasattr(mod, name), f"{module}.{name}"
-    for name in ("read_skeleton", "write_skeleton", "SkeletonSequence", "body_states", "BodyStateTracker",
-                 "lma_features", "lma_features_from_points", "synthesize_body", "SyntheticBody", "BodyTraits"):  # fmt: skip
+    names = ["read_skeleton", "write_skeleton", "SkeletonSequence", "body_states", "BodyStateTracker"]
+    names += ["lma_features"]
+    names += ["lma_features_from_points", "synthesize_body", "SyntheticBody", "BodyTraits"]
+    for name in names:
         assert name in perception.__all__ and getattr(perception, name) is not None
