@@ -195,3 +195,15 @@ def test_tracker_equals_batch_on_a_noisy_stream() -> None:
     assert max(delays) <= LATENCY + 0.1 + 1e-9
     with pytest.raises(ValueError, match="not after the last frame"):
         tracker.push(chunks[0].skeleton)
+
+
+@pytest.mark.parametrize("suffix", [".skeleton", ".npz", ".csv"])
+def test_states_survive_every_file_format(tmp_path, suffix: str) -> None:
+    from perception import read_skeleton, synthesize_body, write_skeleton
+
+    seq, _ = synthesize_body(np.repeat([0, 1], 40), np.random.default_rng(SEED + 5))
+    seq = seq.shifted(-seq.t[0])  # NTU files have no timestamps: they start at 0 s
+    back = read_skeleton(write_skeleton(tmp_path / f"s{suffix}", seq))
+    a, b = body_states(seq), body_states(back)
+    np.testing.assert_array_equal(a.labels, b.labels)
+    np.testing.assert_allclose(a.features.as_array(), b.features.as_array(), atol=1e-12, equal_nan=True)
