@@ -17,6 +17,7 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 COMMANDS: dict[str, str] = {
     "info": "seamless_sim.commands.info",
     "build-assets": "seamless_sim.commands.build_assets",
+    "demo": "seamless_sim.commands.demo",
 }
 
 

@@ -78,6 +78,10 @@ class Twin:
         self.lower = m.jnt_range[jid, 0].copy()
         self.upper = m.jnt_range[jid, 1].copy()
         self.resolution = np.array([robot.joint(n).spec.resolution for n in self.joint_names])
+        # Setpoint rate limits of the servos (dcmotor slewmax, the controller's 4th parameter) in [rad/s].
+        self.slew_limit = m.actuator_dynprm[self._act, 7].copy()
+        if not (self.slew_limit > 0).all():
+            raise InvalidInputError(f"{path}: every joint servo needs a positive setpoint rate limit")
         self._renderers: dict[tuple[int, int], Any] = {}
         self.reset()
 
@@ -258,7 +262,8 @@ class Twin:
 
         Args:
             targets: As for ``set_targets``.
-            duration: Time for the move in [s]; rounded up to whole control periods.
+            duration: Time for the move in [s]; rounded up to whole control periods, and stretched where a joint
+                would otherwise exceed its servo's setpoint rate limit (``slew_limit``).
             callback: Called as ``callback(twin)`` after every control period (e.g. to record frames).
             **named: Targets by joint name.
         """
@@ -267,6 +272,10 @@ class Twin:
         idx, goal = self._parse(targets, named)
         goal = self._check_values(idx, goal, clip=False)
         start = self.targets[idx]
+        # A minimum-jerk move peaks at 1.875 x its mean speed: stretch it so that no joint's peak exceeds its
+        # servo's setpoint rate limit, or the servo would lag behind the path.
+        fastest = 1.875 * np.abs(goal - start) / self.slew_limit[idx]
+        duration = max(duration, float(fastest.max(initial=0.0)))
         n = max(1, int(math.ceil(duration / self.dt - 1e-9)))
         names = [self.joint_names[i] for i in idx]
         for k in range(1, n + 1):

@@ -11,7 +11,10 @@ HELP = "print the robot model summary: joints, limits, drives and servo figures"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
-    parser.add_argument("--json", action="store_true", help="print machine-readable JSON instead of a table")
+    fmt = parser.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true", help="print machine-readable JSON instead of a table")
+    fmt.add_argument("--markdown", action="store_true",
+                     help="print the README's joint, servo and step-response tables (Markdown)")  # fmt: skip
 
 
 def joint_table() -> list[dict[str, object]]:
@@ -38,8 +41,65 @@ def joint_table() -> list[dict[str, object]]:
     return rows
 
 
+def joint_markdown() -> str:
+    """README table: joints with limits and drives."""
+    lines = [
+        "| joint | range [deg] | motor + gear | torque limit [Nm] | speed limit [rad/s] | hall count [deg] | source |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in joint_table():
+        lines.append(
+            f"| `{r['joint']}` | {r['lower_deg']:.0f} .. {r['upper_deg']:.0f} | {r['motor']} + {r['gear']} | "
+            f"{r['torque_limit_nm']:g} | {r['speed_limit_rad_s']:.2f} | {r['resolution_deg']:.4f} | {r['source']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def gains_markdown() -> str:
+    """README table: servo gains per class."""
+    from seamless_sim import servo
+
+    lines = [
+        "| servo class | inertia [kg m^2] | omega [rad/s] | kp [Nm/rad] | ki [Nm/(rad s)] | kd [Nm s/rad] | "
+        "slew [rad/s] | integral clamp [Nm] |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for cls, g in servo.tuned_gains().items():
+        lines.append(
+            f"| `{cls}` | {g.inertia:.4f} | {g.omega:g} | {g.kp:g} | {g.ki:g} | {g.kd:g} | {g.slewmax:g} | "
+            f"{g.ki * g.imax:.3g} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def step_markdown() -> str:
+    """README table: 30 deg step responses of every servo type (simulated now)."""
+    from seamless_sim import servo
+
+    lines = [
+        "| 30 deg step | rise 10-90 % [s] | overshoot [%] | settling 2 % [s] | steady-state error [deg] | "
+        "peak speed [rad/s] | peak torque [Nm] |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for joint in servo.STEP_TESTS:
+        m, _ = servo.step_response(joint)
+        lines.append(
+            f"| `{joint}` | {m.rise_time:.3f} | {100 * m.overshoot:.2f} | {m.settling_time:.3f} | "
+            f"{math.degrees(m.steady_state_error):.4f} | {m.peak_speed:.2f} | {m.peak_torque:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def markdown_tables() -> str:
+    """All README tables."""
+    return "\n".join((joint_markdown(), gains_markdown(), step_markdown()))
+
+
 def run(args: argparse.Namespace) -> int:
     """Print the summary."""
+    if args.markdown:
+        print(markdown_tables(), end="")
+        return 0
     rows = joint_table()
     if args.json:
         print(json.dumps(rows, indent=2))
