@@ -43,6 +43,7 @@ __all__ = [
     "NECK_ROLL_HEIGHT",
     "SHOULDER_HEIGHT",
     "SHOULDER_OFFSET",
+    "SPINE_BASE",
     "UPPER_ARM_LENGTH",
     "arm_joint_names",
     "arm_limits",
@@ -62,6 +63,9 @@ SHOULDER_HEIGHT = 1.20  # shoulder line above the floor [m]
 # the head's centre of mass NECK_ROLL_HEIGHT above the yaw joint, because the 0.2 Nm neck gear (Table 3-1) could not
 # hold an unbalanced head. The head site (centre of the "eyes" screen) is HEAD_OFFSET from the yaw joint, in the
 # robot frame at zero neck angles.
+# The robot's "SpineBase": the bottom of the trunk on its centre line, the reference point of the robot's own LMA
+# triangle (the human reference is the Kinect SpineBase, SPEC.md section 3). Choice: 0.40 m below the shoulder line.
+SPINE_BASE = (0.0, 0.0, SHOULDER_HEIGHT - 0.40)  # [m] robot frame
 NECK_OFFSET = 0.10  # [m] shoulder line -> neck yaw joint
 NECK_ROLL_HEIGHT = 0.14  # [m] neck yaw joint -> nodding axis
 HEAD_OFFSET = (0.06, 0.0, 0.16)  # [m] neck yaw joint -> head site (screen centre)
