@@ -92,6 +92,12 @@ class BodyStates:
     mobile: np.ndarray
     features: LMAFeatures
 
+    def __post_init__(self) -> None:
+        for name, dtype in (("t", np.float64), ("labels", np.int64), ("valid", np.bool_), ("mobile", np.bool_)):
+            a = np.array(getattr(self, name), dtype=dtype, copy=True)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
     def __len__(self) -> int:
         return int(self.t.shape[0])
 

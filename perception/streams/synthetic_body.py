@@ -826,5 +826,8 @@ def synthesize_body(
         flaky_rate=flaky_rate,
         t0=t0,
     )
-    chunk = body.advance(np.asarray(moods))
+    moods = np.asarray(moods)
+    if moods.size == 0:
+        return SkeletonSequence.empty(), np.zeros(0, dtype=np.int64)
+    chunk = body.advance(moods)
     return chunk.skeleton, chunk.states
