@@ -77,6 +77,8 @@ __all__ = [
     "LMAFeatures",
     "direction_change",
     "elbow_angle",
+    "features_of_joints",
+    "kinect_feature_joints",
     "lma_features",
     "lma_features_from_points",
     "step_grid",
@@ -111,6 +113,7 @@ CONTEXT_FRAMES = max(_DC_HALF, _MOTION_HALF, _SPEED_HALF + 1) + _SMOOTH_RADIUS +
 
 # Feature joints, in the order of the internal (T, 10, 3) array.
 _REF, _HEAD, _SH_L, _EL_L, _WR_L, _HA_L, _SH_R, _EL_R, _WR_R, _HA_R = range(10)
+_SMOOTHED = [_REF, _HEAD, _SH_L, _HA_L, _SH_R, _HA_R]
 _KINECT_FEATURE_JOINTS = np.array(
     [JOINT_INDEX[n] for n in (
         "SpineBase", "Head", "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
@@ -318,9 +321,38 @@ def lma_features(
     Returns:
         The features; ``len == n_steps`` of :func:`step_grid` (or ``n_stop - n_start``).
     """
-    pos = seq.xyz[:, _KINECT_FEATURE_JOINTS]
-    valid = seq.tracked[:, _KINECT_FEATURE_JOINTS]
+    pos, valid = kinect_feature_joints(seq)
     return _features(seq.t, pos, valid, None, AXES_KINECT, t0, steps)
+
+
+def kinect_feature_joints(seq: SkeletonSequence) -> tuple[np.ndarray, np.ndarray]:
+    """The ten joints the features use, in the order of :func:`features_of_joints`.
+
+    Returns:
+        ``(pos, valid)``: positions (T, 10, 3) [m] and tracked flags (T, 10) of SpineBase, Head, ShoulderLeft,
+        ElbowLeft, WristLeft, HandLeft, ShoulderRight, ElbowRight, WristRight, HandRight.
+    """
+    return seq.xyz[:, _KINECT_FEATURE_JOINTS], seq.tracked[:, _KINECT_FEATURE_JOINTS]
+
+
+def features_of_joints(
+    t: np.ndarray,
+    pos: np.ndarray,
+    valid: np.ndarray,
+    *,
+    t0: float | None = None,
+    steps: tuple[int, int] | None = None,
+) -> LMAFeatures:
+    """:func:`lma_features` on the output of :func:`kinect_feature_joints` (no re-validation; for trackers).
+
+    Args:
+        t: Frame times (T,) [s], strictly increasing.
+        pos: (T, 10, 3) [m], NaN where not tracked.
+        valid: (T, 10) bool.
+        t0: Start of step 0 [s]; see :func:`step_grid`.
+        steps: ``(n_start, n_stop)`` or ``None`` for all steps.
+    """
+    return _features(t, pos, valid, None, AXES_KINECT, t0, steps)
 
 
 def lma_features_from_points(
@@ -434,7 +466,8 @@ def _features(
     k_hi = fs * n_stop + CONTEXT_FRAMES
     grid = t0 + np.arange(k_lo, k_hi) / fps
     raw_g = _resample(t, pos, valid, grid)
-    pos_g = _smooth(raw_g)
+    pos_g = np.full_like(raw_g, np.nan)
+    pos_g[:, _SMOOTHED] = _smooth(raw_g[:, _SMOOTHED])  # elbows and wrists only feed the (unsmoothed) angles
 
     tri = triangle_features(pos_g[:, _HEAD], pos_g[:, _HA_L], pos_g[:, _HA_R], pos_g[:, _REF], axes=axes)
     sw = np.linalg.norm(pos_g[:, _SH_L] - pos_g[:, _SH_R], axis=-1)
@@ -558,16 +591,14 @@ _KERNEL.setflags(write=False)
 def _smooth(x: np.ndarray) -> np.ndarray:
     """NaN-aware Gaussian smoothing along axis 0; missing samples stay missing (no gap filling)."""
     m = np.isfinite(x)
-    r = _SMOOTH_RADIUS
-    pad = [(r, r)] + [(0, 0)] * (x.ndim - 1)
-    xz = np.pad(np.where(m, x, 0.0), pad)
-    mz = np.pad(m.astype(np.float64), pad)
     k = x.shape[0]
-    num = np.zeros_like(x, dtype=np.float64)
-    den = np.zeros_like(x, dtype=np.float64)
-    for i, w in enumerate(_KERNEL):
-        num += w * xz[i : i + k]
-        den += w * mz[i : i + k]
+    c = int(np.prod(x.shape[1:]))
+    # Values (zeros where missing) and their mask side by side, filtered in one pass.
+    both = np.concatenate([np.where(m, x, 0.0).reshape(k, c), m.reshape(k, c).astype(np.float64)], axis=1)
+    both = np.pad(both, [(_SMOOTH_RADIUS, _SMOOTH_RADIUS), (0, 0)])
+    win = np.lib.stride_tricks.sliding_window_view(both, _KERNEL.size, axis=0)  # (K, 2c, taps)
+    out = np.einsum("kct,t->kc", win, _KERNEL)
+    num, den = out[:, :c].reshape(x.shape), out[:, c:].reshape(x.shape)
     return np.divide(num, den, out=np.full(x.shape, np.nan), where=m)
 
 

@@ -45,6 +45,8 @@ from perception.lma import (
     FRAMES_PER_STEP,
     MAX_GAP,
     LMAFeatures,
+    features_of_joints,
+    kinect_feature_joints,
     lma_features,
     step_grid,
 )
@@ -93,7 +95,8 @@ class BodyStates:
     features: LMAFeatures
 
     def __post_init__(self) -> None:
-        for name, dtype in (("t", np.float64), ("labels", np.int64), ("valid", np.bool_), ("mobile", np.bool_)):
+        kinds = (("t", np.float64), ("labels", np.int64), ("valid", np.bool_), ("mobile", np.bool_))
+        for name, dtype in kinds:
             a = np.array(getattr(self, name), dtype=dtype, copy=True)
             a.setflags(write=False)
             object.__setattr__(self, name, a)
@@ -194,8 +197,8 @@ class BodyStateTracker:
     def __init__(self, t0: float | None = None) -> None:
         self._t0 = t0
         self._t = np.zeros(0)
-        self._xyz = np.zeros((0, 25, 3))
-        self._tracked = np.zeros((0, 25), dtype=bool)
+        self._pos = np.zeros((0, 10, 3))  # the feature joints only (lma.kinect_feature_joints)
+        self._valid = np.zeros((0, 10), dtype=bool)
         self._next = 0  # next step to emit
         self._last_t = -np.inf
 
@@ -217,9 +220,10 @@ class BodyStateTracker:
                 )
             if self._t0 is None:
                 self._t0 = step_grid(chunk.t)[0]
+            pos, valid = kinect_feature_joints(chunk)
             self._t = np.concatenate([self._t, chunk.t])
-            self._xyz = np.concatenate([self._xyz, chunk.xyz])
-            self._tracked = np.concatenate([self._tracked, chunk.tracked])
+            self._pos = np.concatenate([self._pos, pos])
+            self._valid = np.concatenate([self._valid, valid])
             self._last_t = float(chunk.t[-1])
         if self._t0 is None or not len(self._t):
             return _empty_states()
@@ -237,12 +241,11 @@ class BodyStateTracker:
     def _emit(self, n_stop: int) -> BodyStates:
         if n_stop <= self._next:
             return _empty_states()
-        seq = SkeletonSequence(self._t, self._xyz, self._tracked)
-        feats = lma_features(seq, t0=self._t0, steps=(self._next, n_stop))
+        feats = features_of_joints(self._t, self._pos, self._valid, t0=self._t0, steps=(self._next, n_stop))
         self._next = n_stop
         # Keep only the frames later steps can still see (their first window frame minus one gap).
         keep_from = self._t0 + (FRAMES_PER_STEP * self._next - CONTEXT_FRAMES) / FEATURE_FPS - MAX_GAP - 0.05
         i = int(np.searchsorted(self._t, keep_from, side="left"))
         if i > 0:
-            self._t, self._xyz, self._tracked = self._t[i:], self._xyz[i:], self._tracked[i:]
+            self._t, self._pos, self._valid = self._t[i:], self._pos[i:], self._valid[i:]
         return _states(feats)
