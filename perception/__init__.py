@@ -33,6 +33,16 @@ _EXPORTS: dict[str, str] = {
     "BodyTraits": "perception.streams.synthetic_body",
     "SyntheticBody": "perception.streams.synthetic_body",
     "synthesize_body": "perception.streams.synthetic_body",
+    "DiscreteHMM": "perception.mood",
+    "MoodHMM": "perception.mood",
+    "MoodOnlineFilter": "perception.mood",
+    "OnlineFilter": "perception.mood",
+    "MoodEstimate": "perception.estimator",
+    "MoodEstimator": "perception.estimator",
+    "PersonChunk": "perception.streams.person",
+    "PersonTraits": "perception.streams.person",
+    "SyntheticPerson": "perception.streams.person",
+    "mood_timeline": "perception.streams.person",
 }
 
 __all__ = ["MalformedInputError", "PerceptionError", *_EXPORTS]

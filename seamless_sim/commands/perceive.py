@@ -1,0 +1,231 @@
+"""``seamless-sim perceive``: body-state and mood timeline of a skeleton recording (plus an optional face stream)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+HELP = "print (and optionally plot) the body-state and mood timeline of a skeleton recording or a synthetic person"
+
+_log = logging.getLogger(__name__)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the command's arguments."""
+    parser.add_argument(
+        "file",
+        nargs="?",
+        type=Path,
+        help="skeleton recording: NTU RGB+D .skeleton, or the project's own .npz / .csv",
+    )
+    parser.add_argument(
+        "--face",
+        type=Path,
+        metavar="PATH",
+        help="face stream on the same clock: a video, an image folder (needs --face-fps) or a faces .npz",
+    )
+    parser.add_argument("--face-fps", type=float, help="frame rate of --face [Hz] (image folders; videos without one)")
+    parser.add_argument(
+        "--synthetic",
+        choices=("positive", "negative"),
+        help="instead of FILE, record a seeded synthetic person telling a positive or negative story",
+    )
+    parser.add_argument("--duration", type=float, default=10.0, help="--synthetic: length [s] (default 10)")
+    parser.add_argument("--seed", type=int, default=0, help="--synthetic: random seed (default 0)")
+    parser.add_argument("--checkpoint", type=Path, help="face CNN checkpoint (default: the shipped one)")
+    parser.add_argument("--window", type=int, default=10, help="face window of the transitions [steps of 100 ms]")
+    parser.add_argument("--plot", type=Path, metavar="PNG", help="also save the timeline as a PNG plot")
+    parser.add_argument("--json", type=Path, metavar="FILE", help="also save the per-step timeline as JSON")
+
+
+def _mood_char(m: int) -> str:
+    return "+" if m == 0 else "-"
+
+
+def _face_char(row: Any) -> str:
+    from perception.thesis import NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
+
+    if not row.any():
+        return "."
+    top = int(row.argmax())
+    if top in POSITIVE_EMOTIONS:
+        return "p"
+    if top in NEGATIVE_EMOTIONS:
+        return "n"
+    return "o"  # neutral
+
+
+def timeline_lines(est: Any, per_line: int = 10) -> list[str]:
+    """Text timeline: one line per second (10 steps): time, states, face group, filtered and Viterbi mood."""
+    from perception.thesis import BODY_STATES
+
+    lines = [
+        "body: A..J per 100 ms, '-' no data; face: p positive, n negative, o neutral, '.' none; "
+        "mood: + positive, - negative",
+        f"{'t [s]':>8}  {'body':<{per_line}}  {'face':<{per_line}}  {'filtered':<{per_line}}  "
+        f"{'viterbi':<{per_line}}  P(pos)",
+    ]
+    for a in range(0, len(est), per_line):
+        b = min(a + per_line, len(est))
+        body = "".join(BODY_STATES[s] if s >= 0 else "-" for s in est.states[a:b].tolist())
+        face = "".join(_face_char(r) for r in est.face[a:b])
+        filt = "".join(_mood_char(m) for m in est.mood[a:b].tolist())
+        vit = "".join(_mood_char(m) for m in est.path[a:b].tolist())
+        lines.append(
+            f"{est.t[a]:8.1f}  {body:<{per_line}}  {face:<{per_line}}  {filt:<{per_line}}  {vit:<{per_line}}  "
+            f"{float(est.p_positive[a:b].mean()):.2f}"
+        )
+    return lines
+
+
+def summary(est: Any, truth: Any = None) -> dict[str, Any]:
+    """Shares of positive steps and the clip's majority mood (Viterbi)."""
+    import numpy as np
+
+    n = len(est)
+    out: dict[str, Any] = {
+        "steps": n,
+        "duration_s": round(n * 0.1, 3),
+        "body_valid_share": float(np.mean(est.states >= 0)) if n else 0.0,
+        "face_share": float(np.mean(est.face.any(axis=1))) if n else 0.0,
+        "filtered_positive_share": float(np.mean(est.mood == 0)) if n else 0.0,
+        "viterbi_positive_share": float(np.mean(est.path == 0)) if n else 0.0,
+    }
+    out["mood"] = "positive" if out["viterbi_positive_share"] >= 0.5 else "negative"
+    if truth is not None and n:
+        out["filtered_accuracy"] = float(np.mean(est.mood == truth))
+        out["viterbi_accuracy"] = float(np.mean(est.path == truth))
+    return out
+
+
+def plot_timeline(est: Any, path: Path, title: str = "", truth: Any = None) -> Path:
+    """Save the state/face/mood timeline as a PNG (matplotlib, Agg)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from perception.thesis import BODY_STATES, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
+
+    t = est.t
+    fig, axes = plt.subplots(3, 1, figsize=(11, 6.5), sharex=True, gridspec_kw={"height_ratios": [2, 1.2, 1.5]})
+    ok = est.states >= 0
+    axes[0].scatter(t[ok], est.states[ok], s=6, c=np.where(est.states[ok] <= 3, "tab:orange", "tab:blue"))
+    axes[0].set_yticks(range(10), BODY_STATES)
+    axes[0].set_ylabel("body state")
+    axes[0].invert_yaxis()
+    conf = est.face.max(axis=1)
+    top = est.face.argmax(axis=1)
+    has = est.face.any(axis=1)
+    pos = has & np.isin(top, POSITIVE_EMOTIONS)
+    neg = has & np.isin(top, NEGATIVE_EMOTIONS)
+    axes[1].vlines(t[pos], 0, conf[pos], color="tab:green", lw=1, label="positive face")
+    axes[1].vlines(t[neg], 0, -conf[neg], color="tab:red", lw=1, label="negative face")
+    axes[1].axhline(0, color="k", lw=0.5)
+    axes[1].set_ylim(-1.05, 1.05)
+    axes[1].set_ylabel("face conf.")
+    axes[1].legend(loc="upper right", fontsize=7)
+    axes[2].plot(t, est.p_positive, color="tab:purple", lw=1, label="filtered P(positive)")
+    axes[2].step(t, 1 - est.path, where="post", color="k", lw=1, alpha=0.7, label="Viterbi (1 = positive)")
+    if truth is not None:
+        axes[2].step(t, 1 - np.asarray(truth), where="post", color="tab:green", lw=2, alpha=0.35, label="true mood")
+    axes[2].set_ylim(-0.05, 1.05)
+    axes[2].set_ylabel("mood")
+    axes[2].set_xlabel("t [s]")
+    axes[2].legend(loc="upper right", fontsize=7)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run(args: argparse.Namespace) -> int:
+    """Estimate and print the timeline."""
+    import numpy as np
+
+    from perception.errors import PerceptionError
+    from seamless_sim.errors import InvalidInputError
+
+    if (args.file is None) == (args.synthetic is None):
+        raise InvalidInputError("give either a skeleton FILE or --synthetic positive|negative")
+    if args.synthetic is not None and args.face is not None:
+        raise InvalidInputError("--face goes with a FILE; --synthetic makes its own face stream")
+    if not (np.isfinite(args.duration) and 0.5 <= args.duration <= 3600):
+        raise InvalidInputError(f"--duration must be in [0.5, 3600] s, got {args.duration}")
+    try:
+        from perception.estimator import MoodEstimator
+        from perception.mood import MoodHMM
+
+        classifier = None
+        truth = None
+        if args.checkpoint is not None:
+            from perception.face import FaceClassifier
+
+            classifier = FaceClassifier.load(args.checkpoint)
+        estimator = MoodEstimator(MoodHMM(window=args.window), classifier)
+        if args.synthetic is not None:
+            from perception.streams.person import SyntheticPerson
+
+            mood = 0 if args.synthetic == "positive" else 1
+            person = SyntheticPerson(np.random.default_rng(args.seed))
+            rec = person.record(np.full(int(round(args.duration / 0.1)), mood))
+            skeleton, faces, truth = rec.skeleton, rec.faces, rec.mood
+            title = f"synthetic {args.synthetic} person (seed {args.seed})"
+        else:
+            from perception.streams.skeleton import read_skeleton
+
+            if not args.file.exists():
+                raise InvalidInputError(f"{args.file}: no such file")
+            skeleton = read_skeleton(args.file)
+            faces = None
+            if args.face is not None:
+                from perception.streams.face import read_faces
+
+                if not args.face.exists():
+                    raise InvalidInputError(f"{args.face}: no such file or folder")
+                faces = read_faces(args.face, fps=args.face_fps)
+            title = str(args.file.name)
+        if len(skeleton) == 0:
+            raise InvalidInputError(f"{args.file}: the recording has no frames")
+        est = estimator.estimate(skeleton, faces)
+        if truth is not None:
+            truth = truth[: len(est)]
+    except PerceptionError as exc:
+        raise InvalidInputError(str(exc)) from exc
+
+    for line in timeline_lines(est):
+        print(line)
+    info = summary(est, truth)
+    print(
+        f"{info['steps']} steps ({info['duration_s']} s): body data {info['body_valid_share']:.0%}, "
+        f"face {info['face_share']:.0%}; positive: filtered {info['filtered_positive_share']:.0%}, "
+        f"Viterbi {info['viterbi_positive_share']:.0%} -> mood {info['mood']}"
+        + (
+            f"; accuracy filtered {info['filtered_accuracy']:.1%}, Viterbi {info['viterbi_accuracy']:.1%}"
+            if "filtered_accuracy" in info
+            else ""
+        )
+    )
+    if args.plot is not None:
+        print(f"plot: {plot_timeline(est, args.plot, title, truth)}")
+    if args.json is not None:
+        doc = {
+            "source": title,
+            "summary": info,
+            "t": est.t.tolist(),
+            "states": est.states.tolist(),
+            "face": np.round(est.face, 5).tolist(),
+            "p_positive": np.round(est.p_positive, 6).tolist(),
+            "viterbi": est.path.tolist(),
+        }
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(doc))
+        print(f"json: {args.json}")
+    return 0

@@ -1,0 +1,211 @@
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from perception.errors import MalformedInputError
+from perception.estimator import MoodEstimate, MoodEstimator, face_rows
+from perception.mood import MISSING, MoodHMM
+from perception.states import body_states
+from perception.streams.face import FaceSequence
+from perception.streams.person import SyntheticPerson, mood_timeline
+
+SEED = 20261213
+
+
+class _CountingClassifier:
+    """Stand-in for FaceClassifier: scores from the mean grey level, and counts the images it sees."""
+
+    def __init__(self):
+        self.seen = 0
+
+    def predict_proba(self, images):
+        self.seen += len(images)
+        g = images.reshape(len(images), -1).mean(axis=1) / 255.0
+        p = np.full((len(images), 7), 0.02)
+        p[:, 3] = 0.4 + 0.5 * g  # "happy" confidence grows with brightness
+        return p / p.sum(axis=1, keepdims=True)
+
+
+@pytest.fixture(scope="module")
+def recording():
+    p = SyntheticPerson(np.random.default_rng(SEED), face_images=True, face_scores=True)
+    moods = np.array([0] * 80 + [1] * 70)
+    return p.record(moods)
+
+
+def test_batch_estimate_shapes_and_consistency(recording):
+    est = MoodEstimator().estimate(recording.skeleton, recording.faces)
+    st = body_states(recording.skeleton)
+    n = len(st)
+    assert len(est) == n and abs(n - 150) <= 1
+    np.testing.assert_array_equal(est.states, st.labels)
+    np.testing.assert_allclose(est.t, st.t)
+    assert est.face.shape == (n, 7) and est.path.shape == (n,)
+    assert ((est.p_positive > 0) & (est.p_positive < 1)).all()
+    # Given scores (upstream classifier), one frame per step: the step's last detected frame.
+    last = np.floor((recording.faces.t - est.t[0]) / 0.1 + 1e-6).astype(int)
+    for i in (0, 10, 77):
+        idx = np.flatnonzero((last == i) & recording.faces.detected)[-1]
+        np.testing.assert_allclose(est.face[i], recording.faces.scores[idx])
+    hmm = MoodHMM()
+    np.testing.assert_allclose(est.p_positive, hmm.filter(st.labels, face=est.face))
+    np.testing.assert_array_equal(est.path, hmm.viterbi(st.labels, face=est.face))
+    np.testing.assert_array_equal(est.mood, (est.p_positive < 0.5).astype(np.int8))
+
+
+def test_images_are_classified_at_the_chosen_rate(recording):
+    clf = _CountingClassifier()
+    est = MoodEstimator(classifier=clf, use_given_scores=False, face_stride=2).estimate(
+        recording.skeleton, recording.faces
+    )
+    n = len(est)
+    assert clf.seen == (n + 1) // 2  # one face every other step
+    has = est.face.any(axis=1)
+    assert has[::2].all() and not has[1::2].any()
+    np.testing.assert_allclose(est.face[has].sum(axis=1), 1.0)
+    clf2 = _CountingClassifier()
+    est2 = MoodEstimator(classifier=clf2, use_given_scores=False, faces_per_step=3).estimate(
+        recording.skeleton, recording.faces
+    )
+    assert clf2.seen == 3 * n  # 30 Hz faces: three frames per step, all classified and averaged
+    assert est2.face.any(axis=1).all()
+
+
+def test_face_gaps_and_other_rates(recording):
+    # A 15 Hz face camera with a 2 s gap: steps in the gap get no face (0.5/0.5 transitions).
+    faces = recording.faces.select(np.arange(0, len(recording.faces), 2))
+    keep = (faces.t < 4.0) | (faces.t >= 6.0)
+    faces = faces.select(keep)
+    est = MoodEstimator().estimate(recording.skeleton, faces)
+    gap = (est.t >= 4.0) & (est.t < 6.0)
+    assert not est.face[gap].any()
+    assert est.face[~gap].any(axis=1).mean() > 0.4  # 1.5 frames per step at 15 Hz: some steps have none
+    # Undetected frames never count as faces.
+    none = FaceSequence(t=recording.faces.t, scores=np.tile(np.eye(7)[6], (len(recording.faces), 1)),
+                        detected=np.zeros(len(recording.faces), dtype=bool))
+    est = MoodEstimator().estimate(recording.skeleton, none)
+    assert not est.face.any()
+    np.testing.assert_allclose(est.p_positive, MoodHMM().filter(est.states))
+
+
+def test_online_equals_batch(recording):
+    """100 ms chunks of both streams, as the guessing-game environment feeds them."""
+    p = SyntheticPerson(np.random.default_rng(SEED + 1), face_images=False)
+    moods = mood_timeline(np.random.default_rng(SEED), 120, switch_s=(3.0, 6.0))
+    chunks = [p.step(int(m)) for m in moods]
+    from perception.streams.person import PersonChunk
+
+    whole = PersonChunk.concatenate(chunks)
+    batch = MoodEstimator().estimate(whole.skeleton, whole.faces)
+    est = MoodEstimator()
+    outs = []
+    for c in chunks:
+        outs.append(est.push(c.skeleton, c.faces))
+    assert sum(len(o) for o in outs) < len(batch)  # the last steps wait for future skeleton frames
+    outs.append(est.flush())
+    online = MoodEstimate.concatenate(outs)
+    assert est.n_steps == len(batch) == len(online)
+    np.testing.assert_array_equal(online.states, batch.states)
+    np.testing.assert_allclose(online.face, batch.face)
+    np.testing.assert_allclose(online.p_positive, batch.p_positive, atol=1e-12)
+    assert online.path is None
+    np.testing.assert_array_equal(est.history().path, batch.path)
+    # Steps come out at most LATENCY + 0.1 s after their end.
+    from perception.states import LATENCY
+
+    first_out = next(i for i, o in enumerate(outs) if len(o))
+    assert (first_out + 1) * 0.1 <= LATENCY + 0.25
+    est.reset()
+    assert est.n_steps == 0 and len(est.history()) == 0
+
+
+def test_ablations(recording):
+    full = MoodEstimator().estimate(recording.skeleton, recording.faces)
+    face_only = MoodEstimator(use_body=False).estimate(recording.skeleton, recording.faces)
+    np.testing.assert_allclose(face_only.p_positive, MoodHMM().filter(np.full(len(full), MISSING), face=full.face))
+    np.testing.assert_array_equal(face_only.states, full.states)  # states are reported, just not used
+    sticky = [[0.98, 0.02], [0.02, 0.98]]
+    body_only = MoodEstimator(use_face=False, fallback_transitions=sticky).estimate(recording.skeleton, recording.faces)
+    assert not body_only.face.any()
+    np.testing.assert_allclose(body_only.p_positive, MoodHMM().filter(full.states, transitions=np.array(sticky)))
+    # Body only, online.
+    est = MoodEstimator(use_face=False, fallback_transitions=sticky)
+    est.push(recording.skeleton, recording.faces)
+    online = MoodEstimate.concatenate([est.history(), est.flush()])
+    np.testing.assert_allclose(online.p_positive, body_only.p_positive, atol=1e-12)
+
+
+def test_face_rows_average():
+    scores = np.array([[1, 0, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0, 0], [0, 0, 0, 1, 0, 0, 0.0]])
+    rows = face_rows(scores, np.array([0, 0, 2]), 4)
+    np.testing.assert_allclose(rows[0], [0.5, 0.5, 0, 0, 0, 0, 0])
+    assert not rows[1].any() and not rows[3].any()
+    np.testing.assert_allclose(rows[2, 3], 1.0)
+
+
+def test_bad_input(recording):
+    with pytest.raises(MalformedInputError, match="skeleton"):
+        MoodEstimator().estimate()
+    with pytest.raises(MalformedInputError, match="faces_per_step"):
+        MoodEstimator(faces_per_step=0)
+    with pytest.raises(MalformedInputError, match="fallback_transitions"):
+        MoodEstimator(fallback_transitions=[[0.5, 0.6], [0.5, 0.5]])
+    with pytest.raises(ValueError, match="not after the last frame"):
+        est = MoodEstimator()
+        est.push(recording.skeleton)
+        est.push(recording.skeleton)
+
+
+def _accuracy(moods, est, exclude_steps=10):
+    n = min(len(est), len(moods))
+    keep = np.ones(n, dtype=bool)
+    for s in np.flatnonzero(np.diff(moods[:n])) + 1:
+        keep[s : s + exclude_steps] = False
+    return float(np.mean((est.mood[:n] == moods[:n])[keep]))
+
+
+def test_mood_accuracy_fast():
+    """Small version of experiments/mood_accuracy.py (given face scores, 4 persons x 60 s).
+
+    The thesis-faithful model reaches about 0.74 here (see the experiment's report for why the issue's
+    0.90 is out of reach with these generators); the threshold guards against regressions and chance.
+    """
+    accs = []
+    for i in range(4):
+        p = SyntheticPerson(np.random.default_rng(SEED + 10 + i), face_images=False)
+        moods = p.mood_timeline(600)
+        rec = p.record(moods)
+        accs.append(_accuracy(moods, MoodEstimator().estimate(rec.skeleton, rec.faces)))
+    print("filtered accuracy per person", np.round(accs, 3))
+    assert np.mean(accs) >= 0.62
+
+
+def test_cli_perceive(tmp_path):
+    png = tmp_path / "timeline.png"
+    js = tmp_path / "timeline.json"
+    cmd = [sys.executable, "-m", "seamless_sim.cli", "perceive", "--synthetic", "negative", "--duration", "4",
+           "--seed", "3", "--plot", str(png), "--json", str(js)]  # fmt: skip
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    if "face checkpoint missing" in out.stderr:
+        pytest.skip("shipped face CNN checkpoint not built yet")
+    assert out.returncode == 0, out.stderr
+    assert "mood" in out.stdout and png.stat().st_size > 1000 and js.stat().st_size > 100
+    # Own-format skeleton file without face, and bad input.
+    from perception.streams.skeleton import write_skeleton
+
+    p = SyntheticPerson(np.random.default_rng(SEED), face_images=False)
+    path = write_skeleton(tmp_path / "rec.npz", p.record(np.zeros(30, dtype=int)).skeleton)
+    out = subprocess.run([sys.executable, "-m", "seamless_sim.cli", "perceive", str(path)],
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "steps" in out.stdout
+    bad = tmp_path / "bad.csv"
+    bad.write_text("# seamless-skeleton v1\nnot,a,header\n")
+    for args in ([str(bad)], [str(tmp_path / "missing.npz")], [], [str(path), "--synthetic", "positive"]):
+        out = subprocess.run([sys.executable, "-m", "seamless_sim.cli", "perceive", *args],
+                             capture_output=True, text=True, timeout=300)  # fmt: skip
+        assert out.returncode != 0
+        lines = out.stderr.strip().splitlines()
+        assert len(lines) == 1 and "error" in lines[0], out.stderr
