@@ -4,8 +4,8 @@ Every figure is the best of ``--repeat`` runs, measured in this process, on one 
 BLAS and torch to one thread before importing them, unless ``--threads`` says otherwise). Parts:
 
 * ``pipeline``: a synthetic recording (``perception.streams.person.SyntheticPerson``, skeleton only) through
-  ``body_states`` (LMA features + Table 3-10) and the mood HMM (filter + Viterbi); frames/s and the factor over
-  real time (30 frames/s). Also the online path: 100 ms chunks through ``BodyStateTracker`` and
+  ``body_states`` (LMA features + Table 3-10) and the mood HMM (filter + Viterbi); frames/s and the factor
+  over real time (30 frames/s). Also the online path: 100 ms chunks through ``BodyStateTracker`` and
   ``MoodOnlineFilter``. Target (issue 3): >= 1000x real time, i.e. >= 30,000 frames/s.
 * ``viterbi``: ``MoodHMM.decode`` against hmmlearn's ``CategoricalHMM.decode`` on the same model (thesis
   emissions, a constant sticky transition matrix), a batch of 10,000 sequences of 100 steps and one sequence
@@ -16,7 +16,8 @@ BLAS and torch to one thread before importing them, unless ``--threads`` says ot
 
 Usage::
 
-    flock /tmp/seamless-train.lock .venv/bin/python experiments/bench_perception.py --out experiments/results/bench
+    flock /tmp/seamless-train.lock .venv/bin/python experiments/bench_perception.py \
+        --out experiments/results/bench
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ def bench_pipeline(args: argparse.Namespace) -> dict[str, Any]:
 
     rng = np.random.default_rng(args.seed)
     n_steps = int(round(args.duration / 0.1))
-    person = SyntheticPerson(rng, face_images=False, face_scores=False)
+    person = SyntheticPerson(rng, face_images=False, face_scores=True)
     moods = person.mood_timeline(n_steps)
     rec = person.record(moods)
     seq = rec.skeleton
@@ -105,8 +106,36 @@ def bench_pipeline(args: argparse.Namespace) -> dict[str, Any]:
         return n
 
     t_online, n_online = best_time(online, max(1, args.repeat // 2))
+    # Live use as in the guessing game: a person rendered 100 ms at a time (face images included) and the
+    # estimator fed each chunk (body states online, one CNN face per step at batch 1).
+    from perception.estimator import MoodEstimator
+
+    def live(face_stride: int, n_live: int = 300) -> tuple[float, float]:
+        p = SyntheticPerson(np.random.default_rng(args.seed + 1), face_images=True, face_scores=False)
+        est = MoodEstimator(hmm, face_stride=face_stride, use_given_scores=False)
+        est.classifier  # load the CNN outside the timing
+        t_gen = t_est = 0.0
+        for m in p.mood_timeline(n_live):
+            t0 = time.perf_counter()
+            c = p.step(int(m))
+            t1 = time.perf_counter()
+            est.push(c.skeleton, c.faces)
+            t_est += time.perf_counter() - t1
+            t_gen += t1 - t0
+        return 1e3 * t_gen / n_live, 1e3 * t_est / n_live
+
+    live_res = {}
+    for stride in (1, 3):
+        gen_ms, est_ms = live(stride)
+        live_res[f"stride_{stride}"] = {"person_ms_per_step": gen_ms, "estimator_ms_per_step": est_ms}
+        print(
+            f"[pipeline] live, face every {stride} step(s): SyntheticPerson.step {gen_ms:.2f} ms + "
+            f"MoodEstimator.push {est_ms:.2f} ms per 100 ms step = {100.0 / (gen_ms + est_ms):.0f}x real time"
+        )
+
     fps = 30.0
     res = {
+        "live": live_res,
         "frames": n_frames,
         "steps": len(labels),
         "recording_s": n_frames / fps,
@@ -193,7 +222,8 @@ def bench_viterbi(args: argparse.Namespace) -> dict[str, Any]:
         lp_total = float(np.sum(lp))
         agree = float(np.mean(np.asarray(s).ravel() == s_ref))
         # Where paths differ, both must be optimal (exact ties broken differently).
-        same_score = bool(abs(float(np.sum(ours.log_joint(x, s_ref.reshape(x.shape), a))) - lp_total) < 1e-6 * n_sym)
+        lp_of_ref_path = float(np.sum(ours.log_joint(x, s_ref.reshape(x.shape), a)))
+        same_score = bool(abs(lp_of_ref_path - lp_total) < 1e-6 * n_sym)
         entry = {
             "symbols": n_sym,
             "hmmlearn_decode_s": t_ref,
@@ -212,9 +242,9 @@ def bench_viterbi(args: argparse.Namespace) -> dict[str, Any]:
         }
         res[name] = entry
         print(
-            f"[viterbi] {name}: hmmlearn decode {n_sym / t_ref:,.0f} sym/s ({t_ref * 1e3:.1f} ms); ours decode "
-            f"{n_sym / t_dec:,.0f} sym/s ({t_dec * 1e3:.1f} ms) = {t_ref / t_dec:.2f}x, viterbi only "
-            f"{t_ref / t_vit:.2f}x (target >= {entry['target_ratio']:.0f}x); paths agree {agree:.4%}, "
+            f"[viterbi] {name}: hmmlearn decode {n_sym / t_ref:,.0f} sym/s ({t_ref * 1e3:.1f} ms); "
+            f"ours decode {n_sym / t_dec:,.0f} sym/s ({t_dec * 1e3:.1f} ms) = {t_ref / t_dec:.2f}x, "
+            f"viterbi only {t_ref / t_vit:.2f}x (target >= {entry['target_ratio']:.0f}x); paths agree {agree:.4%}, "
             f"log p {lp_total:.6f} vs {float(lp_ref):.6f}"
         )
 
@@ -230,8 +260,8 @@ def bench_viterbi(args: argparse.Namespace) -> dict[str, Any]:
         res[name]["time_varying_filter_symbols_per_s"] = x.size / t_f
         res[name]["constant_filter_symbols_per_s"] = x.size / t_fc
         print(
-            f"[viterbi] {name}: face-driven Viterbi {x.size / t_tv:,.0f} sym/s, filter {x.size / t_f:,.0f} sym/s "
-            f"(constant transitions: filter {x.size / t_fc:,.0f} sym/s)"
+            f"[viterbi] {name}: face-driven Viterbi {x.size / t_tv:,.0f} sym/s, "
+            f"filter {x.size / t_f:,.0f} sym/s (constant transitions: filter {x.size / t_fc:,.0f} sym/s)"
         )
     return res
 
@@ -271,7 +301,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     parser.add_argument("--repeat", type=int, default=5, help="runs per measurement (best counts)")
     parser.add_argument("--duration", type=float, default=120.0, help="pipeline: recording length [s]")
-    parser.add_argument("--threads", type=int, default=1, help="numpy/BLAS/torch threads (default 1 = one core)")
+    parser.add_argument("--threads", type=int, default=1, help="numpy/BLAS/torch threads (1 = one core)")
     args = parser.parse_args(argv)
     _pin_threads(args.threads)
     import torch
@@ -281,7 +311,11 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, Any] = {
         "command": " ".join([Path(sys.argv[0]).name, *(argv if argv is not None else sys.argv[1:])]),
         "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
-        "machine": {"python": platform.python_version(), "processor": platform.processor(), "cpus": os.cpu_count()},
+        "machine": {
+            "python": platform.python_version(),
+            "processor": platform.processor(),
+            "cpus": os.cpu_count(),
+        },
     }
     for part in parts:
         results[part] = {"pipeline": bench_pipeline, "viterbi": bench_viterbi, "face": bench_face}[part](args)

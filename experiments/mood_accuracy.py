@@ -28,7 +28,8 @@ Writes ``OUT/mood_accuracy.json`` (every number, the config and the command) and
 
 Usage::
 
-    flock /tmp/seamless-train.lock .venv/bin/python experiments/mood_accuracy.py --out experiments/results/mood
+    flock /tmp/seamless-train.lock .venv/bin/python experiments/mood_accuracy.py \
+        --out experiments/results/mood
 """
 
 from __future__ import annotations
@@ -111,7 +112,9 @@ def record_person(seed: np.random.SeedSequence, moods: np.ndarray | None, n_step
     return {"rec": rec, "moods": moods, "expressiveness": person.traits.expressiveness}
 
 
-def evaluate(r: dict[str, Any], estimators: dict[str, MoodEstimator], ref: DiscreteHMM | None) -> dict[str, Any]:
+def evaluate(
+    r: dict[str, Any], estimators: dict[str, MoodEstimator], ref: DiscreteHMM | None
+) -> dict[str, Any]:
     """Every mode's estimate of one recording (CNN on images unless the mode says otherwise)."""
     rec = r["rec"]
     states = body_states(rec.skeleton)
@@ -162,9 +165,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     parser.add_argument("--persons", type=int, default=20, help="held-out switching persons")
-    parser.add_argument("--duration", type=float, default=120.0, help="length of each switching recording [s]")
+    parser.add_argument("--duration", type=float, default=120.0, help="switching recording length [s]")
     parser.add_argument("--clips", type=int, default=200, help="3 s fixed-mood clips (fresh person each)")
-    parser.add_argument("--train-persons", type=int, default=8, help="persons for the evidence-reference tables")
+    parser.add_argument("--train-persons", type=int, default=8, help="persons for the reference tables")
     parser.add_argument("--window", type=int, default=10, help="face window [100 ms steps]")
     args = parser.parse_args(argv)
     if min(args.persons, args.clips, args.train_persons) < 1 or args.duration < 10:
@@ -192,7 +195,9 @@ def main(argv: list[str] | None = None) -> int:
     ref = evidence_reference(train)
 
     modes = [*estimators, "evidence_reference"]
-    sw: dict[str, dict[str, list[float]]] = {m: {"filtered": [], "viterbi": [], "pos": [], "neg": []} for m in modes}
+    sw: dict[str, dict[str, list[float]]] = {
+        m: {"filtered": [], "viterbi": [], "pos": [], "neg": []} for m in modes
+    }
     cnn = np.zeros(3, dtype=np.int64)
     agree = []
     example = None
@@ -272,8 +277,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"targets: filtered >= {TARGET_FILTERED}, clips >= {TARGET_CLIPS}; thesis (real people) {THESIS}")
     print(
         f"CNN on the classified frames: top-1 {diagnosis['cnn_top1_vs_shown']:.3f}, group "
-        f"{diagnosis['cnn_group_vs_shown']:.3f} ({diagnosis['cnn_frames']} frames); body states agree with the "
-        f"intended ones at {diagnosis['body_states_agreement']:.3f} of the steps"
+        f"{diagnosis['cnn_group_vs_shown']:.3f} ({diagnosis['cnn_frames']} frames); body states agree "
+        f"with the intended ones at {diagnosis['body_states_agreement']:.3f} of the steps"
     )
     print(f"wrote {args.out / 'mood_accuracy.json'} and {args.out / 'mood_accuracy.png'}")
     return 0
@@ -287,7 +292,8 @@ def _plot(summary: dict[str, Any], example: Any, path: Path) -> None:
     ax = axes[0]
     ax.bar(x - w, [summary[m]["switching_filtered"] for m in modes], w, label="switching: filtered")
     ax.bar(x, [summary[m]["switching_viterbi"] for m in modes], w, label="switching: Viterbi")
-    ax.bar(x + w, [summary[m]["clips_viterbi_majority"] for m in modes], w, label="3 s clips: Viterbi majority")
+    clip_acc = [summary[m]["clips_viterbi_majority"] for m in modes]
+    ax.bar(x + w, clip_acc, w, label="3 s clips: Viterbi majority")
     ax.axhline(TARGET_FILTERED, color="tab:blue", ls="--", lw=1, label="target filtered 0.90")
     ax.axhline(TARGET_CLIPS, color="tab:green", ls="--", lw=1, label="target clips 0.97")
     ax.axhline(0.5, color="k", lw=0.5)

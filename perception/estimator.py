@@ -1,4 +1,4 @@
-"""Mood estimation from a skeleton stream and a face stream: body states + face scores -> HMM, batch or online.
+"""Mood from a skeleton stream and a face stream: body states + face scores -> HMM, batch or online.
 
 :class:`MoodEstimator` lines both streams up on the 100 ms step grid of the body states
 (:func:`perception.states.body_states`, step ``n`` covers ``[t0 + 0.1 n, t0 + 0.1 (n + 1))``):
@@ -172,7 +172,9 @@ class MoodEstimator:
         else:
             fb = np.asarray(fallback_transitions, dtype=np.float64)
             if fb.shape != (2, 2) or not np.isfinite(fb).all() or (fb < 0).any():
-                raise MalformedInputError(f"fallback_transitions must be a (2, 2) stochastic matrix, got {fb!r}")
+                raise MalformedInputError(
+                    f"fallback_transitions must be a (2, 2) stochastic matrix, got {fb!r}"
+                )
             if not np.allclose(fb.sum(axis=1), 1.0, atol=1e-6):
                 raise MalformedInputError(f"fallback_transitions rows must sum to 1, got {fb.sum(axis=1)}")
         self.fallback_transitions = fb
@@ -196,7 +198,9 @@ class MoodEstimator:
             self._classifier = FaceClassifier.load()
         return self._classifier
 
-    def _face_scores(self, faces: FaceSequence, t0: float, n_steps: int, first_step: int = 0) -> NDArray[np.float64]:
+    def _face_scores(
+        self, faces: FaceSequence | None, t0: float, n_steps: int, first_step: int = 0
+    ) -> NDArray[np.float64]:
         """FER rows (n_steps, 7) for steps first_step .. first_step + n_steps - 1."""
         if not self.use_face or faces is None or len(faces) == 0:
             return np.zeros((n_steps, _N_CLASSES))
@@ -280,7 +284,9 @@ class MoodEstimator:
         """Steps emitted so far (online)."""
         return self._n_steps
 
-    def push(self, skeleton: SkeletonSequence | None = None, faces: FaceSequence | None = None) -> MoodEstimate:
+    def push(
+        self, skeleton: SkeletonSequence | None = None, faces: FaceSequence | None = None
+    ) -> MoodEstimate:
         """Feed the next chunk of either stream or both; returns the steps that became final.
 
         Args:
@@ -316,7 +322,7 @@ class MoodEstimator:
             self._t0 = float(new.t[0]) - STATE_PERIOD * self._n_steps
         first = self._n_steps
         faces = self._take_faces(first + n)
-        face = self._face_scores(faces, self._t0, n, first_step=first) if faces is not None else np.zeros((n, 7))
+        face = self._face_scores(faces, self._t0, n, first_step=first)
         obs = self._obs(np.asarray(new.labels))
         p = np.empty(n)
         for i in range(n):
@@ -326,17 +332,19 @@ class MoodEstimator:
             else:
                 p[i] = float(self._plain_filter.step(int(obs[i]), self.fallback_transitions)[0])
         self._n_steps += n
-        est = MoodEstimate(np.asarray(new.t, dtype=np.float64), np.asarray(new.labels, np.int64), face, p, None)
+        labels = np.asarray(new.labels, dtype=np.int64)
+        est = MoodEstimate(np.asarray(new.t, dtype=np.float64), labels, face, p, None)
         self._done.append(est)
         return est
 
     def _take_faces(self, stop_step: int) -> FaceSequence | None:
-        """Pending face frames of steps before ``stop_step``; later frames stay pending, earlier are dropped."""
+        """Pending face frames of steps before ``stop_step``; later ones stay pending, earlier are dropped."""
         if not self._pending_faces:
             return None
         from perception.streams.face import FaceSequence
 
-        seq = self._pending_faces[0] if len(self._pending_faces) == 1 else FaceSequence.concat(self._pending_faces)
+        pending = self._pending_faces
+        seq = pending[0] if len(pending) == 1 else FaceSequence.concat(pending)
         assert self._t0 is not None
         step = _step_index(seq.t, self._t0)
         later = step >= stop_step

@@ -124,12 +124,15 @@ def test_online_equals_batch(recording):
 def test_ablations(recording):
     full = MoodEstimator().estimate(recording.skeleton, recording.faces)
     face_only = MoodEstimator(use_body=False).estimate(recording.skeleton, recording.faces)
-    np.testing.assert_allclose(face_only.p_positive, MoodHMM().filter(np.full(len(full), MISSING), face=full.face))
+    no_body = np.full(len(full), MISSING)
+    np.testing.assert_allclose(face_only.p_positive, MoodHMM().filter(no_body, face=full.face))
     np.testing.assert_array_equal(face_only.states, full.states)  # states are reported, just not used
     sticky = [[0.98, 0.02], [0.02, 0.98]]
-    body_only = MoodEstimator(use_face=False, fallback_transitions=sticky).estimate(recording.skeleton, recording.faces)
+    body_est = MoodEstimator(use_face=False, fallback_transitions=sticky)
+    body_only = body_est.estimate(recording.skeleton, recording.faces)
     assert not body_only.face.any()
-    np.testing.assert_allclose(body_only.p_positive, MoodHMM().filter(full.states, transitions=np.array(sticky)))
+    ref = MoodHMM().filter(full.states, transitions=np.array(sticky))
+    np.testing.assert_allclose(body_only.p_positive, ref)
     # Body only, online.
     est = MoodEstimator(use_face=False, fallback_transitions=sticky)
     est.push(recording.skeleton, recording.faces)

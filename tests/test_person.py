@@ -61,7 +61,8 @@ def test_face_follows_mood_and_expressiveness():
     def group_shares(mood, expressiveness, seed):
         p = SyntheticPerson(np.random.default_rng(seed), expressiveness=expressiveness, face_images=False)
         lab = p.record(np.full(600, mood)).faces.labels
-        return np.isin(lab, POSITIVE_EMOTIONS).mean(), np.isin(lab, NEGATIVE_EMOTIONS).mean(), (lab == 6).mean()
+        pos, neg = np.isin(lab, POSITIVE_EMOTIONS).mean(), np.isin(lab, NEGATIVE_EMOTIONS).mean()
+        return pos, neg, (lab == 6).mean()
 
     pos = group_shares(0, 0.8, SEED)
     neg = group_shares(1, 0.8, SEED + 1)

@@ -1,4 +1,4 @@
-"""A seeded synthetic person for evaluation and for the guessing game: skeleton and face streams from one mood.
+"""A seeded synthetic person for evaluation and the guessing game: skeleton and face streams of one mood.
 
 :class:`SyntheticPerson` couples p1's :class:`~perception.streams.synthetic_body.SyntheticBody` (30 Hz Kinect
 skeleton whose body states follow the thesis' emission rows) and p3's
@@ -59,7 +59,9 @@ def mood_timeline(
     if not (isinstance(n_steps, (int, np.integer)) and n_steps >= 0):
         raise MalformedInputError(f"n_steps must be an int >= 0, got {n_steps!r}")
     if not (math.isfinite(lo) and math.isfinite(hi) and STATE_PERIOD <= lo <= hi):
-        raise MalformedInputError(f"switch_s must be (min, max) with {STATE_PERIOD} <= min <= max, got {switch_s}")
+        raise MalformedInputError(
+            f"switch_s must be (min, max) with {STATE_PERIOD} <= min <= max, got {switch_s}"
+        )
     if start not in (None, 0, 1):
         raise MalformedInputError(f"start must be 0, 1 or None, got {start!r}")
     mood = int(rng.integers(2)) if start is None else int(start)
@@ -172,7 +174,9 @@ class SyntheticPerson:
         self.body = SyntheticBody(
             r_body, body_traits, noise_std=traits.noise_std, drop_rate=traits.drop_rate, t0=t0
         )
-        self.face = SyntheticFace(r_face, face_traits, fps=face_fps, images=face_images, scores=face_scores, t0=t0)
+        self.face = SyntheticFace(
+            r_face, face_traits, fps=face_fps, images=face_images, scores=face_scores, t0=t0
+        )
         self.t0 = float(t0)
         self._n_steps = 0
 
@@ -204,7 +208,9 @@ class SyntheticPerson:
             raise MalformedInputError(f"mood must be 0 (positive) or 1 (negative), got {mood!r}")
         n = round(duration / STATE_PERIOD)
         if not (math.isfinite(duration) and n >= 1 and abs(n * STATE_PERIOD - duration) < 1e-9):
-            raise MalformedInputError(f"duration must be a positive multiple of {STATE_PERIOD} s, got {duration!r}")
+            raise MalformedInputError(
+                f"duration must be a positive multiple of {STATE_PERIOD} s, got {duration!r}"
+            )
         return self.record(np.full(n, int(mood)))
 
     def record(self, moods: NDArray[np.integer] | list[int]) -> PersonChunk:
@@ -229,4 +235,5 @@ class SyntheticPerson:
         nonempty = [p for p in parts if len(p)]
         faces = FaceSequence.concat(nonempty) if len(nonempty) > 1 else (nonempty or parts)[0]
         self._n_steps += m.size
-        return PersonChunk(body.skeleton, faces, m, np.asarray(body.states, dtype=np.int64), np.asarray(body.t))
+        states = np.asarray(body.states, dtype=np.int64)
+        return PersonChunk(body.skeleton, faces, m, states, np.asarray(body.t, dtype=np.float64))

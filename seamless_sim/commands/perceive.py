@@ -1,4 +1,4 @@
-"""``seamless-sim perceive``: body-state and mood timeline of a skeleton recording (plus an optional face stream)."""
+"""``seamless-sim perceive``: body-state and mood timeline of a skeleton recording (and a face stream)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import logging
 from pathlib import Path
 from typing import Any
 
-HELP = "print (and optionally plot) the body-state and mood timeline of a skeleton recording or a synthetic person"
+HELP = "print (and optionally plot) the body-state and mood timeline of a recording or a synthetic person"
 
 _log = logging.getLogger(__name__)
 
@@ -27,7 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="PATH",
         help="face stream on the same clock: a video, an image folder (needs --face-fps) or a faces .npz",
     )
-    parser.add_argument("--face-fps", type=float, help="frame rate of --face [Hz] (image folders; videos without one)")
+    parser.add_argument(
+        "--face-fps", type=float, help="frame rate of --face [Hz] (image folders; videos without one)"
+    )
     parser.add_argument(
         "--synthetic",
         choices=("positive", "negative"),
@@ -36,7 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, default=10.0, help="--synthetic: length [s] (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="--synthetic: random seed (default 0)")
     parser.add_argument("--checkpoint", type=Path, help="face CNN checkpoint (default: the shipped one)")
-    parser.add_argument("--window", type=int, default=10, help="face window of the transitions [steps of 100 ms]")
+    parser.add_argument(
+        "--window", type=int, default=10, help="face window of the transitions [steps of 100 ms]"
+    )
     parser.add_argument("--plot", type=Path, metavar="PNG", help="also save the timeline as a PNG plot")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also save the per-step timeline as JSON")
 
@@ -75,8 +79,8 @@ def timeline_lines(est: Any, per_line: int = 10) -> list[str]:
         filt = "".join(_mood_char(m) for m in est.mood[a:b].tolist())
         vit = "".join(_mood_char(m) for m in est.path[a:b].tolist())
         lines.append(
-            f"{est.t[a]:8.1f}  {body:<{per_line}}  {face:<{per_line}}  {filt:<{per_line}}  {vit:<{per_line}}  "
-            f"{float(est.p_positive[a:b].mean()):.2f}"
+            f"{est.t[a]:8.1f}  {body:<{per_line}}  {face:<{per_line}}  {filt:<{per_line}}  "
+            f"{vit:<{per_line}}  {float(est.p_positive[a:b].mean()):.2f}"
         )
     return lines
 
@@ -112,7 +116,9 @@ def plot_timeline(est: Any, path: Path, title: str = "", truth: Any = None) -> P
     from perception.thesis import BODY_STATES, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
 
     t = est.t
-    fig, axes = plt.subplots(3, 1, figsize=(11, 6.5), sharex=True, gridspec_kw={"height_ratios": [2, 1.2, 1.5]})
+    fig, axes = plt.subplots(
+        3, 1, figsize=(11, 6.5), sharex=True, gridspec_kw={"height_ratios": [2, 1.2, 1.5]}
+    )
     ok = est.states >= 0
     axes[0].scatter(t[ok], est.states[ok], s=6, c=np.where(est.states[ok] <= 3, "tab:orange", "tab:blue"))
     axes[0].set_yticks(range(10), BODY_STATES)
@@ -132,7 +138,9 @@ def plot_timeline(est: Any, path: Path, title: str = "", truth: Any = None) -> P
     axes[2].plot(t, est.p_positive, color="tab:purple", lw=1, label="filtered P(positive)")
     axes[2].step(t, 1 - est.path, where="post", color="k", lw=1, alpha=0.7, label="Viterbi (1 = positive)")
     if truth is not None:
-        axes[2].step(t, 1 - np.asarray(truth), where="post", color="tab:green", lw=2, alpha=0.35, label="true mood")
+        axes[2].step(
+            t, 1 - np.asarray(truth), where="post", color="tab:green", lw=2, alpha=0.35, label="true mood"
+        )
     axes[2].set_ylim(-0.05, 1.05)
     axes[2].set_ylabel("mood")
     axes[2].set_xlabel("t [s]")
