@@ -1,0 +1,566 @@
+"""The thesis' guessing game (4.2.2) as a Gymnasium environment: read the person's mood, drop the ball in a box."""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from envs.person import BOXES, GamePerson, GamePersonTraits, PersonTraitRanges, sample_traits
+from perception.thesis import KINECT_JOINTS, STATE_PERIOD
+from seamless_sim import kinematics, model, robot
+from seamless_sim.twin import Twin
+
+__all__ = ["GameConfig", "GuessingGameEnv"]
+
+# Observation body-state and mood codes for "nothing decoded yet".
+NO_STATE = 10
+NO_MOOD = 2
+HOVER_A, HOVER_B, HOVER_NONE = 0, 1, 2
+ACTION_A, ACTION_B, ACTION_RELEASE = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class GameConfig:
+    """Rules and timing of the game (the thesis fixes only the 80-point threshold).
+
+    Attributes:
+        decision_period: Game time per ``step`` [s] (a multiple of the 100 ms perception step).
+        points_per_step: Score change per 100 ms of decoded mood over a box (+ positive, - negative).
+        threshold: Score at which the thesis' robot drops the ball (80 points, thesis 4.2.2).
+        settle_time: The hand counts as over a box only after resting there this long [s], so that a
+            mood still meant for the previous box is not credited to this one.
+        hover_clearance: Height of the ball's bottom above the box rim while hovering [m].
+        time_cost: Reward per second of game time (negative: a small cost).
+        max_game_time: Truncation time [s] (also ``max_episode_steps`` x ``decision_period``).
+        settle_ball_time: After a release, the ball counts as at rest after this long below 2 cm/s [s].
+        scoring: ``"hovered"``: a decoded mood changes only the score of the box the hand is over (the thesis'
+            words, 4.2.2); ``"zero_sum"``: it also changes the other box's score by the opposite amount, reading
+            "the person does not want this box" as "the person wants the other one" in a two-box game.
+    """
+
+    decision_period: float = 0.5
+    points_per_step: float = 2.0
+    threshold: float = 80.0
+    settle_time: float = 2.5
+    hover_clearance: float = 0.09
+    time_cost: float = 0.01
+    max_game_time: float = 120.0
+    settle_ball_time: float = 0.3
+    scoring: str = "zero_sum"
+
+    def __post_init__(self) -> None:
+        if self.scoring not in ("hovered", "zero_sum"):
+            raise ValueError(f"GameConfig.scoring must be 'hovered' or 'zero_sum', got {self.scoring!r}")
+        n = self.decision_period / STATE_PERIOD
+        if not (n >= 1 and abs(n - round(n)) < 1e-9):
+            raise ValueError(f"decision_period must be a positive multiple of {STATE_PERIOD} s")
+        for name in ("points_per_step", "threshold", "hover_clearance", "max_game_time", "settle_ball_time"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"GameConfig.{name} must be positive, got {v}")
+        if not (math.isfinite(self.time_cost) and self.time_cost >= 0 and self.settle_time >= 0):
+            raise ValueError("time_cost and settle_time must be non-negative")
+
+
+class _Trajectory:
+    """Minimum-jerk joint-target path from ``start`` to ``goal`` (16 joints), sampled at the control rate."""
+
+    def __init__(self, start: np.ndarray, goal: np.ndarray, t0: float, slew: np.ndarray, min_duration: float):
+        self.start, self.goal, self.t0 = start.copy(), goal.copy(), t0
+        self.duration = max(min_duration, float((1.875 * np.abs(goal - start) / slew).max(initial=0.0)))
+
+    def __call__(self, t: float) -> np.ndarray:
+        s = 1.0 if self.duration <= 0 else min(max((t - self.t0) / self.duration, 0.0), 1.0)
+        s = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+        return self.start + s * (self.goal - self.start)
+
+    def done(self, t: float) -> bool:
+        return t >= self.t0 + self.duration
+
+
+class GuessingGameEnv(gym.Env):
+    """The robot holds a ball, hovers it over box A and box B, reads the person's mood, and drops it.
+
+    ## Description
+
+    A person has a hidden preferred box. While the ball is over that box their mood drifts positive, over the
+    other box negative (``envs.person``). The robot perceives the person only through a Kinect skeleton stream
+    and a face stream (``perception``: body states every 100 ms, face CNN, HMM) and must drop the ball into the
+    preferred box. The arm moves by NN-IK hover poses and the PID servos of the MuJoCo twin; the ball falls
+    with real physics and may miss.
+
+    ## Action Space
+
+    ``Discrete(3)``:
+
+    | action | meaning |
+    | --- | --- |
+    | 0 | move the hand over box A (and hover there) |
+    | 1 | move the hand over box B |
+    | 2 | open the gripper: release the ball |
+
+    ## Observation Space
+
+    ``Dict`` (flatten with ``gymnasium.wrappers.FlattenObservation`` for vector policies):
+
+    | key | space | meaning | unit |
+    | --- | --- | --- | --- |
+    | ``p_positive`` | Box(0, 1, (1,)) | latest filtered P(positive mood) from the HMM (0.5 before the first) | - |
+    | ``mood`` | Discrete(3) | decoded mood: 0 positive, 1 negative, 2 none yet | - |
+    | ``body_state`` | Discrete(11) | latest body state 0..9 = A..J (Table 3-10), 10 = none/undecided | - |
+    | ``hover`` | Discrete(3) | hand settled over box A (0), box B (1), or elsewhere/moving (2) | - |
+    | ``dwell`` | Box(0, inf, (1,)) | time the hand has been settled over the current box | s |
+    | ``scores`` | Box(-inf, inf, (2,)) | the thesis' points of box A and box B | points |
+    | ``hand_pos`` | Box(-inf, inf, (3,)) | left hand site (``left_hand``) in the robot frame | m |
+    | ``holding`` | Discrete(2) | 1 while the gripper holds the ball | - |
+    | ``time`` | Box(0, inf, (1,)) | game time | s |
+    | ``qpos``, ``qvel`` | Box(16,) | ``obs_mode="full"`` only: joint angles/speeds, ``Twin.joint_names`` order | rad, rad/s |
+
+    Scores follow thesis 4.2.2: each 100 ms step whose decoded mood is positive while the hand was settled
+    over a box adds ``points_per_step`` to that box, a negative step subtracts it. The perception pipeline
+    decides a step about 1.7 s after it (the body features need future frames), and the evidence is credited to
+    the box the hand was over *at that step*, not where it is when the decision arrives.
+
+    ## Rewards
+
+    ``+1`` when the ball comes to rest in the preferred box, ``-1`` in the other box or outside both, and
+    ``-time_cost`` per second of game time. ``info`` carries each term (``reward_outcome``, ``reward_time``);
+    their sum is the reward.
+
+    ## Starting State
+
+    The ball is gripped (the "Take this" hand-over is done) and the hand rests between the boxes at hover
+    height. ``reset(options={"preferred_box": "A", "traits": GamePersonTraits(...)})`` fixes the person.
+
+    ## Episode End
+
+    Terminated when the released (or dropped) ball has come to rest (in a box, on the table or the floor).
+    Truncated by ``TimeLimit`` after ``max_game_time`` (120 s; 240 steps of 0.5 s).
+
+    ## Arguments
+
+    ``gym.make("Seamless/GuessingGame-v0", render_mode=None, obs_mode="default", camera="front", width=480,
+    height=360, config=GameConfig(), person_ranges=PersonTraitRanges(), face_images=True, use_body=True,
+    use_face=True)``. ``face_images=False`` gives the person's FER scores directly (an upstream classifier),
+    which skips the face CNN; ``use_body`` / ``use_face`` switch the perception channels off.
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+
+    def __init__(self, render_mode: str | None = None, *, obs_mode: str = "default", camera: str = "front",
+                 width: int = 480, height: int = 360, config: GameConfig | None = None,
+                 person_ranges: PersonTraitRanges | None = None, face_images: bool = True, use_body: bool = True,
+                 use_face: bool = True, face_stride: int = 2, show_person: bool = True) -> None:  # fmt: skip
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        if obs_mode not in ("default", "full"):
+            raise ValueError(f"obs_mode must be 'default' or 'full', got {obs_mode!r}")
+        self.render_mode = render_mode
+        self.obs_mode = obs_mode
+        self.camera = camera
+        self.width, self.height = int(width), int(height)
+        self.config = config or GameConfig()
+        self.person_ranges = person_ranges or PersonTraitRanges()
+        self.face_images = face_images
+        self.use_body, self.use_face = use_body, use_face
+        self.face_stride = int(face_stride)
+        self.show_person = show_person
+        self.twin = Twin(control_rate=100.0)
+        if camera not in [self.twin.model.camera(i).name for i in range(self.twin.model.ncam)]:
+            raise ValueError(f"unknown camera {camera!r}")
+        self._ticks_per_step = round(self.config.decision_period / STATE_PERIOD)
+        self._controls_per_tick = round(STATE_PERIOD * self.twin.control_rate)
+        m = self.twin.model
+        self._ball_body = m.body("ball").id
+        self._ball_qadr = m.jnt_qposadr[m.joint("ball").id]
+        self._ball_dadr = m.jnt_dofadr[m.joint("ball").id]
+        self._box_pos = {b: self.twin.body_position(f"box_{b.lower()}") for b in BOXES}
+        self._poses = _hover_poses(self.config.hover_clearance)
+        self._gripped_state: np.ndarray | None = None
+        self._viewer: Any = None
+        self.action_space = spaces.Discrete(3)
+        obs = {
+            "p_positive": spaces.Box(0.0, 1.0, (1,), np.float64),
+            "mood": spaces.Discrete(3),
+            "body_state": spaces.Discrete(11),
+            "hover": spaces.Discrete(3),
+            "dwell": spaces.Box(0.0, np.inf, (1,), np.float64),
+            "scores": spaces.Box(-np.inf, np.inf, (2,), np.float64),
+            "hand_pos": spaces.Box(-np.inf, np.inf, (3,), np.float64),
+            "holding": spaces.Discrete(2),
+            "time": spaces.Box(0.0, np.inf, (1,), np.float64),
+        }
+        if obs_mode == "full":
+            n = len(self.twin.joint_names)
+            obs["qpos"] = spaces.Box(-np.inf, np.inf, (n,), np.float64)
+            obs["qvel"] = spaces.Box(-np.inf, np.inf, (n,), np.float64)
+        self.observation_space = spaces.Dict(obs)
+        self.person: GamePerson | None = None
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"preferred_box", "traits"}
+        if unknown:
+            raise ValueError(f"unknown reset options {sorted(unknown)}; valid: preferred_box, traits")
+        rng = self.np_random
+        preferred = options.get("preferred_box") or BOXES[int(rng.integers(2))]
+        if preferred not in BOXES:
+            raise ValueError(f"preferred_box must be 'A' or 'B', got {preferred!r}")
+        traits = options.get("traits") or sample_traits(rng, self.person_ranges)
+        if not isinstance(traits, GamePersonTraits):
+            raise ValueError("options['traits'] must be an envs.person.GamePersonTraits")
+        self.person = GamePerson(rng.spawn(1)[0], preferred, traits, face_images=self.face_images)
+        from perception.estimator import MoodEstimator
+
+        self.estimator = MoodEstimator(classifier=_face_classifier() if self.face_images else None,
+                                       use_body=self.use_body, use_face=self.use_face,
+                                       face_stride=self.face_stride, t0=0.0)  # fmt: skip
+        self.twin.set_state(self._gripped())
+        self._traj = _Trajectory(self.twin.targets, self.twin.targets, self.twin.time, self.twin.slew_limit, 0.0)
+        self._goal: str | None = None
+        self._released_at: float | None = None
+        self._rest_since: float | None = None
+        self._outcome: str | None = None
+        self._settled_over: str | None = None
+        self._settled_since = 0.0
+        self._over_log: list[str | None] = []  # box the hand was settled over, per 100 ms step
+        self.scores = {b: 0.0 for b in BOXES}
+        self._p_positive = 0.5
+        self._mood = NO_MOOD
+        self._body_state = NO_STATE
+        self._game_t0 = self.twin.time
+        self._n_steps = 0
+        self._last_chunk = None
+        return self._get_obs(), self._info()
+
+    def step(self, action):
+        if self.person is None:
+            raise RuntimeError("call reset() before step()")
+        if not self.action_space.contains(action):
+            raise ValueError(f"action must be 0 (box A), 1 (box B) or 2 (release), got {action!r}")
+        action = int(action)
+        if self._released_at is None:
+            if action == ACTION_RELEASE:
+                self._release()
+            else:
+                self._move_to(BOXES[action])
+        for _ in range(self._ticks_per_step):
+            self._tick()
+            if self._outcome is not None:
+                break
+        self._n_steps += 1
+        reward, reward_info = self._get_rew()
+        terminated = self._outcome is not None
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(), reward, terminated, False, {**self._info(), **reward_info}
+
+    def _get_rew(self) -> tuple[float, dict[str, float]]:
+        r_time = -self.config.time_cost * self.config.decision_period
+        r_outcome = 0.0
+        if self._outcome is not None:
+            r_outcome = 1.0 if self._outcome == self.person.preferred_box else -1.0
+        return r_outcome + r_time, {"reward_outcome": r_outcome, "reward_time": r_time}
+
+    # ----------------------------------------------------------------- internals
+    def _gripped(self) -> np.ndarray:
+        """The physics state with the ball gripped at the start pose (computed once per process, then reused)."""
+        if self._gripped_state is None:
+            self._gripped_state = _gripped_state(self.config.hover_clearance)
+        return self._gripped_state
+
+    def _move_to(self, box: str) -> None:
+        if self._goal == box:
+            return
+        self._goal = box
+        now = self.twin.time
+        self._traj = _Trajectory(self.twin.targets, self._poses[box], now, self.twin.slew_limit, 0.6)
+
+    def _release(self) -> None:
+        self._released_at = self.twin.time
+        goal = self.twin.targets.copy()
+        goal[self.twin.joint_names.index("left_grip")] = 0.0
+        self._traj = _Trajectory(self._traj(self.twin.time), goal, self.twin.time, self.twin.slew_limit, 0.0)
+
+    def _ball_over(self) -> str | None:
+        """Box whose footprint the ball is above (for the person), or None."""
+        p = self.twin.data.xpos[self._ball_body]
+        for b, c in self._box_pos.items():
+            if abs(p[0] - c[0]) < model.BOX_INNER_HALF and abs(p[1] - c[1]) < model.BOX_INNER_HALF:
+                return b
+        return None
+
+    def _holding(self) -> bool:
+        return self._released_at is None and self._ball_near_hand()
+
+    def _tick(self) -> None:
+        """100 ms: robot control and physics, the person's reaction, perception, scoring, ball outcome."""
+        twin = self.twin
+        for _ in range(self._controls_per_tick):
+            twin.set_targets(self._traj(twin.time + twin.dt), clip=True)
+            twin.step()
+        # Where is the hand? Settled over a box = trajectory to it finished and the servos have caught up.
+        over = None
+        if self._goal is not None and self._traj.done(twin.time) and self._released_at is None:
+            err = np.abs(twin.joint_positions() - self._traj.goal)[:14].max()
+            if err < math.radians(2.0):
+                over = self._goal
+        if over != self._settled_over:
+            self._settled_over, self._settled_since = over, twin.time
+        scored = over if over is not None and twin.time - self._settled_since >= self.config.settle_time else None
+        self._over_log.append(scored)
+        chunk = self.person.step(self._ball_over() if self._released_at is None else None)
+        self._last_chunk = chunk
+        est = self.estimator.push(chunk.skeleton, chunk.faces)
+        first = self.estimator.n_steps - len(est)
+        for k in range(len(est)):
+            p = float(est.p_positive[k])
+            box = self._over_log[first + k] if first + k < len(self._over_log) else None
+            if box is not None:
+                delta = self.config.points_per_step * (1.0 if p >= 0.5 else -1.0)
+                self.scores[box] += delta
+                if self.config.scoring == "zero_sum":
+                    self.scores["B" if box == "A" else "A"] -= delta
+            self._p_positive = p
+            self._mood = 0 if p >= 0.5 else 1
+            s = int(est.states[k])
+            self._body_state = s if s >= 0 else NO_STATE
+        self._check_ball()
+
+    def _ball_near_hand(self) -> bool:
+        hand = self.twin.data.site_xpos[self.twin._site["left_hand"]]
+        return bool(np.linalg.norm(self.twin.data.xpos[self._ball_body] - hand) < 0.08)
+
+    def _check_ball(self) -> None:
+        """Detect a slip or the end of a drop: the ball at rest away from the hand, or 5 s after the release."""
+        if self._released_at is None:
+            if self._ball_near_hand():
+                return
+            self._released_at = self.twin.time  # slipped out of the hand: counts as a release
+        d = self.twin.data
+        speed = float(np.linalg.norm(d.qvel[self._ball_dadr : self._ball_dadr + 3]))
+        if speed < 0.02 and not self._ball_near_hand():
+            self._rest_since = self._rest_since if self._rest_since is not None else self.twin.time
+            if self.twin.time - self._rest_since >= self.config.settle_ball_time:
+                self._outcome = self._where_ball()
+        else:
+            self._rest_since = None
+        if self.twin.time - self._released_at > 5.0:  # still rolling (or stuck in the hand) after 5 s
+            self._outcome = self._where_ball()
+
+    def _where_ball(self) -> str:
+        p = self.twin.data.xpos[self._ball_body]
+        for b, c in self._box_pos.items():
+            inside = (abs(p[0] - c[0]) < model.BOX_INNER_HALF and abs(p[1] - c[1]) < model.BOX_INNER_HALF
+                      and p[2] < c[2] + model.BOX_HEIGHT)  # fmt: skip
+            if inside:
+                return b
+        return "missed"
+
+    def _get_obs(self) -> dict[str, Any]:
+        twin = self.twin
+        over = self._settled_over
+        obs: dict[str, Any] = {
+            "p_positive": np.array([self._p_positive]),
+            "mood": int(self._mood),
+            "body_state": int(self._body_state),
+            "hover": HOVER_A if over == "A" else HOVER_B if over == "B" else HOVER_NONE,
+            "dwell": np.array([twin.time - self._settled_since if over is not None else 0.0]),
+            "scores": np.array([self.scores["A"], self.scores["B"]]),
+            "hand_pos": twin.site_pose("left_hand")[:3, 3].copy(),
+            "holding": int(self._holding()),
+            "time": np.array([twin.time - self._game_t0]),
+        }
+        if self.obs_mode == "full":
+            obs["qpos"] = twin.joint_positions()
+            obs["qvel"] = twin.joint_velocities()
+        return obs
+
+    def _info(self) -> dict[str, Any]:
+        released = None if self._released_at is None else self._released_at - self._game_t0
+        return {
+            "preferred_box": self.person.preferred_box if self.person else None,
+            "outcome": self._outcome,
+            "decision_time": released,
+            "true_mood": self.person.mood if self.person else None,
+            "scores": dict(self.scores),
+        }
+
+    # ------------------------------------------------------------------ render
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array' or 'human'")
+            return None
+        callback = _person_drawer(self) if self.show_person else None
+        frame = self.twin.render(self.camera, width=self.width, height=self.height, scene_callback=callback)
+        if self.render_mode == "rgb_array":
+            return frame
+        return self._show(frame)
+
+    def _show(self, frame: np.ndarray) -> None:
+        import os
+
+        if not os.environ.get("DISPLAY"):
+            raise RuntimeError("render_mode='human' needs a display (DISPLAY is not set); use 'rgb_array'")
+        import cv2
+
+        cv2.imshow("Seamless guessing game", frame[:, :, ::-1])
+        cv2.waitKey(1)
+
+    def close(self) -> None:
+        self.twin.close()
+
+
+def _hand_rotations(tilts_deg: np.ndarray, n_azimuth: int = 9, n_roll: int = 12) -> np.ndarray:
+    """Candidate hand orientations (K, 3, 3), robot frame: the hand axis points ``tilt`` below the horizon,
+    towards an azimuth within +-80 deg of forward, with every roll about the hand axis."""
+    out = []
+    for tilt in np.radians(tilts_deg):
+        for az in np.radians(np.linspace(-80, 80, n_azimuth)):
+            x = np.array([np.cos(tilt) * np.cos(az), np.cos(tilt) * np.sin(az), -np.sin(tilt)])
+            ref = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
+            y0 = np.cross(ref, x)
+            y0 /= np.linalg.norm(y0)
+            z0 = np.cross(x, y0)
+            for roll in np.linspace(0, 2 * np.pi, n_roll, endpoint=False):
+                y = np.cos(roll) * y0 + np.sin(roll) * z0
+                out.append(np.column_stack([x, y, np.cross(x, y)]))
+    return np.array(out)
+
+
+@functools.cache
+def _face_classifier():
+    """The shipped face CNN, loaded once per process, one torch thread (vector envs run one env per core)."""
+    from perception.face import FaceClassifier
+
+    return FaceClassifier.load(num_threads=1)
+
+
+@functools.cache
+def _hover_poses(hover_clearance: float) -> dict[str, np.ndarray]:
+    """Joint targets (16,) that hold the gripped ball over box A, box B and between them (NN-IK, full pose).
+
+    The hand points as steeply down as the joint limits allow (a straight-down hand in front of the chest is out
+    of the wrist's +-70 deg), so that the ball falls out when the fingers open; among the reachable candidates the
+    one closest to the start pose is taken, so that the hand moves between the boxes with little joint motion.
+    """
+    from seamless_sim import ik
+
+    base = np.linalg.inv(robot.transform_base_to_robot("left"))
+    names = robot.JOINT_NAMES
+    centres = {b: np.array([*model.BOXES[f"box_{b.lower()}"], model.TABLE_TOP]) for b in BOXES}
+    centres["start"] = (centres["A"] + centres["B"]) / 2
+    z_ball = model.TABLE_TOP + model.BOX_HEIGHT + hover_clearance + model.BALL_RADIUS
+    poses: dict[str, np.ndarray] = {}
+    start_q = None
+    for key in ("start", "A", "B"):
+        best = None
+        for tilt in (90.0, 80.0, 70.0, 60.0, 50.0, 40.0):
+            R = _hand_rotations(np.array([tilt]))
+            ball = np.array([centres[key][0], centres[key][1], z_ball])
+            tip = ball + R[:, :, 0] * model.GRASP_OFFSET  # the ball sits GRASP_OFFSET behind the tip
+            res = ik.solve("left", tip @ base[:3, :3].T + base[:3, 3], base[:3, :3] @ R,
+                           q_seed=None if start_q is None else np.broadcast_to(start_q, (len(R), 6)))  # fmt: skip
+            ok = np.asarray(res.reached)
+            if ok.any():
+                q = np.asarray(res.q)[ok]
+                cost = np.abs(q).sum(axis=1) if start_q is None else np.abs(q - start_q).sum(axis=1)
+                best = q[int(np.argmin(cost))]
+                break
+        if best is None:
+            raise RuntimeError(f"no IK solution holds the ball over {key}: check the scene layout")
+        if key == "start":
+            start_q = best
+        target = np.zeros(len(names))
+        for n, v in zip(robot.arm_joint_names("left"), best):
+            target[names.index(n)] = v
+        target[names.index("left_grip")] = robot.GRIP_RANGE[1]
+        target[names.index("neck_roll")] = 0.3  # look down at the boxes
+        target[names.index("neck_yaw")] = 0.35
+        poses[key] = target
+    return poses
+
+
+@functools.cache
+def _gripped_state(hover_clearance: float) -> np.ndarray:
+    """Physics state with the ball gripped at the start pose (a fresh twin, so it never depends on history)."""
+    twin = Twin(control_rate=100.0)
+    state = _grip_ball(twin, _hover_poses(hover_clearance)["start"])
+    state.setflags(write=False)
+    return state
+
+
+def _grip_ball(twin: Twin, pose: np.ndarray) -> np.ndarray:
+    """Put the arm at ``pose``, hold the ball against the palm while the fingers close ("Take this")."""
+    twin.reset()
+    names = twin.joint_names
+    open_pose = pose.copy()
+    open_pose[names.index("left_grip")] = 0.0
+    twin.set_joint_positions(open_pose)
+    twin.set_targets(pose)
+    m, d = twin.model, twin.data
+    ball_q = m.jnt_qposadr[m.joint("ball").id]
+    ball_v = m.jnt_dofadr[m.joint("ball").id]
+    for _ in range(50):  # 0.5 s: the person holds the ball in the open hand until the fingers close on it
+        T = twin.hand_pose("left")
+        d.qpos[ball_q : ball_q + 3] = T[:3, 3] - T[:3, 0] * model.GRASP_OFFSET
+        d.qpos[ball_q + 3 : ball_q + 7] = [1.0, 0.0, 0.0, 0.0]
+        d.qvel[ball_v : ball_v + 6] = 0.0
+        twin.step()
+    twin.step(30)  # let go and settle in the grip
+    return twin.get_state()
+
+
+_BONE_NAMES = (
+    ("SpineBase", "SpineMid"), ("SpineMid", "SpineShoulder"), ("SpineShoulder", "Neck"), ("Neck", "Head"),
+    ("SpineShoulder", "ShoulderLeft"), ("ShoulderLeft", "ElbowLeft"), ("ElbowLeft", "WristLeft"),
+    ("WristLeft", "HandLeft"), ("HandLeft", "HandTipLeft"), ("WristLeft", "ThumbLeft"),
+    ("SpineShoulder", "ShoulderRight"), ("ShoulderRight", "ElbowRight"), ("ElbowRight", "WristRight"),
+    ("WristRight", "HandRight"), ("HandRight", "HandTipRight"), ("WristRight", "ThumbRight"),
+    ("SpineBase", "HipLeft"), ("HipLeft", "KneeLeft"), ("KneeLeft", "AnkleLeft"), ("AnkleLeft", "FootLeft"),
+    ("SpineBase", "HipRight"), ("HipRight", "KneeRight"), ("KneeRight", "AnkleRight"), ("AnkleRight", "FootRight"),
+)  # fmt: skip
+BONES = tuple((KINECT_JOINTS.index(a), KINECT_JOINTS.index(b)) for a, b in _BONE_NAMES)  # Kinect V2 skeleton
+
+
+def _person_drawer(env: GuessingGameEnv):
+    """A scene callback drawing the person's latest skeleton as capsules, placed in front of the kinect camera."""
+    import mujoco
+
+    chunk = env._last_chunk
+    if chunk is None or len(chunk.skeleton.t) == 0:
+        return None
+    xyz = chunk.skeleton.xyz[-1]
+    tracked = chunk.skeleton.tracked[-1]
+    m, d = env.twin.model, env.twin.data
+    cam = m.camera("kinect").id
+    R = d.cam_xmat[cam].reshape(3, 3)
+    p0 = d.cam_xpos[cam]
+    # Kinect camera space (x right, y up, z away from the camera) -> MuJoCo camera (x right, y up, looking -z).
+    world = p0 + (xyz * [1.0, 1.0, -1.0]) @ R.T
+    def draw(scene: Any) -> None:
+        for a, b in BONES:
+            if not (tracked[a] and tracked[b]) or scene.ngeom >= scene.maxgeom:
+                continue
+            g = scene.geoms[scene.ngeom]
+            mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.zeros(9),
+                                np.array([0.95, 0.75, 0.55, 1.0], dtype=np.float32))  # fmt: skip
+            mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.03, world[a], world[b])
+            scene.ngeom += 1
+
+    return draw
+
+
+_ = kinematics  # kinematics is the reference the IK poses are checked against in tests
