@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from envs.person import BOXES, GamePerson, GamePersonTraits, PersonTraitRanges, sample_traits
 from perception.thesis import KINECT_JOINTS, STATE_PERIOD
-from seamless_sim import kinematics, model, robot
+from seamless_sim import model, motions
 from seamless_sim.twin import Twin
 
 __all__ = ["GameConfig", "GuessingGameEnv"]
@@ -185,7 +185,7 @@ class GuessingGameEnv(gym.Env):
         self._ball_qadr = m.jnt_qposadr[m.joint("ball").id]
         self._ball_dadr = m.jnt_dofadr[m.joint("ball").id]
         self._box_pos = {b: self.twin.body_position(f"box_{b.lower()}") for b in BOXES}
-        self._poses = _hover_poses(self.config.hover_clearance)
+        self._poses = motions.hover_poses(self.config.hover_clearance)
         self._gripped_state: np.ndarray | None = None
         self._viewer: Any = None
         self.action_space = spaces.Discrete(3)
@@ -248,14 +248,7 @@ class GuessingGameEnv(gym.Env):
     def step(self, action):
         if self.person is None:
             raise RuntimeError("call reset() before step()")
-        if not self.action_space.contains(action):
-            raise ValueError(f"action must be 0 (box A), 1 (box B) or 2 (release), got {action!r}")
-        action = int(action)
-        if self._released_at is None:
-            if action == ACTION_RELEASE:
-                self._release()
-            else:
-                self._move_to(BOXES[action])
+        self._apply_action(action)
         for _ in range(self._ticks_per_step):
             self._tick()
             if self._outcome is not None:
@@ -266,6 +259,18 @@ class GuessingGameEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return self._get_obs(), reward, terminated, False, {**self._info(), **reward_info}
+
+    def _apply_action(self, action: Any) -> None:
+        """High-level action: start the move to a box, or open the gripper."""
+        if not self.action_space.contains(action):
+            raise ValueError(f"action must be 0 (box A), 1 (box B) or 2 (release), got {action!r}")
+        action = int(action)
+        if self._released_at is not None:
+            return
+        if action == ACTION_RELEASE:
+            self._release()
+        else:
+            self._move_to(BOXES[action])
 
     def _get_rew(self) -> tuple[float, dict[str, float]]:
         r_time = -self.config.time_cost * self.config.decision_period
@@ -278,7 +283,7 @@ class GuessingGameEnv(gym.Env):
     def _gripped(self) -> np.ndarray:
         """The physics state with the ball gripped at the start pose (computed once per process, then reused)."""
         if self._gripped_state is None:
-            self._gripped_state = _gripped_state(self.config.hover_clearance)
+            self._gripped_state = motions.gripped_state(self.config.hover_clearance)
         return self._gripped_state
 
     def _move_to(self, box: str) -> None:
@@ -311,12 +316,12 @@ class GuessingGameEnv(gym.Env):
         for _ in range(self._controls_per_tick):
             twin.set_targets(self._traj(twin.time + twin.dt), clip=True)
             twin.step()
-        # Where is the hand? Settled over a box = trajectory to it finished and the servos have caught up.
+        # Settled over a box = the held ball is above the box's footprint and almost still.
         over = None
-        if self._goal is not None and self._traj.done(twin.time) and self._released_at is None:
-            err = np.abs(twin.joint_positions() - self._traj.goal)[:14].max()
-            if err < math.radians(2.0):
-                over = self._goal
+        if self._released_at is None:
+            speed = float(np.linalg.norm(twin.data.qvel[self._ball_dadr : self._ball_dadr + 3]))
+            if speed < 0.05:
+                over = self._ball_over()
         if over != self._settled_over:
             self._settled_over, self._settled_since = over, twin.time
         scored = over if over is not None and twin.time - self._settled_since >= self.config.settle_time else None
@@ -423,21 +428,6 @@ class GuessingGameEnv(gym.Env):
         self.twin.close()
 
 
-def _hand_rotations(tilts_deg: np.ndarray, n_azimuth: int = 9, n_roll: int = 12) -> np.ndarray:
-    """Candidate hand orientations (K, 3, 3), robot frame: the hand axis points ``tilt`` below the horizon,
-    towards an azimuth within +-80 deg of forward, with every roll about the hand axis."""
-    out = []
-    for tilt in np.radians(tilts_deg):
-        for az in np.radians(np.linspace(-80, 80, n_azimuth)):
-            x = np.array([np.cos(tilt) * np.cos(az), np.cos(tilt) * np.sin(az), -np.sin(tilt)])
-            ref = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
-            y0 = np.cross(ref, x)
-            y0 /= np.linalg.norm(y0)
-            z0 = np.cross(x, y0)
-            for roll in np.linspace(0, 2 * np.pi, n_roll, endpoint=False):
-                y = np.cos(roll) * y0 + np.sin(roll) * z0
-                out.append(np.column_stack([x, y, np.cross(x, y)]))
-    return np.array(out)
 
 
 @functools.cache
@@ -446,81 +436,6 @@ def _face_classifier():
     from perception.face import FaceClassifier
 
     return FaceClassifier.load(num_threads=1)
-
-
-@functools.cache
-def _hover_poses(hover_clearance: float) -> dict[str, np.ndarray]:
-    """Joint targets (16,) that hold the gripped ball over box A, box B and between them (NN-IK, full pose).
-
-    The hand points as steeply down as the joint limits allow (a straight-down hand in front of the chest is out
-    of the wrist's +-70 deg), so that the ball falls out when the fingers open; among the reachable candidates the
-    one closest to the start pose is taken, so that the hand moves between the boxes with little joint motion.
-    """
-    from seamless_sim import ik
-
-    base = np.linalg.inv(robot.transform_base_to_robot("left"))
-    names = robot.JOINT_NAMES
-    centres = {b: np.array([*model.BOXES[f"box_{b.lower()}"], model.TABLE_TOP]) for b in BOXES}
-    centres["start"] = (centres["A"] + centres["B"]) / 2
-    z_ball = model.TABLE_TOP + model.BOX_HEIGHT + hover_clearance + model.BALL_RADIUS
-    poses: dict[str, np.ndarray] = {}
-    start_q = None
-    for key in ("start", "A", "B"):
-        best = None
-        for tilt in (90.0, 80.0, 70.0, 60.0, 50.0, 40.0):
-            R = _hand_rotations(np.array([tilt]))
-            ball = np.array([centres[key][0], centres[key][1], z_ball])
-            tip = ball + R[:, :, 0] * model.GRASP_OFFSET  # the ball sits GRASP_OFFSET behind the tip
-            res = ik.solve("left", tip @ base[:3, :3].T + base[:3, 3], base[:3, :3] @ R,
-                           q_seed=None if start_q is None else np.broadcast_to(start_q, (len(R), 6)))  # fmt: skip
-            ok = np.asarray(res.reached)
-            if ok.any():
-                q = np.asarray(res.q)[ok]
-                cost = np.abs(q).sum(axis=1) if start_q is None else np.abs(q - start_q).sum(axis=1)
-                best = q[int(np.argmin(cost))]
-                break
-        if best is None:
-            raise RuntimeError(f"no IK solution holds the ball over {key}: check the scene layout")
-        if key == "start":
-            start_q = best
-        target = np.zeros(len(names))
-        for n, v in zip(robot.arm_joint_names("left"), best):
-            target[names.index(n)] = v
-        target[names.index("left_grip")] = robot.GRIP_RANGE[1]
-        target[names.index("neck_roll")] = 0.3  # look down at the boxes
-        target[names.index("neck_yaw")] = 0.35
-        poses[key] = target
-    return poses
-
-
-@functools.cache
-def _gripped_state(hover_clearance: float) -> np.ndarray:
-    """Physics state with the ball gripped at the start pose (a fresh twin, so it never depends on history)."""
-    twin = Twin(control_rate=100.0)
-    state = _grip_ball(twin, _hover_poses(hover_clearance)["start"])
-    state.setflags(write=False)
-    return state
-
-
-def _grip_ball(twin: Twin, pose: np.ndarray) -> np.ndarray:
-    """Put the arm at ``pose``, hold the ball against the palm while the fingers close ("Take this")."""
-    twin.reset()
-    names = twin.joint_names
-    open_pose = pose.copy()
-    open_pose[names.index("left_grip")] = 0.0
-    twin.set_joint_positions(open_pose)
-    twin.set_targets(pose)
-    m, d = twin.model, twin.data
-    ball_q = m.jnt_qposadr[m.joint("ball").id]
-    ball_v = m.jnt_dofadr[m.joint("ball").id]
-    for _ in range(50):  # 0.5 s: the person holds the ball in the open hand until the fingers close on it
-        T = twin.hand_pose("left")
-        d.qpos[ball_q : ball_q + 3] = T[:3, 3] - T[:3, 0] * model.GRASP_OFFSET
-        d.qpos[ball_q + 3 : ball_q + 7] = [1.0, 0.0, 0.0, 0.0]
-        d.qvel[ball_v : ball_v + 6] = 0.0
-        twin.step()
-    twin.step(30)  # let go and settle in the grip
-    return twin.get_state()
 
 
 _BONE_NAMES = (
@@ -562,5 +477,3 @@ def _person_drawer(env: GuessingGameEnv):
 
     return draw
 
-
-_ = kinematics  # kinematics is the reference the IK poses are checked against in tests

@@ -1,0 +1,197 @@
+"""Named robot motions: IK hover poses over the boxes, the ball hand-over, wave, nod, safe paths to home.
+
+The table stands in front of the hanging hands (``seamless_sim.model``), so the left arm passes a side
+waypoint (lifted sideways, elbow bent) on its way between home and the space above the table instead of
+swinging through the table edge. The voice commands (``seamless_sim.voice``) and the guessing game
+(``envs``) are built from these.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Mapping
+
+import numpy as np
+
+from seamless_sim import kinematics, model, robot
+from seamless_sim.twin import Twin
+
+__all__ = [
+    "HOVER_CLEARANCE",
+    "SIDE_WAYPOINT",
+    "go_home",
+    "go_to",
+    "grip_ball",
+    "gripped_state",
+    "hand_rotations",
+    "hover_poses",
+    "nod",
+    "wave",
+]
+
+Callback = Callable[[Twin], None] | None
+
+HOVER_CLEARANCE = 0.09  # [m] ball bottom above the box rim while hovering (choice)
+# Left arm lifted sideways with the elbow bent: clear of the table both from home and from above the table.
+SIDE_WAYPOINT = {"left_q1": -0.3, "left_q2": -1.4, "left_q3": 0.0, "left_q4": -0.8, "left_q5": 0.0, "left_q6": 0.0}
+_TABLE_EDGE_X = model.TABLE_CENTER[0] - model.TABLE_HALF[0]
+
+
+def hand_rotations(tilts_deg: np.ndarray, n_azimuth: int = 9, n_roll: int = 12) -> np.ndarray:
+    """Candidate hand orientations (K, 3, 3) in the robot frame.
+
+    The hand axis points ``tilt`` below the horizon, towards an azimuth within +-80 deg of forward, with
+    ``n_roll`` turns about the hand axis each.
+    """
+    out = []
+    for tilt in np.radians(np.asarray(tilts_deg, dtype=float)):
+        for az in np.radians(np.linspace(-80.0, 80.0, n_azimuth)):
+            x = np.array([np.cos(tilt) * np.cos(az), np.cos(tilt) * np.sin(az), -np.sin(tilt)])
+            ref = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
+            y0 = np.cross(ref, x)
+            y0 /= np.linalg.norm(y0)
+            z0 = np.cross(x, y0)
+            for roll in np.linspace(0.0, 2.0 * np.pi, n_roll, endpoint=False):
+                y = np.cos(roll) * y0 + np.sin(roll) * z0
+                out.append(np.column_stack([x, y, np.cross(x, y)]))
+    return np.array(out)
+
+
+@functools.cache
+def hover_poses(hover_clearance: float = HOVER_CLEARANCE) -> dict[str, np.ndarray]:
+    """Joint targets (16,) that hold the gripped ball over box A, box B and between them ("start").
+
+    Solved by NN-IK (full pose). The hand points as steeply down as the joint limits allow (straight down in
+    front of the chest is beyond the wrist's +-70 deg), so that the ball falls out when the fingers open;
+    among the reachable candidates the one closest to the start pose is taken, so that the hand moves between
+    the boxes with little joint motion. The head looks down at the boxes.
+
+    Args:
+        hover_clearance: Height of the ball's bottom above the box rims [m].
+
+    Returns:
+        ``{"start", "A", "B"}`` -> targets in ``robot.JOINT_NAMES`` order (gripper closed).
+
+    Raises:
+        RuntimeError: No reachable pose holds the ball over a box (the scene layout changed).
+    """
+    from seamless_sim import ik
+
+    base = np.linalg.inv(robot.transform_base_to_robot("left"))
+    names = robot.JOINT_NAMES
+    centres = {b: np.array(model.BOXES[f"box_{b.lower()}"]) for b in ("A", "B")}
+    centres["start"] = (centres["A"] + centres["B"]) / 2.0
+    z_ball = model.TABLE_TOP + model.BOX_HEIGHT + hover_clearance + model.BALL_RADIUS
+    poses: dict[str, np.ndarray] = {}
+    start_q: np.ndarray | None = None
+    for key in ("start", "A", "B"):
+        best = None
+        for tilt in (90.0, 80.0, 70.0, 60.0, 50.0, 40.0):
+            R = hand_rotations(np.array([tilt]))
+            ball = np.array([*centres[key], z_ball])
+            tip = ball + R[:, :, 0] * model.GRASP_OFFSET  # the ball sits GRASP_OFFSET behind the tip
+            seed = None if start_q is None else np.broadcast_to(start_q, (len(R), 6))
+            res = ik.solve("left", tip @ base[:3, :3].T + base[:3, 3], base[:3, :3] @ R, q_seed=seed)
+            ok = np.asarray(res.reached)
+            if ok.any():
+                q = np.asarray(res.q)[ok]
+                cost = np.abs(q).sum(axis=1) if start_q is None else np.abs(q - start_q).sum(axis=1)
+                best = q[int(np.argmin(cost))]
+                break
+        if best is None:
+            raise RuntimeError(f"no IK solution holds the ball over {key}: check the scene layout")
+        if key == "start":
+            start_q = best
+        target = np.zeros(len(names))
+        for n, v in zip(robot.arm_joint_names("left"), best):
+            target[names.index(n)] = v
+        target[names.index("left_grip")] = robot.GRIP_RANGE[1]
+        target[names.index("neck_roll")] = 0.3  # look down at the boxes
+        target[names.index("neck_yaw")] = 0.35
+        target.setflags(write=False)
+        poses[key] = target
+    return poses
+
+
+def grip_ball(twin: Twin, callback: Callback = None) -> np.ndarray:
+    """"Take this": open the left hand, the person holds the ball against the palm, the fingers close on it.
+
+    Args:
+        twin: The twin, left hand anywhere clear of obstacles (the ball is put into it).
+        callback: Called as ``callback(twin)`` after every control period.
+
+    Returns:
+        The physics state after the grasp (``Twin.get_state``).
+    """
+    twin.move_to(left_grip=0.0, duration=0.3, callback=callback)
+    twin.set_targets(left_grip=robot.GRIP_RANGE[1])
+    m, d = twin.model, twin.data
+    ball_q = m.jnt_qposadr[m.joint("ball").id]
+    ball_v = m.jnt_dofadr[m.joint("ball").id]
+    for k in range(80):  # 0.5 s held by the person while the fingers close, then 0.3 s to settle in the grip
+        if k < 50:
+            T = twin.hand_pose("left")
+            d.qpos[ball_q : ball_q + 3] = T[:3, 3] - T[:3, 0] * model.GRASP_OFFSET
+            d.qpos[ball_q + 3 : ball_q + 7] = [1.0, 0.0, 0.0, 0.0]
+            d.qvel[ball_v : ball_v + 6] = 0.0
+        twin.step()
+        if callback is not None:
+            callback(twin)
+    return twin.get_state()
+
+
+@functools.cache
+def gripped_state(hover_clearance: float = HOVER_CLEARANCE) -> np.ndarray:
+    """Physics state of the scene with the ball gripped at the "start" hover pose (computed on a fresh twin)."""
+    twin = Twin(control_rate=100.0)
+    pose = hover_poses(hover_clearance)["start"].copy()
+    pose[twin.joint_names.index("left_grip")] = 0.0  # the hand waits open for the ball
+    twin.set_joint_positions(pose)
+    state = grip_ball(twin)
+    twin.close()
+    state.setflags(write=False)
+    return state
+
+
+def _left_hand_above_table(q_left: np.ndarray) -> bool:
+    return bool(kinematics.fk_robot("left", q_left)[0, 3] > _TABLE_EDGE_X - 0.05)
+
+
+def go_to(twin: Twin, pose: np.ndarray | Mapping[str, float], *, callback: Callback = None,
+          duration: float = 1.0) -> None:  # fmt: skip
+    """Move to ``pose`` (16 targets, or a mapping name -> angle for some joints).
+
+    The left arm passes ``SIDE_WAYPOINT`` when it moves between the space above the table and anywhere else,
+    so that it never sweeps through the table edge.
+    """
+    targets = twin.targets.copy()
+    if isinstance(pose, Mapping):
+        for name, v in pose.items():
+            targets[twin.joint_names.index(name)] = v
+    else:
+        targets = np.asarray(pose, dtype=float).copy()
+    names = twin.joint_names
+    goal_left = np.array([targets[names.index(n)] for n in robot.arm_joint_names("left")])
+    if _left_hand_above_table(goal_left) != _left_hand_above_table(twin.arm_positions("left")):
+        twin.move_to(SIDE_WAYPOINT, duration=duration, callback=callback)
+    twin.move_to(targets, duration=duration, callback=callback)
+
+
+def go_home(twin: Twin, *, callback: Callback = None) -> None:
+    """"Set home": every joint to zero (the ``home`` keyframe), via the side waypoint from above the table."""
+    go_to(twin, np.zeros(len(twin.joint_names)), callback=callback)
+
+
+def wave(twin: Twin, *, callback: Callback = None, times: int = 2) -> None:
+    """"Bye bye": raise the right arm sideways, wave the forearm ``times`` times, lower the arm."""
+    twin.move_to(right_q2=-1.9, right_q4=1.2, neck_yaw=-0.3, duration=1.2, callback=callback)
+    for _ in range(times):
+        twin.move_to(right_q3=-0.5, duration=0.4, callback=callback)
+        twin.move_to(right_q3=0.3, duration=0.4, callback=callback)
+    twin.move_to(right_q2=0.0, right_q3=0.0, right_q4=0.0, neck_yaw=0.0, duration=1.2, callback=callback)
+
+
+def nod(twin: Twin, *, callback: Callback = None) -> None:
+    """"Hello" (standby): a nod towards the person."""
+    twin.move_to(neck_roll=0.3, neck_yaw=0.0, duration=0.5, callback=callback)
+    twin.move_to(neck_roll=0.0, duration=0.5, callback=callback)
