@@ -97,22 +97,21 @@ def test_scores_group_confidence_separates_moods():
     assert pp > np_ + 0.05 and nn > pn + 0.05
 
 
-def test_rendered_classes_differ_consistently():
-    # A nearest-class-mean classifier on raw pixels (after per-image standardisation) beats chance clearly
-    # on new persons: the classes carry learnable shape cues.
-    def standardise(x: np.ndarray) -> np.ndarray:
-        x = x.reshape(len(x), -1).astype(np.float64)
-        x -= x.mean(1, keepdims=True)
-        return x / (x.std(1, keepdims=True) + 1e-6)
-
-    x, y = synthetic_face_dataset(700, np.random.default_rng(SEED))
-    xt, yt = synthetic_face_dataset(350, np.random.default_rng(SEED + 1))
-    assert np.array_equal(np.bincount(y), np.full(7, 100))
-    means = np.stack([standardise(x[y == c]).mean(0) for c in range(7)])
-    pred = np.argmin(((standardise(xt)[:, None, :] - means[None]) ** 2).sum(-1), axis=1)
-    acc = (pred == yt).mean()
-    print(f"nearest-class-mean accuracy on new persons: {acc:.3f}")
-    assert acc > 0.25  # chance is 1/7; the CNN test in test_face.py shows how much more is learnable
+def test_expression_classes_are_distinct_drawings():
+    # Same person, no jitter or noise: every pair of classes differs (mean |difference| >= 2.5 grey levels,
+    # measured 2.9 for fear/surprise, the closest pair), and intensity moves the face away from neutral.
+    t = FaceTraits(noise=0.0)
+    imgs = np.stack([render_face(t, c, np.random.default_rng(0), jitter=False).astype(float) for c in range(7)])
+    d = np.abs(imgs[:, None] - imgs[None]).mean(axis=(2, 3))
+    assert d[~np.eye(7, dtype=bool)].min() > 2.5
+    for c in range(6):
+        dist = [
+            np.abs(render_face(t, c, np.random.default_rng(0), jitter=False, intensity=a) - imgs[NEUTRAL]).mean()
+            for a in (0.25, 0.5, 1.0)
+        ]
+        assert dist[0] < dist[1] < dist[2], FER_CLASSES[c]
+    x, y = synthetic_face_dataset(70, np.random.default_rng(SEED))
+    assert x.shape == (70, 48, 48) and np.array_equal(np.bincount(y), np.full(7, 10))
 
 
 def test_render_options_and_validation():

@@ -17,7 +17,8 @@ neutral   level brows, open eyes, straight closed mouth
 ========= ============================================================================
 
 A person (:class:`FaceTraits`) fixes face shape, skin/hair/background grey levels, camera noise and an
-``expressiveness`` in [0, 1]; frames add position/scale/rotation jitter, brightness change, noise and blinks.
+``expressiveness`` in [0, 1]; frames add position/scale/rotation jitter, brightness change, side lighting,
+defocus blur, occasional occluders, noise and blinks.
 Expression intensity blends the neutral face with the class's target, so weak expressions look like neutral.
 
 :class:`SyntheticFace` is the stateful source used by live code (the guessing-game environment calls it every
@@ -327,6 +328,36 @@ def _frame_params(rng: np.random.Generator) -> tuple[float, float, float, float,
     )
 
 
+_U, _V = np.meshgrid(np.linspace(-1, 1, FACE_SIZE), np.linspace(-1, 1, FACE_SIZE))
+_OCCLUDE_P = 0.04  # share of crops with an occluder (a hand, a microphone)
+_BLUR_P = 0.3  # share of crops with defocus blur
+
+
+def _nuisance(canvas: np.ndarray, rng: np.random.Generator) -> None:
+    """Occasional occluder drawn onto the supersampled canvas (in place)."""
+    import cv2
+
+    u = rng.random(6)
+    if u[0] < _OCCLUDE_P:
+        size = canvas.shape[0]
+        c = (int(u[1] * size), int((0.35 + 0.6 * u[2]) * size))
+        axes = (int((0.12 + 0.15 * u[3]) * size), int((0.08 + 0.12 * u[4]) * size))
+        cv2.ellipse(canvas, c, axes, float(u[5] * 180), 0, 360, int(rng.integers(20, 236)), -1, cv2.LINE_AA)
+
+
+def _lighting_and_blur(img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Side lighting (a linear brightness ramp up to +-25 %) and, sometimes, defocus blur."""
+    import cv2
+
+    u = rng.random(4)
+    theta, amp = 2 * np.pi * u[0], 0.25 * u[1]
+    ramp = 1.0 + amp * (np.cos(theta) * _U + np.sin(theta) * _V)
+    out = img.astype(np.float32) * ramp.astype(np.float32)
+    if u[2] < _BLUR_P:
+        out = cv2.GaussianBlur(out, (0, 0), 0.4 + 0.6 * float(u[3]))
+    return out
+
+
 def _finish(img: np.ndarray, traits: FaceTraits, gain: float, rng: np.random.Generator) -> np.ndarray:
     out = img.astype(np.float32) * gain
     if traits.noise > 0:
@@ -351,7 +382,8 @@ def render_face(
         rng: Random source for jitter and noise.
         intensity: Blend between the neutral face (0) and the full expression (1).
         blink: Eye-open factor in [0, 1] (0 = closed).
-        jitter: Apply per-frame position/scale/rotation/brightness jitter.
+        jitter: Apply per-frame nuisances: position/scale/rotation/brightness jitter, side lighting,
+            defocus blur (30 % of frames) and an occluder (4 %).
 
     Returns:
         Grey image (48, 48) uint8.
@@ -368,10 +400,14 @@ def render_face(
     cx = size / 2 + dx * s
     cy = size / 2 - _HAAR_BOX_DY * s + dy * s
     _draw_face(canvas, (cx, cy + 0.02 * s, 0.98 * s), traits, params, blink)
+    if jitter:
+        _nuisance(canvas, rng)
     if rot != 0.0:
         m = cv2.getRotationMatrix2D((size / 2, size / 2), rot, 1.0)
         canvas = cv2.warpAffine(canvas, m, (size, size), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     img = cv2.resize(canvas, (FACE_SIZE, FACE_SIZE), interpolation=cv2.INTER_AREA)
+    if jitter:
+        img = _lighting_and_blur(img, rng)
     return _finish(img, traits, gain, rng)
 
 
@@ -618,7 +654,7 @@ def synthetic_face_dataset(
     rng: np.random.Generator,
     *,
     classes: tuple[int, ...] | None = None,
-    intensity: tuple[float, float] = (0.55, 1.0),
+    intensity: tuple[float, float] = (0.25, 1.0),
 ) -> tuple[np.ndarray, np.ndarray]:
     """Class-balanced labelled crops, every image a freshly drawn person (for CNN training/evaluation).
 

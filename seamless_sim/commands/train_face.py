@@ -1,0 +1,169 @@
+"""``seamless-sim train-face``: train the Table 3-11 face-emotion CNN on FER2013 or on synthetic faces."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import platform
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+HELP = "train the face-emotion CNN (thesis Table 3-11) on fer2013.csv or synthetic faces; write checkpoint + report"
+
+_log = logging.getLogger(__name__)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the command's arguments."""
+    src = parser.add_mutually_exclusive_group(required=True)
+    src.add_argument("--csv", type=Path, metavar="FILE",
+                     help="fer2013.csv (emotion,pixels,Usage): train on Training, select on PublicTest, "
+                          "report on PrivateTest")  # fmt: skip
+    src.add_argument("--synthetic", type=int, metavar="N",
+                     help="train on N synthetic faces (class-balanced, every image a new random person)")  # fmt: skip
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--name", default="face_cnn",
+                        help="file stem: NAME.pt, NAME.json (report), NAME_confusion.png, NAME_training.png")  # fmt: skip
+    parser.add_argument("--epochs", type=int, default=None, help="epochs (default 5 synthetic, 30 FER2013)")
+    parser.add_argument("--batch-size", type=int, default=128, help="batch size (thesis: 128)")
+    parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
+    parser.add_argument("--seed", type=int, default=0, help="seed of data generation, init, dropout, shuffling")
+    parser.add_argument("--val", type=int, default=None, metavar="N",
+                        help="synthetic validation faces (default N/10, at least 700)")  # fmt: skip
+    parser.add_argument("--test", type=int, default=2100, metavar="N", help="synthetic held-out test faces")
+    parser.add_argument("--half", action="store_true", help="store the checkpoint in float16 (half the size)")
+    parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def _check(args: argparse.Namespace) -> None:
+    from seamless_sim.errors import InvalidInputError
+
+    if args.synthetic is not None and args.synthetic < 7:
+        raise InvalidInputError(f"--synthetic must be >= 7 (one face per class), got {args.synthetic}")
+    if args.epochs is not None and args.epochs < 1:
+        raise InvalidInputError(f"--epochs must be >= 1, got {args.epochs}")
+    if args.batch_size < 1 or not args.lr > 0:
+        raise InvalidInputError("--batch-size must be >= 1 and --lr > 0")
+    if (args.val is not None and args.val < 0) or args.test < 0:
+        raise InvalidInputError("--val and --test must be >= 0")
+    if args.threads is not None and args.threads < 1:
+        raise InvalidInputError(f"--threads must be >= 1, got {args.threads}")
+    if not args.name or "/" in args.name:
+        raise InvalidInputError(f"--name must be a plain file stem, got {args.name!r}")
+
+
+def _data(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any]]:
+    import numpy as np
+
+    from perception.face import LabeledFaces, load_fer2013
+    from perception.streams.synthetic_face import synthetic_face_dataset
+
+    if args.csv is not None:
+        splits = load_fer2013(args.csv, progress=not args.no_progress)
+        train, val, test = splits["Training"], splits["PublicTest"], splits["PrivateTest"]
+        if len(train) == 0:
+            raise ValueError(f"{args.csv}: no Training rows")
+        if len(test) == 0:  # a file with two splits: report on the validation split
+            test = val
+        info = {"source": "fer2013", "csv": str(args.csv), "train": len(train), "val": len(val), "test": len(test)}
+        return train, (val if len(val) else None), (test if len(test) else None), info
+    n_val = args.val if args.val is not None else max(args.synthetic // 10, 700)
+    # Three independent streams: train, validation and test persons never coincide.
+    s_train, s_val, s_test = np.random.SeedSequence(args.seed).spawn(3)
+    t0 = time.perf_counter()
+    train = LabeledFaces(*synthetic_face_dataset(args.synthetic, np.random.default_rng(s_train)))
+    val = LabeledFaces(*synthetic_face_dataset(n_val, np.random.default_rng(s_val))) if n_val else None
+    test = LabeledFaces(*synthetic_face_dataset(args.test, np.random.default_rng(s_test))) if args.test else None
+    _log.info("drew %d + %d + %d synthetic faces in %.1f s", args.synthetic, n_val, args.test, time.perf_counter() - t0)
+    info = {
+        "source": "synthetic",
+        "generator": "perception.streams.synthetic_face.synthetic_face_dataset",
+        "seed": args.seed,
+        "streams": "numpy SeedSequence(seed).spawn(3): train, val, test",
+        "train": args.synthetic,
+        "val": n_val,
+        "test": args.test,
+    }
+    return train, val, test, info
+
+
+def _plot_history(history: list[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ep = [h["epoch"] for h in history]
+    fig, ax = plt.subplots(1, 2, figsize=(9, 3.4), dpi=100)
+    ax[0].plot(ep, [h["loss"] for h in history], "o-")
+    ax[0].set(xlabel="epoch", ylabel="train cross-entropy", title="loss")
+    ax[1].plot(ep, [h["train_accuracy"] for h in history], "o-", label="train (augmented, dropout)")
+    if any(h["val_accuracy"] is not None for h in history):
+        ax[1].plot(ep, [h["val_accuracy"] for h in history], "s-", label="validation")
+    ax[1].set(xlabel="epoch", ylabel="accuracy", title="accuracy", ylim=(0, 1.02))
+    ax[1].legend(loc="lower right")
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Train, evaluate and write the checkpoint and report."""
+    _check(args)
+    import torch
+
+    from perception.face import FaceClassifier, TrainConfig, evaluate, plot_confusion, save_checkpoint, train_face_cnn
+
+    if args.threads is not None:
+        torch.set_num_threads(args.threads)
+    epochs = args.epochs if args.epochs is not None else (5 if args.synthetic is not None else 30)
+    config = TrainConfig(epochs=epochs, batch_size=args.batch_size, lr=args.lr, seed=args.seed)
+    train, val, test, data_info = _data(args)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    ckpt = out / f"{args.name}.pt"
+    command = "seamless-sim train-face " + (
+        f"--csv {args.csv}" if args.csv is not None else f"--synthetic {args.synthetic}"
+    ) + f" --epochs {epochs} --batch-size {args.batch_size} --lr {args.lr} --seed {args.seed}" + (
+        " --half" if args.half else ""
+    )
+    meta: dict[str, Any] = {"data": data_info, "command": command, "torch": torch.__version__,
+                            "threads": torch.get_num_threads()}  # fmt: skip
+    t0 = time.perf_counter()
+    result = train_face_cnn(train, val, config, progress=not args.no_progress, checkpoint=ckpt, meta=meta,
+                            half=args.half)  # fmt: skip
+    train_seconds = time.perf_counter() - t0
+    report: dict[str, Any] = {
+        "checkpoint": ckpt.name,
+        **meta,
+        "platform": platform.platform(),
+        "train_config": asdict(config),
+        "train_seconds": round(train_seconds, 1),
+        "best_epoch": result.best_epoch,
+        "history": result.history,
+    }
+    # Evaluate the weights as stored (float16 rounding included).
+    meta_final = {**meta, "train_config": report["train_config"], "history": result.history,
+                  "best_epoch": result.best_epoch, "train_seconds": report["train_seconds"]}  # fmt: skip
+    save_checkpoint(ckpt, result.model, meta_final, half=args.half)
+    clf = FaceClassifier.load(ckpt)
+    if val is not None:
+        report["val"] = {k: v for k, v in evaluate(clf, val).items() if k != "confusion"}
+    if test is not None:
+        report["test"] = evaluate(clf, test)
+        meta_final["test_accuracy"] = report["test"]["accuracy"]
+        meta_final["test_group_accuracy"] = report["test"]["group_accuracy"]
+        save_checkpoint(ckpt, result.model, meta_final, half=args.half)
+        plot_confusion(report["test"], out / f"{args.name}_confusion.png", title=f"{args.name} test")
+    (out / f"{args.name}.json").write_text(json.dumps(report, indent=2) + "\n")
+    _plot_history(result.history, out / f"{args.name}_training.png")
+    acc = report.get("test", {}).get("accuracy")
+    print(f"wrote {ckpt} ({ckpt.stat().st_size / 1e6:.2f} MB), best epoch {result.best_epoch}, "
+          f"{train_seconds:.0f} s training" + (f", test accuracy {acc:.4f}" if acc is not None else ""))  # fmt: skip
+    return 0

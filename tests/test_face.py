@@ -1,0 +1,315 @@
+"""Face CNN: FER2013 CSV loader, Table 3-11 shapes, checkpoints, a tiny training run, the shipped checkpoint."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from perception.errors import MalformedInputError, PerceptionError
+from perception.face import (
+    DEFAULT_CHECKPOINT,
+    FaceClassifier,
+    FaceCNN,
+    LabeledFaces,
+    TrainConfig,
+    evaluate,
+    load_checkpoint,
+    load_fer2013,
+    save_checkpoint,
+    save_report,
+    train_face_cnn,
+    write_fer2013,
+)
+from perception.streams.face import NEUTRAL_SCORES, FaceDetector, FaceSequence
+from perception.streams.synthetic_face import FaceTraits, SyntheticFace, render_scene, synthetic_face_dataset
+from perception.thesis import NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
+
+SEED = 4242
+
+
+def _row(label: int, pixels: np.ndarray, usage: str = "Training") -> str:
+    return f"{label},{' '.join(map(str, pixels.reshape(-1)))},{usage}\n"
+
+
+# ---------------------------------------------------------------- FER2013 CSV
+
+
+def test_fer2013_round_trip_and_splits(tmp_path):
+    rng = np.random.default_rng(SEED)
+    splits = {
+        u: LabeledFaces(rng.integers(0, 256, (n, 48, 48), dtype=np.uint8), rng.integers(0, 7, n))
+        for u, n in (("Training", 9), ("PublicTest", 3), ("PrivateTest", 4))
+    }
+    path = write_fer2013(tmp_path / "fer2013.csv", splits)
+    assert path.read_text().splitlines()[0] == "emotion,pixels,Usage"
+    got = load_fer2013(path)
+    for u, data in splits.items():
+        np.testing.assert_array_equal(got[u].images, data.images)
+        np.testing.assert_array_equal(got[u].labels, data.labels)
+
+
+def test_fer2013_real_layout_variants(tmp_path):
+    px = np.arange(2304) % 256
+    # Kaggle's icml_face_data.csv: other column order, spaces in the header, quoted pixels; CRLF lines.
+    text = 'emotion, Usage, pixels\r\n3,PublicTest,"' + " ".join(map(str, px)) + '"\r\n\r\n'
+    p = tmp_path / "icml.csv"
+    p.write_text(text, newline="")
+    got = load_fer2013(p)
+    assert len(got["PublicTest"]) == 1 and len(got["Training"]) == 0
+    np.testing.assert_array_equal(got["PublicTest"].images[0].reshape(-1), px)
+    assert got["PublicTest"].labels[0] == 3
+    # train.csv without Usage: all Training.
+    p2 = tmp_path / "train.csv"
+    p2.write_text("emotion,pixels\n" + f"5,{' '.join(map(str, px))}\n")
+    assert len(load_fer2013(p2)["Training"]) == 1
+
+
+@pytest.mark.parametrize(
+    ("body", "match"),
+    [
+        ("", "empty file"),
+        ("emotion,Usage\n", "header .* lacks column.* pixels"),
+        ("emotion,pixels,Usage\n", "no data rows"),
+        ("emotion,pixels,Usage\n{good}{bad_count}", r"t.csv:3: pixels has 2303 values, expected 2304"),
+        ("emotion,pixels,Usage\n{bad_token}", r"t.csv:2: pixels: value 'abc' is not an integer"),
+        ("emotion,pixels,Usage\n{nan_token}", r"t.csv:2: pixels: value 'nan' is not an integer"),
+        ("emotion,pixels,Usage\n{too_big}", r"t.csv:2: pixels: value 256 \(pixel 10\) outside 0..255"),
+        ("emotion,pixels,Usage\n{bad_label}", r"t.csv:2: emotion 7 not in 0..6"),
+        ("emotion,pixels,Usage\n{text_label}", r"t.csv:2: emotion 'happy' is not an integer"),
+        ("emotion,pixels,Usage\n{bad_usage}", r"t.csv:2: Usage 'Validation' not one of"),
+        ("emotion,pixels,Usage\n{good}{short_row}", r"t.csv:3: expected 3 fields, got 2"),
+        ("emotion,pixels,Usage\n{good}{good}{truncated}", r"t.csv:4: expected 3 fields, got 2 \(truncated"),
+        ("emotion,pixels,Usage\n{good}{cut_pixels}", r"t.csv:3: pixels has 1000 values, expected 2304"),
+    ],
+)
+def test_fer2013_malformed_rows_name_file_and_line(tmp_path, body, match):
+    px = np.full(2304, 7)
+    big = px.copy()
+    big[10] = 256
+    rows = {
+        "good": _row(1, px),
+        "bad_count": _row(2, px[:-1]),
+        "bad_token": _row(0, px).replace(" 7 ", " abc ", 1),
+        "nan_token": _row(0, px).replace(" 7 ", " nan ", 1),
+        "too_big": _row(0, big),
+        "bad_label": _row(7, px),
+        "text_label": _row(0, px).replace("0,", "happy,", 1),
+        "bad_usage": _row(0, px, "Validation"),
+        "short_row": "3," + " ".join(map(str, px)) + "\n",
+        "truncated": "4," + " ".join(map(str, px[:1000])),
+        "cut_pixels": _row(4, px[:1000]),
+    }
+    p = tmp_path / "t.csv"
+    p.write_text(body.format(**rows))
+    with pytest.raises(MalformedInputError, match=match):
+        load_fer2013(p)
+
+
+def test_fer2013_missing_file(tmp_path):
+    with pytest.raises(MalformedInputError, match="nope.csv: no such file"):
+        load_fer2013(tmp_path / "nope.csv")
+
+
+def test_labeled_faces_validation():
+    with pytest.raises(MalformedInputError, match="images"):
+        LabeledFaces(np.zeros((2, 48, 48), np.float32), np.zeros(2, int))
+    with pytest.raises(MalformedInputError, match="index 1: 9 not in 0..6"):
+        LabeledFaces(np.zeros((2, 48, 48), np.uint8), np.array([0, 9]))
+
+
+# ---------------------------------------------------------------- network
+
+
+def test_network_matches_table_3_11():
+    model = FaceCNN().eval()
+    x = torch.rand(5, 1, 48, 48) * 255
+    shapes = []
+    h = x
+    for block in model.features:
+        h = block(h)
+        shapes.append(tuple(h.shape[1:]))
+    assert shapes == [(32, 24, 24), (64, 12, 12), (128, 6, 6)]
+    fcs = [m for m in model.classifier if isinstance(m, torch.nn.Linear)]
+    assert [(m.in_features, m.out_features) for m in fcs] == [(4608, 256), (256, 128), (128, 7)]
+    convs = [m for m in model.features.modules() if isinstance(m, torch.nn.Conv2d)]
+    assert all(c.kernel_size == (3, 3) for c in convs)
+    assert sum(isinstance(m, torch.nn.BatchNorm2d) for m in model.modules()) == 3
+    assert model(x).shape == (5, 7)
+    # Per-image standardisation inside: brightness and contrast changes do not change the output.
+    np.testing.assert_allclose(model(x * 0.5 + 40).detach(), model(x).detach(), rtol=1e-4, atol=1e-4)
+    assert torch.isfinite(model(torch.full((1, 1, 48, 48), 128.0))).all()  # flat image
+
+
+def test_checkpoint_round_trip_half_and_errors(tmp_path):
+    with torch.random.fork_rng():
+        torch.manual_seed(0)
+        model = FaceCNN().eval()
+    images = synthetic_face_dataset(20, np.random.default_rng(SEED))[0]
+    ref = FaceClassifier(model).predict_proba(images)
+    path = save_checkpoint(tmp_path / "m.pt", model, {"note": "x"})
+    loaded, meta = load_checkpoint(path)
+    assert meta["note"] == "x" and meta["storage_dtype"] == "float32" and not loaded.training
+    np.testing.assert_allclose(FaceClassifier(loaded).predict_proba(images), ref, atol=1e-6)
+    half = save_checkpoint(tmp_path / "h.pt", model, half=True)
+    assert half.stat().st_size < 0.55 * path.stat().st_size
+    m16, meta16 = load_checkpoint(half)
+    assert meta16["storage_dtype"] == "float16"
+    assert all(p.dtype == torch.float32 for p in m16.parameters())
+    np.testing.assert_allclose(FaceClassifier(m16).predict_proba(images), ref, atol=0.02)
+    # Malformed files.
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(path.read_bytes()[:1000])
+    with pytest.raises(MalformedInputError, match="bad.pt: not a readable torch checkpoint"):
+        load_checkpoint(bad)
+    other = tmp_path / "other.pt"
+    torch.save({"state_dict": model.state_dict()}, other)
+    with pytest.raises(MalformedInputError, match="other.pt: not a seamless-face-cnn checkpoint"):
+        load_checkpoint(other)
+    wrong = tmp_path / "wrong.pt"
+    torch.save({"format": "seamless-face-cnn", "version": 1, "model": {}, "state_dict": {"x": torch.zeros(1)}}, wrong)
+    with pytest.raises(MalformedInputError, match="wrong.pt: weights do not fit FaceCNN"):
+        load_checkpoint(wrong)
+    nan_state = {k: v.clone() for k, v in model.state_dict().items()}
+    nan_state["classifier.1.weight"][0, 0] = float("nan")
+    nan_path = tmp_path / "nan.pt"
+    torch.save({"format": "seamless-face-cnn", "version": 1, "model": model.config, "state_dict": nan_state}, nan_path)
+    with pytest.raises(MalformedInputError, match="classifier.1.weight.*NaN"):
+        load_checkpoint(nan_path)
+
+
+def test_classifier_inputs_batches_and_threads():
+    with torch.random.fork_rng():
+        torch.manual_seed(1)
+        model = FaceCNN()
+    images = synthetic_face_dataset(30, np.random.default_rng(SEED))[0]
+    threads = torch.get_num_threads()
+    a = FaceClassifier(model, batch_size=7, num_threads=1).predict_proba(images)
+    assert torch.get_num_threads() == threads  # restored
+    b = FaceClassifier(model, batch_size=64).predict_proba(images)
+    assert a.shape == (30, 7) and a.dtype == np.float64
+    np.testing.assert_allclose(a.sum(1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(a, b, atol=1e-5)
+    assert FaceClassifier(model).predict_proba(np.zeros((0, 48, 48), np.uint8)).shape == (0, 7)
+    with pytest.raises(MalformedInputError, match="expected shape"):
+        FaceClassifier(model).predict_proba(images[0])
+    with pytest.raises(MalformedInputError, match="dtype uint8"):
+        FaceClassifier(model).predict_proba(images.astype(np.float32))
+    # classify: undetected frames get neutral scores, without running the CNN on them.
+    seq = FaceSequence(t=np.arange(3.0), images=images[:3], detected=np.array([True, False, True]))
+    out = FaceClassifier(model).classify(seq)
+    np.testing.assert_array_equal(out.scores[1], NEUTRAL_SCORES)
+    np.testing.assert_allclose(out.scores[[0, 2]], b[[0, 2]], atol=1e-5)
+
+
+# ---------------------------------------------------------------- training and evaluation
+
+
+def test_tiny_training_run_learns_three_classes(tmp_path):
+    # Happy / sad / surprise, 600 new persons, 3 epochs of batch 16 (about 5 s on 2 cores): >= 90 % on 300
+    # other persons. Measured 98.7-100 % over 3 data seeds x 2 training seeds; 2 epochs is not enough (70 %).
+    classes = (3, 4, 5)
+    train = LabeledFaces(*synthetic_face_dataset(600, np.random.default_rng(SEED), classes=classes, intensity=(0.6, 1.0)))
+    test = LabeledFaces(*synthetic_face_dataset(300, np.random.default_rng(SEED + 1), classes=classes, intensity=(0.6, 1.0)))
+    seen = []
+    config = TrainConfig(epochs=3, batch_size=16, seed=3)
+    ckpt = tmp_path / "tiny.pt"
+    result = train_face_cnn(train, test, config, progress=False, checkpoint=ckpt, on_epoch=seen.append)
+    assert [h["epoch"] for h in seen] == [1, 2, 3] and result.best_epoch in (1, 2, 3)
+    assert seen[2]["loss"] < seen[1]["loss"] < seen[0]["loss"]
+    report = evaluate(result.model, test)
+    print(f"tiny run: accuracy {report['accuracy']:.3f}, history {result.history}")
+    assert report["accuracy"] >= 0.9
+    assert sum(map(sum, report["confusion"])) == 300
+    # The checkpoint holds the best epoch and reproduces its predictions.
+    clf = FaceClassifier.load(ckpt)
+    assert clf.meta["best_epoch"] == result.best_epoch
+    np.testing.assert_array_equal(clf.predict(test.images), FaceClassifier(result.model).predict(test.images))
+    json_path, png_path = save_report(report, tmp_path, "tiny", title="tiny")
+    assert json.loads(json_path.read_text())["accuracy"] == report["accuracy"]
+    assert png_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_training_is_seeded_and_leaves_global_rng_alone():
+    train = LabeledFaces(*synthetic_face_dataset(64, np.random.default_rng(SEED)))
+    config = TrainConfig(epochs=1, batch_size=32, seed=11)
+    state = torch.random.get_rng_state()
+    a = train_face_cnn(train, None, config, progress=False).model.state_dict()
+    assert torch.equal(torch.random.get_rng_state(), state)
+    b = train_face_cnn(train, None, config, progress=False).model.state_dict()
+    c = train_face_cnn(train, None, TrainConfig(epochs=1, batch_size=32, seed=12), progress=False).model.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert not torch.equal(a["classifier.7.weight"], c["classifier.7.weight"])
+
+
+def test_evaluate_groups_on_a_known_confusion():
+    class Fixed(FaceClassifier):
+        def __init__(self, pred: np.ndarray) -> None:
+            self._pred = pred
+
+        def predict(self, images: np.ndarray) -> np.ndarray:
+            return self._pred
+
+    y = np.array([3, 3, 5, 0, 4, 6, 6])  # happy happy surprise angry sad neutral neutral
+    p = np.array([3, 5, 2, 1, 4, 6, 4])  # right, same group, wrong group, same group, right, right, wrong group
+    rep = evaluate(Fixed(p), LabeledFaces(np.zeros((7, 48, 48), np.uint8), y))
+    assert rep["accuracy"] == pytest.approx(3 / 7)
+    assert rep["per_class"]["happy"] == {"accuracy": 0.5, "support": 2}
+    assert rep["positive_group_accuracy"] == pytest.approx(2 / 3)
+    assert rep["negative_group_accuracy"] == pytest.approx(1.0)
+    assert rep["group_accuracy"] == pytest.approx(5 / 7)
+    assert rep["confusion"][3][5] == 1 and rep["confusion"][6][4] == 1
+
+
+# ---------------------------------------------------------------- shipped checkpoint
+
+
+@pytest.fixture(scope="module")
+def shipped() -> FaceClassifier:
+    if not DEFAULT_CHECKPOINT.is_file():
+        pytest.fail(f"shipped checkpoint {DEFAULT_CHECKPOINT} is missing")
+    return FaceClassifier.load()
+
+
+def test_shipped_checkpoint_is_small_and_documented(shipped):
+    assert DEFAULT_CHECKPOINT.stat().st_size < 4e6
+    report = json.loads(DEFAULT_CHECKPOINT.with_suffix(".json").read_text())
+    assert report["test"]["accuracy"] == pytest.approx(shipped.meta["test_accuracy"])
+    assert shipped.meta["data"]["source"] == "synthetic"
+    with pytest.raises(MalformedInputError, match="no such checkpoint"):
+        FaceClassifier.load(DEFAULT_CHECKPOINT.with_name("missing.pt"))
+    assert issubclass(MalformedInputError, PerceptionError)
+
+
+def test_shipped_checkpoint_on_held_out_synthetic_faces(shipped):
+    # Persons from a seed the training never used (training used SeedSequence(0) streams).
+    data = LabeledFaces(*synthetic_face_dataset(700, np.random.default_rng(SEED)))
+    rep = evaluate(shipped, data)
+    print(
+        f"shipped: accuracy {rep['accuracy']:.3f}, group {rep['group_accuracy']:.3f}, "
+        f"positive {rep['positive_group_accuracy']:.3f}, negative {rep['negative_group_accuracy']:.3f}"
+    )
+    assert rep["accuracy"] >= 0.9
+    assert rep["positive_group_accuracy"] >= 0.9 and rep["negative_group_accuracy"] >= 0.9
+
+
+def test_shipped_checkpoint_on_detected_crops_and_mood_driven_faces(shipped):
+    rng = np.random.default_rng(SEED + 5)
+    det = FaceDetector()
+    crops, labels = [], []
+    for i in range(140):
+        frame, _ = render_scene(FaceTraits.sample(rng), i % 7, rng, face_size=float(rng.uniform(80, 140)))
+        found = det.detect(frame)
+        if found is not None:
+            crops.append(det.crop(frame, found))
+            labels.append(i % 7)
+    acc = (shipped.predict(np.stack(crops)) == np.array(labels)).mean()
+    print(f"shipped on Haar crops of scenes: {acc:.3f} ({len(labels)}/140 detected)")
+    assert acc >= 0.85
+    # Mood-driven stream: the share of positive- vs negative-group predictions follows the mood.
+    for mood, own, other in ((0, POSITIVE_EMOTIONS, NEGATIVE_EMOTIONS), (1, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS)):
+        seq = SyntheticFace(np.random.default_rng(SEED + mood)).step(mood, 20.0)
+        top = shipped.classify(seq).scores.argmax(1)
+        assert np.isin(top, own).mean() > 3 * np.isin(top, other).mean()
