@@ -16,6 +16,7 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 # Command modules import their heavy dependencies inside ``run`` so that ``--help`` stays fast.
 COMMANDS: dict[str, str] = {
     "info": "seamless_sim.commands.info",
+    "train-face": "seamless_sim.commands.train_face",
     "perceive": "seamless_sim.commands.perceive",
     "build-assets": "seamless_sim.commands.build_assets",
     "demo": "seamless_sim.commands.demo",
