@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import gymnasium as gym
@@ -136,7 +136,9 @@ class GuessingGameEnv(gym.Env):
     ## Starting State
 
     The ball is gripped (the "Take this" hand-over is done) and the hand rests between the boxes at hover
-    height. ``reset(options={"preferred_box": "A", "traits": GamePersonTraits(...)})`` fixes the person.
+    height. ``reset(options={"preferred_box": "A", "traits": GamePersonTraits(...)})`` fixes the person;
+    ``options={"start": "take_this"}`` starts at the home pose and plays the hand-over ("Hello", "Take this")
+    first. Voice commands are env-level events: ``env.unwrapped.command("Bye bye")`` after the game.
 
     ## Episode End
 
@@ -211,9 +213,12 @@ class GuessingGameEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         options = dict(options or {})
-        unknown = set(options) - {"preferred_box", "traits"}
+        unknown = set(options) - {"preferred_box", "traits", "start"}
         if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; valid: preferred_box, traits")
+            raise ValueError(f"unknown reset options {sorted(unknown)}; valid: preferred_box, traits, start")
+        start = options.get("start", "gripped")
+        if start not in ("gripped", "take_this"):
+            raise ValueError(f"options['start'] must be 'gripped' or 'take_this', got {start!r}")
         rng = self.np_random
         preferred = options.get("preferred_box") or BOXES[int(rng.integers(2))]
         if preferred not in BOXES:
@@ -227,7 +232,16 @@ class GuessingGameEnv(gym.Env):
         self.estimator = MoodEstimator(classifier=_face_classifier() if self.face_images else None,
                                        use_body=self.use_body, use_face=self.use_face,
                                        face_stride=self.face_stride, t0=0.0)  # fmt: skip
-        self.twin.set_state(self._gripped())
+        from seamless_sim.voice import VoiceInterface
+
+        self.voice = VoiceInterface(self.twin)
+        if start == "gripped":
+            self.twin.set_state(self._gripped())
+            self.voice.state = "holding"
+        else:  # the episode includes the hand-over: "Hello", "Take this" from the home pose
+            self.twin.reset()
+            for utterance in ("Hello", "Take this"):
+                self.voice.hear(utterance)
         self._traj = _Trajectory(self.twin.targets, self.twin.targets, self.twin.time, self.twin.slew_limit, 0.0)
         self._goal: str | None = None
         self._released_at: float | None = None
@@ -401,7 +415,25 @@ class GuessingGameEnv(gym.Env):
             "decision_time": released,
             "true_mood": self.person.mood if self.person else None,
             "scores": dict(self.scores),
+            "traits": {f.name: float(getattr(self.person.traits, f.name)) for f in fields(self.person.traits)}
+            if self.person
+            else {},
         }
+
+    def command(self, utterance: str):
+        """A voice command (thesis Appendix A) as an env-level event; returns the robot's ``Reply``.
+
+        Before the first step and after the episode has ended, the robot carries the command out on the twin
+        ("Bye bye" waves, "Set home" goes home, ...). While a game is running it declines (no state changes):
+        the game's own actions move the hand.
+        """
+        from seamless_sim.voice import Reply
+
+        if self.person is None:
+            raise RuntimeError("call reset() before command()")
+        if self._n_steps > 0 and self._outcome is None:
+            return Reply("I am playing the guessing game; let me finish first.", None, False)
+        return self.voice.hear(utterance)
 
     # ------------------------------------------------------------------ render
     def render(self):

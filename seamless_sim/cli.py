@@ -20,6 +20,9 @@ COMMANDS: dict[str, str] = {
     "perceive": "seamless_sim.commands.perceive",
     "build-assets": "seamless_sim.commands.build_assets",
     "demo": "seamless_sim.commands.demo",
+    "talk": "seamless_sim.commands.talk",
+    # Commands whose code lives in envs (which builds on seamless_sim, never the reverse): looked up by name.
+    "rollout": "envs.rollout",
 }
 
 

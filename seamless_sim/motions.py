@@ -57,7 +57,6 @@ def hand_rotations(tilts_deg: np.ndarray, n_azimuth: int = 9, n_roll: int = 12) 
     return np.array(out)
 
 
-@functools.cache
 def hover_poses(hover_clearance: float = HOVER_CLEARANCE) -> dict[str, np.ndarray]:
     """Joint targets (16,) that hold the gripped ball over box A, box B and between them ("start").
 
@@ -75,6 +74,11 @@ def hover_poses(hover_clearance: float = HOVER_CLEARANCE) -> dict[str, np.ndarra
     Raises:
         RuntimeError: No reachable pose holds the ball over a box (the scene layout changed).
     """
+    return _hover_poses(float(hover_clearance))
+
+
+@functools.cache
+def _hover_poses(hover_clearance: float) -> dict[str, np.ndarray]:
     from seamless_sim import ik
 
     base = np.linalg.inv(robot.transform_base_to_robot("left"))
@@ -84,20 +88,23 @@ def hover_poses(hover_clearance: float = HOVER_CLEARANCE) -> dict[str, np.ndarra
     z_ball = model.TABLE_TOP + model.BOX_HEIGHT + hover_clearance + model.BALL_RADIUS
     poses: dict[str, np.ndarray] = {}
     start_q: np.ndarray | None = None
+    tilts = np.array([90.0, 80.0, 70.0, 60.0, 50.0, 40.0])
+    R = hand_rotations(tilts)  # (tilt, azimuth, roll) flattened, steepest first
+    tilt_of = np.repeat(tilts, len(R) // len(tilts))
     for key in ("start", "A", "B"):
+        ball = np.array([*centres[key], z_ball])
+        tip = ball + R[:, :, 0] * model.GRASP_OFFSET  # the ball sits GRASP_OFFSET behind the tip
+        seed = None if start_q is None else np.broadcast_to(start_q, (len(R), 6))
+        # Hundreds of candidate orientations, of which a few suffice: few restarts each.
+        res = ik.solve("left", tip @ base[:3, :3].T + base[:3, 3], base[:3, :3] @ R, q_seed=seed, max_starts=3)
+        ok = np.asarray(res.reached)
         best = None
-        for tilt in (90.0, 80.0, 70.0, 60.0, 50.0, 40.0):
-            R = hand_rotations(np.array([tilt]))
-            ball = np.array([*centres[key], z_ball])
-            tip = ball + R[:, :, 0] * model.GRASP_OFFSET  # the ball sits GRASP_OFFSET behind the tip
-            seed = None if start_q is None else np.broadcast_to(start_q, (len(R), 6))
-            res = ik.solve("left", tip @ base[:3, :3].T + base[:3, 3], base[:3, :3] @ R, q_seed=seed)
-            ok = np.asarray(res.reached)
-            if ok.any():
-                q = np.asarray(res.q)[ok]
-                cost = np.abs(q).sum(axis=1) if start_q is None else np.abs(q - start_q).sum(axis=1)
-                best = q[int(np.argmin(cost))]
-                break
+        if ok.any():
+            steepest = tilt_of[ok].max()
+            pick = ok & (tilt_of == steepest)
+            q = np.asarray(res.q)[pick]
+            cost = np.abs(q).sum(axis=1) if start_q is None else np.abs(q - start_q).sum(axis=1)
+            best = q[int(np.argmin(cost))]
         if best is None:
             raise RuntimeError(f"no IK solution holds the ball over {key}: check the scene layout")
         if key == "start":
@@ -140,9 +147,13 @@ def grip_ball(twin: Twin, callback: Callback = None) -> np.ndarray:
     return twin.get_state()
 
 
-@functools.cache
 def gripped_state(hover_clearance: float = HOVER_CLEARANCE) -> np.ndarray:
     """Physics state of the scene with the ball gripped at the "start" hover pose (computed on a fresh twin)."""
+    return _gripped_state(float(hover_clearance))
+
+
+@functools.cache
+def _gripped_state(hover_clearance: float) -> np.ndarray:
     twin = Twin(control_rate=100.0)
     pose = hover_poses(hover_clearance)["start"].copy()
     pose[twin.joint_names.index("left_grip")] = 0.0  # the hand waits open for the ball
