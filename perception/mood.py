@@ -32,20 +32,37 @@ before negative) both for the final state and for every back-pointer. Taken toge
 all paths whose log-probabilities lie within the tolerance of the best, the one whose *reversed* state
 sequence is lexicographically smallest: the latest steps prefer the lower index first.
 
+Thesis examples (section 2.5, reproduced in tests/test_mood.py). The Markov chain of Table 2-4 gives
+P(S1, S1, S1, S2, S2, S3) = 1.152e-2. For the umbrella example (observations O1 O2 O2 O1 O2) the thesis
+takes the best state of each column of its trellis and answers Rainy, Cloudy, Sunny, Rainy, Sunny, a path
+of probability 6.2208e-5. True Viterbi back-tracks and answers Sunny on all five days, probability
+9.95328e-4 (16x likelier); three paths tie exactly at that value (day 1 Sunny, Rainy or Cloudy, since
+0.1 * 0.8 = 0.8 * 0.1 = 0.4 * 0.2), and the tie rule picks Sunny. (The thesis' h = 0.2331 for Rainy on day
+1 is 0.333 * 0.7; with its own B(O1 | Rainy) = 0.8 it is 0.2664.)
+
+Face-driven transitions can favour switching: a_pp is the mean *confidence* of the positive faces, which
+for a 7-class softmax is often below 0.5, so a_pp + a_nn < 1 happens and the Viterbi path may then
+alternate between the moods from step to step where the body evidence is weak. That is the thesis'
+formula, kept as it is (a 0.5 floor on the stay probabilities did not improve the accuracy on synthetic
+persons; see experiments/mood_accuracy.py).
+
 Algorithms. Every result equals the textbook recursion (tests check it); what differs is how the
 work is vectorised:
 
 - Many sequences (``B >= 256``) with two states: the recursion runs over time with numpy vectorised over
   the batch (time-major arrays), in the difference form below.
-- Two states and few, long sequences: an associative scan over all steps at once. With
-  ``d_n = delta_n(0) - delta_n(1)`` the max-product recursion is ``d_n = rho_n clip(d_{n-1}, a_n, b_n) + c_n``
-  (``rho_n = -1`` when the step favours switching, i.e. ``a00 a11 < a01 a10``), which a running sign and a
-  cumulative sum turn into a pure clamp recursion ``D_n = clip(D_{n-1}, L_n, H_n)``; clamps compose into
-  clamps, so a work-efficient (Blelloch-style) scan gives every ``d_n`` in O(N) vectorised work and log
-  depth. Back-pointers then come for all steps at once, and backtracking (a composition of maps
-  {0,1} -> {0,1}: constant, identity or swap) is resolved with a backward fill and a swap parity.
-  Several sequences are concatenated with reset transitions whose rows all equal the start distribution.
-  The forward filter and the smoother use the same scan over normalised 2x2 probability matrices.
+- Two states and few, long sequences (the batch is concatenated into one sequence, with reset steps whose
+  transition rows all equal the start distribution). With ``d_n = delta_n(0) - delta_n(1)`` the
+  max-product recursion is ``d_n = rho_n clip(d_{n-1}, a_n, b_n) + c_n`` (``rho_n = -1`` where the step
+  favours switching, ``a00 a11 < a01 a10``); a running sign and a cumulative sum turn it into a pure clamp
+  recursion ``D_n = clip(D_{n-1}, L_n, H_n)``, and clamps compose into clamps, so a work-efficient
+  (Blelloch-style) associative scan gives every ``d_n`` in O(N) vectorised work and log depth. Long
+  inputs (>= 128 steps) are cut into up to 8192 chunks run side by side (one numpy lane per chunk): each
+  chunk's composite clamp comes from the images of -inf and +inf, the scan above over the composites gives
+  every chunk's entry value, and the exact recursion then runs over all chunks at once. Back-pointers
+  come for all steps at once; back-tracking is a composition of maps {0,1} -> {0,1} (constant, identity
+  or swap), resolved per chunk from both end states and then across chunks (backward fill plus swap
+  parity). The forward filter and the smoother use the scan over normalised 2x2 probability matrices.
 - More than two states: the recursion over time, vectorised over the batch.
 """
 
