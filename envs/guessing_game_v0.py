@@ -13,11 +13,13 @@ from gymnasium import spaces
 
 from envs.person import BOXES, GamePerson, GamePersonTraits, PersonTraitRanges, sample_traits
 from perception.thesis import KINECT_JOINTS, STATE_PERIOD
-from seamless_sim import model, motions
+from seamless_sim import model, motions, robot
 from seamless_sim.twin import Twin
 
 __all__ = ["GameConfig", "GuessingGameEnv"]
 
+_MAX_TIME = 1.0e4  # [s] observation bound of game times (episodes end after at most a few minutes)
+_MAX_SCORE = 1.0e5  # [points] observation bound of the scores (2 points per 100 ms for 10^4 s)
 # Observation body-state and mood codes for "nothing decoded yet".
 NO_STATE = 10
 NO_MOOD = 2
@@ -120,7 +122,8 @@ class GuessingGameEnv(gym.Env):
     | ``hand_pos`` | Box(-inf, inf, (3,)) | left hand site (``left_hand``) in the robot frame | m |
     | ``holding`` | Discrete(2) | 1 while the gripper holds the ball | - |
     | ``time`` | Box(0, inf, (1,)) | game time | s |
-    | ``qpos``, ``qvel`` | Box(16,) | ``obs_mode="full"`` only: joint angles/speeds, ``Twin.joint_names`` order | rad, rad/s |
+    | ``qpos``, ``qvel`` | Box(16,) | ``obs_mode="full"`` only: joint angles (within limits) and speeds (within
+      twice the no-load speed), ``Twin.joint_names`` order | rad, rad/s |
 
     Scores follow thesis 4.2.2: each 100 ms step whose decoded mood is positive while the hand was settled
     over a box adds ``points_per_step`` to that box, a negative step subtracts it. The perception pipeline
@@ -196,18 +199,20 @@ class GuessingGameEnv(gym.Env):
             "mood": spaces.Discrete(3),
             "body_state": spaces.Discrete(11),
             "hover": spaces.Discrete(3),
-            "dwell": spaces.Box(0.0, np.inf, (1,), np.float64),
-            "scores": spaces.Box(-np.inf, np.inf, (2,), np.float64),
-            "hand_pos": spaces.Box(-np.inf, np.inf, (3,), np.float64),
+            "dwell": spaces.Box(0.0, _MAX_TIME, (1,), np.float64),
+            "scores": spaces.Box(-_MAX_SCORE, _MAX_SCORE, (2,), np.float64),
+            "hand_pos": spaces.Box(-3.0, 3.0, (3,), np.float64),
             "holding": spaces.Discrete(2),
-            "time": spaces.Box(0.0, np.inf, (1,), np.float64),
+            "time": spaces.Box(0.0, _MAX_TIME, (1,), np.float64),
         }
         if obs_mode == "full":
-            n = len(self.twin.joint_names)
-            obs["qpos"] = spaces.Box(-np.inf, np.inf, (n,), np.float64)
-            obs["qvel"] = spaces.Box(-np.inf, np.inf, (n,), np.float64)
+            obs["qpos"] = spaces.Box(self.twin.lower, self.twin.upper, dtype=np.float64)
+            speed = 2.0 * np.array([robot.joint(n).spec.speed_limit for n in self.twin.joint_names])
+            obs["qvel"] = spaces.Box(-speed, speed, dtype=np.float64)
         self.observation_space = spaces.Dict(obs)
         self.person: GamePerson | None = None
+        # Called as tick_callback(env) after every 100 ms of game time (recorders use it for 10 Hz replays).
+        self.tick_callback: Any = None
 
     # ------------------------------------------------------------------ episode
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -357,6 +362,8 @@ class GuessingGameEnv(gym.Env):
             s = int(est.states[k])
             self._body_state = s if s >= 0 else NO_STATE
         self._check_ball()
+        if self.tick_callback is not None:
+            self.tick_callback(self)
 
     def _ball_near_hand(self) -> bool:
         hand = self.twin.data.site_xpos[self.twin._site["left_hand"]]
@@ -403,8 +410,9 @@ class GuessingGameEnv(gym.Env):
             "time": np.array([twin.time - self._game_t0]),
         }
         if self.obs_mode == "full":
-            obs["qpos"] = twin.joint_positions()
-            obs["qvel"] = twin.joint_velocities()
+            space = self.observation_space
+            obs["qpos"] = np.clip(twin.joint_positions(), space["qpos"].low, space["qpos"].high)
+            obs["qvel"] = np.clip(twin.joint_velocities(), space["qvel"].low, space["qvel"].high)
         return obs
 
     def _info(self) -> dict[str, Any]:
@@ -456,6 +464,27 @@ class GuessingGameEnv(gym.Env):
         cv2.imshow("Seamless guessing game", frame[:, :, ::-1])
         cv2.waitKey(1)
 
+    def person_world_points(self) -> tuple[np.ndarray, list[tuple[int, int]]] | None:
+        """The person's latest skeleton frame in the robot (world) frame, and its tracked bones.
+
+        The synthetic person stands in front of the ``kinect`` camera; Kinect camera space (x right, y up,
+        z away from the camera) maps onto the MuJoCo camera frame (x right, y up, looking along -z).
+
+        Returns:
+            (25, 3) joint positions [m] and the list of (i, j) bones with both ends tracked; None before the
+            first frame.
+        """
+        chunk = self._last_chunk
+        if chunk is None or len(chunk.skeleton.t) == 0:
+            return None
+        xyz = chunk.skeleton.xyz[-1]
+        tracked = chunk.skeleton.tracked[-1]
+        d = self.twin.data
+        cam = self.twin.model.camera("kinect").id
+        R = d.cam_xmat[cam].reshape(3, 3)
+        world = d.cam_xpos[cam] + (np.nan_to_num(xyz) * [1.0, 1.0, -1.0]) @ R.T
+        return world, [(a, b) for a, b in BONES if tracked[a] and tracked[b]]
+
     def close(self) -> None:
         self.twin.close()
 
@@ -483,24 +512,18 @@ BONES = tuple((KINECT_JOINTS.index(a), KINECT_JOINTS.index(b)) for a, b in _BONE
 
 
 def _person_drawer(env: GuessingGameEnv):
-    """A scene callback drawing the person's latest skeleton as capsules, placed in front of the kinect camera."""
+    """A scene callback drawing the person's latest skeleton as capsules in front of the kinect camera."""
     import mujoco
 
-    chunk = env._last_chunk
-    if chunk is None or len(chunk.skeleton.t) == 0:
+    pts = env.person_world_points()
+    if pts is None:
         return None
-    xyz = chunk.skeleton.xyz[-1]
-    tracked = chunk.skeleton.tracked[-1]
-    m, d = env.twin.model, env.twin.data
-    cam = m.camera("kinect").id
-    R = d.cam_xmat[cam].reshape(3, 3)
-    p0 = d.cam_xpos[cam]
-    # Kinect camera space (x right, y up, z away from the camera) -> MuJoCo camera (x right, y up, looking -z).
-    world = p0 + (xyz * [1.0, 1.0, -1.0]) @ R.T
+    world, bones = pts
+
     def draw(scene: Any) -> None:
-        for a, b in BONES:
-            if not (tracked[a] and tracked[b]) or scene.ngeom >= scene.maxgeom:
-                continue
+        for a, b in bones:
+            if scene.ngeom >= scene.maxgeom:
+                break
             g = scene.geoms[scene.ngeom]
             mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.zeros(9),
                                 np.array([0.95, 0.75, 0.55, 1.0], dtype=np.float32))  # fmt: skip
@@ -508,4 +531,3 @@ def _person_drawer(env: GuessingGameEnv):
             scene.ngeom += 1
 
     return draw
-

@@ -367,7 +367,7 @@ def run(args: argparse.Namespace) -> int:
         from envs.recording import record_episode
 
         spec = next((s for s in specs if s.seed == seed), EpisodeSpec(seed, args.policy, args.env, specs[0].env_kwargs))
-        paths = record_episode(spec, args.out, video=seed in args.video, rrd=seed in args.rrd)
+        _, paths = record_episode(spec, args.out, video=seed in args.video, rrd=seed in args.rrd)
         for p in paths:
             print(f"wrote {p}")
     lo, hi = summary["success_ci95"]

@@ -19,10 +19,11 @@ COMMANDS: dict[str, str] = {
     "train-face": "seamless_sim.commands.train_face",
     "perceive": "seamless_sim.commands.perceive",
     "build-assets": "seamless_sim.commands.build_assets",
-    "demo": "seamless_sim.commands.demo",
+    "servo-demo": "seamless_sim.commands.demo",
     "talk": "seamless_sim.commands.talk",
     # Commands whose code lives in envs (which builds on seamless_sim, never the reverse): looked up by name.
     "rollout": "envs.rollout",
+    "demo": "envs.demo",
 }
 
 

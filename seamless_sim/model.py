@@ -41,8 +41,10 @@ BOX_WALL = 0.008  # [m]
 BOXES = {"box_a": (0.45, 0.40), "box_b": (0.45, 0.10)}
 BALL_RADIUS = 0.034  # [m] a tennis-ball-sized ball
 BALL_MASS = 0.058  # [kg]
-KINECT_POS = (0.30, 0.0, 1.02)  # [m] on a bracket in front of the chest, below the head
-PERSON_X = 1.60  # [m] where the person stands (used to aim the kinect camera)
+# The Kinect V2 sits on a bracket in front of the neck, under the head, looking level at the person across the
+# table (the synthetic persons of perception stand about 2.2 m in front of it with their feet 1.3 m below it).
+KINECT_POS = (0.22, 0.0, 1.30)  # [m]
+PERSON_X = 2.45  # [m] where the synthetic person stands (for the overview camera)
 
 # --- hand and gripper (choice) ------------------------------------------------------------------------------
 PALM_LENGTH = 0.070  # [m] wrist centre to finger hinges, along the hand's x axis
@@ -297,6 +299,8 @@ def robot_bodies() -> list[BodySpec]:
                                 rgba=_DARK))  # fmt: skip
     trunk.geoms.append(GeomSpec("kinect", "box", (0.03, 0.125, 0.02), pos=(KINECT_POS[0] - 0.03, 0,
                                 KINECT_POS[2] - robot.SHOULDER_HEIGHT), rgba=_DARK, collide=False))  # fmt: skip
+    trunk.geoms.append(GeomSpec("kinect_bracket", "box", (0.08, 0.015, 0.008), pos=(KINECT_POS[0] - 0.12, 0,
+                                KINECT_POS[2] - robot.SHOULDER_HEIGHT - 0.02), rgba=_GREY, collide=False))  # fmt: skip
     return [trunk, *_neck_bodies(), *_arm_bodies("left"), *_arm_bodies("right")]
 
 
@@ -466,11 +470,27 @@ def scene_mjcf(robot_file: str = "seamless.xml") -> str:
     _el(ball, "geom", name="ball", type="sphere", size=_fmt(BALL_RADIUS), mass=_fmt(BALL_MASS),
         rgba="0.85 0.9 0.2 1", condim="6", priority="1", friction="1.2 0.02 0.002")  # fmt: skip
     # Cameras. mode="fixed" with xyaxes: kinect looks along +x at the person, front looks back at the robot.
-    kx, ky, kz = KINECT_POS
-    _el(world, "camera", name="kinect", pos=_vec((kx, ky, kz)), xyaxes="0 -1 0 -0.1 0 0.995", fovy="60")
-    _el(world, "camera", name="front", pos="2.1 -0.9 1.6", xyaxes="0.42 0.91 0 -0.32 0.15 0.94", fovy="45")
-    _el(world, "camera", name="side", pos="0.5 -2.2 1.3", xyaxes="1 0 0 0 0.2 0.98", fovy="45")
+    # Cameras (mode fixed): kinect looks level along +x at the person; front and side look at the robot;
+    # overview shows robot, table and the person.
+    _el(world, "camera", name="kinect", pos=_vec(KINECT_POS), xyaxes="0 -1 0 0 0 1", fovy="60")
+    _el(world, "camera", name="front", pos="2.1 -0.9 1.6", xyaxes=_look_at((2.1, -0.9, 1.6), (0.25, 0.1, 1.05)),
+        fovy="45")  # fmt: skip
+    _el(world, "camera", name="side", pos="0.5 -2.2 1.3", xyaxes=_look_at((0.5, -2.2, 1.3), (0.5, 0.0, 1.05)),
+        fovy="45")  # fmt: skip
+    overview = (1.35, -2.7, 1.75)
+    _el(world, "camera", name="overview", pos=_vec(overview), xyaxes=_look_at(overview, (1.25, 0.1, 0.9)),
+        fovy="50")  # fmt: skip
     return _to_text(root)
+
+
+def _look_at(pos: tuple[float, float, float], target: tuple[float, float, float]) -> str:
+    """MJCF ``xyaxes`` of a camera at ``pos`` looking at ``target`` with the world z axis up."""
+    f = np.subtract(target, pos, dtype=float)
+    f /= np.linalg.norm(f)
+    x = np.cross(f, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(x, f)
+    return _vec(np.round(np.concatenate([x, y]), 6))
 
 
 def _box_body(world: ET.Element, name: str, bx: float, by: float, rgba: str) -> None:

@@ -39,8 +39,8 @@ def test_readme_tables_match_the_code():
 
 
 def test_demo_without_video(tmp_path, capsys):
-    assert cli.main(["demo", "--no-video", "--out", str(tmp_path)]) == 0
-    summary = json.loads((tmp_path / "demo.json").read_text())
+    assert cli.main(["servo-demo", "--no-video", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "servo_demo.json").read_text())
     assert summary["final_error_deg"]["right_q2"] < 0.1
 
 

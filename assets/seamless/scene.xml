@@ -47,8 +47,9 @@
       <freejoint name="ball" />
       <geom name="ball" type="sphere" size="0.034" mass="0.058" rgba="0.85 0.9 0.2 1" condim="6" priority="1" friction="1.2 0.02 0.002" />
     </body>
-    <camera name="kinect" pos="0.3 0 1.02" xyaxes="0 -1 0 -0.1 0 0.995" fovy="60" />
-    <camera name="front" pos="2.1 -0.9 1.6" xyaxes="0.42 0.91 0 -0.32 0.15 0.94" fovy="45" />
-    <camera name="side" pos="0.5 -2.2 1.3" xyaxes="1 0 0 0 0.2 0.98" fovy="45" />
+    <camera name="kinect" pos="0.22 0 1.3" xyaxes="0 -1 0 0 0 1" fovy="60" />
+    <camera name="front" pos="2.1 -0.9 1.6" xyaxes="0.475517 0.879707 0 -0.222587 0.120317 0.96746" fovy="45" />
+    <camera name="side" pos="0.5 -2.2 1.3" xyaxes="1 0 0 0 0.11291 0.993605" fovy="45" />
+    <camera name="overview" pos="1.35 -2.7 1.75" xyaxes="0.999363 0.035692 0 -0.010362 0.290127 0.956932" fovy="50" />
   </worldbody>
 </mujoco>

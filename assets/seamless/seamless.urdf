@@ -47,12 +47,21 @@
       </geometry>
     </collision>
     <visual name="kinect_visual">
-      <origin xyz="0.27 0 -0.18" rpy="0 0 0" />
+      <origin xyz="0.19 0 0.1" rpy="0 0 0" />
       <geometry>
         <box size="0.06 0.25 0.04" />
       </geometry>
       <material name="kinect_material">
         <color rgba="0.18 0.19 0.21 1" />
+      </material>
+    </visual>
+    <visual name="kinect_bracket_visual">
+      <origin xyz="0.1 0 0.08" rpy="0 0 0" />
+      <geometry>
+        <box size="0.16 0.03 0.016" />
+      </geometry>
+      <material name="kinect_bracket_material">
+        <color rgba="0.62 0.64 0.67 1" />
       </material>
     </visual>
   </link>

@@ -47,7 +47,8 @@
       <geom name="shoulder_bar" class="visual" type="capsule" size="0.04" fromto="0 -0.14 0 0 0.14 0" rgba="0.62 0.64 0.67 1" />
       <geom name="pedestal" class="collision" type="cylinder" size="0.08" fromto="0 0 -1.2 0 0 -0.39" rgba="0.18 0.19 0.21 1" />
       <geom name="pedestal_visual" class="visual" type="cylinder" size="0.08" fromto="0 0 -1.2 0 0 -0.39" rgba="0.18 0.19 0.21 1" />
-      <geom name="kinect" class="visual" type="box" size="0.03 0.125 0.02" pos="0.27 0 -0.18" rgba="0.18 0.19 0.21 1" />
+      <geom name="kinect" class="visual" type="box" size="0.03 0.125 0.02" pos="0.19 0 0.1" rgba="0.18 0.19 0.21 1" />
+      <geom name="kinect_bracket" class="visual" type="box" size="0.08 0.015 0.008" pos="0.1 0 0.08" rgba="0.62 0.64 0.67 1" />
       <body name="neck_yaw_link" pos="0 0 0.1">
         <inertial pos="0 0 -0.03" mass="0.25" diaginertia="0.00013125 0.00013125 0.0001125" />
         <joint name="neck_yaw" class="neck_yaw" axis="0 0 1" range="-1.3962634016 1.3962634016" />

@@ -1,4 +1,4 @@
-"""``seamless-sim demo``: a headless episode of the twin that writes a video and prints what it measured."""
+"""``seamless-sim servo-demo``: a scripted servo episode of the twin; writes a video and prints tracking errors."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import json
 import math
 from pathlib import Path
 
-HELP = "run a headless demo episode (servo motions over the table), write demo.mp4 and print tracking figures"
+HELP = "scripted servo motions of the twin (wave, nod, reach): write servo_demo.mp4, print tracking errors"
 
 # Scripted motion (target poses by name, duration [s]): wave hello, nod, then reach over box A and back.
 _SCRIPT: tuple[tuple[str, dict[str, float], float], ...] = (
@@ -31,7 +31,7 @@ _SCRIPT: tuple[tuple[str, dict[str, float], float], ...] = (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
-    parser.add_argument("--out", type=Path, default=Path("out/demo"), help="output directory")
+    parser.add_argument("--out", type=Path, default=Path("out/servo_demo"), help="output directory")
     parser.add_argument("--camera", default="front", help="camera for the video (front, kinect, side)")
     parser.add_argument("--width", type=int, default=480)
     parser.add_argument("--height", type=int, default=360)
@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     twin = Twin(control_rate=100.0)
     every = max(1, round(twin.control_rate / args.fps))
-    video = None if args.no_video else VideoWriter(out / "demo.mp4", fps=twin.control_rate / every)
+    video = None if args.no_video else VideoWriter(out / "servo_demo.mp4", fps=twin.control_rate / every)
     errors: list[np.ndarray] = []
     tick = [0]
 
@@ -75,10 +75,10 @@ def run(args: argparse.Namespace) -> int:
         "tracking_error_rms_deg": {names[i]: math.degrees(float(np.sqrt(np.mean(err[:, i] ** 2)))) for i in moved},
         "tracking_error_max_deg": {names[i]: math.degrees(float(err[:, i].max())) for i in moved},
         "final_error_deg": {names[i]: math.degrees(float(err[-1, i])) for i in moved},
-        "video": None if video is None else str(out / "demo.mp4"),
+        "video": None if video is None else str(out / "servo_demo.mp4"),
         "frames": 0 if video is None else video.n_frames,
     }
-    (out / "demo.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "servo_demo.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(f"simulated {twin.time:.2f} s; servo tracking error while following the min-jerk targets:")
     print(f"  {'joint':<10} {'rms [deg]':>10} {'max [deg]':>10} {'final [deg]':>12}")
     for i in moved:
@@ -88,6 +88,6 @@ def run(args: argparse.Namespace) -> int:
             f"{summary['final_error_deg'][n]:>12.4f}"
         )
     if video is not None:
-        print(f"wrote {out / 'demo.mp4'} ({video.n_frames} frames) and {out / 'demo.json'}")
+        print(f"wrote {out / 'servo_demo.mp4'} ({video.n_frames} frames) and {out / 'servo_demo.json'}")
     twin.close()
     return 0
