@@ -583,7 +583,8 @@ class FaceClassifier:
             if not path.is_file():
                 raise PerceptionError(
                     f"{path}: shipped face checkpoint missing; rebuild it with "
-                    "`seamless-sim train-face --synthetic 21000 --out assets/weights --name face_cnn_synthetic --half`"
+                    "`seamless-sim train-face --synthetic 14000 --epochs 5 --seed 0 --half --out assets/weights "
+                    "--name face_cnn_synthetic`"
                 )
         model, meta = load_checkpoint(path)
         meta["path"] = str(path)

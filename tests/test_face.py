@@ -30,6 +30,16 @@ from perception.thesis import NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
 SEED = 4242
 
 
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    # On a shared 2-core machine two OpenMP threads wait on each other whenever another process holds a
+    # core: the tiny training runs 9x slower (10.8 s vs 94.6 s measured). One thread is steady.
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
 def _row(label: int, pixels: np.ndarray, usage: str = "Training") -> str:
     return f"{label},{' '.join(map(str, pixels.reshape(-1)))},{usage}\n"
 
@@ -261,6 +271,37 @@ def test_evaluate_groups_on_a_known_confusion():
     assert rep["negative_group_accuracy"] == pytest.approx(1.0)
     assert rep["group_accuracy"] == pytest.approx(5 / 7)
     assert rep["confusion"][3][5] == 1 and rep["confusion"][6][4] == 1
+
+
+def test_train_face_command(tmp_path, capsys):
+    from seamless_sim import cli
+
+    out = tmp_path / "run"
+    rc = cli.main(["train-face", "--synthetic", "70", "--epochs", "1", "--val", "0", "--test", "70",
+                   "--batch-size", "35", "--half", "--no-progress", "--out", str(out), "--name", "m"])  # fmt: skip
+    assert rc == 0
+    report = json.loads((out / "m.json").read_text())
+    assert report["data"]["train"] == 70 and report["test"]["n"] == 70 and "val" not in report
+    assert len(report["history"]) == 1 and report["train_config"]["batch_size"] == 35
+    for name in ("m.pt", "m_confusion.png", "m_training.png"):
+        assert (out / name).stat().st_size > 0
+    clf = FaceClassifier.load(out / "m.pt")
+    assert clf.meta["storage_dtype"] == "float16" and clf.meta["test_accuracy"] == report["test"]["accuracy"]
+    # The CSV path: a tiny file in the real format; bad input exits 2 with a one-line reason.
+    rng = np.random.default_rng(SEED)
+    splits = {u: LabeledFaces(*synthetic_face_dataset(14, rng)) for u in ("Training", "PublicTest", "PrivateTest")}
+    csv_path = write_fer2013(tmp_path / "fer2013.csv", splits)
+    assert cli.main(["train-face", "--csv", str(csv_path), "--epochs", "1", "--no-progress", "--out", str(out)]) == 0
+    assert json.loads((out / "face_cnn.json").read_text())["data"] == {
+        "source": "fer2013", "csv": str(csv_path), "train": 14, "val": 14, "test": 14,
+    }  # fmt: skip
+    capsys.readouterr()
+    bad = tmp_path / "bad.csv"
+    bad.write_text("emotion,pixels,Usage\n0,1 2 3,Training\n")
+    assert cli.main(["train-face", "--csv", str(bad), "--no-progress", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bad.csv:2: pixels has 3 values" in err[0]
+    assert cli.main(["train-face", "--synthetic", "3", "--out", str(out)]) == 2
 
 
 # ---------------------------------------------------------------- shipped checkpoint
