@@ -169,20 +169,55 @@ def _accuracy(moods, est, exclude_steps=10):
     return float(np.mean((est.mood[:n] == moods[:n])[keep]))
 
 
-def test_mood_accuracy_fast():
-    """Small version of experiments/mood_accuracy.py (given face scores, 4 persons x 60 s).
+def _cnn_or_skip():
+    from perception.errors import PerceptionError
+    from perception.face import FaceClassifier
 
-    The thesis-faithful model reaches about 0.74 here (see the experiment's report for why the issue's
-    0.90 is out of reach with these generators); the threshold guards against regressions and chance.
-    """
+    try:
+        return FaceClassifier.load()
+    except PerceptionError as exc:  # pragma: no cover - the checkpoint ships with the repository
+        pytest.skip(str(exc))
+
+
+def _run_accuracy(n_persons, seconds, n_clips, seed):
+    """Small version of experiments/mood_accuracy.py: skeleton frames and face images through the CNN."""
+    est = MoodEstimator(classifier=_cnn_or_skip(), use_given_scores=False)
+    root = np.random.SeedSequence(seed)
+    s_persons, s_clips = root.spawn(2)
     accs = []
-    for i in range(4):
-        p = SyntheticPerson(np.random.default_rng(SEED + 10 + i), face_images=False)
-        moods = p.mood_timeline(600)
+    for s in s_persons.spawn(n_persons):
+        p = SyntheticPerson(np.random.default_rng(s), face_scores=False)
+        moods = p.mood_timeline(int(seconds * 10))
         rec = p.record(moods)
-        accs.append(_accuracy(moods, MoodEstimator().estimate(rec.skeleton, rec.faces)))
-    print("filtered accuracy per person", np.round(accs, 3))
-    assert np.mean(accs) >= 0.62
+        accs.append(_accuracy(moods, est.estimate(rec.skeleton, rec.faces)))
+    clips = []
+    for i, s in enumerate(s_clips.spawn(n_clips)):
+        p = SyntheticPerson(np.random.default_rng(s), face_scores=False)
+        rec = p.record(np.full(30, i % 2))
+        clips.append(np.mean(est.estimate(rec.skeleton, rec.faces).path == i % 2) > 0.5)
+    return np.array(accs), float(np.mean(clips))
+
+
+def test_mood_accuracy_fast():
+    """3 persons x 60 s and 20 clips of 3 s.
+
+    At scale (experiments/mood_accuracy.py: 20 persons, 200 clips) the thesis model reaches about 0.84
+    filtered and 0.75-0.83 on clips, short of the issue's 0.90 / 0.97 (its report gives the diagnosis);
+    these thresholds guard against regressions, with room for the small N.
+    """
+    accs, clips = _run_accuracy(3, 60.0, 20, SEED)
+    print(f"filtered accuracy per person {np.round(accs, 3)}, clip majority {clips:.2f}")
+    assert accs.mean() >= 0.72 and accs.min() >= 0.6
+    assert clips >= 0.6
+
+
+@pytest.mark.slow
+def test_mood_accuracy_at_scale():
+    """12 persons x 120 s and 100 clips (about 3 minutes): the measured levels, minus a margin."""
+    accs, clips = _run_accuracy(12, 120.0, 100, SEED + 1)
+    print(f"filtered accuracy {accs.mean():.3f} (min {accs.min():.3f}), clip majority {clips:.3f}")
+    assert accs.mean() >= 0.78
+    assert clips >= 0.65
 
 
 def test_cli_perceive(tmp_path):
