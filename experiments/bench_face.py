@@ -38,7 +38,9 @@ def _rate(fn: Callable[[], object], items: int, min_seconds: float) -> float:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--checkpoint", type=Path, default=None, help="face CNN checkpoint (default: shipped)")
+    parser.add_argument(
+        "--checkpoint", type=Path, default=None, help="face CNN checkpoint (default: shipped)"
+    )
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
     parser.add_argument("--seconds", type=float, default=2.0, help="timing length per figure [s]")
     parser.add_argument("--seed", type=int, default=0)
@@ -49,7 +51,12 @@ def main() -> int:
 
     from perception.face import FaceClassifier
     from perception.streams.face import FaceDetector
-    from perception.streams.synthetic_face import FaceTraits, SyntheticFace, render_scene, synthetic_face_dataset
+    from perception.streams.synthetic_face import (
+        FaceTraits,
+        SyntheticFace,
+        render_scene,
+        synthetic_face_dataset,
+    )
 
     if args.threads is not None:
         torch.set_num_threads(args.threads)
@@ -68,7 +75,12 @@ def main() -> int:
     print(f"{'figure':<44} {'items/s':>10} {'reference':>10} {'ratio':>7}")
 
     def row(name: str, rate: float, ref: float, ref_name: str) -> None:
-        results[name] = {"per_second": rate, "reference": ref_name, "reference_per_second": ref, "ratio": rate / ref}
+        results[name] = {
+            "per_second": rate,
+            "reference": ref_name,
+            "reference_per_second": ref,
+            "ratio": rate / ref,
+        }
         print(f"{name:<44} {rate:>10.1f} {ref:>10.1f} {rate / ref:>7.2f}  ({ref_name})")
 
     model = clf.model
@@ -87,14 +99,27 @@ def main() -> int:
 
     det = FaceDetector()
     frame, _ = render_scene(FaceTraits.sample(rng), 3, rng)
-    row("haar detect+crop frames/s (320x240)", _rate(lambda: det(frame), 1, args.seconds), CAMERA_HZ, "30 Hz camera")
+    row(
+        "haar detect+crop frames/s (320x240)",
+        _rate(lambda: det(frame), 1, args.seconds),
+        CAMERA_HZ,
+        "30 Hz camera",
+    )
 
     face = SyntheticFace(np.random.default_rng(args.seed))
-    row("synthetic faces rendered/s (100 ms chunks)", _rate(lambda: face.step(0, 0.1), 3, args.seconds),
-        CAMERA_HZ, "30 Hz camera")  # fmt: skip
+    row(
+        "synthetic faces rendered/s (100 ms chunks)",
+        _rate(lambda: face.step(0, 0.1), 3, args.seconds),
+        CAMERA_HZ,
+        "30 Hz camera",
+    )
     scores_only = SyntheticFace(np.random.default_rng(args.seed), images=False)
-    row("synthetic score vectors/s (100 ms chunks)", _rate(lambda: scores_only.step(0, 0.1), 3, args.seconds),
-        CAMERA_HZ, "30 Hz camera")  # fmt: skip
+    row(
+        "synthetic score vectors/s (100 ms chunks)",
+        _rate(lambda: scores_only.step(0, 0.1), 3, args.seconds),
+        CAMERA_HZ,
+        "30 Hz camera",
+    )
 
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "bench_face.json"

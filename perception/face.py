@@ -75,7 +75,11 @@ CHECKPOINT_FORMAT = "seamless-face-cnn"
 _CHECKPOINT_VERSION = 1
 FER_USAGES = ("Training", "PublicTest", "PrivateTest")
 _N_PIXELS = FACE_SIZE * FACE_SIZE
-_GROUPS = {"positive": POSITIVE_EMOTIONS, "negative": NEGATIVE_EMOTIONS, "neutral": (FER_CLASSES.index("neutral"),)}
+_GROUPS = {
+    "positive": POSITIVE_EMOTIONS,
+    "negative": NEGATIVE_EMOTIONS,
+    "neutral": (FER_CLASSES.index("neutral"),),
+}
 
 
 # ---------------------------------------------------------------------------------------------- data
@@ -99,14 +103,19 @@ class LabeledFaces:
     def __post_init__(self) -> None:
         images, labels = np.asarray(self.images), np.asarray(self.labels)
         if images.ndim != 3 or images.shape[1:] != (FACE_SIZE, FACE_SIZE) or images.dtype != np.uint8:
-            raise MalformedInputError(f"LabeledFaces.images: expected uint8 (N, 48, 48), got {images.dtype} {images.shape}")
+            raise MalformedInputError(
+                f"LabeledFaces.images: expected uint8 (N, 48, 48), got {images.dtype} {images.shape}"
+            )
         if labels.shape != (images.shape[0],) or not np.issubdtype(labels.dtype, np.integer):
             raise MalformedInputError(
-                f"LabeledFaces.labels: expected integer shape ({images.shape[0]},), got {labels.dtype} {labels.shape}"
+                f"LabeledFaces.labels: expected integer shape ({images.shape[0]},), "
+                f"got {labels.dtype} {labels.shape}"
             )
         bad = np.flatnonzero((labels < 0) | (labels >= N_CLASSES))
         if bad.size:
-            raise MalformedInputError(f"LabeledFaces.labels: index {bad[0]}: {labels[bad[0]]} not in 0..{N_CLASSES - 1}")
+            raise MalformedInputError(
+                f"LabeledFaces.labels: index {bad[0]}: {labels[bad[0]]} not in 0..{N_CLASSES - 1}"
+            )
         object.__setattr__(self, "images", images)
         object.__setattr__(self, "labels", labels.astype(np.int64))
 
@@ -143,14 +152,17 @@ def load_fer2013(path: str | Path, *, progress: bool = False) -> dict[str, Label
     from tqdm import tqdm
 
     size = path.stat().st_size
-    with open(path, newline="", encoding="utf-8-sig") as fh, tqdm(
-        total=size, unit="B", unit_scale=True, desc=f"reading {path.name}", disable=not progress
-    ) as bar:
+    with (
+        open(path, newline="", encoding="utf-8-sig") as fh,
+        tqdm(total=size, unit="B", unit_scale=True, desc=f"reading {path.name}", disable=not progress) as bar,
+    ):
         reader = csv.reader(fh)
         try:
             header = next(reader)
         except StopIteration:
-            raise MalformedInputError(f"{path}: empty file (expected a header: emotion,pixels,Usage)") from None
+            raise MalformedInputError(
+                f"{path}: empty file (expected a header: emotion,pixels,Usage)"
+            ) from None
         except (csv.Error, UnicodeDecodeError) as exc:
             raise MalformedInputError(f"{path}:1: cannot parse the header ({exc})") from None
         names = [h.strip() for h in header]
@@ -183,7 +195,9 @@ def load_fer2013(path: str | Path, *, progress: bool = False) -> dict[str, Label
                 raise MalformedInputError(f"{path}:{line}: emotion {label} not in 0..{N_CLASSES - 1}")
             usage = row[i_use].strip() if i_use is not None else "Training"
             if usage not in images:
-                raise MalformedInputError(f"{path}:{line}: Usage {usage!r} not one of {', '.join(FER_USAGES)}")
+                raise MalformedInputError(
+                    f"{path}:{line}: Usage {usage!r} not one of {', '.join(FER_USAGES)}"
+                )
             images[usage].append(_parse_pixels(row[i_pix], path, line))
             labels[usage].append(label)
             if progress:
@@ -220,7 +234,7 @@ def _parse_pixels(text: str, path: Path, line: int) -> np.ndarray:
 
 
 def write_fer2013(path: str | Path, splits: Mapping[str, LabeledFaces]) -> Path:
-    """Write faces in the ``fer2013.csv`` format (header ``emotion,pixels,Usage``), splits in the given order."""
+    """Write faces in the ``fer2013.csv`` format (header ``emotion,pixels,Usage``), splits in order given."""
     path = Path(path)
     for u in splits:
         if u not in FER_USAGES:
@@ -230,7 +244,7 @@ def write_fer2013(path: str | Path, splits: Mapping[str, LabeledFaces]) -> Path:
         w = csv.writer(fh)
         w.writerow(["emotion", "pixels", "Usage"])
         for usage, data in splits.items():
-            for img, label in zip(data.images, data.labels):
+            for img, label in zip(data.images, data.labels, strict=True):
                 w.writerow([int(label), " ".join(map(str, img.reshape(-1).tolist())), usage])
     return path
 
@@ -247,9 +261,15 @@ class FaceCNN(nn.Module):
         dropout_fc: Dropout probability after FC 1 and FC 2.
     """
 
-    def __init__(self, n_classes: int = N_CLASSES, dropout_conv: float = 0.1, dropout_fc: float = 0.3) -> None:
+    def __init__(
+        self, n_classes: int = N_CLASSES, dropout_conv: float = 0.1, dropout_fc: float = 0.3
+    ) -> None:
         super().__init__()
-        self.config = {"n_classes": int(n_classes), "dropout_conv": float(dropout_conv), "dropout_fc": float(dropout_fc)}
+        self.config = {
+            "n_classes": int(n_classes),
+            "dropout_conv": float(dropout_conv),
+            "dropout_fc": float(dropout_fc),
+        }
 
         def block(c_in: int, c_out: int) -> nn.Sequential:
             return nn.Sequential(
@@ -298,13 +318,15 @@ def _check_images(images: Any) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------- checkpoints
 
 
-def save_checkpoint(path: str | Path, model: FaceCNN, meta: Mapping[str, Any] | None = None, *, half: bool = False) -> Path:
+def save_checkpoint(
+    path: str | Path, model: FaceCNN, meta: Mapping[str, Any] | None = None, *, half: bool = False
+) -> Path:
     """Save ``model`` (``state_dict`` + constructor args) and JSON-like ``meta`` to ``path``.
 
     Args:
         path: Output file (``.pt``).
         model: The network.
-        meta: Extra information (plain str/int/float/bool/list/dict values), e.g. training config and accuracy.
+        meta: Extra information (plain str/int/float/bool/list/dict values), e.g. training config, accuracy.
         half: Store floating tensors as float16 (half the size; :func:`load_checkpoint` restores float32).
     """
     path = Path(path)
@@ -328,7 +350,7 @@ def save_checkpoint(path: str | Path, model: FaceCNN, meta: Mapping[str, Any] | 
 
 
 def load_checkpoint(path: str | Path) -> tuple[FaceCNN, dict[str, Any]]:
-    """Load a checkpoint written by :func:`save_checkpoint` (``weights_only=True``); model in eval mode, float32.
+    """Load a :func:`save_checkpoint` file (``weights_only=True``); the model in eval mode, float32.
 
     Raises:
         MalformedInputError: Missing, unreadable or foreign file, or weights that do not fit the network.
@@ -339,11 +361,15 @@ def load_checkpoint(path: str | Path) -> tuple[FaceCNN, dict[str, Any]]:
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError, ... on bad files
-        raise MalformedInputError(f"{path}: not a readable torch checkpoint ({type(exc).__name__}: {exc})") from None
+        raise MalformedInputError(
+            f"{path}: not a readable torch checkpoint ({type(exc).__name__}: {exc})"
+        ) from None
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
         raise MalformedInputError(f"{path}: not a {CHECKPOINT_FORMAT} checkpoint")
     if payload.get("version") != _CHECKPOINT_VERSION:
-        raise MalformedInputError(f"{path}: checkpoint version {payload.get('version')!r}, expected {_CHECKPOINT_VERSION}")
+        raise MalformedInputError(
+            f"{path}: checkpoint version {payload.get('version')!r}, expected {_CHECKPOINT_VERSION}"
+        )
     try:
         model = FaceCNN(**payload["model"])
         state = {k: v.float() if v.is_floating_point() else v for k, v in payload["state_dict"].items()}
@@ -401,7 +427,8 @@ class TrainResult:
     """What :func:`train_face_cnn` returns.
 
     Attributes:
-        model: The trained network (the best validation epoch's weights when a validation set was given), eval mode.
+        model: The trained network, eval mode: the best validation epoch's weights when a validation set
+            was given, else the last epoch's.
         history: One dict per epoch: ``epoch``, ``loss`` (mean train cross-entropy), ``train_accuracy``,
             ``val_accuracy`` (or None), ``seconds``.
         best_epoch: Epoch (1-based) whose weights ``model`` holds.
@@ -483,7 +510,13 @@ def train_face_cnn(
             order = torch.randperm(n, generator=g)
             total_loss, correct = 0.0, 0
             batches = range(0, n, config.batch_size)
-            bar = tqdm(batches, desc=f"epoch {epoch}/{config.epochs}", unit="batch", disable=not progress, leave=False)
+            bar = tqdm(
+                batches,
+                desc=f"epoch {epoch}/{config.epochs}",
+                unit="batch",
+                disable=not progress,
+                leave=False,
+            )
             for start in bar:
                 idx = order[start : start + config.batch_size]
                 x, y = x_all[idx], y_all[idx]
@@ -505,14 +538,19 @@ def train_face_cnn(
                 "val_accuracy": None,
             }
             if val is not None and len(val):
-                entry["val_accuracy"] = float((_predict_logits(model, val.images).argmax(1) == val.labels).mean())
+                entry["val_accuracy"] = float(
+                    (_predict_logits(model, val.images).argmax(1) == val.labels).mean()
+                )
             entry["seconds"] = time.perf_counter() - t0
             result.history.append(entry)
             _log.info(
                 "epoch %d: loss %.4f, train acc %.4f, val acc %s, %.1f s",
-                epoch, entry["loss"], entry["train_accuracy"],
-                "-" if entry["val_accuracy"] is None else f"{entry['val_accuracy']:.4f}", entry["seconds"],
-            )  # fmt: skip
+                epoch,
+                entry["loss"],
+                entry["train_accuracy"],
+                "-" if entry["val_accuracy"] is None else f"{entry['val_accuracy']:.4f}",
+                entry["seconds"],
+            )
             if on_epoch is not None:
                 on_epoch(entry)
             score = entry["val_accuracy"] if entry["val_accuracy"] is not None else float(epoch)
@@ -520,8 +558,12 @@ def train_face_cnn(
                 best_acc, result.best_epoch = score, epoch
                 best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
                 if checkpoint is not None:
-                    info = {**dict(meta or {}), "train_config": asdict(config), "history": result.history,
-                            "best_epoch": epoch}  # fmt: skip
+                    info = {
+                        **dict(meta or {}),
+                        "train_config": asdict(config),
+                        "history": result.history,
+                        "best_epoch": epoch,
+                    }
                     save_checkpoint(checkpoint, model, info, half=half)
     assert best_state is not None
     model.load_state_dict(best_state)
@@ -583,8 +625,8 @@ class FaceClassifier:
             if not path.is_file():
                 raise PerceptionError(
                     f"{path}: shipped face checkpoint missing; rebuild it with "
-                    "`seamless-sim train-face --synthetic 14000 --epochs 5 --seed 0 --half --out assets/weights "
-                    "--name face_cnn_synthetic`"
+                    "`seamless-sim train-face --synthetic 14000 --epochs 5 --seed 0 --half "
+                    "--out assets/weights --name face_cnn_synthetic`"
                 )
         model, meta = load_checkpoint(path)
         meta["path"] = str(path)
@@ -699,8 +741,15 @@ def plot_confusion(report: Mapping[str, Any], path: str | Path, title: str = "")
     for i in range(conf.shape[0]):
         for j in range(conf.shape[1]):
             if conf[i, j]:
-                ax.text(j, i, f"{norm[i, j]:.2f}\n{int(conf[i, j])}", ha="center", va="center", fontsize=7,
-                        color="white" if norm[i, j] > 0.5 else "black")  # fmt: skip
+                ax.text(
+                    j,
+                    i,
+                    f"{norm[i, j]:.2f}\n{int(conf[i, j])}",
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    color="white" if norm[i, j] > 0.5 else "black",
+                )
     acc = report.get("accuracy")
     ax.set_title(f"{title} accuracy {acc:.4f} (n={report.get('n')})".strip() if acc is not None else title)
     fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
@@ -710,7 +759,9 @@ def plot_confusion(report: Mapping[str, Any], path: str | Path, title: str = "")
     return path
 
 
-def save_report(report: Mapping[str, Any], out_dir: str | Path, name: str, title: str = "") -> tuple[Path, Path]:
+def save_report(
+    report: Mapping[str, Any], out_dir: str | Path, name: str, title: str = ""
+) -> tuple[Path, Path]:
     """Write an :func:`evaluate` report to ``out_dir/<name>.json`` and its ``<name>_confusion.png``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

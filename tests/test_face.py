@@ -1,4 +1,4 @@
-"""Face CNN: FER2013 CSV loader, Table 3-11 shapes, checkpoints, a tiny training run, the shipped checkpoint."""
+"""Face CNN: FER2013 CSV loader, Table 3-11 shapes, checkpoints, tiny training run, shipped checkpoint."""
 
 from __future__ import annotations
 
@@ -179,13 +179,18 @@ def test_checkpoint_round_trip_half_and_errors(tmp_path):
     with pytest.raises(MalformedInputError, match="other.pt: not a seamless-face-cnn checkpoint"):
         load_checkpoint(other)
     wrong = tmp_path / "wrong.pt"
-    torch.save({"format": "seamless-face-cnn", "version": 1, "model": {}, "state_dict": {"x": torch.zeros(1)}}, wrong)
+    torch.save(
+        {"format": "seamless-face-cnn", "version": 1, "model": {}, "state_dict": {"x": torch.zeros(1)}}, wrong
+    )
     with pytest.raises(MalformedInputError, match="wrong.pt: weights do not fit FaceCNN"):
         load_checkpoint(wrong)
     nan_state = {k: v.clone() for k, v in model.state_dict().items()}
     nan_state["classifier.1.weight"][0, 0] = float("nan")
     nan_path = tmp_path / "nan.pt"
-    torch.save({"format": "seamless-face-cnn", "version": 1, "model": model.config, "state_dict": nan_state}, nan_path)
+    torch.save(
+        {"format": "seamless-face-cnn", "version": 1, "model": model.config, "state_dict": nan_state},
+        nan_path,
+    )
     with pytest.raises(MalformedInputError, match="classifier.1.weight.*NaN"):
         load_checkpoint(nan_path)
 
@@ -221,8 +226,12 @@ def test_tiny_training_run_learns_three_classes(tmp_path):
     # Happy / sad / surprise, 600 new persons, 3 epochs of batch 16 (about 5 s on 2 cores): >= 90 % on 300
     # other persons. Measured 98.7-100 % over 3 data seeds x 2 training seeds; 2 epochs is not enough (70 %).
     classes = (3, 4, 5)
-    train = LabeledFaces(*synthetic_face_dataset(600, np.random.default_rng(SEED), classes=classes, intensity=(0.6, 1.0)))
-    test = LabeledFaces(*synthetic_face_dataset(300, np.random.default_rng(SEED + 1), classes=classes, intensity=(0.6, 1.0)))
+    train = LabeledFaces(
+        *synthetic_face_dataset(600, np.random.default_rng(SEED), classes=classes, intensity=(0.6, 1.0))
+    )
+    test = LabeledFaces(
+        *synthetic_face_dataset(300, np.random.default_rng(SEED + 1), classes=classes, intensity=(0.6, 1.0))
+    )
     seen = []
     config = TrainConfig(epochs=3, batch_size=16, seed=3)
     ckpt = tmp_path / "tiny.pt"
@@ -249,7 +258,9 @@ def test_training_is_seeded_and_leaves_global_rng_alone():
     a = train_face_cnn(train, None, config, progress=False).model.state_dict()
     assert torch.equal(torch.random.get_rng_state(), state)
     b = train_face_cnn(train, None, config, progress=False).model.state_dict()
-    c = train_face_cnn(train, None, TrainConfig(epochs=1, batch_size=32, seed=12), progress=False).model.state_dict()
+    c = train_face_cnn(
+        train, None, TrainConfig(epochs=1, batch_size=32, seed=12), progress=False
+    ).model.state_dict()
     assert all(torch.equal(a[k], b[k]) for k in a)
     assert not torch.equal(a["classifier.7.weight"], c["classifier.7.weight"])
 
@@ -263,7 +274,9 @@ def test_evaluate_groups_on_a_known_confusion():
             return self._pred
 
     y = np.array([3, 3, 5, 0, 4, 6, 6])  # happy happy surprise angry sad neutral neutral
-    p = np.array([3, 5, 2, 1, 4, 6, 4])  # right, same group, wrong group, same group, right, right, wrong group
+    p = np.array(
+        [3, 5, 2, 1, 4, 6, 4]
+    )  # right, same group, wrong group, same group, right, right, wrong group
     rep = evaluate(Fixed(p), LabeledFaces(np.zeros((7, 48, 48), np.uint8), y))
     assert rep["accuracy"] == pytest.approx(3 / 7)
     assert rep["per_class"]["happy"] == {"accuracy": 0.5, "support": 2}
@@ -277,8 +290,27 @@ def test_train_face_command(tmp_path, capsys):
     from seamless_sim import cli
 
     out = tmp_path / "run"
-    rc = cli.main(["train-face", "--synthetic", "70", "--epochs", "1", "--val", "0", "--test", "70",
-                   "--batch-size", "35", "--half", "--no-progress", "--out", str(out), "--name", "m"])  # fmt: skip
+    rc = cli.main(
+        [
+            "train-face",
+            "--synthetic",
+            "70",
+            "--epochs",
+            "1",
+            "--val",
+            "0",
+            "--test",
+            "70",
+            "--batch-size",
+            "35",
+            "--half",
+            "--no-progress",
+            "--out",
+            str(out),
+            "--name",
+            "m",
+        ]
+    )
     assert rc == 0
     report = json.loads((out / "m.json").read_text())
     assert report["data"]["train"] == 70 and report["test"]["n"] == 70 and "val" not in report
@@ -289,12 +321,21 @@ def test_train_face_command(tmp_path, capsys):
     assert clf.meta["storage_dtype"] == "float16" and clf.meta["test_accuracy"] == report["test"]["accuracy"]
     # The CSV path: a tiny file in the real format; bad input exits 2 with a one-line reason.
     rng = np.random.default_rng(SEED)
-    splits = {u: LabeledFaces(*synthetic_face_dataset(14, rng)) for u in ("Training", "PublicTest", "PrivateTest")}
+    splits = {
+        u: LabeledFaces(*synthetic_face_dataset(14, rng)) for u in ("Training", "PublicTest", "PrivateTest")
+    }
     csv_path = write_fer2013(tmp_path / "fer2013.csv", splits)
-    assert cli.main(["train-face", "--csv", str(csv_path), "--epochs", "1", "--no-progress", "--out", str(out)]) == 0
+    assert (
+        cli.main(["train-face", "--csv", str(csv_path), "--epochs", "1", "--no-progress", "--out", str(out)])
+        == 0
+    )
     assert json.loads((out / "face_cnn.json").read_text())["data"] == {
-        "source": "fer2013", "csv": str(csv_path), "train": 14, "val": 14, "test": 14,
-    }  # fmt: skip
+        "source": "fer2013",
+        "csv": str(csv_path),
+        "train": 14,
+        "val": 14,
+        "test": 14,
+    }
     capsys.readouterr()
     bad = tmp_path / "bad.csv"
     bad.write_text("emotion,pixels,Usage\n0,1 2 3,Training\n")
@@ -350,7 +391,10 @@ def test_shipped_checkpoint_on_detected_crops_and_mood_driven_faces(shipped):
     print(f"shipped on Haar crops of scenes: {acc:.3f} ({len(labels)}/140 detected)")
     assert acc >= 0.85
     # Mood-driven stream: the share of positive- vs negative-group predictions follows the mood.
-    for mood, own, other in ((0, POSITIVE_EMOTIONS, NEGATIVE_EMOTIONS), (1, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS)):
+    for mood, own, other in (
+        (0, POSITIVE_EMOTIONS, NEGATIVE_EMOTIONS),
+        (1, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS),
+    ):
         seq = SyntheticFace(np.random.default_rng(SEED + mood)).step(mood, 20.0)
         top = shipped.classify(seq).scores.argmax(1)
         assert np.isin(top, own).mean() > 3 * np.isin(top, other).mean()

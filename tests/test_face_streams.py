@@ -1,4 +1,4 @@
-"""Face streams: FaceSequence validation, .npz round trip, video / image-folder sources with Haar detection."""
+"""Face streams: FaceSequence validation, .npz round trip, video and image-folder sources with Haar crops."""
 
 from __future__ import annotations
 
@@ -68,7 +68,10 @@ def test_sequence_fields_are_validated_and_frozen():
         ({"t": np.array([0.0, np.nan, 0.2])}, "t: frame 1 is not finite"),
         ({"t": np.zeros((3, 1))}, r"expected shape \(M,\)"),
         ({"scores": np.full((3, 7), 1 / 6)}, "frame 0: row sums to"),
-        ({"scores": np.array([[1.0, 0, 0, 0, 0, 0, 0], [np.nan] * 7, [1.0, 0, 0, 0, 0, 0, 0]])}, "scores: frame 1"),
+        (
+            {"scores": np.array([[1.0, 0, 0, 0, 0, 0, 0], [np.nan] * 7, [1.0, 0, 0, 0, 0, 0, 0]])},
+            "scores: frame 1",
+        ),
         ({"scores": np.array([[1.2, -0.2, 0, 0, 0, 0, 0]] * 3)}, r"outside \[0, 1\]"),
         ({"scores": np.ones((3, 6)) / 6}, r"scores: expected shape \(3, 7\)"),
         ({"images": np.zeros((3, 48, 47), np.uint8)}, "images: expected shape"),
@@ -92,7 +95,9 @@ def test_sequence_needs_images_or_scores_and_neutral_rows_without_face():
     with pytest.raises(MalformedInputError, match="frame 1 has no detected face"):
         FaceSequence(t=np.arange(2.0), scores=np.stack([happy, happy]), detected=np.array([True, False]))
     # with_scores forces the undetected rows to neutral.
-    s = FaceSequence(t=np.arange(2.0), images=np.zeros((2, 48, 48), np.uint8), detected=np.array([True, False]))
+    s = FaceSequence(
+        t=np.arange(2.0), images=np.zeros((2, 48, 48), np.uint8), detected=np.array([True, False])
+    )
     s2 = s.with_scores(np.stack([happy, happy]))
     np.testing.assert_array_equal(s2.scores, np.stack([happy, NEUTRAL_SCORES]))
 
@@ -223,7 +228,7 @@ def test_image_folder_source(tmp_path):
     folder = tmp_path / "frames"
     folder.mkdir()
     # Natural order: f2 comes before f10.
-    for name, f in zip(("f2.png", "f10.png", "f1.png"), (frames[1], frames[2], frames[0])):
+    for name, f in zip(("f2.png", "f10.png", "f1.png"), (frames[1], frames[2], frames[0]), strict=True):
         cv2.imwrite(str(folder / name), f)
     (folder / "notes.txt").write_text("ignored")
     seq = read_faces(folder, fps=15.0)

@@ -63,7 +63,10 @@ def test_shown_emotion_follows_mood_and_neutral_is_common():
     pos, neg = _long(0, 0.6).labels, _long(1, 0.6).labels
     pos_group = np.isin(pos, POSITIVE_EMOTIONS).mean(), np.isin(pos, NEGATIVE_EMOTIONS).mean()
     neg_group = np.isin(neg, POSITIVE_EMOTIONS).mean(), np.isin(neg, NEGATIVE_EMOTIONS).mean()
-    print(f"positive mood: pos {pos_group[0]:.2f} neg {pos_group[1]:.2f}; negative: pos {neg_group[0]:.2f} neg {neg_group[1]:.2f}")
+    print(
+        f"positive mood: pos {pos_group[0]:.2f} neg {pos_group[1]:.2f}; "
+        f"negative: pos {neg_group[0]:.2f} neg {neg_group[1]:.2f}"
+    )
     assert pos_group[0] > 0.4 and pos_group[1] < 0.15
     assert neg_group[1] > 0.4 and neg_group[0] < 0.15
     for labels in (pos, neg):
@@ -79,7 +82,10 @@ def test_expressiveness_means_less_neutral_and_clearer_scores():
     acc_low = (low.scores.argmax(1) == low.labels).mean()
     acc_high = (high.scores.argmax(1) == high.labels).mean()
     conf_low, conf_high = low.scores.max(1).mean(), high.scores.max(1).mean()
-    print(f"score top-1 agreement {acc_low:.3f} (e=0.1) {acc_high:.3f} (e=0.95); confidence {conf_low:.2f} {conf_high:.2f}")
+    print(
+        f"score top-1 agreement {acc_low:.3f} (e=0.1) {acc_high:.3f} (e=0.95); "
+        f"confidence {conf_low:.2f} {conf_high:.2f}"
+    )
     assert 0.55 < acc_low < acc_high and acc_high > 0.9
     assert conf_high > conf_low + 0.1
 
@@ -101,12 +107,16 @@ def test_expression_classes_are_distinct_drawings():
     # Same person, no jitter or noise: every pair of classes differs (mean |difference| >= 2.5 grey levels,
     # measured 2.9 for fear/surprise, the closest pair), and intensity moves the face away from neutral.
     t = FaceTraits(noise=0.0)
-    imgs = np.stack([render_face(t, c, np.random.default_rng(0), jitter=False).astype(float) for c in range(7)])
+    imgs = np.stack(
+        [render_face(t, c, np.random.default_rng(0), jitter=False).astype(float) for c in range(7)]
+    )
     d = np.abs(imgs[:, None] - imgs[None]).mean(axis=(2, 3))
     assert d[~np.eye(7, dtype=bool)].min() > 2.5
     for c in range(6):
         dist = [
-            np.abs(render_face(t, c, np.random.default_rng(0), jitter=False, intensity=a) - imgs[NEUTRAL]).mean()
+            np.abs(
+                render_face(t, c, np.random.default_rng(0), jitter=False, intensity=a) - imgs[NEUTRAL]
+            ).mean()
             for a in (0.25, 0.5, 1.0)
         ]
         assert dist[0] < dist[1] < dist[2], FER_CLASSES[c]
@@ -146,9 +156,12 @@ def test_haar_detector_finds_most_rendered_scenes():
     n = 35
     for i in range(n):
         frame, box = render_scene(
-            FaceTraits.sample(rng), i % 7, rng, face_size=float(rng.uniform(80, 140)),
+            FaceTraits.sample(rng),
+            i % 7,
+            rng,
+            face_size=float(rng.uniform(80, 140)),
             center=(float(rng.uniform(100, 220)), float(rng.uniform(90, 130))),
-        )  # fmt: skip
+        )
         found = det.detect(frame)
         if found is not None:
             hits += 1

@@ -1,7 +1,8 @@
 """Face streams: timestamped 48x48 grey face crops and/or 7-class FER scores, from video, images or ``.npz``.
 
-A :class:`FaceSequence` holds ``M`` frames. Each frame has a time ``t`` [s], a ``detected`` flag, and (at least
-one of) a 48x48 grey crop and a 7-class score vector in FER2013 order (:data:`perception.thesis.FER_CLASSES`).
+A :class:`FaceSequence` holds ``M`` frames. Each frame has a time ``t`` [s], a ``detected`` flag, and (at
+least one of) a 48x48 grey crop and a 7-class score vector in FER2013 order
+(:data:`perception.thesis.FER_CLASSES`).
 
 Frames without a detected face are **kept and marked**, never dropped: ``detected[m]`` is False, the crop
 is all zeros, the box is ``(-1, -1, -1, -1)``, and the score row (if any) is the one-hot *neutral* vector.
@@ -132,7 +133,8 @@ class FaceSequence:
             if bad.size:
                 i = int(bad[0]) + 1
                 raise MalformedInputError(
-                    f"FaceSequence.t: not strictly increasing at frame {i} (t[{i - 1}]={t[i - 1]!r}, t[{i}]={t[i]!r})"
+                    f"FaceSequence.t: not strictly increasing at frame {i} "
+                    f"(t[{i - 1}]={t[i - 1]!r}, t[{i}]={t[i]!r})"
                 )
         if self.images is None and self.scores is None:
             raise MalformedInputError("FaceSequence: needs images or scores (both are None)")
@@ -143,7 +145,8 @@ class FaceSequence:
             detected = np.asarray(self.detected)
             if detected.shape != (m,) or detected.dtype != np.bool_:
                 raise MalformedInputError(
-                    f"FaceSequence.detected: expected bool shape ({m},), got {detected.dtype} {detected.shape}"
+                    f"FaceSequence.detected: expected bool shape ({m},), "
+                    f"got {detected.dtype} {detected.shape}"
                 )
 
         images = None
@@ -160,7 +163,9 @@ class FaceSequence:
         if self.scores is not None:
             scores = np.asarray(self.scores)
             if scores.shape != (m, N_CLASSES):
-                raise MalformedInputError(f"FaceSequence.scores: expected shape ({m}, {N_CLASSES}), got {scores.shape}")
+                raise MalformedInputError(
+                    f"FaceSequence.scores: expected shape ({m}, {N_CLASSES}), got {scores.shape}"
+                )
             if not np.issubdtype(scores.dtype, np.floating):
                 raise MalformedInputError(f"FaceSequence.scores: expected a float dtype, got {scores.dtype}")
             scores = scores.astype(np.float64)
@@ -168,7 +173,9 @@ class FaceSequence:
             bad = np.flatnonzero(((scores < 0) | (scores > 1)).any(axis=1))
             if bad.size:
                 i = int(bad[0])
-                raise MalformedInputError(f"FaceSequence.scores: frame {i}: values outside [0, 1]: {scores[i]}")
+                raise MalformedInputError(
+                    f"FaceSequence.scores: frame {i}: values outside [0, 1]: {scores[i]}"
+                )
             sums = scores.sum(axis=1)
             bad = np.flatnonzero(np.abs(sums - 1.0) > _SCORE_SUM_TOL)
             if bad.size:
@@ -181,7 +188,8 @@ class FaceSequence:
             if off.any():
                 i = int(np.flatnonzero(off)[0])
                 raise MalformedInputError(
-                    f"FaceSequence.scores: frame {i} has no detected face but its scores are not one-hot neutral"
+                    f"FaceSequence.scores: frame {i} has no detected face "
+                    "but its scores are not one-hot neutral"
                 )
 
         boxes = None
@@ -203,7 +211,9 @@ class FaceSequence:
             bad = np.flatnonzero((labels < -1) | (labels >= N_CLASSES))
             if bad.size:
                 i = int(bad[0])
-                raise MalformedInputError(f"FaceSequence.labels: frame {i}: {labels[i]} not in -1..{N_CLASSES - 1}")
+                raise MalformedInputError(
+                    f"FaceSequence.labels: frame {i}: {labels[i]} not in -1..{N_CLASSES - 1}"
+                )
             labels = labels.astype(np.int8)
 
         object.__setattr__(self, "t", _frozen(t))
@@ -234,12 +244,17 @@ class FaceSequence:
         )
 
     def with_scores(self, scores: np.ndarray) -> FaceSequence:
-        """Return a copy with ``scores`` (M, 7) set; rows of undetected frames are forced to one-hot neutral."""
+        """Return a copy with ``scores`` (M, 7) set; rows of undetected frames become one-hot neutral."""
         scores = np.array(scores, dtype=np.float64)
         if scores.shape == (len(self), N_CLASSES):
             scores[~self.detected] = NEUTRAL_SCORES
         return FaceSequence(
-            t=self.t, images=self.images, scores=scores, detected=self.detected, boxes=self.boxes, labels=self.labels
+            t=self.t,
+            images=self.images,
+            scores=scores,
+            detected=self.detected,
+            boxes=self.boxes,
+            labels=self.labels,
         )
 
     @staticmethod
@@ -314,7 +329,9 @@ class FaceDetector:
         try:
             self._classifier = cv2.CascadeClassifier(str(cascade))
         except (cv2.error, SystemError) as exc:  # malformed XML raises from inside OpenCV
-            raise MalformedInputError(f"{cascade}: cannot load Haar cascade ({str(exc).strip()[:200]})") from None
+            raise MalformedInputError(
+                f"{cascade}: cannot load Haar cascade ({str(exc).strip()[:200]})"
+            ) from None
         if self._classifier.empty():
             raise MalformedInputError(f"{cascade}: cannot load Haar cascade")
         if scale_factor <= 1.0:
@@ -351,7 +368,7 @@ class FaceDetector:
         return cv2.resize(gray[y0:y1, x0:x1], (FACE_SIZE, FACE_SIZE), interpolation=cv2.INTER_AREA)
 
     def __call__(self, frame: np.ndarray) -> tuple[np.ndarray | None, tuple[int, int, int, int] | None]:
-        """Detect and crop: a frame (H, W) grey or (H, W, 3) BGR uint8 -> (crop (48, 48) or None, box or None)."""
+        """Detect and crop: frame (H, W) grey or (H, W, 3) BGR uint8 -> (crop (48, 48) | None, box | None)."""
         gray = to_gray(frame)
         box = self.detect(gray)
         if box is None:
@@ -547,7 +564,9 @@ def read_image_folder_faces(
         raise MalformedInputError(f"{path}: no such image folder")
     if not np.isfinite(fps) or fps <= 0:
         raise ValueError(f"fps must be a positive number, got {fps}")
-    files = sorted((p for p in path.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES), key=_natural_key)
+    files = sorted(
+        (p for p in path.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES), key=_natural_key
+    )
     if not files:
         raise MalformedInputError(f"{path}: no image files ({', '.join(IMAGE_SUFFIXES)})")
     c = _Collector(detector, detect)

@@ -30,13 +30,15 @@ the shown class, with a margin growing with expressiveness and intensity and con
 classes (fear/surprise, angry/disgust, sad/neutral): top-1 agreement with the shown class is about 0.8 for a
 little expressive person (0.1) and 0.97 for a very expressive one (0.95), mean top confidence 0.5 to 0.8
 (tests/test_synthetic_face.py prints them). Expressions against the mood (a smile in a sad story) are weaker,
-so each mood's own group gets the higher mean confidence, which is what Eq. 3-6/3-7 read. :func:`synthesize_faces` is the batch form; :func:`synthetic_face_dataset` draws class-balanced labelled
+so each mood's own group gets the higher mean confidence, which is what Eq. 3-6/3-7 read.
+:func:`synthesize_faces` is the batch form; :func:`synthetic_face_dataset` draws class-balanced labelled
 crops of many random persons for CNN training.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields
 from typing import ClassVar
 
@@ -60,7 +62,16 @@ _C = {name: i for i, name in enumerate(FER_CLASSES)}
 
 # Expression parameters: brow_raise, brow_tilt (+ inner ends down), eye_open, mouth_curve (+ corners up),
 # mouth_open, mouth_width, wrinkle (disgust nose wrinkles + lip asymmetry), cheek (smile lines).
-_PARAM_NAMES = ("brow_raise", "brow_tilt", "eye_open", "mouth_curve", "mouth_open", "mouth_width", "wrinkle", "cheek")
+_PARAM_NAMES = (
+    "brow_raise",
+    "brow_tilt",
+    "eye_open",
+    "mouth_curve",
+    "mouth_open",
+    "mouth_width",
+    "wrinkle",
+    "cheek",
+)
 EXPRESSIONS: dict[str, np.ndarray] = {
     "angry": np.array([-0.6, 1.0, 0.75, -0.15, 0.0, 0.80, 0.0, 0.0]),
     "disgust": np.array([-0.35, 0.45, 0.55, -0.45, 0.10, 0.90, 1.0, 0.0]),
@@ -162,7 +173,8 @@ class FaceTraits:
         for f in fields(self):
             v = getattr(self, f.name)
             lo, hi = self._RANGES[f.name]
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
+            ok = isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+            if not (ok and lo <= v <= hi):
                 raise ValueError(f"FaceTraits.{f.name} must be a number in [{lo}, {hi}], got {v!r}")
 
     @classmethod
@@ -247,7 +259,9 @@ def _draw_face(
     top = -0.31 + traits.hair_line
     cv2.ellipse(canvas, _p(X(0), Y(0.0)), (L(fw * 1.1), L(fh * 1.06)), 0, 180, 360, hair, -1, aa, _SHIFT)
     cv2.ellipse(canvas, _p(X(0), Y(0.0)), (L(fw * 1.1), L(0.2)), 0, 0, 180, hair, -1, aa, _SHIFT)
-    cv2.ellipse(canvas, _p(X(0), Y((top + chin) / 2)), (L(fw), L((chin - top) / 2)), 0, 0, 360, skin, -1, aa, _SHIFT)
+    cv2.ellipse(
+        canvas, _p(X(0), Y((top + chin) / 2)), (L(fw), L((chin - top) / 2)), 0, 0, 360, skin, -1, aa, _SHIFT
+    )
 
     # Eye sockets: a soft darker band that also gives the Haar cascade its eye/cheek contrast.
     ex = 0.165 * traits.eye_spacing
@@ -255,7 +269,9 @@ def _draw_face(
     esz = 0.075 * traits.eye_size
     sock = int(traits.skin * 0.82)
     for sx in (-1, 1):
-        cv2.ellipse(canvas, _p(X(sx * ex), Y(ey)), (L(esz * 1.5), L(esz * 0.95)), 0, 0, 360, sock, -1, aa, _SHIFT)
+        cv2.ellipse(
+            canvas, _p(X(sx * ex), Y(ey)), (L(esz * 1.5), L(esz * 0.95)), 0, 0, 360, sock, -1, aa, _SHIFT
+        )
     # Eyes: white of the eye and pupil; height follows eye_open (and blinks).
     open_h = max(esz * 0.55 * eye_open * eye_open_scale, 0.004)
     white = min(int(traits.skin * 0.35 + 150), 255)
@@ -291,7 +307,16 @@ def _draw_face(
         g = int(traits.skin * (1 - 0.25 * min(cheek, 1.0)))
         for sx in (-1, 1):
             cv2.ellipse(
-                canvas, _p(X(sx * 0.17), Y(0.2)), (L(0.06), L(0.1)), 0, 90 - sx * 70, 90 + sx * 10, g, T(0.015), aa, _SHIFT
+                canvas,
+                _p(X(sx * 0.17), Y(0.2)),
+                (L(0.06), L(0.1)),
+                0,
+                90 - sx * 70,
+                90 + sx * 10,
+                g,
+                T(0.015),
+                aa,
+                _SHIFT,
             )
 
     # Mouth: upper and lower lip curves between the corners; the opening between them is filled dark.
@@ -404,7 +429,9 @@ def render_face(
         _nuisance(canvas, rng)
     if rot != 0.0:
         m = cv2.getRotationMatrix2D((size / 2, size / 2), rot, 1.0)
-        canvas = cv2.warpAffine(canvas, m, (size, size), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        canvas = cv2.warpAffine(
+            canvas, m, (size, size), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+        )
     img = cv2.resize(canvas, (FACE_SIZE, FACE_SIZE), interpolation=cv2.INTER_AREA)
     if jitter:
         img = _lighting_and_blur(img, rng)
@@ -448,12 +475,22 @@ def render_scene(
     cx, cy = center[0] * _SS, center[1] * _SS
     # Neck and shoulders below the face.
     shirt = int(np.clip(traits.background + (60 if traits.background < 128 else -60), 0, 255))
-    cv2.rectangle(canvas, (int(cx - 0.18 * s), int(cy + 0.4 * s)), (int(cx + 0.18 * s), int(cy + 0.9 * s)),
-                  int(traits.skin * 0.9), -1)  # fmt: skip
+    cv2.rectangle(
+        canvas,
+        (int(cx - 0.18 * s), int(cy + 0.4 * s)),
+        (int(cx + 0.18 * s), int(cy + 0.9 * s)),
+        int(traits.skin * 0.9),
+        -1,
+    )
     cv2.ellipse(canvas, (int(cx), int(cy + 1.35 * s)), (int(0.85 * s), int(0.6 * s)), 0, 180, 360, shirt, -1)
     _draw_face(canvas, (cx, cy + 0.02 * s, s * 0.98), traits, params, blink)
     frame = cv2.resize(canvas, (w, h), interpolation=cv2.INTER_AREA)
-    box = (int(round(center[0] - face_size / 2)), int(round(center[1] - face_size / 2)), int(face_size), int(face_size))
+    box = (
+        int(round(center[0] - face_size / 2)),
+        int(round(center[1] - face_size / 2)),
+        int(face_size),
+        int(face_size),
+    )
     return _finish(frame, traits, 1.0, rng), box
 
 
@@ -465,7 +502,9 @@ def _expression_params(expression: int | np.ndarray, intensity: float) -> np.nda
     else:
         target = np.asarray(expression, dtype=np.float64)
         if target.shape != (len(_PARAM_NAMES),):
-            raise ValueError(f"expression parameters must have shape ({len(_PARAM_NAMES)},), got {target.shape}")
+            raise ValueError(
+                f"expression parameters must have shape ({len(_PARAM_NAMES)},), got {target.shape}"
+            )
     return _EXPR[_NEUTRAL] + float(intensity) * (target - _EXPR[_NEUTRAL])
 
 
@@ -601,7 +640,11 @@ class SyntheticFace:
             imgs = np.empty((n, FACE_SIZE, FACE_SIZE), np.uint8)
             for i in range(n):
                 imgs[i] = render_face(
-                    self.traits, int(shown[i]), self._rng_img, intensity=float(strength[i]), blink=float(blink[i])
+                    self.traits,
+                    int(shown[i]),
+                    self._rng_img,
+                    intensity=float(strength[i]),
+                    blink=float(blink[i]),
                 )
         sc = _scores(shown, strength, e, self._rng_score) if self.scores else None
         return FaceSequence(t=t, images=imgs, scores=sc, labels=shown)
@@ -640,7 +683,7 @@ def synthesize_faces(
     parts = []
     change = np.flatnonzero(np.diff(mood)) + 1
     bounds = np.concatenate([[0], change, [mood.size]])
-    for a, b in zip(bounds[:-1], bounds[1:]):
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
         # Durations in whole frames: frame k is due when k / fps < end.
         parts.append(face.step(int(mood[a]), (b - a) / fps))
     out = FaceSequence.concat(parts)
@@ -679,5 +722,7 @@ def synthetic_face_dataset(
     for i in range(n):
         traits = FaceTraits.sample(rng)
         blink = 0.15 if rng.random() < 0.03 else 1.0
-        images[i] = render_face(traits, int(labels[i]), rng, intensity=float(rng.uniform(lo, hi)), blink=blink)
+        images[i] = render_face(
+            traits, int(labels[i]), rng, intensity=float(rng.uniform(lo, hi)), blink=blink
+        )
     return images, labels

@@ -11,7 +11,9 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-HELP = "train the face-emotion CNN (thesis Table 3-11) on fer2013.csv or synthetic faces; write checkpoint + report"
+HELP = (
+    "train the face-emotion CNN (thesis Table 3-11) on fer2013.csv or synthetic faces; write weights + report"
+)
 
 _log = logging.getLogger(__name__)
 
@@ -19,20 +21,38 @@ _log = logging.getLogger(__name__)
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
     src = parser.add_mutually_exclusive_group(required=True)
-    src.add_argument("--csv", type=Path, metavar="FILE",
-                     help="fer2013.csv (emotion,pixels,Usage): train on Training, select on PublicTest, "
-                          "report on PrivateTest")  # fmt: skip
-    src.add_argument("--synthetic", type=int, metavar="N",
-                     help="train on N synthetic faces (class-balanced, every image a new random person)")  # fmt: skip
+    src.add_argument(
+        "--csv",
+        type=Path,
+        metavar="FILE",
+        help="fer2013.csv (emotion,pixels,Usage): train on Training, select on PublicTest, "
+        "report on PrivateTest",
+    )
+    src.add_argument(
+        "--synthetic",
+        type=int,
+        metavar="N",
+        help="train on N synthetic faces (class-balanced, every image a new random person)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="output folder")
-    parser.add_argument("--name", default="face_cnn",
-                        help="file stem: NAME.pt, NAME.json (report), NAME_confusion.png, NAME_training.png")  # fmt: skip
+    parser.add_argument(
+        "--name",
+        default="face_cnn",
+        help="file stem: NAME.pt, NAME.json (report), NAME_confusion.png, NAME_training.png",
+    )
     parser.add_argument("--epochs", type=int, default=None, help="epochs (default 5 synthetic, 30 FER2013)")
     parser.add_argument("--batch-size", type=int, default=128, help="batch size (thesis: 128)")
     parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
-    parser.add_argument("--seed", type=int, default=0, help="seed of data generation, init, dropout, shuffling")
-    parser.add_argument("--val", type=int, default=None, metavar="N",
-                        help="synthetic validation faces (default N/10, at least 700)")  # fmt: skip
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seed of data generation, init, dropout, shuffling"
+    )
+    parser.add_argument(
+        "--val",
+        type=int,
+        default=None,
+        metavar="N",
+        help="synthetic validation faces (default N/10, at least 700)",
+    )
     parser.add_argument("--test", type=int, default=2100, metavar="N", help="synthetic held-out test faces")
     parser.add_argument("--half", action="store_true", help="store the checkpoint in float16 (half the size)")
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
@@ -69,7 +89,13 @@ def _data(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any]]:
             raise ValueError(f"{args.csv}: no Training rows")
         if len(test) == 0:  # a file with two splits: report on the validation split
             test = val
-        info = {"source": "fer2013", "csv": str(args.csv), "train": len(train), "val": len(val), "test": len(test)}
+        info = {
+            "source": "fer2013",
+            "csv": str(args.csv),
+            "train": len(train),
+            "val": len(val),
+            "test": len(test),
+        }
         return train, (val if len(val) else None), (test if len(test) else None), info
     n_val = args.val if args.val is not None else max(args.synthetic // 10, 700)
     # Three independent streams: train, validation and test persons never coincide.
@@ -77,8 +103,16 @@ def _data(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any]]:
     t0 = time.perf_counter()
     train = LabeledFaces(*synthetic_face_dataset(args.synthetic, np.random.default_rng(s_train)))
     val = LabeledFaces(*synthetic_face_dataset(n_val, np.random.default_rng(s_val))) if n_val else None
-    test = LabeledFaces(*synthetic_face_dataset(args.test, np.random.default_rng(s_test))) if args.test else None
-    _log.info("drew %d + %d + %d synthetic faces in %.1f s", args.synthetic, n_val, args.test, time.perf_counter() - t0)
+    test = (
+        LabeledFaces(*synthetic_face_dataset(args.test, np.random.default_rng(s_test))) if args.test else None
+    )
+    _log.info(
+        "drew %d + %d + %d synthetic faces in %.1f s",
+        args.synthetic,
+        n_val,
+        args.test,
+        time.perf_counter() - t0,
+    )
     info = {
         "source": "synthetic",
         "generator": "perception.streams.synthetic_face.synthetic_face_dataset",
@@ -118,7 +152,14 @@ def run(args: argparse.Namespace) -> int:
     _check(args)
     import torch
 
-    from perception.face import FaceClassifier, TrainConfig, evaluate, plot_confusion, save_checkpoint, train_face_cnn
+    from perception.face import (
+        FaceClassifier,
+        TrainConfig,
+        evaluate,
+        plot_confusion,
+        save_checkpoint,
+        train_face_cnn,
+    )
 
     if args.threads is not None:
         torch.set_num_threads(args.threads)
@@ -128,16 +169,22 @@ def run(args: argparse.Namespace) -> int:
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     ckpt = out / f"{args.name}.pt"
-    command = "seamless-sim train-face " + (
-        f"--csv {args.csv}" if args.csv is not None else f"--synthetic {args.synthetic}"
-    ) + f" --epochs {epochs} --batch-size {args.batch_size} --lr {args.lr} --seed {args.seed}" + (
-        " --half" if args.half else ""
+    command = (
+        "seamless-sim train-face "
+        + (f"--csv {args.csv}" if args.csv is not None else f"--synthetic {args.synthetic}")
+        + f" --epochs {epochs} --batch-size {args.batch_size} --lr {args.lr} --seed {args.seed}"
+        + (" --half" if args.half else "")
     )
-    meta: dict[str, Any] = {"data": data_info, "command": command, "torch": torch.__version__,
-                            "threads": torch.get_num_threads()}  # fmt: skip
+    meta: dict[str, Any] = {
+        "data": data_info,
+        "command": command,
+        "torch": torch.__version__,
+        "threads": torch.get_num_threads(),
+    }
     t0 = time.perf_counter()
-    result = train_face_cnn(train, val, config, progress=not args.no_progress, checkpoint=ckpt, meta=meta,
-                            half=args.half)  # fmt: skip
+    result = train_face_cnn(
+        train, val, config, progress=not args.no_progress, checkpoint=ckpt, meta=meta, half=args.half
+    )
     train_seconds = time.perf_counter() - t0
     report: dict[str, Any] = {
         "checkpoint": ckpt.name,
@@ -149,8 +196,13 @@ def run(args: argparse.Namespace) -> int:
         "history": result.history,
     }
     # Evaluate the weights as stored (float16 rounding included).
-    meta_final = {**meta, "train_config": report["train_config"], "history": result.history,
-                  "best_epoch": result.best_epoch, "train_seconds": report["train_seconds"]}  # fmt: skip
+    meta_final = {
+        **meta,
+        "train_config": report["train_config"],
+        "history": result.history,
+        "best_epoch": result.best_epoch,
+        "train_seconds": report["train_seconds"],
+    }
     save_checkpoint(ckpt, result.model, meta_final, half=args.half)
     clf = FaceClassifier.load(ckpt)
     if val is not None:
@@ -164,6 +216,8 @@ def run(args: argparse.Namespace) -> int:
     (out / f"{args.name}.json").write_text(json.dumps(report, indent=2) + "\n")
     _plot_history(result.history, out / f"{args.name}_training.png")
     acc = report.get("test", {}).get("accuracy")
-    print(f"wrote {ckpt} ({ckpt.stat().st_size / 1e6:.2f} MB), best epoch {result.best_epoch}, "
-          f"{train_seconds:.0f} s training" + (f", test accuracy {acc:.4f}" if acc is not None else ""))  # fmt: skip
+    print(
+        f"wrote {ckpt} ({ckpt.stat().st_size / 1e6:.2f} MB), best epoch {result.best_epoch}, "
+        f"{train_seconds:.0f} s training" + (f", test accuracy {acc:.4f}" if acc is not None else "")
+    )
     return 0
