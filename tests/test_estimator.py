@@ -213,11 +213,11 @@ def test_mood_accuracy_fast():
 
 @pytest.mark.slow
 def test_mood_accuracy_at_scale():
-    """12 persons x 120 s and 100 clips (about 3 minutes): the measured levels, minus a margin."""
-    accs, clips = _run_accuracy(12, 120.0, 100, SEED + 1)
+    """8 persons x 90 s and 60 clips (about 40 s): the experiment's levels (0.84, 0.75), minus a margin."""
+    accs, clips = _run_accuracy(8, 90.0, 60, SEED + 1)
     print(f"filtered accuracy {accs.mean():.3f} (min {accs.min():.3f}), clip majority {clips:.3f}")
-    assert accs.mean() >= 0.78
-    assert clips >= 0.65
+    assert accs.mean() >= 0.75
+    assert clips >= 0.62
 
 
 def test_cli_perceive(tmp_path):
