@@ -6,6 +6,7 @@ import argparse
 import json
 import logging
 import math
+import os
 import time
 from pathlib import Path
 
@@ -57,10 +58,10 @@ def stats(pos_err: np.ndarray, rot_err: np.ndarray | None) -> dict[str, float]:
 def fmt(name: str, s: dict[str, float]) -> str:
     """One table row."""
     rot = (
-        f"{s['rot_deg_median']:10.2e} {s['rot_deg_p95']:10.2e} {s['rot_deg_max']:10.3f}"
+        f"{s['rot_deg_median']:10.2e} {s['rot_deg_p95']:10.2e} {s['rot_deg_max']:10.3g}"
         if "rot_deg_median" in s else f"{'-':>10} {'-':>10} {'-':>10}"
     )
-    return (f"{name:<34} {s['pos_mm_median']:10.2e} {s['pos_mm_p95']:10.2e} {s['pos_mm_max']:10.3f} {rot} "
+    return (f"{name:<34} {s['pos_mm_median']:10.2e} {s['pos_mm_p95']:10.2e} {s['pos_mm_max']:10.3g} {rot} "
             f"{s['within_1mm_1deg_pct']:8.2f}")
 
 
@@ -76,31 +77,35 @@ def timed(fn, repeat: int) -> float:
 
 def plot_workspace(path: Path, pos_robot: np.ndarray, err_net: np.ndarray,
                    err_ref: np.ndarray, ok: np.ndarray) -> None:
-    """Scatter of the targets (robot frame) coloured by log10 position error, network alone vs refined."""
+    """Plot the position error per workspace cell (robot frame), side and top views.
+
+    Network alone: median per cell; network + refinement: worst per cell, so that slow corners show.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 2, figsize=(11, 9), constrained_layout=True)
-    panels = [(err_net, "network alone"), (err_ref, "network + refinement")]
-    for col, (err, title) in enumerate(panels):
+    fig, axes = plt.subplots(2, 2, figsize=(10, 8.5), constrained_layout=True)
+    panels = [(err_net, "network alone", (-1, 2), np.median, "median"),
+              (err_ref, "network + refinement", (-8, 0), np.max, "max")]
+    views = [(0, 2, "x forward [m]", "z up [m]"), (0, 1, "x forward [m]", "y left [m]")]
+    for col, (err, title, (vmin, vmax), reduce, rname) in enumerate(panels):
         c = np.log10(np.maximum(err * 1e3, 1e-9))
-        views = [(0, 2, "x forward [m]", "z up [m]"), (0, 1, "x forward [m]", "y left [m]")]
         for row, (i, j, xl, yl) in enumerate(views):
             ax = axes[row, col]
-            sc = ax.scatter(pos_robot[:, i], pos_robot[:, j], c=c, s=3, cmap="viridis",
-                            vmin=-8 if col else -1, vmax=0 if col else 2)
+            hb = ax.hexbin(pos_robot[:, i], pos_robot[:, j], C=c, reduce_C_function=reduce, gridsize=28,
+                           cmap="viridis", vmin=vmin, vmax=vmax, mincnt=1)
             if col and (~ok).any():
-                ax.scatter(pos_robot[~ok, i], pos_robot[~ok, j], s=25, facecolors="none", edgecolors="r",
+                ax.scatter(pos_robot[~ok, i], pos_robot[~ok, j], s=30, facecolors="none", edgecolors="r",
                            label=f"not within 1 mm / 1 deg ({(~ok).sum()})")
                 ax.legend(loc="lower right", fontsize=8)
             ax.set_xlabel(xl)
             ax.set_ylabel(yl)
             ax.set_aspect("equal")
             ax.set_title(f"left hand targets: {title}")
-            fig.colorbar(sc, ax=ax, label="log10 position error [mm]")
-    fig.savefig(path, dpi=110)
+            fig.colorbar(hb, ax=ax, label=f"{rname} per cell of log10 position error [mm]")
+    fig.savefig(path, dpi=80)
     plt.close(fig)
 
 
@@ -116,7 +121,7 @@ def main() -> int:
     parser.add_argument("--gesture-fraction", type=float, default=0.5,
                         help="share of targets in front of the chest")
     parser.add_argument("--weights", default=str(default_weights_path("left")), help="IK checkpoint")
-    parser.add_argument("--out", default=str(Path(__file__).parent / "out" / "bench_ik"),
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "bench_ik"),
                         help="output folder")
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -127,7 +132,11 @@ def main() -> int:
     rng = np.random.default_rng(args.seed)
     data = ikdata.sample_dataset(args.n, rng, "left", args.gesture_fraction, args.seed)
     pos, rot = data.pos, data.rot
-    res: dict = {"config": vars(args), "train_meta": solver.network.meta.get("train", {})}
+    res: dict = {
+        "config": vars(args),
+        "train_meta": solver.network.meta.get("train", {}),
+        "machine": {"cpu_count": os.cpu_count(), "load_average_at_start": os.getloadavg()},
+    }
 
     # --- accuracy ---------------------------------------------------------------------------------------
     cand = solver.network.predict(pos, rot)
@@ -182,12 +191,14 @@ def main() -> int:
     tb = timed(lambda: solver.solve("left", pos[:B], rot[:B]), args.repeat)
     tbp = timed(lambda: solver.solve("left", pos[:B], q_seed=seeds[:B]), args.repeat)
     tnet = timed(lambda: solver.network.predict(pos[:B], rot[:B]), args.repeat)
+    tplain = timed(lambda: nonet.solve("left", pos[:B], rot[:B]), args.repeat)
     res["speed"] = {
         "full_batch1_per_s": nb / t1,
         f"full_batch{B}_per_s": B / tb,
         "position_seeded_batch1_per_s": nb / t1p,
         f"position_seeded_batch{B}_per_s": B / tbp,
         f"network_forward_batch{B}_per_s": B / tnet,
+        f"full_no_network_batch{B}_per_s": B / tplain,
         "ikpy_per_s": res["ikpy_solves_per_s"],
         f"ratio_full_batch{B}_vs_ikpy": (B / tb) / res["ikpy_solves_per_s"],
         "ratio_full_batch1_vs_ikpy": (nb / t1) / res["ikpy_solves_per_s"],
@@ -212,7 +223,9 @@ def main() -> int:
         fmt(f"  ours ({k})", res["ours_subset"]),
         f"starts per target (network + refinement): {res['network_refined']['starts_histogram']}",
         f"starts per target (no network):           {res['refinement_without_network']['starts_histogram']}",
-        "speed [solves/s]: " + ", ".join(f"{k_}={v:.4g}" for k_, v in res["speed"].items()),
+        f"speed [solves/s] ({os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at the end; best of "
+        f"{args.repeat}):",
+        *(f"  {k_:<36} {v:10.4g}" for k_, v in res["speed"].items()),
     ]
     report = "\n".join(lines)
     print(report)

@@ -49,6 +49,17 @@ def test_import_does_not_load_torch():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
+def test_public_names_import():
+    import importlib
+
+    for mod in ("seamless_sim.ik", "seamless_sim.ik.data", "seamless_sim.ik.model", "seamless_sim.ik.refine",
+                "seamless_sim.ik.solver", "seamless_sim.ik.train"):
+        m = importlib.import_module(mod)
+        for name in m.__all__:
+            assert hasattr(m, name), f"{mod}.{name}"
+    assert callable(ik.solve) and ik.solve is ik.solver.solve
+
+
 def test_fast_pose_and_jacobian_match_kinematics():
     q = np.random.default_rng(SEED).uniform(LIM[:, 0], LIM[:, 1], (200, 6))
     p, R, J = pose_and_jacobian(q)

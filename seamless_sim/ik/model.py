@@ -41,7 +41,7 @@ class NetConfig:
         pos_scale: Positions are divided by this length in [m] before entering the network.
     """
 
-    hidden: int = 384
+    hidden: int = 256
     layers: int = 4
     heads: int = 8
     pos_scale: float = 0.7

@@ -37,9 +37,9 @@ class TrainConfig:
         threads: Torch intra-op threads (the machine has 2 cores).
     """
 
-    n_samples: int = 2_000_000
+    n_samples: int = 1_500_000
     gesture_fraction: float = 0.5
-    steps: int = 14_000
+    steps: int = 12_000
     batch: int = 2048
     lr: float = 2e-3
     position_only_fraction: float = 0.3
