@@ -18,6 +18,7 @@ COMMANDS: dict[str, str] = {
     "info": "seamless_sim.commands.info",
     "train-face": "seamless_sim.commands.train_face",
     "perceive": "seamless_sim.commands.perceive",
+    "train-ik": "seamless_sim.commands.train_ik",
     "build-assets": "seamless_sim.commands.build_assets",
     "servo-demo": "seamless_sim.commands.demo",
     "talk": "seamless_sim.commands.talk",
