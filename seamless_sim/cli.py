@@ -22,6 +22,8 @@ COMMANDS: dict[str, str] = {
     "build-assets": "seamless_sim.commands.build_assets",
     "servo-demo": "seamless_sim.commands.demo",
     "talk": "seamless_sim.commands.talk",
+    "evolve": "seamless_sim.commands.evolve",
+    "replay": "seamless_sim.commands.replay",
     # Commands whose code lives in envs (which builds on seamless_sim, never the reverse): looked up by name.
     "rollout": "envs.rollout",
     "demo": "envs.demo",
