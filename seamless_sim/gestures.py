@@ -140,17 +140,16 @@ _LOWER = np.array([j.lower for j in robot.JOINTS])
 _UPPER = np.array([j.upper for j in robot.JOINTS])
 _T_ROBOT_TO_BASE = {arm: np.linalg.inv(robot.transform_base_to_robot(arm)) for arm in robot.ARMS}
 _LOOP_A, _LOOP_B = 3, 1  # right-arm joints of the loop's semi-axes: q4 (elbow), q2 (abduction)
-# Via poses of the right arm (the left arm takes their mirror image) tried in order for the lead-in: out to the
-# side with the elbow a little bent, higher with the elbow bent, elbow folded up; then a direct move.
-_VIA_RIGHT = (
-    np.array([0.0, -0.75, 0.0, 0.6, 0.0, 0.0]),
-    np.array([0.3, -1.25, 0.0, 1.4, 0.0, 0.0]),
-    np.array([-0.2, -0.45, 0.0, 1.9, 0.0, 0.0]),
-    None,
-)
+# Lead-in routes: via poses of the right arm (the left arm takes their mirror image) tried in order from home
+# to m1: out to the side with the elbow a little bent; then on up to shoulder height; elbow folded up; direct.
+_VIA_LOW = np.array([0.0, -0.75, 0.0, 0.6, 0.0, 0.0])
+_VIA_HIGH = np.array([0.2, -1.5, 0.0, 0.5, 0.0, 0.0])
+_VIA_FOLD = np.array([-0.2, -0.45, 0.0, 1.9, 0.0, 0.0])
+_VIA_ROUTES: tuple[tuple[np.ndarray, ...], ...] = ((_VIA_LOW,), (_VIA_LOW, _VIA_HIGH), (_VIA_FOLD,), ())
 _LEAD_SAMPLES = 24  # collision checks per lead segment
 _JUMP_TOL = 0.25  # [rad] largest left-arm joint change between neighbouring phase samples (5 deg of phase)
 _IK_TOL = 1e-3  # [m]
+_REACH_BACKOFF = 0.04  # [m] the reach repair puts the left hand this much inside the reachable point
 
 
 class InfeasibleGestureError(SeamlessError):
@@ -514,7 +513,7 @@ class GesturePlan:
         loop_end: Time the loops end in [s].
         key_poses: Joint targets (3, 16) of the segment poses m1, m2, m3.
         left_hand_targets: Eq. 3-10 left-hand positions (3, 3) at m1, m2, m3, robot frame [m].
-        via: Index of the via pose used for the lead-in (``len(_VIA_RIGHT) - 1`` = direct).
+        via: Index of the lead-in route used (``gestures._VIA_ROUTES``; the last one is the direct move).
         config: The configuration used.
     """
 
@@ -661,6 +660,14 @@ def plan_gesture(genome: Any, mood: str, config: GestureConfig | None = None, *,
                 f"{dist:.3f} m from the left shoulder (arm length {robot.UPPER_ARM_LENGTH + robot.LOWER_ARM_LENGTH + robot.HAND_LENGTH:.3f} m); "  # noqa: E501
                 f"the closest reachable point is {shift:.3f} m away (repair limit {cfg.max_repair_shift} m)"
             )
+        # Step back toward the shoulder so that the loop (and the head's motion) has room inside the reach.
+        shoulder = np.array([0.0, robot.SHOULDER_OFFSET, robot.SHOULDER_HEIGHT])
+        reach = float(np.linalg.norm(reached_at - shoulder))
+        inside = shoulder + (reached_at - shoulder) * max(0.0, 1.0 - _REACH_BACKOFF / max(reach, 1e-9))
+        res_in = _ik_left(inside, q_l_c)
+        if bool(res_in.reached):
+            reached_at, q_l_c = inside, res_in.q
+            shift = float(np.linalg.norm(reached_at - l_c))
         new_d = LMA_AXES @ ((r_c + reached_at + h_c) / 3.0 - _SPINE_BASE)
         if np.any(new_d < GENOME_LOWER[6:9] - 1e-12) or np.any(new_d > GENOME_UPPER[6:9] + 1e-12):
             raise InfeasibleGestureError(
@@ -668,7 +675,7 @@ def plan_gesture(genome: Any, mood: str, config: GestureConfig | None = None, *,
                 f"the centroid at {np.round(new_d, 3).tolist()} m, outside the gene bounds"
             )
         repairs.append(
-            f"left hand out of reach by {shift:.3f} m: moved to the closest reachable point; centroid genes "
+            f"left hand out of reach: moved {shift:.3f} m, to {_REACH_BACKOFF * 100:.0f} cm inside the closest reachable point; centroid genes "
             f"{np.round(g[6:9], 4).tolist()} -> {np.round(new_d, 4).tolist()} m"
         )
         g[6:9] = new_d
@@ -751,9 +758,8 @@ def plan_gesture(genome: Any, mood: str, config: GestureConfig | None = None, *,
     m1 = key_poses[0]
     via_used, lead = None, None
     reasons = []
-    for k, via_r in enumerate(_VIA_RIGHT):
-        waypoints = [home] if via_r is None else [home, _via_pose(via_r, style)]
-        waypoints.append(m1)
+    for k, route in enumerate(_VIA_ROUTES):
+        waypoints = [home, *(_via_pose(v, style) for v in route), m1]
         bad = None
         for a, b in zip(waypoints[:-1], waypoints[1:]):
             s = np.linspace(0.0, 1.0, _LEAD_SAMPLES + 1)[1:]
