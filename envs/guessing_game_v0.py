@@ -152,8 +152,12 @@ class GuessingGameEnv(gym.Env):
 
     ``gym.make("Seamless/GuessingGame-v0", render_mode=None, obs_mode="default", camera="front", width=480,
     height=360, config=GameConfig(), person_ranges=PersonTraitRanges(), face_images=True, use_body=True,
-    use_face=True)``. ``face_images=False`` gives the person's FER scores directly (an upstream classifier),
-    which skips the face CNN; ``use_body`` / ``use_face`` switch the perception channels off.
+    use_face=True, face_stride=2, show_person=True)``. ``render_mode="rgb_array"`` renders ``camera``
+    (``front``, ``kinect``, ``overview``, ``side``) with the person's tracked skeleton drawn in front of the
+    Kinect (``show_person``); ``"human"`` opens MuJoCo's viewer (needs a display). ``face_images=False`` gives
+    the person's FER scores directly (an upstream classifier), which skips the face CNN; ``face_stride=k``
+    classifies the face of every k-th 100 ms step; ``use_body`` / ``use_face`` switch the perception channels
+    off.
 
     ## Version History
 
@@ -192,7 +196,7 @@ class GuessingGameEnv(gym.Env):
         self._box_pos = {b: self.twin.body_position(f"box_{b.lower()}") for b in BOXES}
         self._poses = motions.hover_poses(self.config.hover_clearance)
         self._gripped_state: np.ndarray | None = None
-        self._viewer: Any = None
+        self._viewer: Any = None  # mujoco.viewer handle in render_mode="human"
         self.action_space = spaces.Discrete(3)
         obs = {
             "p_positive": spaces.Box(0.0, 1.0, (1,), np.float64),
@@ -449,20 +453,21 @@ class GuessingGameEnv(gym.Env):
             gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array' or 'human'")
             return None
         callback = _person_drawer(self) if self.show_person else None
-        frame = self.twin.render(self.camera, width=self.width, height=self.height, scene_callback=callback)
-        if self.render_mode == "rgb_array":
-            return frame
-        return self._show(frame)
+        if self.render_mode == "human":
+            return self._show()
+        return self.twin.render(self.camera, width=self.width, height=self.height, scene_callback=callback)
 
-    def _show(self, frame: np.ndarray) -> None:
+    def _show(self) -> None:
+        """render_mode="human": MuJoCo's interactive viewer (needs a display), synced every call."""
         import os
 
-        if not os.environ.get("DISPLAY"):
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             raise RuntimeError("render_mode='human' needs a display (DISPLAY is not set); use 'rgb_array'")
-        import cv2
+        if self._viewer is None:
+            import mujoco.viewer
 
-        cv2.imshow("Seamless guessing game", frame[:, :, ::-1])
-        cv2.waitKey(1)
+            self._viewer = mujoco.viewer.launch_passive(self.twin.model, self.twin.data)
+        self._viewer.sync()
 
     def person_world_points(self) -> tuple[np.ndarray, list[tuple[int, int]]] | None:
         """The person's latest skeleton frame in the robot (world) frame, and its tracked bones.
@@ -486,6 +491,9 @@ class GuessingGameEnv(gym.Env):
         return world, [(a, b) for a, b in BONES if tracked[a] and tracked[b]]
 
     def close(self) -> None:
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
         self.twin.close()
 
 

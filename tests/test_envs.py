@@ -248,3 +248,13 @@ def test_rgb_render_shows_the_person():
     skin = (frame[..., 0] > 200) & (frame[..., 1] > 150) & (frame[..., 2] > 100) & (frame[..., 2] < 180)
     assert skin.sum() > 50
     e.close()
+
+
+def test_human_render_without_display_says_so(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    e = gym.make("Seamless/GuessingGame-v0", render_mode="human", **FAST)
+    e.reset(seed=0)
+    with pytest.raises(RuntimeError, match="needs a display"):
+        e.step(ACTION_A)
+    e.close()
