@@ -7,11 +7,19 @@ Parts (``--part``), each writing ``OUT/<part>.json`` and its PNG plots:
   audits every printed column, sum and statistic, and checks the p-values against the thesis' t table
   (Appendix B).
 
+* ``synthetic``: the same protocol on synthetic narrators (``perception.streams.person.SyntheticPerson``):
+  per clip (one narrator telling a positive or a negative story), the model's score (share of the clip's
+  100 ms steps whose Viterbi mood is right, face crops through the shipped CNN) against simulated human
+  judges' score (share of judges who name the mood; :class:`JudgeModel`, calibrated to the thesis' judges),
+  paired t-tests per replicate and pooled, accuracy per mood and channel, confusion matrices, and sweeps
+  over Kinect joint noise and dropped frames with both channels, body only and face only.
+
 A new part is a function ``run_<part>(args, out_dir) -> dict`` added to ``PARTS`` (and its flags to ``main``).
 
 Usage::
 
     .venv/bin/python experiments/exp2_mood.py --part thesis --out experiments/results/exp2
+    flock /tmp/seamless-train.lock .venv/bin/python experiments/exp2_mood.py --part synthetic --seed 0
 """
 
 from __future__ import annotations
@@ -23,12 +31,20 @@ import math
 import platform
 import statistics
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from perception.thesis import BODY_STATES, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS, STATE_PERIOD
 from seamless_sim import stats
+from seamless_sim.errors import InvalidInputError
+
+if TYPE_CHECKING:
+    from perception.estimator import MoodEstimate
+    from perception.streams.person import PersonChunk
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -591,8 +607,788 @@ def run_thesis(args: argparse.Namespace, out_dir: Path) -> dict:
     return res
 
 
+# ---------------------------------------------------------------------------------------------------------
+# Part (b): the thesis' protocol on synthetic narrators
+
+_FACE_FPS = 10.0  # one face frame per 100 ms step: the thesis feeds one observation every 100 ms
+_CHANNELS = ("both", "body_only", "face_only")
+_MOODS = ("positive", "negative")
+_FACE_GROUPS = ("positive", "negative", "neutral", "no face")
+_EXPRESSIVENESS_BETA = (2.5, 2.0)  # narrators' expressiveness ~ Beta(2.5, 2): SyntheticPerson's own default draw
+
+
+def _sigmoid(z: np.ndarray) -> np.ndarray:
+    return 0.5 * (1.0 + np.tanh(0.5 * z))
+
+
+def _mean_ci(v: np.ndarray) -> dict:
+    """Mean and 95 % t-interval of the mean of ``v`` (n >= 2), with the SD."""
+    v = np.asarray(v, dtype=float)
+    n = v.size
+    m = float(v.mean())
+    if n < 2:
+        return {"n": n, "mean": m, "sd": None, "ci95": None}
+    sd = float(v.std(ddof=1))
+    half = float(stats.t_ppf(0.975, n - 1)) * sd / math.sqrt(n)
+    return {"n": n, "mean": m, "sd": sd, "ci95": [m - half, m + half]}
+
+
+def _t_tests(x: np.ndarray, y: np.ndarray) -> list[dict | None]:
+    """Paired t-tests of x against y along the last axis, batched over the leading axes (flattened).
+
+    Returns one dict (n, dbar, S_D, t, p) per batch row; None where the test is undefined (S_D = 0).
+    """
+    x2 = np.asarray(x, dtype=float).reshape(-1, np.shape(x)[-1])
+    y2 = np.broadcast_to(np.asarray(y, dtype=float), np.shape(x)).reshape(x2.shape)
+
+    def row(r: stats.PairedTTestResult, i: int | None) -> dict:
+        def g(v: float | np.ndarray) -> float:
+            return float(v if i is None else np.asarray(v)[i])
+
+        return {"n": r.n, "dbar": g(r.mean), "S_D": g(r.sd), "t": g(r.t), "p": g(r.p)}
+
+    try:
+        res = stats.paired_t_test(x2, y2)
+        return [row(res, i) for i in range(x2.shape[0])]
+    except InvalidInputError:  # one flat row spoils the batch: test row by row
+        out: list[dict | None] = []
+        for i in range(x2.shape[0]):
+            try:
+                out.append(row(stats.paired_t_test(x2[i], y2[i]), None))
+            except InvalidInputError:
+                out.append(None)
+        return out
+
+
+def thesis_human_scores(data_path: str | Path) -> dict:
+    """The thesis judges' scores per mood (Tables 4-4, 4-5; y column, repaired where part (a) finds a copy error).
+
+    Returns:
+        ``{"positive": {...}, "negative": {...}}`` with the table, n, mean, SD (n - 1), the scores and the
+        repairs applied; also the model's (x) mean for reference.
+    """
+    tables = json.loads(Path(data_path).read_text())["tables"]
+    names = list(tables)
+    out = {}
+    for i, name in enumerate(names):
+        tab = tables[name]
+        r = analyse_table(name, tab, tables[names[1 - i]] if len(names) == 2 else None, tables)
+        x = np.array([_num(s) for s in tab["x"]])
+        y = np.array([_num(s) for s in tab["y"]])
+        repairs = []
+        for row in r["rows_with_d_not_x_minus_y"]:
+            rep = row["picked_repair"]
+            if rep is not None:
+                i_clip = tab["clip"].index(row["clip"])
+                (x if rep["field"] == "x" else y)[i_clip] = _num(rep["repaired"])
+                repairs.append({"clip": row["clip"], "field": rep["field"], "value": rep["repaired"]})
+        out[tab["mood"]] = {
+            "table": name,
+            "n": len(y),
+            "human_mean": float(y.mean()),
+            "human_sd": float(y.std(ddof=1)),
+            "model_mean": float(x.mean()),
+            "model_sd": float(x.std(ddof=1)),
+            "repairs": repairs,
+        }
+    if set(out) != set(_MOODS):
+        raise ValueError(f"{data_path}: expected one positive and one negative table, got {sorted(out)}")
+    return out
+
+
+def clip_evidence(rec: PersonChunk) -> tuple[np.ndarray, np.ndarray]:
+    """What a human judge can see in each 100 ms step of a clip: the face group shown and the posture.
+
+    Returns:
+        groups (N,) int: index into ``_FACE_GROUPS`` of the narrator's shown expression (the last face frame
+        of the step; 3 = no face visible), and states (N,) int 0..9: the body state performed (the
+        generator's intended state, i.e. the posture on video, not the one decoded from the Kinect).
+    """
+    n = len(rec)
+    faces = rec.faces
+    groups = np.full(n, 3, dtype=np.int64)
+    if faces.labels is None:
+        raise ValueError("synthetic face stream carries no shown-expression labels")
+    step = np.floor((faces.t - rec.t[0]) / STATE_PERIOD + 1e-6).astype(np.int64)
+    ok = faces.detected & (step >= 0) & (step < n) & (faces.labels >= 0)
+    lab = faces.labels.astype(np.int64)
+    g = np.where(np.isin(lab, POSITIVE_EMOTIONS), 0, np.where(np.isin(lab, NEGATIVE_EMOTIONS), 1, 2))
+    groups[step[ok]] = g[ok]  # frames in time order: the last frame of a step wins
+    return groups, np.asarray(rec.states, dtype=np.int64)
+
+
+class JudgeModel:
+    """A simulated human judge (a "glimpse judge") watching a clip without sound.
+
+    The judge retains ``glimpses`` moments of the clip, uniformly at random, and at each sees the narrator's
+    shown facial-expression group (positive, negative, neutral, no face) and body posture (body state A..J)
+    as they are on video (Kinect noise and dropped frames do not reach a human). The moments are combined as
+    a naive-Bayes log-likelihood ratio ``L`` with the judge's knowledge of how narrators look in each mood
+    (``face_llr``, ``body_llr``: log P(. | positive) - log P(. | negative), counted on calibration clips), and
+    the judge answers "positive" with probability ``sigmoid(L / temperature + bias + c)``, where ``c`` ~
+    N(0, impression_sd^2) is drawn once per clip and shared by all its judges (the overall impression a clip
+    makes, which the thesis' judges clearly shared: their per-clip scores spread far more than independent
+    judges could).
+
+    Attributes:
+        face_llr: (4,) log-likelihood ratio per face group.
+        body_llr: (10,) log-likelihood ratio per body state.
+        glimpses: Moments retained per judge.
+        temperature: Evidence scale; large values make judges guess.
+        bias: Response bias in logits (+: toward "positive").
+        impression_sd: SD of the shared per-clip impression in logits.
+    """
+
+    def __init__(
+        self,
+        face_llr: np.ndarray,
+        body_llr: np.ndarray,
+        glimpses: int,
+        temperature: float = 1.0,
+        bias: float = 0.0,
+        impression_sd: float = 0.0,
+    ) -> None:
+        # A plain class, not a dataclass: the tests load this script without registering it as a module.
+        self.face_llr = np.asarray(face_llr, dtype=float)
+        self.body_llr = np.asarray(body_llr, dtype=float)
+        self.glimpses = int(glimpses)
+        self.temperature = float(temperature)
+        self.bias = float(bias)
+        self.impression_sd = float(impression_sd)
+        if not (self.glimpses >= 1 and self.temperature > 0 and self.impression_sd >= 0):
+            raise ValueError("JudgeModel: glimpses >= 1, temperature > 0 and impression_sd >= 0 needed")
+
+    def step_llr(self, groups: np.ndarray, states: np.ndarray) -> np.ndarray:
+        """Log-likelihood ratio of each step's evidence, (N,)."""
+        return self.face_llr[groups] + self.body_llr[states]
+
+    def glimpse_llr(self, llr: np.ndarray, rng: np.random.Generator, n_judges: int) -> np.ndarray:
+        """Summed evidence of ``n_judges`` judges' random moments, (n_judges,)."""
+        idx = rng.integers(0, llr.size, size=(n_judges, self.glimpses))
+        return llr[idx].sum(axis=1)
+
+    def score(self, llr: np.ndarray, mood: int, rng: np.random.Generator, n_judges: int) -> float:
+        """Share of ``n_judges`` independent judges who name the clip's mood right, in %."""
+        lg = self.glimpse_llr(llr, rng, n_judges)
+        c = self.impression_sd * rng.standard_normal()
+        p_pos = _sigmoid(lg / self.temperature + self.bias + c)
+        says_pos = rng.random(n_judges) < p_pos
+        return 100.0 * float(np.mean(says_pos if mood == 0 else ~says_pos))
+
+    def describe(self) -> dict:
+        return {
+            "glimpses": self.glimpses,
+            "temperature": self.temperature,
+            "bias_logit": self.bias,
+            "impression_sd_logit": self.impression_sd,
+            "face_llr": dict(zip(_FACE_GROUPS, self.face_llr.tolist(), strict=True)),
+            "body_llr": dict(zip(BODY_STATES, self.body_llr.tolist(), strict=True)),
+        }
+
+
+def judge_knowledge(evidence: list[tuple[np.ndarray, np.ndarray, int]]) -> tuple[np.ndarray, np.ndarray]:
+    """Face-group and body-state log-likelihood ratios counted on clips (groups, states, mood), add-one."""
+    face = np.ones((2, len(_FACE_GROUPS)))
+    body = np.ones((2, len(BODY_STATES)))
+    for groups, states, mood in evidence:
+        np.add.at(face[mood], groups, 1)
+        np.add.at(body[mood], states[states >= 0], 1)
+    face /= face.sum(axis=1, keepdims=True)
+    body /= body.sum(axis=1, keepdims=True)
+    return np.log(face[0]) - np.log(face[1]), np.log(body[0]) - np.log(body[1])
+
+
+def _bisect(f: Callable[[float], float], lo: float, hi: float, iters: int) -> float:
+    """Root of an increasing f on [lo, hi] (clamped to the ends when f has no sign change)."""
+    f_lo, f_hi = f(lo), f(hi)
+    if f_lo >= 0:
+        return lo
+    if f_hi <= 0:
+        return hi
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        if f(mid) < 0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def _stratified_normal(rng: np.random.Generator, moods: np.ndarray) -> np.ndarray:
+    """Standard-normal draws, one per clip, from the same quantiles for each mood (in random order).
+
+    Common random numbers for the calibration: both moods' clips see the same set of impressions, so that
+    judges who only guess score exactly 50 % on average, whatever the number of clips.
+    """
+    z = np.empty(moods.size)
+    for m in (0, 1):
+        idx = np.flatnonzero(moods == m)
+        q = [statistics.NormalDist().inv_cdf((k + 0.5) / idx.size) for k in range(idx.size)]
+        z[idx] = rng.permutation(q)
+    return z
+
+
+def calibrate_judge(
+    base: JudgeModel, glimpse_llr: np.ndarray, moods: np.ndarray, z: np.ndarray, targets: dict, n_judges: int
+) -> tuple[JudgeModel, dict]:
+    """Fit temperature, bias and impression SD so that the simulated judges score like the thesis' judges.
+
+    Targets: the thesis judges' mean score on positive clips and on negative clips, and their per-clip SD
+    (pooled over both moods). On calibration clips (common random numbers: fixed glimpses ``glimpse_llr``
+    (C, J) and impression draws ``z`` (C,)), the expected score of clip c is
+    E_c = mean_j sigmoid(s_c (L_cj / T + b + sd * z_c)), s_c = +1 positive, -1 negative, and the SD of a share
+    of ``n_judges`` judges adds the binomial term E_c (1 - E_c) / n_judges. Nested bisection: b for the
+    difference of the means, T for their average, sd for the pooled SD.
+
+    Returns:
+        The fitted judge and the achieved statistics (in %).
+
+    Raises:
+        ValueError: The targets cannot be met (judges would need to be better than an ideal observer of
+            their glimpses).
+    """
+    pos = moods == 0
+    sign = np.where(pos, 1.0, -1.0)[:, None]
+    t_pos, t_neg = targets["positive"]["human_mean"] / 100, targets["negative"]["human_mean"] / 100
+    t_sd = math.sqrt((targets["positive"]["human_sd"] ** 2 + targets["negative"]["human_sd"] ** 2) / 2) / 100
+
+    def expected(temp: float, b: float, sd: float) -> np.ndarray:
+        return _sigmoid(sign * (glimpse_llr / temp + b + sd * z[:, None])).mean(axis=1)
+
+    def accs(temp: float, b: float, sd: float) -> tuple[float, float, np.ndarray]:
+        e = expected(temp, b, sd)
+        return float(e[pos].mean()), float(e[~pos].mean()), e
+
+    def fit_b(temp: float, sd: float) -> float:
+        return _bisect(lambda b: (lambda a: a[0] - a[1])(accs(temp, b, sd)) - (t_pos - t_neg), -30, 30, 40)
+
+    def fit_temp(sd: float) -> tuple[float, float]:
+        def f(log_t: float) -> float:  # mean accuracy falls with T: negate to get an increasing function
+            temp = math.exp(log_t)
+            a = accs(temp, fit_b(temp, sd), sd)
+            return -(0.5 * (a[0] + a[1]) - 0.5 * (t_pos + t_neg))
+
+        temp = math.exp(_bisect(f, math.log(1e-3), math.log(1e4), 36))
+        return temp, fit_b(temp, sd)
+
+    def pooled_sd(temp: float, b: float, sd: float) -> float:
+        e = expected(temp, b, sd)
+        var = [np.var(e[m], ddof=1) + np.mean(e[m] * (1 - e[m])) / n_judges for m in (pos, ~pos)]
+        return math.sqrt(0.5 * (var[0] + var[1]))
+
+    def f_sd(sd: float) -> float:
+        temp, b = fit_temp(sd)
+        return pooled_sd(temp, b, sd) - t_sd
+
+    sd = _bisect(f_sd, 0.0, 8.0, 24)
+    temp, b = fit_temp(sd)
+    a_pos, a_neg, _ = accs(temp, b, sd)
+    achieved = {
+        "positive_mean": 100 * a_pos,
+        "negative_mean": 100 * a_neg,
+        "pooled_sd": 100 * pooled_sd(temp, b, sd),
+        "target_positive_mean": 100 * t_pos,
+        "target_negative_mean": 100 * t_neg,
+        "target_pooled_sd": 100 * t_sd,
+    }
+    if abs(a_pos - t_pos) > 0.005 or abs(a_neg - t_neg) > 0.005:
+        raise ValueError(
+            f"judge calibration failed: simulated judges score {100 * a_pos:.1f} % / {100 * a_neg:.1f} % "
+            f"(positive / negative), thesis {100 * t_pos:.1f} % / {100 * t_neg:.1f} %"
+        )
+    judge = JudgeModel(base.face_llr, base.body_llr, base.glimpses, temp, b, sd)
+    return judge, achieved
+
+
+def _record_clip(
+    seed: np.random.SeedSequence, mood: int, n_steps: int, noise_std: float, drop_rate: float, images: bool
+) -> tuple[PersonChunk, float]:
+    """One narrator telling a story of one mood: a fresh seeded SyntheticPerson, ``n_steps`` of 100 ms.
+
+    The same seed gives the same narrator and the same behaviour (body states, faces) at any sensor setting:
+    the body, face and trait streams are independent children of the seed.
+    """
+    from perception.streams.person import PersonTraits, SyntheticPerson
+
+    # A fresh copy of the seed: SyntheticPerson spawns children from its generator's SeedSequence, which
+    # would otherwise advance the caller's object and give another narrator on the next call.
+    rng = np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key))
+    expr = float(rng.beta(*_EXPRESSIVENESS_BETA))
+    traits = PersonTraits(expressiveness=expr, noise_std=float(noise_std), drop_rate=float(drop_rate))
+    person = SyntheticPerson(rng, traits, face_images=images, face_scores=not images, face_fps=_FACE_FPS)
+    return person.record(np.full(n_steps, mood, dtype=np.int64)), expr
+
+
+def _model_scores(est: MoodEstimate, mood: int) -> tuple[float, float]:
+    """(Viterbi, filtered) share of the clip's steps decoded as its mood, in % (the thesis' accuracy per clip)."""
+    return 100.0 * float(np.mean(est.path == mood)), 100.0 * float(np.mean(est.mood == mood))
+
+
+def _check_synthetic_args(args: argparse.Namespace) -> int:
+    n_steps = round(args.clip_seconds / STATE_PERIOD)
+    if not (math.isfinite(args.clip_seconds) and args.clip_seconds >= 2.0):
+        raise ValueError(f"--clip-seconds must be >= 2, got {args.clip_seconds}")
+    if abs(n_steps * STATE_PERIOD - args.clip_seconds) > 1e-9:
+        raise ValueError(f"--clip-seconds must be a multiple of {STATE_PERIOD} s, got {args.clip_seconds}")
+    for name in ("positive_clips", "negative_clips"):
+        if getattr(args, name) < 2:
+            raise ValueError(f"--{name.replace('_', '-')} must be >= 2 (a t-test needs 2 pairs)")
+    for name in ("replicates", "judges", "glimpses"):
+        if getattr(args, name) < 1:
+            raise ValueError(f"--{name} must be >= 1, got {getattr(args, name)}")
+    if args.calibration_clips < 4:
+        raise ValueError(f"--calibration-clips must be >= 4, got {args.calibration_clips}")
+    for name, levels, hi in (("noise-levels", args.noise_levels, 0.1), ("drop-levels", args.drop_levels, 0.5)):
+        if not levels or any(not (math.isfinite(v) and 0.0 <= v <= hi) for v in levels):
+            raise ValueError(f"--{name} must be values in [0, {hi}], got {levels}")
+    return n_steps
+
+
+def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
+    """Part (b): the thesis' clip protocol on synthetic narrators, simulated judges, sensor and channel sweeps."""
+    from tqdm import tqdm
+
+    from perception.estimator import MoodEstimator
+    from perception.face import FaceClassifier
+    from perception.states import body_states
+    from perception.streams.person import PersonTraits
+
+    t_start = time.perf_counter()
+    n_steps = _check_synthetic_args(args)
+    targets = thesis_human_scores(args.data)
+    default = PersonTraits()
+    n_by_mood = (args.positive_clips, args.negative_clips)
+    moods_one = np.repeat([0, 1], n_by_mood)  # one replicate: positive clips, then negative clips
+    n_rep = args.replicates
+    moods = np.tile(moods_one, n_rep)
+    n_clips = moods.size
+    root = np.random.SeedSequence(args.seed)
+    s_cal, s_clips, s_judges = root.spawn(3)
+
+    # --- the judges: knowledge and calibration on separate clips (scores-only faces: no rendering needed)
+    cal_moods = np.arange(args.calibration_clips) % 2
+    cal_evidence = []
+    for seed, mood in zip(
+        tqdm(s_cal.spawn(args.calibration_clips), desc="judge calibration clips"), cal_moods, strict=True
+    ):
+        rec, _ = _record_clip(seed, int(mood), n_steps, default.noise_std, default.drop_rate, images=False)
+        cal_evidence.append((*clip_evidence(rec), int(mood)))
+    face_llr, body_llr = judge_knowledge(cal_evidence)
+    base = JudgeModel(face_llr, body_llr, args.glimpses)
+    r_cal = np.random.default_rng(s_cal.spawn(1)[0])
+    n_cal_judges = 128
+    cal_glimpses = np.stack(
+        [base.glimpse_llr(base.step_llr(g, s), r_cal, n_cal_judges) for g, s, _ in cal_evidence]
+    )
+    cal_z = _stratified_normal(r_cal, cal_moods)
+    calibrated, achieved = calibrate_judge(base, cal_glimpses, cal_moods, cal_z, targets, args.judges)
+    judges = {"thesis_calibrated": calibrated, "attentive": base}
+    print(
+        f"judges: {args.glimpses} glimpses; thesis-calibrated temperature {calibrated.temperature:.3g}, "
+        f"bias {calibrated.bias:+.3f} logit, shared impression SD {calibrated.impression_sd:.3f} logit "
+        f"(calibration clips: {achieved['positive_mean']:.1f} / {achieved['negative_mean']:.1f} %, "
+        f"SD {achieved['pooled_sd']:.1f}; thesis {achieved['target_positive_mean']:.1f} / "
+        f"{achieved['target_negative_mean']:.1f} %, SD {achieved['target_pooled_sd']:.1f})"
+    )
+
+    # --- the clips: model (CNN on face images) and judges, then the sensor sweeps on the same narrators
+    classifier = FaceClassifier.load(num_threads=1)
+    estimators = {
+        "both": MoodEstimator(),
+        "body_only": MoodEstimator(use_face=False),
+        "face_only": MoodEstimator(use_body=False),
+    }
+    sweeps = {
+        "noise_std": [(v, default.drop_rate) for v in args.noise_levels],
+        "drop_rate": [(default.noise_std, v) for v in args.drop_levels],
+    }
+    x = {ch: np.zeros(n_clips) for ch in _CHANNELS}
+    x_filtered = {ch: np.zeros(n_clips) for ch in _CHANNELS}
+    y = {name: np.zeros(n_clips) for name in judges}
+    conf_steps = {ch: np.zeros((2, 2), dtype=np.int64) for ch in _CHANNELS}
+    sweep_x = {k: {ch: np.zeros((len(v), n_clips)) for ch in _CHANNELS} for k, v in sweeps.items()}
+    expressiveness = np.zeros(n_clips)
+    same_behaviour = True
+    n_steps_decoded = []
+    examples: dict = {}  # mood -> the first clip of that mood (estimates of every channel), for the plot
+    clip_seeds = s_clips.spawn(n_clips)
+    judge_seeds = s_judges.spawn(n_clips)
+    for c in tqdm(range(n_clips), desc="clips (CNN on face images, judges, sensor sweeps)"):
+        mood = int(moods[c])
+        rec, expressiveness[c] = _record_clip(
+            clip_seeds[c], mood, n_steps, default.noise_std, default.drop_rate, images=True
+        )
+        faces = classifier.classify(rec.faces)  # the shipped CNN on the 48x48 crops, once per clip
+        states = body_states(rec.skeleton)
+        ests = {ch: e.estimate(states=states, faces=faces) for ch, e in estimators.items()}
+        for ch, est in ests.items():
+            x[ch][c], x_filtered[ch][c] = _model_scores(est, mood)
+            conf_steps[ch][mood] += np.bincount(est.path, minlength=2)
+        n_steps_decoded.append(len(ests["both"]))
+        examples.setdefault(mood, (ests, mood))
+        groups, shown_states = clip_evidence(rec)
+        r_judge = np.random.default_rng(judge_seeds[c])
+        for name, judge in judges.items():
+            y[name][c] = judge.score(judge.step_llr(groups, shown_states), mood, r_judge, args.judges)
+        for key, settings in sweeps.items():
+            for k, (noise, drop) in enumerate(settings):
+                rec2, _ = _record_clip(clip_seeds[c], mood, n_steps, noise, drop, images=False)
+                same_behaviour &= bool(np.array_equal(rec2.states, rec.states))
+                st2 = body_states(rec2.skeleton)
+                for ch in ("both", "body_only"):
+                    sweep_x[key][ch][k, c] = _model_scores(estimators[ch].estimate(states=st2, faces=faces), mood)[0]
+                sweep_x[key]["face_only"][k, c] = x["face_only"][c]  # no skeleton in it: unchanged
+
+    results = _summarize_synthetic(
+        args, targets, judges, achieved, moods, x, x_filtered, y, conf_steps, sweeps, sweep_x, expressiveness
+    )
+    results["behaviour_identical_across_sensor_settings"] = same_behaviour
+    results["steps_per_clip"] = {"recorded": n_steps, "decoded_min": int(min(n_steps_decoded)),
+                                 "decoded_max": int(max(n_steps_decoded))}  # fmt: skip
+    _print_synthetic(results)
+    pngs = [out_dir / "synthetic_pairs.png", out_dir / "synthetic_sweeps.png"]
+    plot_synthetic_pairs(results, examples, pngs[0])
+    plot_synthetic_sweeps(results, pngs[1])
+    results["plots"] = [p.name for p in pngs]
+    results["seconds"] = time.perf_counter() - t_start
+    print(f"\nwrote {pngs[0]} and {pngs[1]} ({results['seconds']:.0f} s)")
+    return results
+
+
+def _confusion(counts: np.ndarray) -> dict:
+    counts = np.asarray(counts, dtype=np.int64)
+    rows = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)
+    return {"labels": list(_MOODS), "counts": counts.tolist(), "row_normalised": rows.tolist()}
+
+
+def _summarize_synthetic(
+    args: argparse.Namespace,
+    targets: dict,
+    judges: dict,
+    achieved: dict,
+    moods: np.ndarray,
+    x: dict,
+    x_filtered: dict,
+    y: dict,
+    conf_steps: dict,
+    sweeps: dict,
+    sweep_x: dict,
+    expressiveness: np.ndarray,
+) -> dict:
+    from perception.streams.person import PersonTraits
+
+    n_rep = args.replicates
+    per = args.positive_clips + args.negative_clips
+    rep = np.repeat(np.arange(n_rep), per)
+    default = PersonTraits()
+    res: dict = {
+        "protocol": {
+            "clip_seconds": args.clip_seconds,
+            "clips_per_replicate": {"positive": args.positive_clips, "negative": args.negative_clips},
+            "replicates": n_rep,
+            "judges_per_clip": args.judges,
+            "face_fps": _FACE_FPS,
+            "narrator_expressiveness": f"Beta{_EXPRESSIVENESS_BETA}",
+            "default_sensor": {"noise_std_m": default.noise_std, "drop_rate": default.drop_rate},
+            "model_score": "share of the clip's 100 ms steps whose Viterbi mood is the clip's mood, in %",
+            "human_score": "share of the clip's simulated judges who name its mood, in %",
+        },
+        "thesis": targets,
+        "judges": {name: j.describe() for name, j in judges.items()},
+        "judge_calibration": achieved,
+    }
+    res["expressiveness"] = _mean_ci(expressiveness)
+
+    # --- replicate 0 in the thesis' table form, and every replicate's t-tests (batched)
+    tables: dict = {}
+    reps: dict = {name: {} for name in judges}
+    pooled: dict = {name: {} for name in judges}
+    for m, mood_name in enumerate(_MOODS):
+        sel = moods == m
+        xm = x["both"][sel].reshape(n_rep, -1)
+        for name in judges:
+            ym = y[name][sel].reshape(n_rep, -1)
+            tt = _t_tests(xm, ym)
+            ok = [t for t in tt if t is not None]
+            reps[name][mood_name] = {
+                "t": [None if t is None else t["t"] for t in tt],
+                "p": [None if t is None else t["p"] for t in tt],
+                "dbar": [None if t is None else t["dbar"] for t in tt],
+                "share_p_below_0.05": float(np.mean([t["p"] < 0.05 for t in ok])) if ok else None,
+                "share_model_better_p_below_0.05": float(np.mean([t["p"] < 0.05 and t["dbar"] > 0 for t in ok]))
+                if ok
+                else None,
+            }
+            pooled[name][mood_name] = _t_tests(x["both"][sel], y[name][sel])[0]
+        d = xm[0] - y["thesis_calibrated"][sel].reshape(n_rep, -1)[0]
+        rows = []
+        for i in range(d.size):
+            rows.append(
+                {
+                    "clip": i + 1,
+                    "x": float(xm[0, i]),
+                    "y": float(y["thesis_calibrated"][sel].reshape(n_rep, -1)[0, i]),
+                    "d": float(d[i]),
+                    "d_minus_dbar": float(d[i] - d.mean()),
+                    "d_minus_dbar_sq": float((d[i] - d.mean()) ** 2),
+                    "expressiveness": float(expressiveness[sel].reshape(n_rep, -1)[0, i]),
+                    "y_attentive": float(y["attentive"][sel].reshape(n_rep, -1)[0, i]),
+                }
+            )
+        tables[mood_name] = {
+            "clips": rows,
+            "t_test_thesis_calibrated": _t_tests(xm[0], y["thesis_calibrated"][sel].reshape(n_rep, -1)[0])[0],
+            "t_test_attentive": _t_tests(xm[0], y["attentive"][sel].reshape(n_rep, -1)[0])[0],
+        }
+    res["replicate_0"] = tables
+    res["replicates"] = reps
+    res["pooled"] = pooled
+    res["replicate_of_clip"] = rep.tolist()
+
+    # --- accuracy per mood and channel, confusion matrices
+    acc: dict = {}
+    for ch in _CHANNELS:
+        acc[ch] = {}
+        for m, mood_name in enumerate(_MOODS):
+            sel = moods == m
+            acc[ch][mood_name] = {
+                "viterbi": _mean_ci(x[ch][sel]),
+                "filtered": _mean_ci(x_filtered[ch][sel]),
+                "clips_majority_right": float(np.mean(x[ch][sel] > 50.0)),
+            }
+        acc[ch]["both_moods_viterbi"] = _mean_ci(x[ch])
+    acc["judges"] = {
+        name: {mood_name: _mean_ci(y[name][moods == m]) for m, mood_name in enumerate(_MOODS)} for name in judges
+    }
+    res["accuracy"] = acc
+    clip_conf = {}
+    for ch in _CHANNELS:
+        counts = np.zeros((2, 2), dtype=np.int64)
+        for m in (0, 1):
+            right = x[ch][moods == m] > 50.0
+            counts[m, m] += int(right.sum())
+            counts[m, 1 - m] += int((~right).sum())
+        clip_conf[ch] = _confusion(counts)
+    judge_conf = {}
+    for name in judges:
+        counts = np.zeros((2, 2), dtype=np.int64)
+        for m in (0, 1):
+            right = y[name][moods == m] > 50.0
+            counts[m, m] += int(right.sum())
+            counts[m, 1 - m] += int((~right).sum())
+        judge_conf[name] = _confusion(counts)
+    res["confusion"] = {
+        "steps": {ch: _confusion(conf_steps[ch]) for ch in _CHANNELS},
+        "clips_majority": clip_conf,
+        "judges_majority": judge_conf,
+    }
+
+    # --- sweeps: model accuracy per level, channel and mood; pooled t-test against the calibrated judges
+    sw: dict = {}
+    for key, settings in sweeps.items():
+        levels = [s[0] if key == "noise_std" else s[1] for s in settings]
+        entry: dict = {"levels": levels, "default": getattr(default, key), "channels": {}}
+        for ch in _CHANNELS:
+            entry["channels"][ch] = {}
+            for m, mood_name in enumerate(_MOODS):
+                sel = moods == m
+                xs = sweep_x[key][ch][:, sel]
+                cis = [_mean_ci(row) for row in xs]
+                tt = _t_tests(xs, y["thesis_calibrated"][sel])
+                entry["channels"][ch][mood_name] = {
+                    "mean": [c["mean"] for c in cis],
+                    "ci95": [c["ci95"] for c in cis],
+                    "t_vs_judges": [None if t is None else t["t"] for t in tt],
+                    "p_vs_judges": [None if t is None else t["p"] for t in tt],
+                }
+            allx = sweep_x[key][ch]
+            entry["channels"][ch]["both_moods"] = {"mean": allx.mean(axis=1).tolist()}
+        sw[key] = entry
+    res["sweeps"] = sw
+    res["per_clip"] = {
+        "mood": moods.tolist(),
+        "expressiveness": expressiveness.tolist(),
+        "x": {ch: x[ch].tolist() for ch in _CHANNELS},
+        "y": {name: y[name].tolist() for name in judges},
+    }
+    return res
+
+
+def _fmt_t(t: dict | None) -> str:
+    if t is None:
+        return "undefined (S_D = 0)"
+    return f"dbar {t['dbar']:+7.2f}, S_D {t['S_D']:6.2f}, t {t['t']:+7.3f}, p {t['p']:.3g} (n = {t['n']})"
+
+
+def _print_synthetic(res: dict) -> None:
+    p = res["protocol"]
+    print(
+        f"\nSynthetic narrators: {p['replicates']} replicate(s) of {p['clips_per_replicate']['positive']} positive + "
+        f"{p['clips_per_replicate']['negative']} negative clips of {p['clip_seconds']:g} s, "
+        f"{p['judges_per_clip']} judges per clip"
+    )
+    for mood in _MOODS:
+        th = res["thesis"][mood]
+        print(f"\n{mood} clips (thesis Table {th['table']}: model {th['model_mean']:.1f} %, "
+              f"judges {th['human_mean']:.1f} % +- {th['human_sd']:.1f})")  # fmt: skip
+        for ch in _CHANNELS:
+            a = res["accuracy"][ch][mood]
+            v = a["viterbi"]
+            ci = f" [{v['ci95'][0]:.1f}, {v['ci95'][1]:.1f}]" if v["ci95"] else ""
+            print(f"  model {ch:<10} Viterbi {v['mean']:5.1f} %{ci}, filtered {a['filtered']['mean']:5.1f} %, "
+                  f"clips right {100 * a['clips_majority_right']:5.1f} %")  # fmt: skip
+        for name, j in res["accuracy"]["judges"].items():
+            print(f"  judges {name:<18} {j[mood]['mean']:5.1f} % (SD {j[mood]['sd'] or 0:.1f})")
+        r0 = res["replicate_0"][mood]
+        print(f"  replicate 0, model vs thesis-calibrated judges: {_fmt_t(r0['t_test_thesis_calibrated'])}")
+        print(f"  replicate 0, model vs attentive judges:         {_fmt_t(r0['t_test_attentive'])}")
+        for name in res["replicates"]:
+            rr = res["replicates"][name][mood]
+            print(f"  all replicates vs {name}: p < 0.05 in {100 * (rr['share_p_below_0.05'] or 0):.0f} % "
+                  f"(model better in {100 * (rr['share_model_better_p_below_0.05'] or 0):.0f} %); "
+                  f"pooled {_fmt_t(res['pooled'][name][mood])}")  # fmt: skip
+    cs = res["confusion"]["steps"]["both"]["row_normalised"]
+    print(f"\nstep confusion (both channels, rows true positive/negative): {np.round(cs, 3).tolist()}")
+    for key, sw in res["sweeps"].items():
+        print(f"\nsweep {key} (default {sw['default']}): model Viterbi accuracy, positive / negative clips [%]")
+        for ch in _CHANNELS:
+            c = sw["channels"][ch]
+            cells = "  ".join(
+                f"{lv:g}: {a:5.1f}/{b:5.1f}"
+                for lv, a, b in zip(sw["levels"], c["positive"]["mean"], c["negative"]["mean"], strict=True)
+            )
+            print(f"  {ch:<10} {cells}")
+    print(f"\nbehaviour identical across sensor settings: {res['behaviour_identical_across_sensor_settings']}")
+
+
+def plot_synthetic_pairs(res: dict, examples: dict, path: Path) -> None:
+    """Replicate 0's pairs per clip (thesis Figure 4-4 style), accuracies by channel, confusion, two timelines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 2, figsize=(11, 10.5), gridspec_kw={"height_ratios": [3, 2.6, 2]})
+    for k, mood in enumerate(_MOODS):
+        r0 = res["replicate_0"][mood]
+        clip = np.array([r["clip"] for r in r0["clips"]])
+        xs = np.array([r["x"] for r in r0["clips"]])
+        ys = np.array([r["y"] for r in r0["clips"]])
+        ya = np.array([r["y_attentive"] for r in r0["clips"]])
+        ax = axes[0, k]
+        ax.vlines(clip, np.minimum(xs, ys), np.maximum(xs, ys), color="0.75", lw=2, zorder=1)
+        ax.scatter(clip, xs, color="tab:blue", label="model (both channels)", zorder=2)
+        ax.scatter(clip, ys, color="tab:orange", marker="s", label="judges, thesis-calibrated", zorder=2)
+        ax.scatter(clip, ya, color="tab:green", marker="^", s=18, label="judges, attentive", zorder=2)
+        t = r0["t_test_thesis_calibrated"]
+        th = res["thesis"][mood]
+        ttxt = "undefined" if t is None else f"t = {t['t']:.2f}, p = {t['p']:.3g}"
+        ax.set_title(
+            f"replicate 0, {mood} clips (n = {clip.size}): model vs calibrated judges {ttxt}\n"
+            f"thesis Table {th['table']}: model {th['model_mean']:.1f} %, judges {th['human_mean']:.1f} %",
+            fontsize=9,
+        )
+        ax.set_ylim(0, 105)
+        ax.set_xticks(clip)
+        ax.set_xlabel("clip")
+        ax.set_ylabel("accuracy [%]")
+        ax.legend(fontsize=7, loc="lower left")
+    ax = axes[1, 0]
+    names = [*_CHANNELS, *[f"judges {n}" for n in res["accuracy"]["judges"]]]
+    w = 0.38
+    for k, mood in enumerate(_MOODS):
+        vals, errs = [], []
+        for ch in _CHANNELS:
+            v = res["accuracy"][ch][mood]["viterbi"]
+            vals.append(v["mean"])
+            errs.append(0 if v["ci95"] is None else v["mean"] - v["ci95"][0])
+        for n in res["accuracy"]["judges"]:
+            v = res["accuracy"]["judges"][n][mood]
+            vals.append(v["mean"])
+            errs.append(0 if v["ci95"] is None else v["mean"] - v["ci95"][0])
+        ax.bar(np.arange(len(names)) + (k - 0.5) * w, vals, w, yerr=errs, capsize=2, label=f"{mood} clips")
+    for k, mood in enumerate(_MOODS):
+        th = res["thesis"][mood]
+        ax.axhline(th["model_mean"], color=f"C{k}", ls="--", lw=0.8)
+    ax.axhline(50, color="k", lw=0.5)
+    ax.set_xticks(np.arange(len(names)), [n.replace("_", " ").replace("judges ", "judges\n") for n in names],
+                  fontsize=7)  # fmt: skip
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("mean accuracy per clip [%]")
+    ax.set_title("all clips: mean and 95 % CI (dashed: thesis model means)", fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+    ax = axes[1, 1]
+    cm = np.array(res["confusion"]["steps"]["both"]["row_normalised"])
+    ax.imshow(cm, vmin=0, vmax=1, cmap="Blues")
+    counts = res["confusion"]["steps"]["both"]["counts"]
+    for i in range(2):
+        for j in range(2):
+            ax.text(j, i, f"{cm[i, j]:.3f}\n({counts[i][j]} steps)", ha="center", va="center",
+                    color="white" if cm[i, j] > 0.5 else "black", fontsize=9)  # fmt: skip
+    ax.set_xticks([0, 1], [f"decoded {m}" for m in _MOODS])
+    ax.set_yticks([0, 1], [f"true {m}" for m in _MOODS])
+    ax.set_title("confusion per 100 ms step (Viterbi, both channels)", fontsize=9)
+    for k in (0, 1):
+        ax = axes[2, k]
+        if k not in examples:
+            ax.axis("off")
+            continue
+        ests, mood = examples[k]
+        for ch, col in zip(_CHANNELS, ("tab:purple", "tab:brown", "tab:cyan"), strict=True):
+            e = ests[ch]
+            ax.plot(e.t, e.p_positive, color=col, lw=0.8, label=f"P(positive), {ch.replace('_', ' ')}")
+        e = ests["both"]
+        ax.step(e.t, 1 - e.path, where="post", color="k", lw=1, label="Viterbi, both (1 = positive)")
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_xlabel("t [s]")
+        ax.set_title(f"first {_MOODS[mood]} clip of replicate 0", fontsize=9)
+        ax.legend(fontsize=6, loc="center right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def plot_synthetic_sweeps(res: dict, path: Path) -> None:
+    """Model accuracy against Kinect joint noise and dropped frames, per channel and mood; the judges' level."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    labels = {"noise_std": "Kinect joint noise SD [mm]", "drop_rate": "dropped skeleton frames [%]"}
+    scale = {"noise_std": 1000.0, "drop_rate": 100.0}
+    colors = {"both": "tab:blue", "body_only": "tab:red", "face_only": "tab:green"}
+    for ax, (key, sw) in zip(axes, res["sweeps"].items(), strict=True):
+        lv = np.array(sw["levels"]) * scale[key]
+        for ch in _CHANNELS:
+            for mood, ls, mk in (("positive", "-", "o"), ("negative", "--", "s")):
+                c = sw["channels"][ch][mood]
+                mean = np.array(c["mean"])
+                ax.plot(lv, mean, ls=ls, marker=mk, ms=3, color=colors[ch],
+                        label=f"{ch.replace('_', ' ')}, {mood}")  # fmt: skip
+                if all(ci is not None for ci in c["ci95"]):
+                    lo = np.array([ci[0] for ci in c["ci95"]])
+                    hi = np.array([ci[1] for ci in c["ci95"]])
+                    ax.fill_between(lv, lo, hi, color=colors[ch], alpha=0.08)
+        for mood, ls in (("positive", "-"), ("negative", "--")):
+            ax.axhline(res["accuracy"]["judges"]["thesis_calibrated"][mood]["mean"], color="tab:orange", ls=ls,
+                       lw=1, label=f"judges (thesis-calibrated), {mood}")  # fmt: skip
+        ax.axvline(sw["default"] * scale[key], color="0.6", lw=0.8, ls=":")
+        ax.set_xlabel(labels[key])
+        ax.set_ylim(0, 100)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("model accuracy per clip (Viterbi) [%]")
+    axes[1].legend(fontsize=6.5, loc="lower left", ncol=2)
+    fig.suptitle("What each channel contributes: sensor sweeps on the same narrators (dotted: default sensor)",
+                 fontsize=10)  # fmt: skip
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
 # Part name -> runner(args, out_dir) -> JSON-ready results; each part writes OUT/<part>.json.
-PARTS: dict[str, Callable[[argparse.Namespace, Path], dict]] = {"thesis": run_thesis}
+PARTS: dict[str, Callable[[argparse.Namespace, Path], dict]] = {"thesis": run_thesis, "synthetic": run_synthetic}
 
 
 def _jsonable(v: object) -> object:
@@ -613,6 +1409,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--part", choices=sorted(PARTS), default="thesis", help="which part to run")
     parser.add_argument("--data", default=str(DEFAULT_DATA), help="typed-in thesis tables (JSON)")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="output directory for JSON and PNG files")
+    syn = parser.add_argument_group("part synthetic")
+    syn.add_argument("--seed", type=int, default=0, help="root seed of narrators, judges and calibration")
+    syn.add_argument("--replicates", type=int, default=8, help="repetitions of the whole clip protocol")
+    syn.add_argument("--positive-clips", type=int, default=15, help="positive clips per replicate (thesis: 15)")
+    syn.add_argument("--negative-clips", type=int, default=13, help="negative clips per replicate (thesis: 13)")
+    syn.add_argument("--clip-seconds", type=float, default=30.0, help="clip length [s], one narrator each")
+    syn.add_argument("--judges", type=int, default=175, help="simulated judges per clip (thesis: 42 + 133)")
+    syn.add_argument("--glimpses", type=int, default=5, help="moments of a clip each judge takes in")
+    syn.add_argument("--calibration-clips", type=int, default=80,
+                     help="separate clips that fix the judges' knowledge and calibration")  # fmt: skip
+    syn.add_argument("--noise-levels", type=float, nargs="+", default=[0.0, 0.005, 0.01, 0.02, 0.04, 0.07, 0.1],
+                     metavar="M", help="Kinect joint noise SDs to sweep [m]")  # fmt: skip
+    syn.add_argument("--drop-levels", type=float, nargs="+", default=[0.0, 0.02, 0.1, 0.2, 0.3, 0.5],
+                     metavar="P", help="dropped-frame shares to sweep")  # fmt: skip
     args = parser.parse_args(argv)
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,173 @@
+"""Smoke tests of the experiment scripts (issue 7): tiny sizes, outputs exist and are sane (not the science)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _load(name: str):
+    path = REPO / "experiments" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"_exp_{name}", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+_TINY_SYNTHETIC = [
+    "--part", "synthetic", "--seed", "3", "--replicates", "2", "--positive-clips", "3", "--negative-clips", "3",
+    "--clip-seconds", "8", "--judges", "40", "--calibration-clips", "12",
+    "--noise-levels", "0", "0.005", "0.06", "--drop-levels", "0.02", "0.4",
+]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def synthetic_run(tmp_path_factory):
+    mod = _load("exp2_mood")
+    out = tmp_path_factory.mktemp("exp2")
+    assert mod.main([*_TINY_SYNTHETIC, "--out", str(out)]) == 0
+    return mod, out, json.loads((out / "synthetic.json").read_text())
+
+
+def test_exp2_synthetic_writes_json_and_plots(synthetic_run):
+    _, out, doc = synthetic_run
+    res = doc["results"]
+    for name in ("synthetic_pairs.png", "synthetic_sweeps.png"):
+        assert (out / name).stat().st_size > 10_000
+        assert name in res["plots"]
+    assert doc["config"]["args"]["seed"] == 3 and "--part synthetic" in doc["config"]["command"]
+    n_clips = 2 * (3 + 3)
+    assert len(res["per_clip"]["mood"]) == n_clips and sum(res["per_clip"]["mood"]) == 2 * 3
+    for ch in ("both", "body_only", "face_only"):
+        xs = np.array(res["per_clip"]["x"][ch])
+        assert xs.shape == (n_clips,) and np.all((xs >= 0) & (xs <= 100))
+        steps = res["confusion"]["steps"][ch]
+        assert np.sum(steps["counts"]) >= n_clips * 60  # ~80 decoded steps per 8 s clip
+        assert np.allclose(np.sum(steps["row_normalised"], axis=1), 1.0)
+        assert np.sum(res["confusion"]["clips_majority"][ch]["counts"]) == n_clips
+        # accuracy per mood is the mean of the per-clip scores of that mood
+        moods = np.array(res["per_clip"]["mood"])
+        assert res["accuracy"][ch]["positive"]["viterbi"]["mean"] == pytest.approx(xs[moods == 0].mean())
+    for name in ("thesis_calibrated", "attentive"):
+        ys = np.array(res["per_clip"]["y"][name])
+        assert np.all((ys >= 0) & (ys <= 100))
+        assert np.allclose(ys * 40 / 100, np.round(ys * 40 / 100))  # a share of 40 judges
+        for mood in ("positive", "negative"):
+            r = res["replicates"][name][mood]
+            assert len(r["t"]) == 2 and all(p is None or 0 <= p <= 1 for p in r["p"])
+    cal = res["judge_calibration"]
+    assert cal["positive_mean"] == pytest.approx(cal["target_positive_mean"], abs=0.5)
+    assert cal["negative_mean"] == pytest.approx(cal["target_negative_mean"], abs=0.5)
+    assert res["thesis"]["positive"]["repairs"] == [{"clip": 4, "field": "y", "value": "41.714"}]
+
+
+def test_exp2_synthetic_sweeps_share_the_narrators(synthetic_run):
+    """The sweeps re-render the same narrators: at the default sensor setting they give the main result."""
+    _, _, doc = synthetic_run
+    res = doc["results"]
+    assert res["behaviour_identical_across_sensor_settings"] is True
+    x = res["per_clip"]["x"]
+    moods = np.array(res["per_clip"]["mood"])
+    for key, default_index in (("noise_std", 1), ("drop_rate", 0)):
+        sw = res["sweeps"][key]
+        assert sw["levels"][default_index] == sw["default"]
+        for ch in ("both", "body_only", "face_only"):
+            for m, mood in enumerate(("positive", "negative")):
+                got = sw["channels"][ch][mood]["mean"][default_index]
+                assert got == pytest.approx(np.mean(np.array(x[ch])[moods == m]))
+        face = sw["channels"]["face_only"]["positive"]["mean"]
+        assert max(face) == min(face)  # the face-only model never sees the skeleton
+
+
+def test_exp2_synthetic_is_deterministic(synthetic_run, tmp_path):
+    mod, _, doc = synthetic_run
+    assert mod.main([*_TINY_SYNTHETIC, "--out", str(tmp_path)]) == 0
+    again = json.loads((tmp_path / "synthetic.json").read_text())["results"]
+    first = dict(doc["results"])
+    for d in (first, again):
+        d.pop("seconds")
+    assert again == first
+
+
+def test_exp2_judge_simulation_matches_its_calibration():
+    """Judges drawn one by one score what the calibration's expected-value formula says."""
+    mod = _load("exp2_mood")
+    rng = np.random.default_rng(7)
+    n_steps, n_clips = 50, 40
+    moods = np.arange(n_clips) % 2
+    # Evidence per step: a noisy signal of the mood, as the LLR of a face group / body state would be.
+    llr = [rng.normal(0.8 * (1 - 2 * m), 1.0, n_steps) for m in moods]
+    base = mod.JudgeModel(np.zeros(4), np.zeros(10), glimpses=4)
+    glimpses = np.stack([base.glimpse_llr(v, rng, 200) for v in llr])
+    z = mod._stratified_normal(rng, moods)
+    targets = {"positive": {"human_mean": 60.0, "human_sd": 15.0}, "negative": {"human_mean": 45.0, "human_sd": 15.0}}
+    judge, achieved = mod.calibrate_judge(base, glimpses, moods, z, targets, n_judges=175)
+    assert achieved["positive_mean"] == pytest.approx(60.0, abs=0.5)
+    assert achieved["negative_mean"] == pytest.approx(45.0, abs=0.5)
+    assert judge.bias > 0  # more "positive" answers than the evidence supports: the thesis' pattern
+    # Simulate whole panels on the same clips: the mean share right matches the calibrated means.
+    scores = np.array([[judge.score(v, int(m), rng, 175) for v, m in zip(llr, moods, strict=True)]
+                       for _ in range(30)])  # fmt: skip
+    assert scores[:, moods == 0].mean() == pytest.approx(60.0, abs=3.0)
+    assert scores[:, moods == 1].mean() == pytest.approx(45.0, abs=3.0)
+    # Without noise and bias, judges who see the same evidence are right far more often.
+    sharp = mod.JudgeModel(np.zeros(4), np.zeros(10), glimpses=4)
+    right = np.mean([sharp.score(v, int(m), rng, 175) for v, m in zip(llr, moods, strict=True)])
+    assert right > 80.0
+
+
+def test_exp2_synthetic_bad_arguments_fail_in_one_line(tmp_path, capsys):
+    mod = _load("exp2_mood")
+    assert mod.main(["--part", "synthetic", "--clip-seconds", "5.05", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("exp2_mood.py: error: ValueError") and "--clip-seconds" in err and "\n" not in err
+    assert mod.main(["--part", "synthetic", "--noise-levels", "0.5", "--out", str(tmp_path)]) == 2
+    assert "--noise-levels" in capsys.readouterr().err
+
+
+def test_exp3_game_writes_json_and_plot(tmp_path):
+    mod = _load("exp3_game")
+    argv = ["--seed", "5", "--episodes", "2", "--expressiveness", "0.8", "--noise", "0.03",
+            "--control-episodes", "1", "--cnn-episodes", "0", "--mode", "serial", "--quiet", "--out", str(tmp_path)]  # fmt: skip
+    assert mod.main(argv) == 0
+    assert (tmp_path / "exp3_game.png").stat().st_size > 10_000
+    doc = json.loads((tmp_path / "exp3_game.json").read_text())
+    cells = {c["name"]: c for c in doc["results"]["cells"]}
+    assert set(cells) == {
+        "expressiveness=0.8,both",
+        "expressiveness=0.8,face_only",
+        "noise=0.03,both",
+        "default,face_only",
+        "control,no_preference",
+    }
+    for c in cells.values():
+        assert c["episodes"] == len(c["per_episode"]) and c["seeds"][0] == 5
+        lo, hi = c["success_ci95"]
+        assert 0 <= lo <= c["success_rate"] <= hi <= 1
+        assert c["success_rate"] == pytest.approx(np.mean([e["success"] for e in c["per_episode"]]))
+        assert not c["face_images"]
+        d = c["decision_time"]
+        released = [e["decision_time_s"] for e in c["per_episode"] if e["decision_time_s"] is not None]
+        assert d["n"] == len(released)
+    assert cells["expressiveness=0.8,face_only"]["use_body"] is False
+    assert all(e["expressiveness"] == 0.8 for e in cells["expressiveness=0.8,both"]["per_episode"])
+    assert all(e["noise_std"] == 0.03 for e in cells["noise=0.03,both"]["per_episode"])
+    assert cells["control,no_preference"]["person_ranges"]["preference"] == [0.0, 0.0]
+    # the same seed gives the same person's preference in every cell
+    boxes = {c["per_episode"][0]["preferred_box"] for c in cells.values()}
+    assert len(boxes) == 1
+
+
+def test_exp3_game_rejects_bad_levels(tmp_path):
+    mod = _load("exp3_game")
+    with pytest.raises(SystemExit) as exc:
+        mod.main(["--expressiveness", "1.5", "--out", str(tmp_path)])
+    assert exc.value.code == 2
