@@ -1050,8 +1050,11 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
     plot_synthetic_pairs(results, examples, pngs[0])
     plot_synthetic_sweeps(results, pngs[1])
     results["plots"] = [p.name for p in pngs]
+    md = out_dir / "synthetic_tables.md"
+    md.write_text(markdown_synthetic(results))
+    results["tables"] = md.name
     results["seconds"] = time.perf_counter() - t_start
-    print(f"\nwrote {pngs[0]} and {pngs[1]} ({results['seconds']:.0f} s)")
+    print(f"\nwrote {pngs[0]}, {pngs[1]} and {md} ({results['seconds']:.0f} s)")
     return results
 
 
@@ -1259,6 +1262,118 @@ def _print_synthetic(res: dict) -> None:
             )
             print(f"  {ch:<10} {cells}")
     print(f"\nbehaviour identical across sensor settings: {res['behaviour_identical_across_sensor_settings']}")
+
+
+def _ci_txt(v: dict) -> str:
+    return f"{v['mean']:.1f}" + (f" [{v['ci95'][0]:.1f}, {v['ci95'][1]:.1f}]" if v["ci95"] else "")
+
+
+def _t_txt(t: dict | None) -> tuple[str, str, str, str]:
+    if t is None:
+        return ("-", "-", "undefined", "-")
+    return (f"{t['dbar']:+.2f}", f"{t['S_D']:.2f}", f"{t['t']:.2f}", f"{t['p']:.2g}")
+
+
+def markdown_synthetic(res: dict) -> str:
+    """The README tables of part (b), from the results (so that the report cannot drift from the JSON)."""
+    p = res["protocol"]
+    lines = [
+        f"Replicate 0 ({p['clips_per_replicate']['positive']} positive + {p['clips_per_replicate']['negative']} "
+        f"negative clips of {p['clip_seconds']:g} s, {p['judges_per_clip']} judges per clip), model (both "
+        "channels) vs judges, paired t-test (`results.replicate_0.<mood>`):",
+        "",
+        "| clips | judges | model x [%] | judges y [%] | dbar | S_D | t | p (two-sided) | thesis t, p |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
+    ]
+    thesis_tp = {"positive": "2.03, 0.061", "negative": "3.40, 0.005"}
+    for mood in _MOODS:
+        r0 = res["replicate_0"][mood]
+        xs = np.mean([r["x"] for r in r0["clips"]])
+        for name, key, ykey in (("thesis-calibrated", "t_test_thesis_calibrated", "y"),
+                                ("attentive", "t_test_attentive", "y_attentive")):  # fmt: skip
+            ys = np.mean([r[ykey] for r in r0["clips"]])
+            dbar, sd, t, pv = _t_txt(r0[key])
+            lines.append(f"| {mood} | {name} | {xs:.1f} | {ys:.1f} | {dbar} | {sd} | {t} | {pv} | {thesis_tp[mood]} |")
+    lines += [
+        "",
+        f"All {p['replicates']} replicates (`results.replicates`, `results.pooled`):",
+        "",
+        "| clips | judges | replicates with p < 0.05 and model better | t per replicate (min .. max) | "
+        "pooled: n, dbar, t, p |",
+        "| --- | --- | ---: | --- | --- |",
+    ]
+    for mood in _MOODS:
+        for name, label in (("thesis_calibrated", "thesis-calibrated"), ("attentive", "attentive")):
+            rr = res["replicates"][name][mood]
+            ts = [t for t in rr["t"] if t is not None]
+            pooled = res["pooled"][name][mood]
+            pl = "undefined" if pooled is None else (
+                f"{pooled['n']}, {pooled['dbar']:+.2f}, {pooled['t']:.2f}, {pooled['p']:.2g}")
+            share = rr["share_model_better_p_below_0.05"]
+            lines.append(
+                f"| {mood} | {label} | {'-' if share is None else f'{100 * share:.0f} %'} | "
+                f"{min(ts):.2f} .. {max(ts):.2f} | {pl} |" if ts else f"| {mood} | {label} | - | - | {pl} |"
+            )
+    lines += [
+        "",
+        "Accuracy per mood, all clips (mean per clip [%] with 95 % CI; `results.accuracy`):",
+        "",
+        "| | positive, Viterbi | negative, Viterbi | positive, filtered | negative, filtered | clips right "
+        "(majority) pos / neg |",
+        "| --- | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for ch in _CHANNELS:
+        a = res["accuracy"][ch]
+        lines.append(
+            f"| model, {ch.replace('_', ' ')} | {_ci_txt(a['positive']['viterbi'])} | "
+            f"{_ci_txt(a['negative']['viterbi'])} | {_ci_txt(a['positive']['filtered'])} | "
+            f"{_ci_txt(a['negative']['filtered'])} | {100 * a['positive']['clips_majority_right']:.0f} % / "
+            f"{100 * a['negative']['clips_majority_right']:.0f} % |"
+        )
+    for name, j in res["accuracy"]["judges"].items():
+        cm = res["confusion"]["judges_majority"][name]["row_normalised"]
+        lines.append(
+            f"| judges, {name.replace('_', '-')} | {_ci_txt(j['positive'])} | {_ci_txt(j['negative'])} | | | "
+            f"{100 * cm[0][0]:.0f} % / {100 * cm[1][1]:.0f} % |"
+        )
+    th = res["thesis"]
+    lines.append(
+        f"| thesis (real narrators): model / judges | {th['positive']['model_mean']:.1f} / "
+        f"{th['positive']['human_mean']:.1f} | {th['negative']['model_mean']:.1f} / "
+        f"{th['negative']['human_mean']:.1f} | | | |"
+    )
+    lines += [
+        "",
+        "Confusion, rows = true mood, columns = decoded (positive, negative); per 100 ms step (Viterbi) and per "
+        "clip (majority of its steps) (`results.confusion`):",
+        "",
+        "| | steps: both | steps: body only | steps: face only | clips: both |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for i, mood in enumerate(_MOODS):
+        cells = []
+        for ch in _CHANNELS:
+            r = res["confusion"]["steps"][ch]["row_normalised"][i]
+            cells.append(f"{r[0]:.3f} / {r[1]:.3f}")
+        c = res["confusion"]["clips_majority"]["both"]["counts"][i]
+        lines.append(f"| true {mood} | " + " | ".join(cells) + f" | {c[0]} / {c[1]} |")
+    for key, sw in res["sweeps"].items():
+        unit = (1000.0, "Kinect joint noise SD [mm]") if key == "noise_std" else (100.0, "dropped frames [%]")
+        lines += [
+            "",
+            f"Sweep over {unit[1]} (default {sw['default'] * unit[0]:g}), model Viterbi accuracy [%], positive / "
+            f"negative clips (`results.sweeps.{key}`):",
+            "",
+            "| " + unit[1] + " | both | body only | face only |",
+            "| ---: | ---: | ---: | ---: |",
+        ]
+        for k, lv in enumerate(sw["levels"]):
+            cells = []
+            for ch in _CHANNELS:
+                c = sw["channels"][ch]
+                cells.append(f"{c['positive']['mean'][k]:.1f} / {c['negative']['mean'][k]:.1f}")
+            lines.append(f"| {lv * unit[0]:g} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def plot_synthetic_pairs(res: dict, examples: dict, path: Path) -> None:

@@ -206,6 +206,29 @@ def plot(cells: list[dict[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
+def markdown(cells: list[dict[str, Any]]) -> str:
+    """The README table, from the results (so that the report cannot drift from the JSON)."""
+    lines = [
+        "| cell | body channel | face | persons | success [%] (95 % Wilson CI) | decision time mean [s] (95 % CI) "
+        "| median [s] | truncated |",
+        "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for c in cells:
+        lo, hi = c["success_ci95"]
+        d = c["decision_time"]
+        mean = "-" if d["mean_s"] is None else f"{d['mean_s']:.1f}"
+        if d["ci95_s"] is not None:
+            mean += f" [{d['ci95_s'][0]:.1f}, {d['ci95_s'][1]:.1f}]"
+        med = "-" if d["median_s"] is None else f"{d['median_s']:.1f}"
+        face = "images + CNN" if c["face_images"] else "FER scores"
+        lines.append(
+            f"| `{c['name']}` | {'yes' if c['use_body'] else 'no'} | {face} | {c['episodes']} | "
+            f"{100 * c['success_rate']:.1f} [{100 * lo:.1f}, {100 * hi:.1f}] | {mean} | {med} | "
+            f"{c['truncated']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def _print_cell(c: dict[str, Any]) -> None:
     lo, hi = c["success_ci95"]
     d = c["decision_time"]
@@ -257,6 +280,8 @@ def main(argv: list[str] | None = None) -> int:
                    "numpy": np.__version__, "face_images": "False in every cell except 'cnn'"},  # fmt: skip
         "results": {"cells": results, "wall_s": wall, "plots": [png.name]},
     }
+    (args.out / "exp3_tables.md").write_text(markdown(results))
+    out["results"]["tables"] = "exp3_tables.md"
     path = args.out / "exp3_game.json"
     path.write_text(json.dumps(out, indent=1) + "\n")
     print()

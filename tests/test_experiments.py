@@ -40,6 +40,7 @@ def synthetic_run(tmp_path_factory):
 def test_exp2_synthetic_writes_json_and_plots(synthetic_run):
     _, out, doc = synthetic_run
     res = doc["results"]
+    assert "| positive | thesis-calibrated |" in (out / "synthetic_tables.md").read_text()
     for name in ("synthetic_pairs.png", "synthetic_sweeps.png"):
         assert (out / name).stat().st_size > 10_000
         assert name in res["plots"]
@@ -139,6 +140,7 @@ def test_exp3_game_writes_json_and_plot(tmp_path):
             "--control-episodes", "1", "--cnn-episodes", "0", "--mode", "serial", "--quiet", "--out", str(tmp_path)]  # fmt: skip
     assert mod.main(argv) == 0
     assert (tmp_path / "exp3_game.png").stat().st_size > 10_000
+    assert "| `control,no_preference` | yes | FER scores | 1 |" in (tmp_path / "exp3_tables.md").read_text()
     doc = json.loads((tmp_path / "exp3_game.json").read_text())
     cells = {c["name"]: c for c in doc["results"]["cells"]}
     assert set(cells) == {
