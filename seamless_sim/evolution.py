@@ -86,8 +86,9 @@ _STATE_FILE = "state.json"
 _FORMAT = "seamless-evolution"
 _VERSION = 1
 
-# Spread of a person's triangle features around their mood's mean [m] (choice; Table 3-9 gives the means).
-SHAPE_SIGMA: dict[str, float] = {"dx": 0.05, "dy": 0.15, "dz": 0.10, "l2": 0.20}
+# Spread of a person's triangle features around their mood's mean [m] (choice; Table 3-9 gives the means). dz is
+# wider: its two means differ by only 3.5 cm, so it should weigh little.
+SHAPE_SIGMA: dict[str, float] = {"dx": 0.05, "dy": 0.15, "dz": 0.20, "l2": 0.20}
 # Width of the movement cues around the Eq. 3-3 / 3-4 thresholds: one unit of log-odds per this much (choice).
 EFFORT_SCALE: dict[str, float] = {"speed": 0.10, "direction_change": 0.15}
 

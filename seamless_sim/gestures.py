@@ -48,7 +48,9 @@ Feasibility and repair (each repair is recorded in :attr:`GesturePlan.repairs`, 
   amplitude (and so ``v``) is reduced until it fits (repair); a loop that still fails is rejected;
 * self-collision or collision with the table, boxes or ball (MuJoCo collision detection with
   :attr:`GestureConfig.collision_margin` clearance, on every phase sample and along the lead-in path):
-  the loop is shrunk when its centre pose is free, otherwise the gesture is rejected;
+  a centre pose where only the left arm touches something has its left hand moved away in 2 cm steps
+  (up from the table and props, outward from the body), up to ``max_repair_shift``, and the centroid genes
+  rewritten to match; a colliding loop is shrunk; anything else is rejected;
 * no collision-free lead-in from home through any via pose: rejected.
 
 Execution (:func:`perform_gesture`) sends the planned targets to the twin's servos at the control rate
@@ -59,6 +61,7 @@ features; :class:`GestureFeatures` summarises them over the steady part of the l
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
@@ -150,6 +153,7 @@ _LEAD_SAMPLES = 24  # collision checks per lead segment
 _JUMP_TOL = 0.25  # [rad] largest left-arm joint change between neighbouring phase samples (5 deg of phase)
 _IK_TOL = 1e-3  # [m]
 _REACH_BACKOFF = 0.04  # [m] the reach repair puts the left hand this much inside the reachable point
+_MAX_REPAIR_PASSES = 4
 
 
 class InfeasibleGestureError(SeamlessError):
@@ -626,7 +630,9 @@ def plan_gesture(genome: Any, mood: str, config: GestureConfig | None = None, *,
         checker: Collision checker to reuse (one is made when None).
 
     Returns:
-        The plan; ``plan.repairs`` lists any change made to the genome.
+        The plan; ``plan.repairs`` lists any change made to the genome. Repairs are applied until the genome
+        plans without any (at most :data:`_MAX_REPAIR_PASSES` passes), so ``plan.genome`` is a fixed point:
+        planning it again gives exactly this plan (the GA stores it; replays and libraries re-plan it).
 
     Raises:
         InvalidInputError: Wrong shape or non-finite genes.
@@ -634,11 +640,28 @@ def plan_gesture(genome: Any, mood: str, config: GestureConfig | None = None, *,
         InfeasibleGestureError: No executable gesture; the message gives the reason.
     """
     cfg = config or GestureConfig()
-    style = MOOD_STYLES[_check_mood(mood)]
+    _check_mood(mood)
     requested = check_genome(genome)
-    g, repairs = clip_genome(requested)
     if checker is None:
         checker = CollisionChecker(cfg.collision_margin)
+    g = requested
+    repairs: list[str] = []
+    for _ in range(_MAX_REPAIR_PASSES):
+        plan = _plan_once(g, mood, cfg, checker)
+        if not plan.repairs:
+            return dataclasses.replace(plan, genome_requested=requested, repairs=tuple(repairs))
+        repairs += plan.repairs
+        g = plan.genome
+    raise InfeasibleGestureError(
+        f"repairs did not settle in {_MAX_REPAIR_PASSES} passes (last: {'; '.join(plan.repairs)})"
+    )
+
+
+def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: CollisionChecker) -> GesturePlan:
+    """One planning pass of :func:`plan_gesture` (its repairs may leave a genome that needs another pass)."""
+    style = MOOD_STYLES[mood]
+    requested = check_genome(genome)
+    g, repairs = clip_genome(requested)
     q_c = g[:6].copy()
     lim_r = robot.arm_limits("right")
 
@@ -684,8 +707,18 @@ def plan_gesture(genome: Any, mood: str, config: GestureConfig | None = None, *,
     q_centre[_NECK], q_centre[_RIGHT], q_centre[_LEFT], q_centre[_GRIP] = style.neck(0.0), q_c, q_l_c, style.grip
     hit = checker.contacts(q_centre)
     if hit:
-        a, b, dist = min(hit, key=lambda x: x[2])
-        raise InfeasibleGestureError(f"centre pose collides: {a} / {b} (distance {dist * 1000:.1f} mm)")
+        moved = _repair_left_collision(checker, q_centre, hit, l_c if bool(res.reached) else None, cfg)
+        if moved is None:
+            a, b, dist = min(hit, key=lambda x: x[2])
+            raise InfeasibleGestureError(f"centre pose collides: {a} / {b} (distance {dist * 1000:.1f} mm)")
+        lh_new, q_l_c, why = moved
+        new_d = LMA_AXES @ ((r_c + lh_new + h_c) / 3.0 - _SPINE_BASE)
+        if np.any(new_d < GENOME_LOWER[6:9] - 1e-12) or np.any(new_d > GENOME_UPPER[6:9] + 1e-12):
+            raise InfeasibleGestureError(f"centre pose collides ({why}); the repair would move the centroid out of bounds")
+        repairs.append(f"{why}; centroid genes {np.round(g[6:9], 4).tolist()} -> {np.round(new_d, 4).tolist()} m")
+        g[6:9] = new_d
+        c = centroid_to_robot(g[6:9])
+        q_centre[_LEFT] = q_l_c
 
     # 2. Loop: amplitude from v, shrunk to fit limits, reach, IK continuity, servo speeds and collisions.
     amplitude = g[_IV] / cfg.omega
@@ -836,6 +869,35 @@ def plan_gesture(genome: Any, mood: str, config: GestureConfig | None = None, *,
         via=int(via_used),
         config=cfg,
     )
+
+
+def _repair_left_collision(checker: CollisionChecker, q_centre: np.ndarray, hit: list[tuple[str, str, float]],
+                           l_c: np.ndarray | None, cfg: GestureConfig) -> tuple[np.ndarray, np.ndarray, str] | None:  # fmt: skip
+    """Move the left hand out of a collision of the centre pose (the collision repair), or None.
+
+    Only contacts that involve the left arm can be repaired this way: the left hand is moved in steps of
+    2 cm, up to ``max_repair_shift``, away from what it touches (up, away from the table, boxes and ball;
+    outward to the robot's left, away from the right arm, trunk and head), and the first collision-free,
+    reachable position is kept.
+    """
+    left = [h for h in hit if h[0].startswith("left_") or h[1].startswith("left_")]
+    if len(left) != len(hit) or l_c is None:
+        return None
+    env = any(not (checker.robot_geom[checker.model.geom(a).id] and checker.robot_geom[checker.model.geom(b).id])
+              for a, b, _ in hit)  # fmt: skip
+    direction = np.array([0.0, 0.0, 1.0]) if env else np.array([0.0, 1.0, 0.0])
+    what = "table or props" if env else "its own body"
+    q = q_centre.copy()
+    for step in np.arange(0.02, cfg.max_repair_shift + 1e-9, 0.02):
+        target = l_c + step * direction
+        res = _ik_left(target, q_centre[_LEFT])
+        if not bool(res.reached):
+            continue
+        q[_LEFT] = res.q
+        if not checker.contacts(q):
+            a, b, _ = hit[0]
+            return target, res.q, f"left hand moved {step * 100:.0f} cm {'up' if env else 'outward'} off the {what} ({a} / {b})"
+    return None
 
 
 def _via_pose(via_right: np.ndarray, style: MoodStyle) -> np.ndarray:

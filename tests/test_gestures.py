@@ -198,6 +198,10 @@ def test_slightly_unreachable_left_hand_is_repaired(checker):
     assert ((plan.genome >= G.GENOME_LOWER) & (plan.genome <= G.GENOME_UPPER)).all()
     np.testing.assert_array_equal(plan.genome_requested, genome)
     np.testing.assert_allclose(_planned_centroid(plan.key_poses[0]), plan.centroid, atol=1.5e-3)
+    # The repaired genome is a fixed point: it plans to exactly the same gesture, without repairs.
+    again = G.plan_gesture(plan.genome, "positive", checker=checker)
+    assert again.repairs == ()
+    np.testing.assert_array_equal(again.targets, plan.targets)
 
 
 def test_self_collision_is_rejected_with_the_geoms(checker):
