@@ -49,8 +49,8 @@ Feasibility and repair (each repair is recorded in :attr:`GesturePlan.repairs`, 
 * self-collision or collision with the table, boxes or ball (MuJoCo collision detection with
   :attr:`GestureConfig.collision_margin` clearance, on every phase sample and along the lead-in path):
   a centre pose where only the left arm touches something has its left hand moved away in 2 cm steps
-  (up from the table and props, outward from the body), up to ``max_repair_shift``, and the centroid genes
-  rewritten to match; a colliding loop is shrunk; anything else is rejected;
+  (back or else up from the table and props, outward from the body), up to ``max_repair_shift``, and the
+  centroid genes rewritten to match; a colliding loop is shrunk; anything else is rejected;
 * no collision-free lead-in from home through any via pose: rejected.
 
 Execution (:func:`perform_gesture`) sends the planned targets to the twin's servos at the control rate
@@ -876,27 +876,29 @@ def _repair_left_collision(checker: CollisionChecker, q_centre: np.ndarray, hit:
     """Move the left hand out of a collision of the centre pose (the collision repair), or None.
 
     Only contacts that involve the left arm can be repaired this way: the left hand is moved in steps of
-    2 cm, up to ``max_repair_shift``, away from what it touches (up, away from the table, boxes and ball;
-    outward to the robot's left, away from the right arm, trunk and head), and the first collision-free,
-    reachable position is kept.
+    2 cm, up to ``max_repair_shift``, away from what it touches (from the table, boxes and ball: back toward
+    the body, else up; from the right arm, trunk and head: outward to the robot's left), and the first
+    collision-free, reachable position is kept.
     """
     left = [h for h in hit if h[0].startswith("left_") or h[1].startswith("left_")]
     if len(left) != len(hit) or l_c is None:
         return None
     env = any(not (checker.robot_geom[checker.model.geom(a).id] and checker.robot_geom[checker.model.geom(b).id])
               for a, b, _ in hit)  # fmt: skip
-    direction = np.array([0.0, 0.0, 1.0]) if env else np.array([0.0, 1.0, 0.0])
-    what = "table or props" if env else "its own body"
+    # Away from the table and props: back toward the body first (keeps a low posture low), then up.
+    directions = (("back", (-1.0, 0.0, 0.0)), ("up", (0.0, 0.0, 1.0))) if env else (("outward", (0.0, 1.0, 0.0)),)
+    what = "table or props" if env else "the robot's body"
     q = q_centre.copy()
-    for step in np.arange(0.02, cfg.max_repair_shift + 1e-9, 0.02):
-        target = l_c + step * direction
-        res = _ik_left(target, q_centre[_LEFT])
-        if not bool(res.reached):
-            continue
-        q[_LEFT] = res.q
-        if not checker.contacts(q):
-            a, b, _ = hit[0]
-            return target, res.q, f"left hand moved {step * 100:.0f} cm {'up' if env else 'outward'} off the {what} ({a} / {b})"
+    for name, direction in directions:
+        for step in np.arange(0.02, cfg.max_repair_shift + 1e-9, 0.02):
+            target = l_c + step * np.asarray(direction)
+            res = _ik_left(target, q_centre[_LEFT])
+            if not bool(res.reached):
+                continue
+            q[_LEFT] = res.q
+            if not checker.contacts(q):
+                a, b, _ = hit[0]
+                return target, res.q, f"left hand moved {step * 100:.0f} cm {name}, off {what} ({a} / {b})"
     return None
 
 
