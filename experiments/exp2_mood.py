@@ -1007,6 +1007,9 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
     y = {name: np.zeros(n_clips) for name in judges}
     conf_steps = {ch: np.zeros((2, 2), dtype=np.int64) for ch in _CHANNELS}
     sweep_x = {k: {ch: np.zeros((len(v), n_clips)) for ch in _CHANNELS} for k, v in sweeps.items()}
+    # Decoded body states per sweep level (A..J, then missing) and their agreement with the performed ones.
+    sweep_states = {k: np.zeros((len(v), len(BODY_STATES) + 1), dtype=np.int64) for k, v in sweeps.items()}
+    sweep_agree = {k: np.zeros((len(v), 2), dtype=np.int64) for k, v in sweeps.items()}
     expressiveness = np.zeros(n_clips)
     same_behaviour = True
     n_steps_decoded = []
@@ -1035,6 +1038,11 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
                 rec2, _ = _record_clip(clip_seeds[c], mood, n_steps, noise, drop, images=False)
                 same_behaviour &= bool(np.array_equal(rec2.states, rec.states))
                 st2 = body_states(rec2.skeleton)
+                lab = np.asarray(st2.labels, dtype=np.int64)
+                sweep_states[key][k] += np.bincount(np.where(lab < 0, len(BODY_STATES), lab),
+                                                    minlength=len(BODY_STATES) + 1)  # fmt: skip
+                m_ = min(lab.size, rec2.states.size)
+                sweep_agree[key][k] += (int(np.sum(lab[:m_] == rec2.states[:m_])), m_)
                 for ch in ("both", "body_only"):
                     sweep_x[key][ch][k, c] = _model_scores(estimators[ch].estimate(states=st2, faces=faces), mood)[0]
                 sweep_x[key]["face_only"][k, c] = x["face_only"][c]  # no skeleton in it: unchanged
@@ -1043,6 +1051,13 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
         args, targets, judges, achieved, moods, x, x_filtered, y, conf_steps, sweeps, sweep_x, expressiveness
     )
     results["behaviour_identical_across_sensor_settings"] = same_behaviour
+    for key in sweeps:
+        cnt = sweep_states[key]
+        results["sweeps"][key]["decoded_states"] = {
+            "labels": [*BODY_STATES, "missing"],
+            "share": (cnt / np.maximum(cnt.sum(axis=1, keepdims=True), 1)).tolist(),
+            "agreement_with_performed": (sweep_agree[key][:, 0] / np.maximum(sweep_agree[key][:, 1], 1)).tolist(),
+        }
     results["steps_per_clip"] = {"recorded": n_steps, "decoded_min": int(min(n_steps_decoded)),
                                  "decoded_max": int(max(n_steps_decoded))}  # fmt: skip
     _print_synthetic(results)
@@ -1364,14 +1379,16 @@ def markdown_synthetic(res: dict) -> str:
             f"Sweep over {unit[1]} (default {sw['default'] * unit[0]:g}), model Viterbi accuracy [%], positive / "
             f"negative clips (`results.sweeps.{key}`):",
             "",
-            "| " + unit[1] + " | both | body only | face only |",
-            "| ---: | ---: | ---: | ---: |",
+            "| " + unit[1] + " | both | body only | face only | body states decoded = performed |",
+            "| ---: | ---: | ---: | ---: | ---: |",
         ]
         for k, lv in enumerate(sw["levels"]):
             cells = []
             for ch in _CHANNELS:
                 c = sw["channels"][ch]
                 cells.append(f"{c['positive']['mean'][k]:.1f} / {c['negative']['mean'][k]:.1f}")
+            agree = sw.get("decoded_states", {}).get("agreement_with_performed")
+            cells.append("-" if agree is None else f"{100 * agree[k]:.1f} %")
             lines.append(f"| {lv * unit[0]:g} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -1470,7 +1487,8 @@ def plot_synthetic_sweeps(res: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    fig, grid = plt.subplots(2, 2, figsize=(11, 7.6), sharex="col", gridspec_kw={"height_ratios": [3, 2]})
+    axes = grid[0]
     labels = {"noise_std": "Kinect joint noise SD [mm]", "drop_rate": "dropped skeleton frames [%]"}
     scale = {"noise_std": 1000.0, "drop_rate": 100.0}
     colors = {"both": "tab:blue", "body_only": "tab:red", "face_only": "tab:green"}
@@ -1490,10 +1508,26 @@ def plot_synthetic_sweeps(res: dict, path: Path) -> None:
             ax.axhline(res["accuracy"]["judges"]["thesis_calibrated"][mood]["mean"], color="tab:orange", ls=ls,
                        lw=1, label=f"judges (thesis-calibrated), {mood}")  # fmt: skip
         ax.axvline(sw["default"] * scale[key], color="0.6", lw=0.8, ls=":")
-        ax.set_xlabel(labels[key])
         ax.set_ylim(0, 100)
         ax.grid(alpha=0.3)
+        ax2 = grid[1, list(res["sweeps"]).index(key)]
+        for ch in _CHANNELS:
+            c = sw["channels"][ch]
+            bal = 0.5 * (np.array(c["positive"]["mean"]) + np.array(c["negative"]["mean"]))
+            ax2.plot(lv, bal, marker="o", ms=3, color=colors[ch], label=ch.replace("_", " "))
+        agree = 100 * np.array(sw["decoded_states"]["agreement_with_performed"])
+        ax2.plot(lv, agree, color="k", ls=":", lw=1, label="body states decoded = performed")
+        j = res["accuracy"]["judges"]["thesis_calibrated"]
+        ax2.axhline(0.5 * (j["positive"]["mean"] + j["negative"]["mean"]), color="tab:orange", lw=1,
+                    label="judges (thesis-calibrated)")  # fmt: skip
+        ax2.axhline(50, color="k", lw=0.5)
+        ax2.axvline(sw["default"] * scale[key], color="0.6", lw=0.8, ls=":")
+        ax2.set_ylim(0, 100)
+        ax2.set_xlabel(labels[key])
+        ax2.grid(alpha=0.3)
     axes[0].set_ylabel("model accuracy per clip (Viterbi) [%]")
+    grid[1, 0].set_ylabel("mean of both moods [%]")
+    grid[1, 1].legend(fontsize=6.5, loc="lower left", ncol=2)
     axes[1].legend(fontsize=6.5, loc="lower left", ncol=2)
     fig.suptitle("What each channel contributes: sensor sweeps on the same narrators (dotted: default sensor)",
                  fontsize=10)  # fmt: skip
