@@ -1,7 +1,8 @@
 """Experiment I (thesis 4.1): evolve 10 positive and 10 negative gestures with a panel of simulated raters.
 
-Each mood is evolved ``--runs`` times (independent seeds) by the interactive GA of ``seamless_sim.evolution`` with
-a panel of simulated raters; run 0's final population is the mood's "10 gestures" (thesis Tables 4-2, 4-3).
+Each mood is evolved ``--runs`` times (independent seeds) by the interactive GA of ``seamless_sim.evolution``
+with a panel of simulated raters; run 0's final population is the mood's "10 gestures" (thesis Tables 4-2,
+4-3).
 The script writes, under ``--out``:
 
 * ``exp1.json``: configuration, per-run results (generations, stop reason, final average fitness), the final
@@ -17,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -27,16 +27,20 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 THESIS = {
-    "positive_dy_max": 0.546, "negative_dy": 0.159, "final_fitness": [70.0, 90.0],
+    "positive_dy_max": 0.546,
+    "negative_dy": 0.159,
+    "final_fitness": [70.0, 90.0],
     "table_3_9": {"positive": {"dy": 0.316, "l2": 0.623}, "negative": {"dy": 0.122, "l2": 0.302}},
-}  # fmt: skip
+}
 FEATURES = ("dx", "dy", "dz", "l2", "speed", "direction_change")
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=0, help="master seed (each run's seed is derived from it)")
-    p.add_argument("--out", type=Path, default=HERE / "results" / "exp1", help="results directory (JSON, PNG)")
+    p.add_argument(
+        "--out", type=Path, default=HERE / "results" / "exp1", help="results directory (JSON, PNG)"
+    )
     p.add_argument("--work", type=Path, default=ROOT / "out" / "exp1", help="GA run directories (resumable)")
     p.add_argument("--runs", type=int, default=3, help="independent GA runs per mood")
     p.add_argument("--population", type=int, default=10, help="gestures per population (thesis: 10)")
@@ -44,15 +48,22 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--stop", type=float, default=80.0, help="stop at this average fitness")
     p.add_argument("--panel", type=int, default=5, help="simulated raters per panel")
     p.add_argument("--noise", type=float, default=5.0, help="rating noise of each rater (points)")
-    p.add_argument("--render", action="store_true", help="also render the best gestures' segments (gestures.png)")
+    p.add_argument(
+        "--render", action="store_true", help="also render the best gestures' segments (gestures.png)"
+    )
     p.add_argument("--no-progress", action="store_true")
     return p.parse_args(argv)
 
 
 def _stats(x: list[float]) -> dict[str, float]:
     a = np.asarray(x, dtype=float)
-    return {"mean": float(a.mean()), "sd": float(a.std(ddof=1)) if len(a) > 1 else 0.0, "min": float(a.min()),
-            "max": float(a.max()), "n": int(len(a))}  # fmt: skip
+    return {
+        "mean": float(a.mean()),
+        "sd": float(a.std(ddof=1)) if len(a) > 1 else 0.0,
+        "min": float(a.min()),
+        "max": float(a.max()),
+        "n": int(len(a)),
+    }
 
 
 def run_mood(mood: str, args: argparse.Namespace) -> list[dict]:
@@ -64,39 +75,70 @@ def run_mood(mood: str, args: argparse.Namespace) -> list[dict]:
     for r, seq in enumerate(seqs):
         ga_seq, rater_seq = seq.spawn(2)
         out_dir = args.work / f"{mood}_run{r}"
-        cfg = E.EvolutionConfig(population=args.population, max_generations=args.generations, stop_fitness=args.stop)
+        cfg = E.EvolutionConfig(
+            population=args.population, max_generations=args.generations, stop_fitness=args.stop
+        )
         evaluator = G.GestureEvaluator(mood)
         panel = E.make_panel(mood, args.panel, np.random.default_rng(rater_seq), noise=args.noise)
         t0 = time.perf_counter()
-        evo = E.run_evolution(mood, panel, evaluator, cfg, rng=np.random.default_rng(ga_seq), out_dir=out_dir,
-                              progress=not args.no_progress)  # fmt: skip
+        evo = E.run_evolution(
+            mood,
+            panel,
+            evaluator,
+            cfg,
+            rng=np.random.default_rng(ga_seq),
+            out_dir=out_dir,
+            progress=not args.no_progress,
+        )
         wall = time.perf_counter() - t0
         init = json.loads((out_dir / "generations" / "gen_0000.json").read_text())["population"]
         final = [
-            {"id": ind.id, "fitness": ind.fitness, "n_ratings": len(ind.ratings), "born": ind.born,
-             "genome": G.genome_to_dict(ind.genome), "repairs": list(ind.repairs),
-             **{k: float(ind.features[k]) for k in FEATURES}, "state_counts": ind.features["state_counts"]}
+            {
+                "id": ind.id,
+                "fitness": ind.fitness,
+                "n_ratings": len(ind.ratings),
+                "born": ind.born,
+                "genome": G.genome_to_dict(ind.genome),
+                "repairs": list(ind.repairs),
+                **{k: float(ind.features[k]) for k in FEATURES},
+                "state_counts": ind.features["state_counts"],
+            }
             for ind in evo.ranked()
-        ]  # fmt: skip
-        runs.append({
-            "run": r, "dir": str(out_dir), "generations": evo.generation, "stop_reason": evo.stop_reason,
-            "final_average_fitness": evo.average_fitness, "initial_average_fitness": evo.history[0]["mean"],
-            "reached_stop": evo.average_fitness >= args.stop, "wall_s": wall,
-            "gestures_simulated_this_session": evaluator.n_simulated, "infeasible_draws": evo.n_infeasible,
-            "infeasible_reasons": evo.infeasible_reasons,
-            "history": [{k: h[k] for k in ("generation", "mean", "max", "min")} for h in evo.history],
-            "final": final,
-            "initial": [{k: float(p["features"][k]) for k in FEATURES} | {"fitness": p["fitness"]} for p in init],
-        })  # fmt: skip
-        print(f"{mood} run {r}: {evo.stop_reason} at generation {evo.generation}, average fitness "
-              f"{evo.average_fitness:.1f} (initial {evo.history[0]['mean']:.1f}), {wall:.0f} s", flush=True)  # fmt: skip
+        ]
+        runs.append(
+            {
+                "run": r,
+                "dir": str(out_dir),
+                "generations": evo.generation,
+                "stop_reason": evo.stop_reason,
+                "final_average_fitness": evo.average_fitness,
+                "initial_average_fitness": evo.history[0]["mean"],
+                "reached_stop": evo.average_fitness >= args.stop,
+                "wall_s": wall,
+                "gestures_simulated_this_session": evaluator.n_simulated,
+                "infeasible_draws": evo.n_infeasible,
+                "infeasible_reasons": evo.infeasible_reasons,
+                "history": [{k: h[k] for k in ("generation", "mean", "max", "min")} for h in evo.history],
+                "final": final,
+                "initial": [
+                    {k: float(p["features"][k]) for k in FEATURES} | {"fitness": p["fitness"]} for p in init
+                ],
+            }
+        )
+        print(
+            f"{mood} run {r}: {evo.stop_reason} at generation {evo.generation}, average fitness "
+            f"{evo.average_fitness:.1f} (initial {evo.history[0]['mean']:.1f}), {wall:.0f} s",
+            flush=True,
+        )
         evaluator.close()
     return runs
 
 
 def summarize(results: dict[str, list[dict]], args: argparse.Namespace) -> dict:
-    pooled = {m: {k: [g[k] for run in runs for g in run["final"]] for k in (*FEATURES, "fitness")}
-              for m, runs in results.items()}  # fmt: skip
+    pooled = {
+        m: {k: [g[k] for run in runs for g in run["final"]] for k in (*FEATURES, "fitness")}
+        for m, runs in results.items()
+    }
     stats = {m: {k: _stats(v) for k, v in feats.items()} for m, feats in pooled.items()}
     tests = {}
     try:
@@ -109,23 +151,43 @@ def summarize(results: dict[str, list[dict]], args: argparse.Namespace) -> dict:
         tests = {"note": "scipy not installed: no rank test"}
     final_avg = {m: [run["final_average_fitness"] for run in runs] for m, runs in results.items()}
     checks = {
-        "both_moods_average_fitness_at_least_stop": all(f >= args.stop for fs in final_avg.values() for f in fs),
+        "both_moods_average_fitness_at_least_stop": all(
+            f >= args.stop for fs in final_avg.values() for f in fs
+        ),
         "positive_higher_dy": stats["positive"]["dy"]["mean"] > stats["negative"]["dy"]["mean"],
         "positive_wider_l2": stats["positive"]["l2"]["mean"] > stats["negative"]["l2"]["mean"],
         "positive_faster": stats["positive"]["speed"]["mean"] > stats["negative"]["speed"]["mean"],
     }
     main = {m: runs[0]["final"] for m, runs in results.items()}
     thesis_cmp = {
-        "positive_dy_max": {"thesis": THESIS["positive_dy_max"], "ours_run0": max(g["dy"] for g in main["positive"]),
-                            "ours_all_runs": stats["positive"]["dy"]["max"]},
-        "negative_dy": {"thesis": THESIS["negative_dy"], "ours_run0_mean": float(np.mean([g["dy"] for g in main["negative"]])),
-                        "ours_all_runs_mean": stats["negative"]["dy"]["mean"]},
-        "final_fitness": {"thesis_range": THESIS["final_fitness"],
-                          **{f"ours_{m}_run0_range": [min(g["fitness"] for g in main[m]), max(g["fitness"] for g in main[m])]
-                             for m in main}},
-    }  # fmt: skip
-    return {"final_average_fitness": final_avg, "final_gestures": stats, "rank_tests": tests, "thesis": thesis_cmp,
-            "checks": checks}  # fmt: skip
+        "positive_dy_max": {
+            "thesis": THESIS["positive_dy_max"],
+            "ours_run0": max(g["dy"] for g in main["positive"]),
+            "ours_all_runs": stats["positive"]["dy"]["max"],
+        },
+        "negative_dy": {
+            "thesis": THESIS["negative_dy"],
+            "ours_run0_mean": float(np.mean([g["dy"] for g in main["negative"]])),
+            "ours_all_runs_mean": stats["negative"]["dy"]["mean"],
+        },
+        "final_fitness": {
+            "thesis_range": THESIS["final_fitness"],
+            **{
+                f"ours_{m}_run0_range": [
+                    min(g["fitness"] for g in main[m]),
+                    max(g["fitness"] for g in main[m]),
+                ]
+                for m in main
+            },
+        },
+    }
+    return {
+        "final_average_fitness": final_avg,
+        "final_gestures": stats,
+        "rank_tests": tests,
+        "thesis": thesis_cmp,
+        "checks": checks,
+    }
 
 
 def plot(results: dict[str, list[dict]], args: argparse.Namespace, out: Path) -> list[Path]:
@@ -136,13 +198,25 @@ def plot(results: dict[str, list[dict]], args: argparse.Namespace, out: Path) ->
 
     colors = {"positive": "tab:orange", "negative": "tab:blue"}
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-    for ax, (mood, runs) in zip(axes, results.items()):
+    for ax, (mood, runs) in zip(axes, results.items(), strict=True):
         for run in runs:
             gen = [h["generation"] for h in run["history"]]
-            ax.plot(gen, [h["mean"] for h in run["history"]], color=colors[mood], lw=1.5 if run["run"] == 0 else 0.8,
-                    alpha=1.0 if run["run"] == 0 else 0.5, label="population mean" if run["run"] == 0 else None)  # fmt: skip
-            ax.plot(gen, [h["max"] for h in run["history"]], color=colors[mood], ls=":", lw=0.8,
-                    label="best member" if run["run"] == 0 else None)  # fmt: skip
+            ax.plot(
+                gen,
+                [h["mean"] for h in run["history"]],
+                color=colors[mood],
+                lw=1.5 if run["run"] == 0 else 0.8,
+                alpha=1.0 if run["run"] == 0 else 0.5,
+                label="population mean" if run["run"] == 0 else None,
+            )
+            ax.plot(
+                gen,
+                [h["max"] for h in run["history"]],
+                color=colors[mood],
+                ls=":",
+                lw=0.8,
+                label="best member" if run["run"] == 0 else None,
+            )
         ax.axhline(args.stop, color="grey", ls="--", lw=1, label=f"stop condition ({args.stop:g})")
         ax.axhspan(*THESIS["final_fitness"], color="grey", alpha=0.12, label="thesis final fitness 70-90")
         ax.set_title(f"{mood}: {len(runs)} runs (run 0 bold)")
@@ -160,22 +234,47 @@ def plot(results: dict[str, list[dict]], args: argparse.Namespace, out: Path) ->
     fig, axes = plt.subplots(1, 3, figsize=(12, 4))
     specs = (("dy", "centroid height dy [m]"), ("l2", "hand distance l2 [m]"), ("speed", "hand speed [m/s]"))
     rng = np.random.default_rng(0)
-    for ax, (key, label) in zip(axes, specs):
+    for ax, (key, label) in zip(axes, specs, strict=True):
         for i, mood in enumerate(("positive", "negative")):
             fin = [g[key] for run in results[mood] for g in run["final"]]
             ini = [g[key] for run in results[mood] for g in run["initial"]]
-            ax.scatter(i - 0.18 + rng.uniform(-0.06, 0.06, len(ini)), ini, s=10, color="grey", alpha=0.5,
-                       label="initial population" if i == 0 else None)  # fmt: skip
+            ax.scatter(
+                i - 0.18 + rng.uniform(-0.06, 0.06, len(ini)),
+                ini,
+                s=10,
+                color="grey",
+                alpha=0.5,
+                label="initial population" if i == 0 else None,
+            )
             ax.boxplot([fin], positions=[i + 0.12], widths=0.25, showfliers=False)
-            ax.scatter(i + 0.12 + rng.uniform(-0.07, 0.07, len(fin)), fin, s=14, color=colors[mood],
-                       label=f"final, {mood}")  # fmt: skip
+            ax.scatter(
+                i + 0.12 + rng.uniform(-0.07, 0.07, len(fin)),
+                fin,
+                s=14,
+                color=colors[mood],
+                label=f"final, {mood}",
+            )
         if key == "dy":
-            ax.axhline(THESIS["positive_dy_max"], color=colors["positive"], ls="--", lw=1, label="thesis: positive up to 0.546")
-            ax.axhline(THESIS["negative_dy"], color=colors["negative"], ls="--", lw=1, label="thesis: negative 0.159")
+            ax.axhline(
+                THESIS["positive_dy_max"],
+                color=colors["positive"],
+                ls="--",
+                lw=1,
+                label="thesis: positive up to 0.546",
+            )
+            ax.axhline(
+                THESIS["negative_dy"], color=colors["negative"], ls="--", lw=1, label="thesis: negative 0.159"
+            )
             ax.axhline(0.14, color="k", ls=":", lw=1, label="raised (Eq. 3-1)")
         if key == "l2":
             for mood in ("positive", "negative"):
-                ax.axhline(THESIS["table_3_9"][mood]["l2"], color=colors[mood], ls="--", lw=1, label=f"Table 3-9 {mood}")
+                ax.axhline(
+                    THESIS["table_3_9"][mood]["l2"],
+                    color=colors[mood],
+                    ls="--",
+                    lw=1,
+                    label=f"Table 3-9 {mood}",
+                )
             ax.axhline(0.4, color="k", ls=":", lw=1, label="robot shoulder width")
         if key == "speed":
             ax.axhline(0.39, color="k", ls=":", lw=1, label="high speed (Eq. 3-3)")
@@ -200,13 +299,16 @@ def render_best(results: dict[str, list[dict]], out: Path) -> Path:
     from seamless_sim import gestures as G
 
     fig, axes = plt.subplots(2, 1, figsize=(9, 6.4))
-    for ax, mood in zip(axes, ("positive", "negative")):
+    for ax, mood in zip(axes, ("positive", "negative"), strict=True):
         best = results[mood][0]["final"][0]
         plan = G.plan_gesture(G.genome_from_dict(best["genome"]), mood)
         ax.imshow(G.render_segments(plan, width=300, height=300))
         ax.set_axis_off()
-        ax.set_title(f"best {mood} gesture (fitness {best['fitness']:.1f}): m1 | m2 | m3   "
-                     f"dy {best['dy']:.2f} m, l2 {best['l2']:.2f} m, speed {best['speed']:.2f} m/s", fontsize=9)  # fmt: skip
+        ax.set_title(
+            f"best {mood} gesture (fitness {best['fitness']:.1f}): m1 | m2 | m3   "
+            f"dy {best['dy']:.2f} m, l2 {best['l2']:.2f} m, speed {best['speed']:.2f} m/s",
+            fontsize=9,
+        )
     fig.tight_layout()
     path = out / "gestures.png"
     fig.savefig(path, dpi=100)
@@ -217,7 +319,10 @@ def render_best(results: dict[str, list[dict]], out: Path) -> Path:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if args.runs < 1 or args.population < 2 or args.generations < 0 or args.panel < 1:
-        print("exp1_gestures: need --runs >= 1, --population >= 2, --generations >= 0, --panel >= 1", file=sys.stderr)
+        print(
+            "exp1_gestures: need --runs >= 1, --population >= 2, --generations >= 0, --panel >= 1",
+            file=sys.stderr,
+        )
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -228,20 +333,29 @@ def main(argv: list[str] | None = None) -> int:
         plots.append(render_best(results, args.out))
     doc = {
         "experiment": "I: evolved gestures (thesis 4.1)",
-        "command": "python experiments/exp1_gestures.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "command": "python experiments/exp1_gestures.py "
+        + " ".join(argv if argv is not None else sys.argv[1:]),
         "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
         "wall_s": time.perf_counter() - t0,
         "summary": summary,
-        "runs": {m: [{k: v for k, v in run.items() if k != "initial"} for run in runs] for m, runs in results.items()},
+        "runs": {
+            m: [{k: v for k, v in run.items() if k != "initial"} for run in runs]
+            for m, runs in results.items()
+        },
         "plots": [str(p.relative_to(args.out)) if p.is_relative_to(args.out) else str(p) for p in plots],
     }
     (args.out / "exp1.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
     s = summary["final_gestures"]
     print("\nfinal gestures (all runs), mean +- sd:")
     for k in ("dy", "l2", "speed", "direction_change", "fitness"):
-        print(f"  {k:<17} positive {s['positive'][k]['mean']:.3f} +- {s['positive'][k]['sd']:.3f}   "
-              f"negative {s['negative'][k]['mean']:.3f} +- {s['negative'][k]['sd']:.3f}")  # fmt: skip
-    print("final average fitness per run:", {m: [round(f, 1) for f in v] for m, v in summary["final_average_fitness"].items()})
+        print(
+            f"  {k:<17} positive {s['positive'][k]['mean']:.3f} +- {s['positive'][k]['sd']:.3f}   "
+            f"negative {s['negative'][k]['mean']:.3f} +- {s['negative'][k]['sd']:.3f}"
+        )
+    print(
+        "final average fitness per run:",
+        {m: [round(f, 1) for f in v] for m, v in summary["final_average_fitness"].items()},
+    )
     print("checks:", summary["checks"])
     print(f"wrote {args.out / 'exp1.json'} and {', '.join(str(p) for p in plots)}")
     return 0 if all(summary["checks"].values()) else 1

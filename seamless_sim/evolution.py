@@ -1,4 +1,4 @@
-"""Interactive evolution of emotional gestures (thesis 3.4.2.2): the GA loop, human and simulated raters, resume.
+"""Interactive evolution of emotional gestures (thesis 3.4.2.2): the GA, human and simulated raters, resume.
 
 The loop follows the thesis' pseudo code:
 
@@ -86,8 +86,8 @@ _STATE_FILE = "state.json"
 _FORMAT = "seamless-evolution"
 _VERSION = 1
 
-# Spread of a person's triangle features around their mood's mean [m] (choice; Table 3-9 gives the means). dz is
-# wider: its two means differ by only 3.5 cm, so it should weigh little.
+# Spread of a person's triangle features around their mood's mean [m] (choice; Table 3-9 gives the means).
+# dz is wider: its two means differ by only 3.5 cm, so it should weigh little.
 SHAPE_SIGMA: dict[str, float] = {"dx": 0.05, "dy": 0.15, "dz": 0.20, "l2": 0.20}
 # Width of the movement cues around the Eq. 3-3 / 3-4 thresholds: one unit of log-odds per this much (choice).
 EFFORT_SCALE: dict[str, float] = {"speed": 0.10, "direction_change": 0.15}
@@ -128,20 +128,28 @@ class Individual:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
         return {
-            "id": self.id, "genome": [float(x) for x in self.genome], "born": self.born,
-            "parents": list(self.parents), "ratings": [float(x) for x in self.ratings],
-            "fitness": None if not self.ratings else self.fitness, "features": self.features,
+            "id": self.id,
+            "genome": [float(x) for x in self.genome],
+            "born": self.born,
+            "parents": list(self.parents),
+            "ratings": [float(x) for x in self.ratings],
+            "fitness": None if not self.ratings else self.fitness,
+            "features": self.features,
             "repairs": list(self.repairs),
-        }  # fmt: skip
+        }
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Individual:
         """Inverse of :meth:`to_dict`."""
         return cls(
-            id=int(d["id"]), genome=G.check_genome(d["genome"]), born=int(d["born"]),
-            parents=tuple(int(p) for p in d.get("parents", ())), ratings=[float(x) for x in d.get("ratings", [])],
-            features=dict(d.get("features", {})), repairs=tuple(d.get("repairs", ())),
-        )  # fmt: skip
+            id=int(d["id"]),
+            genome=G.check_genome(d["genome"]),
+            born=int(d["born"]),
+            parents=tuple(int(p) for p in d.get("parents", ())),
+            ratings=[float(x) for x in d.get("ratings", [])],
+            features=dict(d.get("features", {})),
+            repairs=tuple(d.get("repairs", ())),
+        )
 
 
 @dataclass(frozen=True)
@@ -231,19 +239,27 @@ class RaterProfile:
     noise: float = 5.0
 
     def __post_init__(self) -> None:
-        if not (0.0 <= self.posture_weight <= 1.0 and self.shape_gain >= 0 and self.effort_gain >= 0
-                and self.noise >= 0 and math.isfinite(self.bias)):  # fmt: skip
+        if not (
+            0.0 <= self.posture_weight <= 1.0
+            and self.shape_gain >= 0
+            and self.effort_gain >= 0
+            and self.noise >= 0
+            and math.isfinite(self.bias)
+        ):
             raise InvalidInputError(f"bad rater profile {self}")
 
 
-def expected_score(features: G.GestureFeatures | Mapping[str, Any], mood: str, profile: RaterProfile) -> float:
+def expected_score(
+    features: G.GestureFeatures | Mapping[str, Any], mood: str, profile: RaterProfile
+) -> float:
     """Noise-free score (0-100) a rater gives a gesture for ``mood`` (module docstring)."""
     G._check_mood(mood)
     ev = mood_evidence(features)
     sign = 1.0 if mood == "positive" else -1.0
     p_shape = _sigmoid(sign * profile.shape_gain * ev["shape"])
     p_effort = _sigmoid(sign * profile.effort_gain * ev["effort"])
-    raw = 100.0 * (profile.posture_weight * p_shape + (1.0 - profile.posture_weight) * p_effort) + profile.bias
+    w = profile.posture_weight
+    raw = 100.0 * (w * p_shape + (1.0 - w) * p_effort) + profile.bias
     return float(min(max(raw, 0.0), 100.0))
 
 
@@ -287,7 +303,8 @@ class SimulatedRater:
 
     def state_dict(self) -> dict[str, Any]:
         """Profile and random-generator state."""
-        return {"kind": self.kind, "mood": self.mood, "profile": asdict(self.profile), "rng": _rng_state(self.rng)}
+        profile = asdict(self.profile)
+        return {"kind": self.kind, "mood": self.mood, "profile": profile, "rng": _rng_state(self.rng)}
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Restore :meth:`state_dict`."""
@@ -330,7 +347,7 @@ class RaterPanel:
             raise InvalidInputError("saved rater panel is empty")
         mood = self.mood
         self.raters = [SimulatedRater(mood, RaterProfile(), np.random.default_rng(0)) for _ in saved]
-        for r, s in zip(self.raters, saved):
+        for r, s in zip(self.raters, saved, strict=True):
             r.load_state_dict(s)
 
 
@@ -385,9 +402,19 @@ class HumanRater:
 
     kind = "human"
 
-    def __init__(self, clip_dir: str | Path, *, formats: Sequence[str] = ("mp4",), stdin: TextIO | None = None,
-                 stdout: TextIO | None = None, camera: str = "front", width: int = 480, height: int = 360,
-                 max_attempts: int = 5, viewer: bool = False) -> None:  # fmt: skip
+    def __init__(
+        self,
+        clip_dir: str | Path,
+        *,
+        formats: Sequence[str] = ("mp4",),
+        stdin: TextIO | None = None,
+        stdout: TextIO | None = None,
+        camera: str = "front",
+        width: int = 480,
+        height: int = 360,
+        max_attempts: int = 5,
+        viewer: bool = False,
+    ) -> None:
         bad = [f for f in formats if f not in ("mp4", "rrd")]
         if bad:
             raise NotFoundError("clip format", bad[0], ("mp4", "rrd"))
@@ -458,7 +485,9 @@ class HumanRater:
                 out.write(f"  {text} is outside 0..100\n")
                 continue
             return x
-        raise InvalidInputError(f"no valid score (0-100) after {self.max_attempts} answers for gesture {ind.id}")
+        raise InvalidInputError(
+            f"no valid score (0-100) after {self.max_attempts} answers for gesture {ind.id}"
+        )
 
     def state_dict(self) -> dict[str, Any]:
         """No state."""
@@ -469,7 +498,7 @@ class HumanRater:
 
 
 def make_rater(kind: str, mood: str, rng: np.random.Generator, **kwargs: Any) -> Rater:
-    """``"simulated"`` -> :func:`make_panel` (``panel`` = size, default 5); ``"human"`` -> :class:`HumanRater`."""
+    """``"simulated"``: :func:`make_panel` (``panel`` = size, default 5); ``"human"``: :class:`HumanRater`."""
     if kind == "simulated":
         return make_panel(mood, int(kwargs.pop("panel", 5)), rng, **kwargs)
     if kind == "human":
@@ -492,7 +521,9 @@ def genome_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.sqrt(np.mean(d * d, axis=-1))
 
 
-def tournament_select(fitness: np.ndarray, k: int, rng: np.random.Generator, exclude: int | None = None) -> int:
+def tournament_select(
+    fitness: np.ndarray, k: int, rng: np.random.Generator, exclude: int | None = None
+) -> int:
     """Index of the fittest of ``k`` members drawn without replacement (ties: the first drawn).
 
     Args:
@@ -509,12 +540,14 @@ def tournament_select(fitness: np.ndarray, k: int, rng: np.random.Generator, exc
     return int(pick[int(np.argmax(fitness[pick]))])
 
 
-def crossover(a: np.ndarray, b: np.ndarray, rng: np.random.Generator, rate: float = 0.9) -> tuple[np.ndarray, np.ndarray]:
-    """Uniform crossover: with probability ``rate`` each gene comes from either parent with equal odds (the
-    second child gets the other parent's gene); otherwise the children are copies of the parents.
+def crossover(
+    a: np.ndarray, b: np.ndarray, rng: np.random.Generator, rate: float = 0.9
+) -> tuple[np.ndarray, np.ndarray]:
+    """Uniform crossover of two parents into two children.
 
-    The right-arm angles and the centroid stay blocks of their own parent's values gene by gene, so every
-    child gene is a parent's gene: children lie within the genome bounds whenever the parents do.
+    With probability ``rate`` each gene comes from either parent with equal odds (the second child gets the
+    other parent's gene); otherwise the children are copies of the parents. Every child gene is one of its
+    parents' genes, so children lie within the genome bounds whenever the parents do.
     """
     a, b = G.check_genome(a), G.check_genome(b)
     if rng.uniform() >= rate:
@@ -531,8 +564,10 @@ def _reflect(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 
 
 def mutate(genome: np.ndarray, rng: np.random.Generator, rate: float = 0.2, scale: float = 0.1) -> np.ndarray:
-    """Gaussian mutation: each gene with probability ``rate`` gets ``N(0, (scale x its range)^2)`` added and is
-    reflected back into the genome bounds (so the result is always inside them).
+    """Gaussian mutation, reflected into the genome bounds.
+
+    Each gene with probability ``rate`` gets ``N(0, (scale x its range)^2)`` added and is reflected back into
+    the genome bounds (so the result is always inside them).
     """
     g = G.check_genome(genome)
     hit = rng.uniform(size=g.shape) < rate
@@ -602,9 +637,17 @@ class Evolution:
         meta: Extra information stored with the run (command line, seed).
     """
 
-    def __init__(self, mood: str, rater: Rater, evaluator: Any, config: EvolutionConfig | None = None, *,
-                 rng: np.random.Generator, out_dir: str | Path | None = None,
-                 meta: Mapping[str, Any] | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        mood: str,
+        rater: Rater,
+        evaluator: Any,
+        config: EvolutionConfig | None = None,
+        *,
+        rng: np.random.Generator,
+        out_dir: str | Path | None = None,
+        meta: Mapping[str, Any] | None = None,
+    ) -> None:
         self.mood = G._check_mood(mood)
         self.rater = rater
         self.evaluator = evaluator
@@ -635,7 +678,8 @@ class Evolution:
         """Stop condition reached or generation cap hit."""
         if self.generation < 0:
             return False
-        return self.average_fitness >= self.config.stop_fitness or self.generation >= self.config.max_generations
+        cfg = self.config
+        return self.average_fitness >= cfg.stop_fitness or self.generation >= cfg.max_generations
 
     @property
     def stop_reason(self) -> str | None:
@@ -660,10 +704,12 @@ class Evolution:
             self.infeasible_reasons[key] = self.infeasible_reasons.get(key, 0) + 1
             _LOG.debug("infeasible genome: %s", exc.reason)
             return None
-        return np.asarray(res.plan.genome, dtype=float).copy(), res.features.to_dict(), tuple(res.plan.repairs)
+        genome = np.asarray(res.plan.genome, dtype=float).copy()
+        return genome, res.features.to_dict(), tuple(res.plan.repairs)
 
-    def _new(self, genome: np.ndarray, features: dict[str, Any], repairs: tuple[str, ...],
-             parents: tuple[int, ...]) -> Individual:  # fmt: skip
+    def _new(
+        self, genome: np.ndarray, features: dict[str, Any], repairs: tuple[str, ...], parents: tuple[int, ...]
+    ) -> Individual:
         ind = Individual(self.next_id, genome, max(self.generation, 0), parents, [], features, repairs)
         self.next_id += 1
         return ind
@@ -700,13 +746,16 @@ class Evolution:
             if got is None:
                 continue
             genome, feats, repairs = got
-            if self.population and genome_distance(genome, np.array([p.genome for p in self.population])).min() < cfg.min_distance:
-                continue
+            if self.population:
+                members = np.array([p.genome for p in self.population])
+                if genome_distance(genome, members).min() < cfg.min_distance:
+                    continue
             self.population.append(self._new(genome, feats, repairs, ()))
         self.generation = 0
         self._rate(self.population, 0)
-        self.history.append({"generation": 0, **self._stats(), "best_id": self.ranked()[0].id, "children": [],
-                             "replaced": None, "decision": "initial population", "n_infeasible": self.n_infeasible})  # fmt: skip
+        entry = {"generation": 0, **self._stats(), "best_id": self.ranked()[0].id, "children": []}
+        entry.update(replaced=None, decision="initial population", n_infeasible=self.n_infeasible)
+        self.history.append(entry)
         self.save()
 
     def _make_child(self, pa: Individual, pb: Individual, slot: int) -> Individual | None:
@@ -720,8 +769,10 @@ class Evolution:
         return None
 
     def step(self) -> dict[str, Any]:
-        """One generation: re-rate the population (if ``rerate``), breed two children, rate them, apply the
-        replacement rule, save. Returns the generation's history entry.
+        """Run one generation and return its history entry.
+
+        Re-rate the population (if ``rerate``), breed two children, rate them, apply the replacement rule,
+        save.
         """
         if self.generation < 0:
             raise SeamlessError("call initialize() first")
@@ -737,8 +788,12 @@ class Evolution:
         for c in children:
             c.born = gen
         self._rate(children, gen)
-        entry: dict[str, Any] = {"generation": gen, "parents": [pa.id, pb.id],
-                                 "children": [{"id": c.id, "rating": c.fitness} for c in children], "replaced": None}  # fmt: skip
+        entry: dict[str, Any] = {
+            "generation": gen,
+            "parents": [pa.id, pb.id],
+            "children": [{"id": c.id, "rating": c.fitness} for c in children],
+            "replaced": None,
+        }
         if not children:
             entry["decision"] = "no feasible child"
         else:
@@ -748,14 +803,22 @@ class Evolution:
             others = np.array([p.genome for k, p in enumerate(self.population) if k != i_w])
             dist = genome_distance(child.genome, others)
             if not child.fitness > weakest.fitness:
-                entry["decision"] = f"child {child.id} ({child.fitness:.1f}) not fitter than the weakest {weakest.id} ({weakest.fitness:.1f})"
+                entry["decision"] = (
+                    f"child {child.id} ({child.fitness:.1f}) not fitter than the weakest {weakest.id} "
+                    f"({weakest.fitness:.1f})"
+                )
             elif dist.min() < cfg.min_distance:
                 near = [p.id for k, p in enumerate(self.population) if k != i_w][int(np.argmin(dist))]
-                entry["decision"] = f"child {child.id} too similar to member {near} (distance {dist.min():.3f} < {cfg.min_distance})"
+                entry["decision"] = (
+                    f"child {child.id} too similar to member {near} (distance {dist.min():.3f} "
+                    f"< {cfg.min_distance})"
+                )
             else:
                 self.population[i_w] = child
                 entry["replaced"] = weakest.id
-                entry["decision"] = f"child {child.id} ({child.fitness:.1f}) replaced {weakest.id} ({weakest.fitness:.1f})"
+                entry["decision"] = (
+                    f"child {child.id} ({child.fitness:.1f}) replaced {weakest.id} ({weakest.fitness:.1f})"
+                )
         self.generation = gen
         entry.update(self._stats())
         entry["best_id"] = self.ranked()[0].id
@@ -777,8 +840,13 @@ class Evolution:
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=self.config.max_generations, initial=max(self.generation, 0), desc=f"evolve {self.mood}",
-                       unit="gen", leave=False)  # fmt: skip
+            bar = tqdm(
+                total=self.config.max_generations,
+                initial=max(self.generation, 0),
+                desc=f"evolve {self.mood}",
+                unit="gen",
+                leave=False,
+            )
         try:
             if self.generation < 0:
                 self.initialize()
@@ -798,13 +866,22 @@ class Evolution:
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to resume (JSON-ready)."""
         return {
-            "format": _FORMAT, "version": _VERSION, "mood": self.mood, "config": asdict(self.config),
-            "meta": self.meta, "generation": self.generation, "next_id": self.next_id,
-            "n_infeasible": self.n_infeasible, "infeasible_reasons": self.infeasible_reasons,
-            "rng": _rng_state(self.rng), "rater": self.rater.state_dict(),
-            "population": [p.to_dict() for p in self.population], "history": self.history,
-            "done": self.done, "stop_reason": self.stop_reason,
-        }  # fmt: skip
+            "format": _FORMAT,
+            "version": _VERSION,
+            "mood": self.mood,
+            "config": asdict(self.config),
+            "meta": self.meta,
+            "generation": self.generation,
+            "next_id": self.next_id,
+            "n_infeasible": self.n_infeasible,
+            "infeasible_reasons": self.infeasible_reasons,
+            "rng": _rng_state(self.rng),
+            "rater": self.rater.state_dict(),
+            "population": [p.to_dict() for p in self.population],
+            "history": self.history,
+            "done": self.done,
+            "stop_reason": self.stop_reason,
+        }
 
     def save(self) -> None:
         """Write ``state.json`` and ``generations/gen_NNNN.json`` (atomic replace)."""
@@ -813,12 +890,18 @@ class Evolution:
         state = self.state_dict()
         self.out_dir.mkdir(parents=True, exist_ok=True)
         _write_json(self.out_dir / _STATE_FILE, state)
-        snap = {"generation": self.generation, "mood": self.mood, "population": state["population"],
-                "stats": self.history[-1] if self.history else None}  # fmt: skip
+        snap = {
+            "generation": self.generation,
+            "mood": self.mood,
+            "population": state["population"],
+            "stats": self.history[-1] if self.history else None,
+        }
         _write_json(self.out_dir / "generations" / f"gen_{self.generation:04d}.json", snap)
 
     @classmethod
-    def load(cls, out_dir: str | Path, rater: Rater, evaluator: Any, *, config: EvolutionConfig | None = None) -> Evolution:
+    def load(
+        cls, out_dir: str | Path, rater: Rater, evaluator: Any, *, config: EvolutionConfig | None = None
+    ) -> Evolution:
         """Resume a saved run.
 
         Args:
@@ -844,17 +927,25 @@ class Evolution:
         saved_cfg = EvolutionConfig(**st["config"])
         if config is not None:
             keep = {"max_generations", "stop_fitness"}
-            diff = [f.name for f in fields(EvolutionConfig) if f.name not in keep
-                    and getattr(config, f.name) != getattr(saved_cfg, f.name)]  # fmt: skip
+            diff = [
+                f.name
+                for f in fields(EvolutionConfig)
+                if f.name not in keep and getattr(config, f.name) != getattr(saved_cfg, f.name)
+            ]
             if diff:
-                raise InvalidInputError(f"{path}: the saved run used different settings for {', '.join(diff)}")
+                raise InvalidInputError(
+                    f"{path}: the saved run used different settings for {', '.join(diff)}"
+                )
             saved_cfg = config
         saved_kind = st["rater"].get("kind")
         want = "human" if saved_kind == "human" else "simulated"
         if rater.kind != want:
-            raise InvalidInputError(f"{path}: the saved run was rated by a {want} rater, not a {rater.kind} one")
+            raise InvalidInputError(
+                f"{path}: the saved run was rated by a {want} rater, not a {rater.kind} one"
+            )
         rater.load_state_dict(st["rater"])
-        evo = cls(st["mood"], rater, evaluator, saved_cfg, rng=_rng_from_state(st["rng"]), out_dir=out_dir, meta=st["meta"])
+        rng = _rng_from_state(st["rng"])
+        evo = cls(st["mood"], rater, evaluator, saved_cfg, rng=rng, out_dir=out_dir, meta=st["meta"])
         evo.generation = int(st["generation"])
         evo.next_id = int(st["next_id"])
         evo.n_infeasible = int(st["n_infeasible"])
@@ -880,9 +971,14 @@ class Evolution:
 
     def write_library(self, path: str | Path) -> Path:
         """Write the final population as the mood's gesture library (``gestures.save_library``)."""
-        meta = {"generations": self.generation, "stop_reason": self.stop_reason, "average_fitness": self.average_fitness,
-                "config": asdict(self.config), "run": self.meta,
-                "history": [{k: h[k] for k in ("generation", "mean", "max", "min")} for h in self.history]}  # fmt: skip
+        meta = {
+            "generations": self.generation,
+            "stop_reason": self.stop_reason,
+            "average_fitness": self.average_fitness,
+            "config": asdict(self.config),
+            "run": self.meta,
+            "history": [{k: h[k] for k in ("generation", "mean", "max", "min")} for h in self.history],
+        }
         return G.save_library(path, self.mood, self.library_entries(), meta=meta)
 
 
@@ -893,8 +989,16 @@ def _write_json(path: Path, obj: Any) -> None:
     tmp.replace(path)
 
 
-def run_evolution(mood: str, rater: Rater, evaluator: Any, config: EvolutionConfig, *, rng: np.random.Generator,
-                  out_dir: str | Path | None = None, progress: bool = False) -> Evolution:  # fmt: skip
+def run_evolution(
+    mood: str,
+    rater: Rater,
+    evaluator: Any,
+    config: EvolutionConfig,
+    *,
+    rng: np.random.Generator,
+    out_dir: str | Path | None = None,
+    progress: bool = False,
+) -> Evolution:
     """Start (or resume, when ``out_dir`` holds a saved run) and run an evolution to its end.
 
     Raises:

@@ -1,4 +1,4 @@
-"""Emotional gestures from the LMA triangle (thesis 3.4.2.1): genes -> plan -> servos on the twin -> measured LMA.
+"""Emotional gestures from the LMA triangle (thesis 3.4.2.1): genes -> plan -> twin servos -> measured LMA.
 
 A gesture is described by the thesis' chromosome of nine genes plus the rotational speed ``v``
 (:data:`GENOME_NAMES`, one float array of shape (10,) called the *genome*):
@@ -111,7 +111,17 @@ __all__ = [
 _LOG = logging.getLogger(__name__)
 
 MOODS = ("positive", "negative")
-GENE_NAMES: tuple[str, ...] = ("right_q1", "right_q2", "right_q3", "right_q4", "right_q5", "right_q6", "dx", "dy", "dz")
+GENE_NAMES: tuple[str, ...] = (
+    "right_q1",
+    "right_q2",
+    "right_q3",
+    "right_q4",
+    "right_q5",
+    "right_q6",
+    "dx",
+    "dy",
+    "dz",
+)
 GENES_PER_CHROMOSOME = len(GENE_NAMES)  # 9, thesis Figure 3-28
 GENOME_NAMES: tuple[str, ...] = (*GENE_NAMES, "v")
 _N = len(GENOME_NAMES)
@@ -120,8 +130,8 @@ _IV = 9  # index of v
 # Search box of the genome (choice; the thesis gives none). Right arm: a gesture sub-range of the joint limits
 # (forward flexion to overhead, abduction to the side, no adduction across the chest, elbow never straight so
 # that the loop has room), always at least 0.05 rad inside the limits. Centroid: from arms hanging low to arms
-# over the head, up to 0.12 m to either side and 0.5 m forward. Speed: from still (a held posture) to about 85 % of the
-# shoulder servo's rate limit.
+# over the head, up to 0.12 m to either side and 0.5 m forward. Speed: from still (a held posture) to a loop
+# whose elbow runs at about 85 % of its servo's rate limit.
 GENOME_LOWER = np.array([-0.35, -2.0, -1.0, 0.45, -1.0, -0.8, -0.12, -0.05, 0.00, 0.0])
 GENOME_UPPER = np.array([2.60, 0.10, 1.0, 2.10, 1.0, 0.8, 0.12, 0.85, 0.50, 2.00])
 GENOME_LOWER.setflags(write=False)
@@ -152,6 +162,7 @@ _VIA_ROUTES: tuple[tuple[np.ndarray, ...], ...] = ((_VIA_LOW,), (_VIA_LOW, _VIA_
 _LEAD_SAMPLES = 24  # collision checks per lead segment
 _JUMP_TOL = 0.25  # [rad] largest left-arm joint change between neighbouring phase samples (5 deg of phase)
 _IK_TOL = 1e-3  # [m]
+_ARM_LENGTH = robot.UPPER_ARM_LENGTH + robot.LOWER_ARM_LENGTH + robot.HAND_LENGTH  # [m] shoulder to hand tip
 _REACH_BACKOFF = 0.04  # [m] the reach repair puts the left hand this much inside the reachable point
 _MAX_REPAIR_PASSES = 4
 
@@ -166,8 +177,10 @@ class InfeasibleGestureError(SeamlessError):
 
 @dataclass(frozen=True)
 class MoodStyle:
-    """Predefined head, hand and eye expression of a mood (thesis 4.1: "eye and head movements are expressed
-    in terms of emotion schemes with predefined gestures"). Choice: head up and turning with the arms for the
+    """Predefined head, hand and eye expression of a mood.
+
+    Thesis 4.1: "eye and head movements are expressed in terms of emotion schemes with predefined gestures".
+    Choice: head up and turning with the arms for the
     positive mood, head hanging and nearly still for the negative one.
 
     Attributes:
@@ -199,7 +212,11 @@ class MoodStyle:
         """Eye channel (..., 3): gaze side [m], gaze up [m], radius [m] at loop phases ``phi`` [rad]."""
         phi = np.asarray(phi, dtype=float)
         return np.stack(
-            [self.eye_side * np.sin(phi), np.full(phi.shape, self.eye_up), np.full(phi.shape, self.eye_radius)],
+            [
+                self.eye_side * np.sin(phi),
+                np.full(phi.shape, self.eye_up),
+                np.full(phi.shape, self.eye_radius),
+            ],
             axis=-1,
         )
 
@@ -292,7 +309,9 @@ def check_genome(genome: Any) -> np.ndarray:
     """
     g = np.asarray(genome, dtype=float)
     if g.shape != (_N,):
-        raise InvalidInputError(f"genome must have shape ({_N},) in the order {', '.join(GENOME_NAMES)}; got {g.shape}")
+        raise InvalidInputError(
+            f"genome must have shape ({_N},) in the order {', '.join(GENOME_NAMES)}; got {g.shape}"
+        )
     bad = ~np.isfinite(g)
     if bad.any():
         k = int(np.argmax(bad))
@@ -308,16 +327,15 @@ def clip_genome(genome: Any) -> tuple[np.ndarray, list[str]]:
     """
     g = check_genome(genome)
     c = np.clip(g, GENOME_LOWER, GENOME_UPPER)
-    repairs = [
-        f"gene {GENOME_NAMES[i]} clipped from {g[i]:.4g} to {c[i]:.4g}" for i in np.flatnonzero(np.abs(c - g) > 0)
-    ]
+    changed = np.flatnonzero(np.abs(c - g) > 0)
+    repairs = [f"gene {GENOME_NAMES[i]} clipped from {g[i]:.4g} to {c[i]:.4g}" for i in changed]
     return c, repairs
 
 
 def genome_to_dict(genome: Any) -> dict[str, float]:
     """Genome as ``{name: value}`` in :data:`GENOME_NAMES` order."""
     g = check_genome(genome)
-    return {n: float(v) for n, v in zip(GENOME_NAMES, g)}
+    return {n: float(v) for n, v in zip(GENOME_NAMES, g, strict=True)}
 
 
 def genome_from_dict(values: Mapping[str, float]) -> np.ndarray:
@@ -330,7 +348,8 @@ def genome_from_dict(values: Mapping[str, float]) -> np.ndarray:
     extra = [n for n in values if n not in GENOME_NAMES]
     if missing or extra:
         raise InvalidInputError(
-            f"genome dict: missing {missing or 'none'}, unknown {extra or 'none'}; genes are {', '.join(GENOME_NAMES)}"
+            f"genome dict: missing {missing or 'none'}, unknown {extra or 'none'}; "
+            f"genes are {', '.join(GENOME_NAMES)}"
         )
     return check_genome([float(values[n]) for n in GENOME_NAMES])
 
@@ -401,7 +420,8 @@ class CollisionChecker:
 
     Uses its own copy of the scene model, with every collision geom's margin set to ``margin`` so that MuJoCo
     reports pairs closer than that; the twin's physics model is not touched. The floor is ignored (the arms
-    cannot reach it and the pedestal stands on it). The ball is parked in box A, as in :func:`perform_gesture`.
+    cannot reach it and the pedestal stands on it). The ball is parked in box A, as in
+    :func:`perform_gesture`.
 
     Args:
         margin: Clearance in [m].
@@ -433,8 +453,9 @@ class CollisionChecker:
         mujoco.mj_resetDataKeyframe(m, self.data, m.key("home").id)
         park_ball(m, self.data)
         self._qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in robot.JOINT_NAMES])
+        fingers = ("finger2", "finger3")
         self._fingers = {
-            arm: [m.jnt_qposadr[m.joint(f"{arm}_{f}").id] for f in ("finger2", "finger3")] for arm in robot.ARMS
+            arm: [m.jnt_qposadr[m.joint(f"{arm}_{f}").id] for f in fingers] for arm in robot.ARMS
         }
 
     def _set(self, q: np.ndarray) -> None:
@@ -550,15 +571,14 @@ class GesturePlan:
 
     @property
     def measure_window(self) -> tuple[float, float]:
-        """Times ``[start, end)`` in [s] over which :class:`GestureFeatures` summarise the executed features."""
+        """Times ``[start, end)`` in [s] over which :class:`GestureFeatures` summarise the features."""
         m = self.config.measure_margin
         return self.loop_start + m, self.loop_end - m
 
     def segment_poses(self) -> dict[str, dict[str, float]]:
         """Key poses m1, m2, m3 as ``{"m1": {joint: angle [rad]}, ...}``."""
-        return {
-            f"m{k + 1}": {n: float(v) for n, v in zip(robot.JOINT_NAMES, self.key_poses[k])} for k in range(3)
-        }
+        names = robot.JOINT_NAMES
+        return {f"m{k + 1}": dict(zip(names, map(float, self.key_poses[k]), strict=True)) for k in range(3)}
 
 
 def _min_jerk(s: np.ndarray) -> np.ndarray:
@@ -576,9 +596,8 @@ def _phase_profile(n_steps: int, dt: float, ramp: float, total_phase: float) -> 
         return ramp * (2.5 * s**4 - 3.0 * s**5 + s**6)
 
     full = T - ramp  # integral of the rate profile over [0, T]
-    integ = np.where(
-        t < ramp, ramp_integral(t / ramp), np.where(t > T - ramp, full - ramp_integral((T - t) / ramp), t - ramp / 2)
-    )
+    end = np.where(t > T - ramp, full - ramp_integral((T - t) / ramp), t - ramp / 2)
+    integ = np.where(t < ramp, ramp_integral(t / ramp), end)
     return total_phase * integ / full
 
 
@@ -602,9 +621,16 @@ def _ik_left(pos_robot: np.ndarray, seed: np.ndarray):
     return ik.solve("left", _to_base("left", pos_robot), q_seed=seed, pos_tol=_IK_TOL)
 
 
-def _loop_targets(style: MoodStyle, q_c: np.ndarray, c: np.ndarray, amplitude: float, kappa: float,
-                  phi: np.ndarray, seed: np.ndarray) -> tuple[np.ndarray, np.ndarray, Any]:  # fmt: skip
-    """Right loop, head, Eq. 3-10 left hand and its IK at phases ``phi``: (q16 (n, 16), l (n, 3), IK result)."""
+def _loop_targets(
+    style: MoodStyle,
+    q_c: np.ndarray,
+    c: np.ndarray,
+    amplitude: float,
+    kappa: float,
+    phi: np.ndarray,
+    seed: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, Any]:
+    """Right loop, head, Eq. 3-10 left hand and its IK at phases ``phi``: (q16 (n, 16), l (n, 3), IK)."""
     q_r = _right_loop(q_c, amplitude, kappa, phi)
     neck = style.neck(phi)
     r = kinematics.fk_robot("right", q_r)[..., :3, 3]
@@ -619,8 +645,9 @@ def _loop_targets(style: MoodStyle, q_c: np.ndarray, c: np.ndarray, amplitude: f
     return q, lh, res
 
 
-def plan_gesture(genome: Any, mood: str, config: GestureConfig | None = None, *,
-                 checker: CollisionChecker | None = None) -> GesturePlan:  # fmt: skip
+def plan_gesture(
+    genome: Any, mood: str, config: GestureConfig | None = None, *, checker: CollisionChecker | None = None
+) -> GesturePlan:
     """Plan a gesture from a genome (see the module docstring for every step, repair and rejection).
 
     Args:
@@ -680,7 +707,7 @@ def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: Colli
         if shift > cfg.max_repair_shift:
             raise InfeasibleGestureError(
                 f"left hand out of reach: Eq. 3-10 puts it at {np.round(l_c, 3).tolist()} m (robot frame), "
-                f"{dist:.3f} m from the left shoulder (arm length {robot.UPPER_ARM_LENGTH + robot.LOWER_ARM_LENGTH + robot.HAND_LENGTH:.3f} m); "  # noqa: E501
+                f"{dist:.3f} m from the left shoulder (arm length {_ARM_LENGTH:.3f} m); "
                 f"the closest reachable point is {shift:.3f} m away (repair limit {cfg.max_repair_shift} m)"
             )
         # Step back toward the shoulder so that the loop (and the head's motion) has room inside the reach.
@@ -694,17 +721,19 @@ def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: Colli
         new_d = LMA_AXES @ ((r_c + reached_at + h_c) / 3.0 - _SPINE_BASE)
         if np.any(new_d < GENOME_LOWER[6:9] - 1e-12) or np.any(new_d > GENOME_UPPER[6:9] + 1e-12):
             raise InfeasibleGestureError(
-                f"left hand out of reach, and moving it to the closest reachable point ({shift:.3f} m) would put "
-                f"the centroid at {np.round(new_d, 3).tolist()} m, outside the gene bounds"
+                f"left hand out of reach, and moving it to the closest reachable point ({shift:.3f} m) "
+                f"would put the centroid at {np.round(new_d, 3).tolist()} m, outside the gene bounds"
             )
         repairs.append(
-            f"left hand out of reach: moved {shift:.3f} m, to {_REACH_BACKOFF * 100:.0f} cm inside the closest reachable point; centroid genes "
+            f"left hand out of reach: moved {shift:.3f} m, to {_REACH_BACKOFF * 100:.0f} cm inside the "
+            f"closest reachable point; centroid genes "
             f"{np.round(g[6:9], 4).tolist()} -> {np.round(new_d, 4).tolist()} m"
         )
         g[6:9] = new_d
         c = centroid_to_robot(g[6:9])
     q_centre = np.zeros(_NJ)
-    q_centre[_NECK], q_centre[_RIGHT], q_centre[_LEFT], q_centre[_GRIP] = style.neck(0.0), q_c, q_l_c, style.grip
+    q_centre[_NECK], q_centre[_RIGHT] = style.neck(0.0), q_c
+    q_centre[_LEFT], q_centre[_GRIP] = q_l_c, style.grip
     hit = checker.contacts(q_centre)
     if hit:
         moved = _repair_left_collision(checker, q_centre, hit, l_c if bool(res.reached) else None, cfg)
@@ -714,8 +743,12 @@ def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: Colli
         lh_new, q_l_c, why = moved
         new_d = LMA_AXES @ ((r_c + lh_new + h_c) / 3.0 - _SPINE_BASE)
         if np.any(new_d < GENOME_LOWER[6:9] - 1e-12) or np.any(new_d > GENOME_UPPER[6:9] + 1e-12):
-            raise InfeasibleGestureError(f"centre pose collides ({why}); the repair would move the centroid out of bounds")
-        repairs.append(f"{why}; centroid genes {np.round(g[6:9], 4).tolist()} -> {np.round(new_d, 4).tolist()} m")
+            raise InfeasibleGestureError(
+                f"centre pose collides ({why}); the repair would move the centroid out of bounds"
+            )
+        repairs.append(
+            f"{why}; centroid genes {np.round(g[6:9], 4).tolist()} -> {np.round(new_d, 4).tolist()} m"
+        )
         g[6:9] = new_d
         c = centroid_to_robot(g[6:9])
         q_centre[_LEFT] = q_l_c
@@ -724,13 +757,16 @@ def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: Colli
     amplitude = g[_IV] / cfg.omega
     room = min(
         min(q_c[_LOOP_A] - lim_r[_LOOP_A, 0], lim_r[_LOOP_A, 1] - q_c[_LOOP_A]) - cfg.limit_margin,
-        (min(q_c[_LOOP_B] - lim_r[_LOOP_B, 0], lim_r[_LOOP_B, 1] - q_c[_LOOP_B]) - cfg.limit_margin) / cfg.kappa
+        (min(q_c[_LOOP_B] - lim_r[_LOOP_B, 0], lim_r[_LOOP_B, 1] - q_c[_LOOP_B]) - cfg.limit_margin)
+        / cfg.kappa
         if cfg.kappa > 0
         else math.inf,
     )
     if amplitude > room:
         new = max(room, 0.0)
-        repairs.append(f"loop amplitude {amplitude:.3f} -> {new:.3f} rad to stay inside the right-arm joint limits")
+        repairs.append(
+            f"loop amplitude {amplitude:.3f} -> {new:.3f} rad to stay inside the right-arm joint limits"
+        )
         amplitude = new
     phi = np.linspace(0.0, 2.0 * math.pi, cfg.n_phase, endpoint=False)
     slew = _slew_limits()
@@ -740,7 +776,10 @@ def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: Colli
         problem = None
         if not res.reached.all():
             k = int(np.argmax(~res.reached))
-            problem = f"left hand leaves its reach at loop phase {math.degrees(phi[k]):.0f} deg ({res.pos_err[k]:.3f} m)"
+            problem = (
+                f"left hand leaves its reach at loop phase {math.degrees(phi[k]):.0f} deg "
+                f"({res.pos_err[k]:.3f} m)"
+            )
         else:
             jumps = np.abs(np.diff(np.concatenate([q_loop[:, _LEFT], q_loop[:1, _LEFT]]), axis=0)).max()
             if jumps > _JUMP_TOL:
@@ -770,7 +809,8 @@ def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: Colli
             break
         if amplitude < 1e-3:
             raise InfeasibleGestureError(
-                f"gesture loop infeasible even at zero amplitude (the head motion alone moves the left hand): {problem}"
+                "gesture loop infeasible even at zero amplitude (the head motion alone moves the left hand): "
+                f"{problem}"
             )
         new_amp = new if problem.startswith("servo") else 0.6 * amplitude
         if _attempt >= 6:
@@ -794,7 +834,7 @@ def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: Colli
     for k, route in enumerate(_VIA_ROUTES):
         waypoints = [home, *(_via_pose(v, style) for v in route), m1]
         bad = None
-        for a, b in zip(waypoints[:-1], waypoints[1:]):
+        for a, b in zip(waypoints[:-1], waypoints[1:], strict=True):
             s = np.linspace(0.0, 1.0, _LEAD_SAMPLES + 1)[1:]
             hit = checker.first_collision(a + _min_jerk(s)[:, None] * (b - a))
             if hit is not None:
@@ -805,8 +845,9 @@ def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: Colli
             break
         reasons.append(bad)
     if lead is None:
-        raise InfeasibleGestureError(f"no collision-free lead-in from home to m1 (collisions: {'; '.join(reasons)})")
-    parts_t: list[np.ndarray] = []
+        raise InfeasibleGestureError(
+            f"no collision-free lead-in from home to m1 (collisions: {'; '.join(reasons)})"
+        )
     parts_q: list[np.ndarray] = []
     parts_seg: list[np.ndarray] = []
     parts_phase: list[np.ndarray] = []
@@ -826,7 +867,7 @@ def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: Colli
     parts_eyes.append(_REST_EYES[None])
     parts_seg.append(np.zeros(1, dtype=int))
     parts_phase.append(np.full(1, np.nan))
-    for i, (a, b) in enumerate(zip(lead[:-1], lead[1:])):
+    for i, (a, b) in enumerate(zip(lead[:-1], lead[1:], strict=True)):
         add_move(a, b, 0, _REST_EYES if i == 0 else eyes0, eyes0)
     n_before = sum(len(p) for p in parts_q)
     loop_start = (n_before - 1) * dt
@@ -839,7 +880,7 @@ def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: Colli
     parts_phase.append(phase)
     loop_end = loop_start + n_loop * dt
     back = lead[::-1]
-    for i, (a, b) in enumerate(zip(back[:-1], back[1:])):
+    for i, (a, b) in enumerate(zip(back[:-1], back[1:], strict=True)):
         add_move(a, b, 2, eyes0, _REST_EYES if i == len(back) - 2 else eyes0)
     n_hold = int(round(cfg.settle / dt))
     if n_hold:
@@ -871,8 +912,13 @@ def _plan_once(genome: np.ndarray, mood: str, cfg: GestureConfig, checker: Colli
     )
 
 
-def _repair_left_collision(checker: CollisionChecker, q_centre: np.ndarray, hit: list[tuple[str, str, float]],
-                           l_c: np.ndarray | None, cfg: GestureConfig) -> tuple[np.ndarray, np.ndarray, str] | None:  # fmt: skip
+def _repair_left_collision(
+    checker: CollisionChecker,
+    q_centre: np.ndarray,
+    hit: list[tuple[str, str, float]],
+    l_c: np.ndarray | None,
+    cfg: GestureConfig,
+) -> tuple[np.ndarray, np.ndarray, str] | None:
     """Move the left hand out of a collision of the centre pose (the collision repair), or None.
 
     Only contacts that involve the left arm can be repaired this way: the left hand is moved in steps of
@@ -883,10 +929,15 @@ def _repair_left_collision(checker: CollisionChecker, q_centre: np.ndarray, hit:
     left = [h for h in hit if h[0].startswith("left_") or h[1].startswith("left_")]
     if len(left) != len(hit) or l_c is None:
         return None
-    env = any(not (checker.robot_geom[checker.model.geom(a).id] and checker.robot_geom[checker.model.geom(b).id])
-              for a, b, _ in hit)  # fmt: skip
+    is_robot = checker.robot_geom
+    env = any(
+        not (is_robot[checker.model.geom(a).id] and is_robot[checker.model.geom(b).id]) for a, b, _ in hit
+    )
     # Away from the table and props: back toward the body first (keeps a low posture low), then up.
-    directions = (("back", (-1.0, 0.0, 0.0)), ("up", (0.0, 0.0, 1.0))) if env else (("outward", (0.0, 1.0, 0.0)),)
+    if env:
+        directions = (("back", (-1.0, 0.0, 0.0)), ("up", (0.0, 0.0, 1.0)))
+    else:
+        directions = (("outward", (0.0, 1.0, 0.0)),)
     what = "table or props" if env else "the robot's body"
     q = q_centre.copy()
     for name, direction in directions:
@@ -943,8 +994,15 @@ def _loop_peak_speed(q_loop: np.ndarray, omega: float) -> np.ndarray:
     return np.abs(spline(fine, 1)).max(axis=0) * omega
 
 
-def _eval_loop(style: MoodStyle, q_c: np.ndarray, amplitude: float, kappa: float, q_left: np.ndarray,
-               phase: np.ndarray, n_phase: int) -> np.ndarray:  # fmt: skip
+def _eval_loop(
+    style: MoodStyle,
+    q_c: np.ndarray,
+    amplitude: float,
+    kappa: float,
+    q_left: np.ndarray,
+    phase: np.ndarray,
+    n_phase: int,
+) -> np.ndarray:
     q = np.zeros((len(phase), _NJ))
     q[:, _NECK] = style.neck(phase)
     q[:, _RIGHT] = _right_loop(q_c, amplitude, kappa, phase)
@@ -1049,10 +1107,13 @@ class GestureResult:
 
 
 _POINT_BODIES = {
-    "left_shoulder": "left_q1_link", "right_shoulder": "right_q1_link",
-    "left_elbow": "left_q3_link", "right_elbow": "right_q3_link",
-    "left_wrist": "left_q5_link", "right_wrist": "right_q5_link",
-}  # fmt: skip
+    "left_shoulder": "left_q1_link",
+    "right_shoulder": "right_q1_link",
+    "left_elbow": "left_q3_link",
+    "right_elbow": "right_q3_link",
+    "left_wrist": "left_q5_link",
+    "right_wrist": "right_q5_link",
+}
 
 
 class _EyeAnimator:
@@ -1089,11 +1150,14 @@ class _EyeAnimator:
         if not self.ids:
             return
         m = self.model
-        m.geom_pos[self.ids], m.geom_size[self.ids], m.geom_rgba[self.ids] = self.base_pos, self.base_size, self.base_rgba
+        m.geom_pos[self.ids] = self.base_pos
+        m.geom_size[self.ids] = self.base_size
+        m.geom_rgba[self.ids] = self.base_rgba
 
 
-def perform_gesture(plan: GesturePlan, twin: Any = None, *, frame_callback: Callable[[Any, int], None] | None = None
-                    ) -> GestureResult:  # fmt: skip
+def perform_gesture(
+    plan: GesturePlan, twin: Any = None, *, frame_callback: Callable[[Any, int], None] | None = None
+) -> GestureResult:
     """Execute a plan on the twin through its servos and measure the executed LMA features.
 
     The twin is reset to ``home`` (ball parked in box A) and the plan's targets are sent one per control
@@ -1113,7 +1177,6 @@ def perform_gesture(plan: GesturePlan, twin: Any = None, *, frame_callback: Call
     """
     from perception.lma import lma_features_from_points
     from perception.states import classify
-
     from seamless_sim.twin import Twin
 
     own = twin is None
@@ -1177,17 +1240,34 @@ def perform_gesture(plan: GesturePlan, twin: Any = None, *, frame_callback: Call
     t = plan.t.copy()
     ref = np.broadcast_to(_SPINE_BASE, (n, 3))
     lma = lma_features_from_points(
-        t, pts["head"], pts["left_hand"], pts["right_hand"], pts["left_shoulder"], pts["right_shoulder"], ref,
-        left_elbow=pts["left_elbow"], right_elbow=pts["right_elbow"], left_wrist=pts["left_wrist"],
-        right_wrist=pts["right_wrist"], axes=LMA_AXES, t0=0.0,
-    )  # fmt: skip
+        t,
+        pts["head"],
+        pts["left_hand"],
+        pts["right_hand"],
+        pts["left_shoulder"],
+        pts["right_shoulder"],
+        ref,
+        left_elbow=pts["left_elbow"],
+        right_elbow=pts["right_elbow"],
+        left_wrist=pts["left_wrist"],
+        right_wrist=pts["right_wrist"],
+        axes=LMA_AXES,
+        t0=0.0,
+    )
     labels, _ = classify(lma)
     feats = summarize_features(plan, lma, labels, q=q, targets=targets, n_contacts=n_contact_steps[0])
     return GestureResult(plan, t, q, targets, qpos, pts, tuple(contacts), lma, labels, feats)
 
 
-def summarize_features(plan: GesturePlan, lma: Any, labels: np.ndarray, *, q: np.ndarray | None = None,
-                       targets: np.ndarray | None = None, n_contacts: int = 0) -> GestureFeatures:  # fmt: skip
+def summarize_features(
+    plan: GesturePlan,
+    lma: Any,
+    labels: np.ndarray,
+    *,
+    q: np.ndarray | None = None,
+    targets: np.ndarray | None = None,
+    n_contacts: int = 0,
+) -> GestureFeatures:
     """Summarise per-step LMA features over the plan's measurement window.
 
     Args:
@@ -1219,12 +1299,22 @@ def summarize_features(plan: GesturePlan, lma: Any, labels: np.ndarray, *, q: np
     if q is not None and targets is not None:
         track = float(np.abs(targets - q).max())
     return GestureFeatures(
-        dx=mean("dx"), dy=mean("dy"), dz=mean("dz"), l1=mean("l1"), l2=mean("l2"), l3=mean("l3"),
-        shoulder_width=mean("shoulder_width"), speed=mean("speed"), motion=mean("motion"),
-        direction_change=mean("direction_change"), state_counts=tuple(int(x) for x in counts),
-        n_steps=int(sel.sum()), centroid_error=float(np.linalg.norm(d_meas - plan.genome[6:9], axis=1).max()),
-        tracking_error=track, n_contacts=int(n_contacts),
-    )  # fmt: skip
+        dx=mean("dx"),
+        dy=mean("dy"),
+        dz=mean("dz"),
+        l1=mean("l1"),
+        l2=mean("l2"),
+        l3=mean("l3"),
+        shoulder_width=mean("shoulder_width"),
+        speed=mean("speed"),
+        motion=mean("motion"),
+        direction_change=mean("direction_change"),
+        state_counts=tuple(int(x) for x in counts),
+        n_steps=int(sel.sum()),
+        centroid_error=float(np.linalg.norm(d_meas - plan.genome[6:9], axis=1).max()),
+        tracking_error=track,
+        n_contacts=int(n_contacts),
+    )
 
 
 class GestureEvaluator:
@@ -1241,8 +1331,13 @@ class GestureEvaluator:
             planned path) as infeasible.
     """
 
-    def __init__(self, mood: str, config: GestureConfig | None = None, cache_size: int = 64,
-                 reject_contacts: bool = True) -> None:  # fmt: skip
+    def __init__(
+        self,
+        mood: str,
+        config: GestureConfig | None = None,
+        cache_size: int = 64,
+        reject_contacts: bool = True,
+    ) -> None:
         self.mood = _check_mood(mood)
         self.config = config or GestureConfig()
         self.checker = CollisionChecker(self.config.collision_margin)
@@ -1297,8 +1392,16 @@ class GestureEvaluator:
 
 
 # --------------------------------------------------------------------------------------------- rendering
-def render_gesture(plan: GesturePlan, path: str | Path, *, camera: str = "front", width: int = 480,
-                   height: int = 360, fps: float = 25.0, twin: Any = None) -> GestureResult:  # fmt: skip
+def render_gesture(
+    plan: GesturePlan,
+    path: str | Path,
+    *,
+    camera: str = "front",
+    width: int = 480,
+    height: int = 360,
+    fps: float = 25.0,
+    twin: Any = None,
+) -> GestureResult:
     """Execute a plan and write it as an ``.mp4`` clip.
 
     Args:
@@ -1337,8 +1440,15 @@ def render_gesture(plan: GesturePlan, path: str | Path, *, camera: str = "front"
     return result
 
 
-def render_segments(plan: GesturePlan, path: str | Path | None = None, *, camera: str = "front", width: int = 240,
-                    height: int = 240, twin: Any = None) -> np.ndarray:  # fmt: skip
+def render_segments(
+    plan: GesturePlan,
+    path: str | Path | None = None,
+    *,
+    camera: str = "front",
+    width: int = 240,
+    height: int = 240,
+    twin: Any = None,
+) -> np.ndarray:
     """Render the key poses m1, m2, m3 side by side (like thesis Tables 4-1..4-3).
 
     Args:
@@ -1389,8 +1499,13 @@ _LIBRARY_FORMAT = "seamless-gestures"
 _LIBRARY_VERSION = 1
 
 
-def save_library(path: str | Path, mood: str, gestures: Sequence[Mapping[str, Any]], *,
-                 meta: Mapping[str, Any] | None = None) -> Path:  # fmt: skip
+def save_library(
+    path: str | Path,
+    mood: str,
+    gestures: Sequence[Mapping[str, Any]],
+    *,
+    meta: Mapping[str, Any] | None = None,
+) -> Path:
     """Write a mood's gesture library as JSON (atomically).
 
     Args:
@@ -1411,7 +1526,8 @@ def save_library(path: str | Path, mood: str, gestures: Sequence[Mapping[str, An
         gen = gest["genome"]
         g = genome_from_dict(gen) if isinstance(gen, Mapping) else check_genome(gen)
         items.append({**gest, "genome": genome_to_dict(g)})
-    doc = {"format": _LIBRARY_FORMAT, "version": _LIBRARY_VERSION, "mood": mood, **(dict(meta or {})), "gestures": items}
+    doc = {"format": _LIBRARY_FORMAT, "version": _LIBRARY_VERSION, "mood": mood, **dict(meta or {})}
+    doc["gestures"] = items
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(path.suffix + ".tmp")

@@ -44,6 +44,7 @@ __all__ = [
     "log_point_track",
     "log_scalar_series",
     "log_twin_trajectory",
+    "close_recording",
     "new_recording",
     "open_viewer",
     "rerun_cli",
@@ -54,9 +55,23 @@ __all__ = [
 
 _LOG = logging.getLogger(__name__)
 APP_ID = "seamless_sim"
-_GEOM = {"plane": 0, "hfield": 1, "sphere": 2, "capsule": 3, "ellipsoid": 4, "cylinder": 5, "box": 6, "mesh": 7}
+_GEOM = {
+    "plane": 0,
+    "hfield": 1,
+    "sphere": 2,
+    "capsule": 3,
+    "ellipsoid": 4,
+    "cylinder": 5,
+    "box": 6,
+    "mesh": 7,
+}
 _VISUAL_GROUP = 2
-_COLORS = {"left_hand": (40, 120, 230), "right_hand": (230, 90, 40), "head": (60, 170, 90), "lma": (240, 200, 40)}
+_COLORS = {
+    "left_hand": (40, 120, 230),
+    "right_hand": (230, 90, 40),
+    "head": (60, 170, 90),
+    "lma": (240, 200, 40),
+}
 
 
 def _rr():
@@ -68,7 +83,7 @@ def _rr():
 def new_recording(path: str | Path | None = None, *, recording_id: str | None = None) -> Any:
     """A rerun ``RecordingStream`` (application ``seamless_sim``), saving to ``path`` when given.
 
-    Nothing is spawned or served: the data goes to the file only.
+    Nothing is spawned or served: the data goes to the file only. Finish with :func:`close_recording`.
     """
     rr = _rr()
     rec = rr.RecordingStream(APP_ID, recording_id=recording_id)
@@ -77,6 +92,12 @@ def new_recording(path: str | Path | None = None, *, recording_id: str | None = 
         rec.save(str(path))
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     return rec
+
+
+def close_recording(rec: Any) -> None:
+    """Flush a recording and close its file (the ``.rrd`` is complete, footer included, when this returns)."""
+    rec.flush()
+    rec.disconnect()
 
 
 def _time_column(timeline: str, times: np.ndarray) -> Any:
@@ -103,8 +124,9 @@ def _robot_bodies(model: Any) -> np.ndarray:
     return model.body_rootid == trunk
 
 
-def log_model_geometry(rec: Any, model: Any, *, root: str = "world", robot_visual_only: bool = True,
-                       skip_planes: bool = True) -> list[str]:  # fmt: skip
+def log_model_geometry(
+    rec: Any, model: Any, *, root: str = "world", robot_visual_only: bool = True, skip_planes: bool = True
+) -> list[str]:
     """Log every geom of a MuJoCo model as a static shape in its body's frame.
 
     Args:
@@ -135,18 +157,28 @@ def log_model_geometry(rec: Any, model: Any, *, root: str = "world", robot_visua
         if typ == _GEOM["box"]:
             shape = rr.Boxes3D(half_sizes=[size], colors=color, fill_mode=rr.components.FillMode.Solid)
         elif typ == _GEOM["capsule"]:
-            shape = rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]], translations=[[0.0, 0.0, -size[1]]], colors=color)
+            shape = rr.Capsules3D(
+                lengths=[2 * size[1]], radii=[size[0]], translations=[[0.0, 0.0, -size[1]]], colors=color
+            )
         elif typ == _GEOM["cylinder"]:
-            shape = rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=color, fill_mode=rr.components.FillMode.Solid)
+            shape = rr.Cylinders3D(
+                lengths=[2 * size[1]], radii=[size[0]], colors=color, fill_mode=rr.components.FillMode.Solid
+            )
         elif typ == _GEOM["sphere"]:
-            shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=color, fill_mode=rr.components.FillMode.Solid)
+            shape = rr.Ellipsoids3D(
+                half_sizes=[[size[0]] * 3], colors=color, fill_mode=rr.components.FillMode.Solid
+            )
         elif typ == _GEOM["ellipsoid"]:
             shape = rr.Ellipsoids3D(half_sizes=[size], colors=color, fill_mode=rr.components.FillMode.Solid)
         else:
             _LOG.debug("replay: geom %s of type %d not drawn", model.geom(g).name, typ)
             continue
         path = f"{root}/{_body_name(model, b)}/{model.geom(g).name or f'geom{g}'}"
-        rec.log(path, rr.Transform3D(translation=model.geom_pos[g], quaternion=_quat_xyzw(model.geom_quat[g])), static=True)
+        rec.log(
+            path,
+            rr.Transform3D(translation=model.geom_pos[g], quaternion=_quat_xyzw(model.geom_quat[g])),
+            static=True,
+        )
         rec.log(path, shape, static=True)
         paths.append(path)
     return paths
@@ -178,10 +210,20 @@ def body_poses(model: Any, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return xpos, xmat
 
 
-def log_twin_trajectory(rec: Any, model: Any, times: np.ndarray, qpos: np.ndarray, *, root: str = "world",
-                        timeline: str = "time", geometry: bool = True, q: np.ndarray | None = None,
-                        targets: np.ndarray | None = None, joint_names: Sequence[str] = robot.JOINT_NAMES,
-                        joint_prefix: str = "joints") -> None:  # fmt: skip
+def log_twin_trajectory(
+    rec: Any,
+    model: Any,
+    times: np.ndarray,
+    qpos: np.ndarray,
+    *,
+    root: str = "world",
+    timeline: str = "time",
+    geometry: bool = True,
+    q: np.ndarray | None = None,
+    targets: np.ndarray | None = None,
+    joint_names: Sequence[str] = robot.JOINT_NAMES,
+    joint_prefix: str = "joints",
+) -> None:
     """Log a recorded episode of the twin: geometry (static), body poses and, optionally, joint series.
 
     Args:
@@ -210,13 +252,24 @@ def log_twin_trajectory(rec: Any, model: Any, times: np.ndarray, qpos: np.ndarra
         if np.ptp(xpos[:, b], axis=0).max() < 1e-12 and np.ptp(xmat[:, b], axis=0).max() < 1e-12:
             rec.log(path, rr.Transform3D(translation=xpos[0, b], mat3x3=xmat[0, b]), static=True)
             continue
-        rec.send_columns(path, indexes=[tcol], columns=rr.Transform3D.columns(translation=xpos[:, b], mat3x3=xmat[:, b]))
+        rec.send_columns(
+            path, indexes=[tcol], columns=rr.Transform3D.columns(translation=xpos[:, b], mat3x3=xmat[:, b])
+        )
     if q is not None or targets is not None:
         log_joint_series(rec, joint_names, times, q, targets, prefix=joint_prefix, timeline=timeline)
 
 
-def log_scalar_series(rec: Any, path: str, times: np.ndarray, values: np.ndarray, *, timeline: str = "time",
-                      name: str | None = None, color: Sequence[int] | None = None, sequence: bool = False) -> None:  # fmt: skip
+def log_scalar_series(
+    rec: Any,
+    path: str,
+    times: np.ndarray,
+    values: np.ndarray,
+    *,
+    timeline: str = "time",
+    name: str | None = None,
+    color: Sequence[int] | None = None,
+    sequence: bool = False,
+) -> None:
     """One scalar plot: values (T,) at times (T,) (or generation numbers when ``sequence``)."""
     rr = _rr()
     values = np.asarray(values, dtype=float)
@@ -232,60 +285,132 @@ def log_scalar_series(rec: Any, path: str, times: np.ndarray, values: np.ndarray
     rec.log(path, rr.SeriesLines(**style), static=True)
 
 
-def log_joint_series(rec: Any, names: Sequence[str], times: np.ndarray, q: np.ndarray | None,
-                     targets: np.ndarray | None = None, *, prefix: str = "joints", timeline: str = "time") -> None:  # fmt: skip
+def log_joint_series(
+    rec: Any,
+    names: Sequence[str],
+    times: np.ndarray,
+    q: np.ndarray | None,
+    targets: np.ndarray | None = None,
+    *,
+    prefix: str = "joints",
+    timeline: str = "time",
+) -> None:
     """Joint angle (and target) plots in [rad]: ``<prefix>/<joint>/measured`` and ``.../target``."""
     for arr, kind, color in ((q, "measured", (40, 120, 230)), (targets, "target", (230, 90, 40))):
         if arr is None:
             continue
         arr = np.asarray(arr, dtype=float)
         if arr.shape != (len(times), len(names)):
-            raise InvalidInputError(f"{kind} joint series has shape {arr.shape}, expected ({len(times)}, {len(names)})")
+            raise InvalidInputError(
+                f"{kind} joint series has shape {arr.shape}, expected ({len(times)}, {len(names)})"
+            )
         for j, n in enumerate(names):
-            log_scalar_series(rec, f"{prefix}/{n}/{kind}", times, arr[:, j], timeline=timeline, name=f"{n} {kind}",
-                              color=color)  # fmt: skip
+            log_scalar_series(
+                rec,
+                f"{prefix}/{n}/{kind}",
+                times,
+                arr[:, j],
+                timeline=timeline,
+                name=f"{n} {kind}",
+                color=color,
+            )
 
 
-def log_point_track(rec: Any, path: str, times: np.ndarray, points: np.ndarray, *, timeline: str = "time",
-                    color: Sequence[int] = (255, 255, 255), radius: float = 0.015, trail: bool = True) -> None:  # fmt: skip
-    """A moving point ``path`` (one per sample) and, with ``trail``, its whole path ``path/trail`` (static)."""
+def log_point_track(
+    rec: Any,
+    path: str,
+    times: np.ndarray,
+    points: np.ndarray,
+    *,
+    timeline: str = "time",
+    color: Sequence[int] = (255, 255, 255),
+    radius: float = 0.015,
+    trail: bool = True,
+) -> None:
+    """A moving point ``path`` (one per sample) and, with ``trail``, its whole path ``path/trail``."""
     rr = _rr()
     points = np.asarray(points, dtype=float)
     ok = np.isfinite(points).all(axis=1)
-    rec.send_columns(path, indexes=[_time_column(timeline, np.asarray(times)[ok])],
-                     columns=rr.Points3D.columns(positions=points[ok]))  # fmt: skip
+    rec.send_columns(
+        path,
+        indexes=[_time_column(timeline, np.asarray(times)[ok])],
+        columns=rr.Points3D.columns(positions=points[ok]),
+    )
     rec.log(path, rr.Points3D.from_fields(radii=[radius], colors=[list(color)]), static=True)
     if trail and ok.sum() > 1:
-        rec.log(f"{path}/trail", rr.LineStrips3D([points[ok]], colors=[list(color)], radii=[radius / 4]), static=True)
+        rec.log(
+            f"{path}/trail",
+            rr.LineStrips3D([points[ok]], colors=[list(color)], radii=[radius / 4]),
+            static=True,
+        )
 
 
-def log_lma_triangle(rec: Any, times: np.ndarray, head: np.ndarray, left_hand: np.ndarray, right_hand: np.ndarray,
-                     reference: Sequence[float], *, path: str = "world/lma", timeline: str = "time") -> None:  # fmt: skip
+def log_lma_triangle(
+    rec: Any,
+    times: np.ndarray,
+    head: np.ndarray,
+    left_hand: np.ndarray,
+    right_hand: np.ndarray,
+    reference: Sequence[float],
+    *,
+    path: str = "world/lma",
+    timeline: str = "time",
+) -> None:
     """The LMA triangle head - left hand - right hand per sample, its centroid, and the reference point."""
     rr = _rr()
     head, lh, rh = (np.asarray(a, dtype=float) for a in (head, left_hand, right_hand))
-    strips = [np.stack([h, a, b, h]) for h, a, b in zip(head, lh, rh)]
+    strips = [np.stack([h, a, b, h]) for h, a, b in zip(head, lh, rh, strict=True)]
     tcol = _time_column(timeline, times)
     rec.send_columns(f"{path}/triangle", indexes=[tcol], columns=rr.LineStrips3D.columns(strips=strips))
-    rec.log(f"{path}/triangle", rr.LineStrips3D.from_fields(colors=[list(_COLORS["lma"])], radii=[0.004]), static=True)
-    rec.send_columns(f"{path}/centroid", indexes=[tcol], columns=rr.Points3D.columns(positions=(head + lh + rh) / 3.0))
-    rec.log(f"{path}/centroid", rr.Points3D.from_fields(colors=[list(_COLORS["lma"])], radii=[0.02]), static=True)
-    rec.log(f"{path}/reference", rr.Points3D([list(reference)], colors=[[200, 200, 200]], radii=[0.02],
-                                             labels=["SpineBase"]), static=True)  # fmt: skip
+    rec.log(
+        f"{path}/triangle",
+        rr.LineStrips3D.from_fields(colors=[list(_COLORS["lma"])], radii=[0.004]),
+        static=True,
+    )
+    rec.send_columns(
+        f"{path}/centroid", indexes=[tcol], columns=rr.Points3D.columns(positions=(head + lh + rh) / 3.0)
+    )
+    rec.log(
+        f"{path}/centroid", rr.Points3D.from_fields(colors=[list(_COLORS["lma"])], radii=[0.02]), static=True
+    )
+    rec.log(
+        f"{path}/reference",
+        rr.Points3D([list(reference)], colors=[[200, 200, 200]], radii=[0.02], labels=["SpineBase"]),
+        static=True,
+    )
 
 
-def log_fitness_history(rec: Any, history: Sequence[Mapping[str, Any]], *, path: str = "fitness",
-                        stop_fitness: float | None = None) -> None:  # fmt: skip
+def log_fitness_history(
+    rec: Any,
+    history: Sequence[Mapping[str, Any]],
+    *,
+    path: str = "fitness",
+    stop_fitness: float | None = None,
+) -> None:
     """Population fitness per generation (timeline ``generation``): mean, max and min, and the stop line."""
     if not history:
         return
     gen = np.array([h["generation"] for h in history], dtype=np.int64)
     for key, color in (("mean", (40, 120, 230)), ("max", (60, 170, 90)), ("min", (230, 90, 40))):
-        log_scalar_series(rec, f"{path}/{key}", gen, np.array([h[key] for h in history], dtype=float),
-                          timeline="generation", sequence=True, color=color)  # fmt: skip
+        log_scalar_series(
+            rec,
+            f"{path}/{key}",
+            gen,
+            np.array([h[key] for h in history], dtype=float),
+            timeline="generation",
+            sequence=True,
+            color=color,
+        )
     if stop_fitness is not None:
-        log_scalar_series(rec, f"{path}/stop", gen, np.full(len(gen), float(stop_fitness)), timeline="generation",
-                          sequence=True, color=(150, 150, 150))  # fmt: skip
+        log_scalar_series(
+            rec,
+            f"{path}/stop",
+            gen,
+            np.full(len(gen), float(stop_fitness)),
+            timeline="generation",
+            sequence=True,
+            color=(150, 150, 150),
+        )
 
 
 class TwinRecorder:
@@ -330,22 +455,46 @@ class TwinRecorder:
     def __len__(self) -> int:
         return len(self.t)
 
-    def log(self, rec: Any, *, root: str = "world", timeline: str = "time", joints: bool = True,
-            tracks: bool = True) -> None:  # fmt: skip
+    def log(
+        self,
+        rec: Any,
+        *,
+        root: str = "world",
+        timeline: str = "time",
+        joints: bool = True,
+        tracks: bool = True,
+    ) -> None:
         """Write the samples (geometry, body poses, joint series, hand and head tracks)."""
         if not self.t:
             raise SeamlessError("TwinRecorder: nothing recorded")
         t = np.array(self.t)
-        log_twin_trajectory(rec, self.model, t, np.array(self.qpos), root=root, timeline=timeline,
-                            q=np.array(self.q) if joints else None, targets=np.array(self.targets) if joints else None)  # fmt: skip
+        log_twin_trajectory(
+            rec,
+            self.model,
+            t,
+            np.array(self.qpos),
+            root=root,
+            timeline=timeline,
+            q=np.array(self.q) if joints else None,
+            targets=np.array(self.targets) if joints else None,
+        )
         if tracks:
             for s, lst in self.sites.items():
-                log_point_track(rec, f"{root}/tracks/{s}", t, np.array(lst), timeline=timeline, color=_COLORS[s])
+                log_point_track(
+                    rec, f"{root}/tracks/{s}", t, np.array(lst), timeline=timeline, color=_COLORS[s]
+                )
 
 
-def write_gesture_replay(result: Any, path: str | Path, *, history: Sequence[Mapping[str, Any]] | None = None,
-                         stop_fitness: float | None = None, title: str | None = None, every: int = 2,
-                         extra_text: str = "") -> Path:  # fmt: skip
+def write_gesture_replay(
+    result: Any,
+    path: str | Path,
+    *,
+    history: Sequence[Mapping[str, Any]] | None = None,
+    stop_fitness: float | None = None,
+    title: str | None = None,
+    every: int = 2,
+    extra_text: str = "",
+) -> Path:
     """Write a gesture's execution (and optionally the run's fitness history) as an ``.rrd``.
 
     Contents: the robot and scene in 3D (``world/<body>``), the hand and head tracks (``world/tracks``), the
@@ -382,8 +531,14 @@ def write_gesture_replay(result: Any, path: str | Path, *, history: Sequence[Map
     log_twin_trajectory(rec, model, t, result.qpos[sl], q=result.q[sl], targets=result.targets[sl])
     for s in ("head", "left_hand", "right_hand"):
         log_point_track(rec, f"world/tracks/{s}", t, result.points[s][sl], color=_COLORS[s])
-    log_lma_triangle(rec, t, result.points["head"][sl], result.points["left_hand"][sl], result.points["right_hand"][sl],
-                     robot.SPINE_BASE)  # fmt: skip
+    log_lma_triangle(
+        rec,
+        t,
+        result.points["head"][sl],
+        result.points["left_hand"][sl],
+        result.points["right_hand"][sl],
+        robot.SPINE_BASE,
+    )
     for k, name in enumerate(("gaze_side", "gaze_up", "radius")):
         log_scalar_series(rec, f"eyes/{name}", plan.t[sl], plan.eyes[sl, k])
     lt = np.asarray(result.lma.t) + 0.05  # step centres
@@ -399,8 +554,7 @@ def write_gesture_replay(result: Any, path: str | Path, *, history: Sequence[Map
     lines += [f"| {k} | {getattr(f, k):.4f} |" for k in ("dx", "dy", "dz", "l2", "speed", "direction_change")]
     lines += ["", f"Repairs: {'; '.join(plan.repairs) or 'none'}", "", extra_text]
     rec.log("gesture", rr.TextDocument("\n".join(lines), media_type=rr.MediaType.MARKDOWN), static=True)
-    rec.flush()
-    del rec  # closes the file sink
+    close_recording(rec)
     return path
 
 
@@ -443,8 +597,12 @@ def summarize_recording(path: str | Path) -> dict[str, Any]:
                 e["timelines"][name] = [lo, hi] if old is None else [min(old[0], lo), max(old[1], hi)]
     except (OSError, ValueError, RuntimeError) as exc:
         raise InvalidInputError(f"{path}: cannot read the recording ({exc})") from None
-    return {"path": str(path), "application_id": stores[0].application_id, "recording_id": stores[0].recording_id,
-            "entities": dict(sorted(entities.items()))}  # fmt: skip
+    return {
+        "path": str(path),
+        "application_id": stores[0].application_id,
+        "recording_id": stores[0].recording_id,
+        "entities": dict(sorted(entities.items())),
+    }
 
 
 def rerun_cli() -> str | None:
@@ -481,5 +639,7 @@ def open_viewer(path: str | Path) -> bool:
     cli = rerun_cli()
     if cli is None or not has_display():
         return False
-    subprocess.Popen([cli, str(path)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    subprocess.Popen(
+        [cli, str(path)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
     return True

@@ -1,4 +1,4 @@
-"""Interactive GA: operators within bounds, replacement rule, similarity, resume, simulated and human raters."""
+"""Interactive GA: operators within bounds, replacement, similarity, resume, simulated and human raters."""
 
 from __future__ import annotations
 
@@ -17,9 +17,23 @@ LO, HI = G.GENOME_LOWER, G.GENOME_UPPER
 
 
 def _features(**kw) -> G.GestureFeatures:
-    base = dict(dx=0.0, dy=0.2, dz=0.1, l1=0.5, l2=0.5, l3=0.5, shoulder_width=0.4, speed=0.2, motion=0.2,
-                direction_change=0.2, state_counts=(0,) * 10, n_steps=20, centroid_error=0.0, tracking_error=0.0,
-                n_contacts=0)  # fmt: skip
+    base = dict(
+        dx=0.0,
+        dy=0.2,
+        dz=0.1,
+        l1=0.5,
+        l2=0.5,
+        l3=0.5,
+        shoulder_width=0.4,
+        speed=0.2,
+        motion=0.2,
+        direction_change=0.2,
+        state_counts=(0,) * 10,
+        n_steps=20,
+        centroid_error=0.0,
+        tracking_error=0.0,
+        n_contacts=0,
+    )
     base.update(kw)
     return G.GestureFeatures(**base)
 
@@ -47,8 +61,14 @@ class FakeEvaluator:
             g[8] = 0.45
             repairs = ("fake dz repair",)
         self.n_simulated += 1
-        f = _features(dx=g[6], dy=g[7], dz=g[8], l2=0.2 + 0.5 * (g[1] - LO[1]), speed=0.35 * g[9],
-                      direction_change=0.3 * g[9] + 0.1 * g[3])  # fmt: skip
+        f = _features(
+            dx=g[6],
+            dy=g[7],
+            dz=g[8],
+            l2=0.2 + 0.5 * (g[1] - LO[1]),
+            speed=0.35 * g[9],
+            direction_change=0.3 * g[9] + 0.1 * g[3],
+        )
         return SimpleNamespace(plan=SimpleNamespace(genome=g, repairs=repairs), features=f)
 
 
@@ -78,7 +98,7 @@ def _random_parents(rng, n):
 def test_operators_keep_genomes_within_bounds():
     rng = np.random.default_rng(0)
     parents = _random_parents(rng, 400)
-    for a, b in zip(parents[::2], parents[1::2]):
+    for a, b in zip(parents[::2], parents[1::2], strict=True):
         for child in E.crossover(a, b, rng, rate=1.0):
             assert ((child == a) | (child == b)).all()  # every gene comes from a parent
             for scale in (0.07, 1.0, 5.0):
@@ -117,7 +137,9 @@ def test_genome_distance():
 
 # ------------------------------------------------------------------------------------- replacement
 def _evolution(fn, min_distance=0.05, population=4, **kw):
-    cfg = E.EvolutionConfig(population=population, min_distance=min_distance, rerate=False, max_generations=5, **kw)
+    cfg = E.EvolutionConfig(
+        population=population, min_distance=min_distance, rerate=False, max_generations=5, **kw
+    )
     return E.Evolution("positive", ScriptedRater(fn), FakeEvaluator(), cfg, rng=np.random.default_rng(5))
 
 
@@ -169,8 +191,13 @@ def test_stop_condition_and_generation_cap():
 def test_rerating_averages_every_rating():
     counter = iter(range(10_000))
     cfg = E.EvolutionConfig(population=3, rerate=True, max_generations=2, stop_fitness=100)
-    evo = E.Evolution("negative", ScriptedRater(lambda ind: float(next(counter) % 100)), FakeEvaluator(), cfg,
-                      rng=np.random.default_rng(0))  # fmt: skip
+    evo = E.Evolution(
+        "negative",
+        ScriptedRater(lambda ind: float(next(counter) % 100)),
+        FakeEvaluator(),
+        cfg,
+        rng=np.random.default_rng(0),
+    )
     evo.run()
     for p in evo.population:
         assert p.fitness == pytest.approx(np.mean(p.ratings))
@@ -211,8 +238,12 @@ def test_load_errors(tmp_path):
     with pytest.raises(InvalidInputError, match="human"):
         E.Evolution.load(tmp_path, E.HumanRater(tmp_path, formats=()), FakeEvaluator())
     with pytest.raises(InvalidInputError, match="population"):
-        E.Evolution.load(tmp_path, E.make_panel("positive", 1, np.random.default_rng(0)), FakeEvaluator(),
-                         config=E.EvolutionConfig(population=7))  # fmt: skip
+        E.Evolution.load(
+            tmp_path,
+            E.make_panel("positive", 1, np.random.default_rng(0)),
+            FakeEvaluator(),
+            config=E.EvolutionConfig(population=7),
+        )
     with pytest.raises(InvalidInputError):
         E.EvolutionConfig(population=1)
 
@@ -225,8 +256,12 @@ def test_simulated_raters_prefer_mood_typical_features():
     assert E.expected_score(NEGATIVE_TYPICAL, "negative", prof) > 90
     assert E.expected_score(POSITIVE_TYPICAL, "negative", prof) < 10
     # Monotone in each cue: higher, wider, faster reads more positive and less negative.
-    for name, values in (("dy", (0.0, 0.2, 0.4)), ("l2", (0.2, 0.5, 0.8)), ("speed", (0.1, 0.4, 0.7)),
-                         ("direction_change", (0.1, 0.5, 0.9))):  # fmt: skip
+    for name, values in (
+        ("dy", (0.0, 0.2, 0.4)),
+        ("l2", (0.2, 0.5, 0.8)),
+        ("speed", (0.1, 0.4, 0.7)),
+        ("direction_change", (0.1, 0.5, 0.9)),
+    ):
         pos = [E.expected_score(_features(**{name: v}), "positive", prof) for v in values]
         neg = [E.expected_score(_features(**{name: v}), "negative", prof) for v in values]
         assert pos[0] < pos[1] < pos[2] and neg[0] > neg[1] > neg[2], name
@@ -242,8 +277,10 @@ def test_table_3_9_profiles_read_as_their_mood():
 
 
 def test_panel_noise_bias_seeded_and_resumable():
-    items = [E.RatingItem(E.Individual(i, LO.copy(), 0, features=POSITIVE_TYPICAL.to_dict()), "positive", 0, 1, 1)
-             for i in range(30)]  # fmt: skip
+    items = [
+        E.RatingItem(E.Individual(i, LO.copy(), 0, features=POSITIVE_TYPICAL.to_dict()), "positive", 0, 1, 1)
+        for i in range(30)
+    ]
     a = E.make_panel("positive", 4, np.random.default_rng(9))
     b = E.make_panel("positive", 4, np.random.default_rng(9))
     ra = [a.rate(it) for it in items[:10]]
@@ -270,7 +307,9 @@ def test_simulated_raters_prefer_measured_typical_gestures():
     for mood in ("positive", "negative"):
         panel = E.make_panel(mood, 5, np.random.default_rng(0), noise=0.0)
         own = np.mean([E.expected_score(feats[mood], mood, r.profile) for r in panel.raters])
-        other = np.mean([E.expected_score(feats[m], mood, r.profile) for m in feats if m != mood for r in panel.raters])
+        other = np.mean(
+            [E.expected_score(feats[m], mood, r.profile) for m in feats if m != mood for r in panel.raters]
+        )
         assert own > 80 and other < 30, (mood, own, other)
 
 
@@ -291,7 +330,9 @@ def test_human_rater_validates_piped_input(tmp_path):
     with pytest.raises(E.StopEvolution, match="input closed"):
         E.HumanRater(tmp_path, formats=(), stdin=io.StringIO(""), stdout=io.StringIO()).rate(_item())
     with pytest.raises(InvalidInputError, match="after 2 answers"):
-        E.HumanRater(tmp_path, formats=(), stdin=io.StringIO("x\ny\n"), stdout=io.StringIO(), max_attempts=2).rate(_item())
+        E.HumanRater(
+            tmp_path, formats=(), stdin=io.StringIO("x\ny\n"), stdout=io.StringIO(), max_attempts=2
+        ).rate(_item())
     with pytest.raises(NotFoundError, match="clip format"):
         E.HumanRater(tmp_path, formats=("gif",))
 
@@ -302,8 +343,14 @@ def test_human_rated_evolution_stops_and_resumes_from_piped_input(tmp_path):
     def human(text):
         return E.HumanRater(tmp_path / "clips", formats=(), stdin=io.StringIO(text), stdout=io.StringIO())
 
-    evo = E.Evolution("positive", human("40\n60\n70\nq\n"), FakeEvaluator(), cfg, rng=np.random.default_rng(0),
-                      out_dir=tmp_path)  # fmt: skip
+    evo = E.Evolution(
+        "positive",
+        human("40\n60\n70\nq\n"),
+        FakeEvaluator(),
+        cfg,
+        rng=np.random.default_rng(0),
+        out_dir=tmp_path,
+    )
     with pytest.raises(E.StopEvolution):
         evo.run()  # rates the 2 initial gestures, 1 of the first 2 children, then the person quits
     st = json.loads((tmp_path / "state.json").read_text())

@@ -1,4 +1,4 @@
-"""Gesture planner and executor: Eq. 3-10, limits and speeds, repairs and rejections, measured LMA features."""
+"""Gesture planner and executor: Eq. 3-10, limits and speeds, repairs and rejections, measured features."""
 
 from __future__ import annotations
 
@@ -77,7 +77,9 @@ def test_genome_validation_and_round_trip():
     high = g.copy()
     high[0] = 9.0
     clipped, repairs = G.clip_genome(high)
-    assert clipped[0] == G.GENOME_UPPER[0] and repairs == [f"gene right_q1 clipped from 9 to {G.GENOME_UPPER[0]:.4g}"]
+    assert clipped[0] == G.GENOME_UPPER[0] and repairs == [
+        f"gene right_q1 clipped from 9 to {G.GENOME_UPPER[0]:.4g}"
+    ]
 
 
 def test_centroid_to_robot_is_the_inverse_of_the_lma_axes():
@@ -102,7 +104,9 @@ def test_eq_3_10_holds_at_the_key_poses(executed):
     for mood, res in executed.items():
         plan = res.plan
         for k in range(3):
-            np.testing.assert_allclose(_planned_centroid(plan.key_poses[k]), plan.centroid, atol=1.5e-3, err_msg=mood)
+            np.testing.assert_allclose(
+                _planned_centroid(plan.key_poses[k]), plan.centroid, atol=1.5e-3, err_msg=mood
+            )
         # The left-hand targets are Eq. 3-10 (l = 3c - r - h) and the left arm reaches them.
         for k in range(3):
             q = plan.key_poses[k]
@@ -169,7 +173,9 @@ def test_predefined_head_and_eyes_per_mood(executed):
     pos, neg = executed["positive"].plan, executed["negative"].plan
     roll = _J["neck_roll"]
     assert pos.targets[pos.segment == 1, roll].mean() < 0 < neg.targets[neg.segment == 1, roll].mean()
-    assert np.ptp(pos.targets[pos.segment == 1, _J["neck_yaw"]]) > 2 * np.ptp(neg.targets[neg.segment == 1, _J["neck_yaw"]])
+    assert np.ptp(pos.targets[pos.segment == 1, _J["neck_yaw"]]) > 2 * np.ptp(
+        neg.targets[neg.segment == 1, _J["neck_yaw"]]
+    )
     assert pos.eyes[pos.segment == 1, 2].min() > neg.eyes[neg.segment == 1, 2].max()  # wide vs small eyes
     assert neg.targets[neg.segment == 1, _J["left_grip"]].min() > 0.5  # the negative mood closes the hands
 
@@ -206,7 +212,9 @@ def test_slightly_unreachable_left_hand_is_repaired(checker):
 
 def test_self_collision_is_rejected_with_the_geoms(checker):
     genome, _ = G.clip_genome(G.symmetric_genome((0.9, 0.1, -1.0, 1.8, 0.0, 0.0), 0.5, "positive"))
-    with pytest.raises(G.InfeasibleGestureError, match="centre pose collides: left_q5_forearm / right_q5_forearm"):
+    with pytest.raises(
+        G.InfeasibleGestureError, match="centre pose collides: left_q5_forearm / right_q5_forearm"
+    ):
         G.plan_gesture(genome, "positive", checker=checker)
 
 
@@ -252,11 +260,15 @@ def test_features_and_library_round_trip(executed, tmp_path):
     res = executed["positive"]
     d = res.features.to_dict()
     assert G.GestureFeatures.from_dict(json.loads(json.dumps(d))) == res.features
-    path = G.save_library(tmp_path / "lib.json", "positive", [{"genome": res.plan.genome, "fitness": 88.0}], meta={"x": 1})
+    path = G.save_library(
+        tmp_path / "lib.json", "positive", [{"genome": res.plan.genome, "fitness": 88.0}], meta={"x": 1}
+    )
     mood, lib = G.load_library(path)
     assert mood == "positive" and lib[0]["fitness"] == 88.0
     np.testing.assert_array_equal(lib[0]["genome"], res.plan.genome)
-    (tmp_path / "bad.json").write_text('{"format": "seamless-gestures", "mood": "positive", "gestures": [{"genome": {"dy": 1}}]}')
+    (tmp_path / "bad.json").write_text(
+        '{"format": "seamless-gestures", "mood": "positive", "gestures": [{"genome": {"dy": 1}}]}'
+    )
     with pytest.raises(InvalidInputError, match="gesture 0: bad genome"):
         G.load_library(tmp_path / "bad.json")
     (tmp_path / "junk.json").write_text("{")
@@ -271,6 +283,8 @@ def test_render_clip_and_segments(executed, tmp_path):
     plan = executed["negative"].plan
     res = G.render_gesture(plan, tmp_path / "g.mp4", width=96, height=72, fps=10)
     assert (tmp_path / "g.mp4").stat().st_size > 1000
-    np.testing.assert_allclose(res.q, executed["negative"].q, atol=1e-12)  # rendering does not change the physics
+    np.testing.assert_allclose(
+        res.q, executed["negative"].q, atol=1e-12
+    )  # rendering does not change the physics
     img = G.render_segments(plan, tmp_path / "m.png", width=64, height=64)
     assert img.shape == (64, 192, 3) and (tmp_path / "m.png").is_file()

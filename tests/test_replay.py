@@ -1,4 +1,4 @@
-"""Rerun replays: gesture and twin recordings pass `rerun rrd verify`, hold what they promise; replay/evolve CLI."""
+"""Rerun replays: recordings pass `rerun rrd verify` and hold what they promise; the replay/evolve CLI."""
 
 from __future__ import annotations
 
@@ -26,13 +26,17 @@ def gesture():
 
 def test_gesture_replay_verifies_and_holds_robot_joints_lma_and_fitness(gesture, tmp_path):
     history = [{"generation": g, "mean": 40.0 + g, "max": 60.0 + g, "min": 20.0 + g} for g in range(6)]
-    path = replay.write_gesture_replay(gesture, tmp_path / "g.rrd", history=history, stop_fitness=80.0, every=2)
+    path = replay.write_gesture_replay(
+        gesture, tmp_path / "g.rrd", history=history, stop_fitness=80.0, every=2
+    )
     ok, out = replay.verify_recording(path)
     assert ok, out
     ents = replay.summarize_recording(path)["entities"]
     n = len(gesture.t[::2])
     assert ents["/world/right_q4_link"]["rows"] == n  # link poses over time
-    assert ents["/world/table"]["rows"] == 0 and ents["/world/table"]["static_rows"] >= 1  # the table stands still
+    assert (
+        ents["/world/table"]["rows"] == 0 and ents["/world/table"]["static_rows"] >= 1
+    )  # the table stands still
     assert ents["/world/right_q3_link/right_q3_upper_arm_visual"]["static_rows"] >= 1  # geometry
     assert ents["/joints/right_q4/measured"]["rows"] == n and ents["/joints/right_q4/target"]["rows"] == n
     assert ents["/world/tracks/left_hand"]["rows"] == n and "/world/tracks/left_hand/trail" in ents
@@ -55,8 +59,7 @@ def test_twin_recorder_logs_any_episode(tmp_path):
     assert steps >= 50 and len(rec_samples) == n
     rec = replay.new_recording(tmp_path / "ep.rrd")
     rec_samples.log(rec)
-    rec.flush()
-    del rec
+    replay.close_recording(rec)
     ok, out = replay.verify_recording(tmp_path / "ep.rrd")
     assert ok, out
     ents = replay.summarize_recording(tmp_path / "ep.rrd")["entities"]
@@ -72,6 +75,8 @@ def test_model_geometry_skips_the_floor_and_robot_collision_duplicates(tmp_path)
     assert "world/table/table_top" in paths and "world/ball/ball" in paths
     assert not any("floor" in p for p in paths)
     assert "world/trunk/torso_visual" in paths and "world/trunk/torso" not in paths
+    replay.close_recording(rec)
+    assert replay.verify_recording(tmp_path / "geo.rrd")[0]
 
 
 def test_summarize_errors(tmp_path):
@@ -91,7 +96,9 @@ def test_replay_command_summarises_verifies_and_resimulates(gesture, tmp_path, c
     assert "/world/right_q4_link" in out and "time 0.." in out
     assert cli.main(["replay", str(path), "--verify"]) == 0
     assert "verified without error" in capsys.readouterr().out
-    lib = G.save_library(tmp_path / "gestures.json", "positive", [{"genome": gesture.plan.genome, "fitness": 90.0}])
+    lib = G.save_library(
+        tmp_path / "gestures.json", "positive", [{"genome": gesture.plan.genome, "fitness": 90.0}]
+    )
     assert cli.main(["replay", str(lib), "--no-video", "--rrd", str(tmp_path / "again.rrd")]) == 0
     out = capsys.readouterr().out
     assert f"dy {gesture.features.dy:.3f}" in out  # deterministic re-simulation
@@ -103,8 +110,20 @@ def test_replay_command_summarises_verifies_and_resimulates(gesture, tmp_path, c
 
 
 def test_evolve_command_end_to_end_and_resume(tmp_path, capsys):
-    base = ["evolve", "--mood", "negative", "--rater", "simulated", "--population", "2", "--panel", "2",
-            "--seed", "3", "--no-progress"]  # fmt: skip
+    base = [
+        "evolve",
+        "--mood",
+        "negative",
+        "--rater",
+        "simulated",
+        "--population",
+        "2",
+        "--panel",
+        "2",
+        "--seed",
+        "3",
+        "--no-progress",
+    ]
     assert cli.main([*base, "--out", str(tmp_path / "full"), "--generations", "2", "--stop", "100"]) == 0
     assert cli.main([*base, "--out", str(tmp_path / "split"), "--generations", "1", "--stop", "100"]) == 0
     assert cli.main([*base, "--out", str(tmp_path / "split"), "--generations", "2", "--stop", "100"]) == 0
@@ -128,8 +147,22 @@ def test_evolve_command_with_a_human_at_the_terminal(tmp_path, capsys, monkeypat
     import io
 
     monkeypatch.setattr("sys.stdin", io.StringIO("50\nabc\n70\n80\n90\n"))
-    args = ["evolve", "--mood", "positive", "--rater", "human", "--clips", "none", "--population", "2",
-            "--generations", "1", "--no-rerate", "--out", str(tmp_path)]  # fmt: skip
+    args = [
+        "evolve",
+        "--mood",
+        "positive",
+        "--rater",
+        "human",
+        "--clips",
+        "none",
+        "--population",
+        "2",
+        "--generations",
+        "1",
+        "--no-rerate",
+        "--out",
+        str(tmp_path),
+    ]
     assert cli.main(args) == 0
     out = capsys.readouterr().out
     assert "not a number" in out and "wrote" in out

@@ -7,8 +7,8 @@ import sys
 from pathlib import Path
 
 HELP = (
-    "evolve emotional gestures with the interactive GA and a human or simulated rater; writes DIR/gestures.json "
-    "and DIR/replay.rrd, saves every generation and resumes a run found in DIR"
+    "evolve emotional gestures with the interactive GA and a human or simulated rater; writes "
+    "DIR/gestures.json and DIR/replay.rrd, saves every generation and resumes a run found in DIR"
 )
 
 
@@ -18,20 +18,35 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     c = EvolutionConfig()
     parser.add_argument("--mood", required=True, choices=("positive", "negative"), help="mood to express")
-    parser.add_argument("--rater", default="simulated", choices=("human", "simulated"),
-                        help="who rates: a person at the terminal, or a panel of simulated raters (default)")
+    parser.add_argument(
+        "--rater",
+        default="simulated",
+        choices=("human", "simulated"),
+        help="who rates: a person at the terminal, or a panel of simulated raters (default)",
+    )
     parser.add_argument("--out", required=True, type=Path, help="run directory (resumed if it holds a run)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the GA and of the simulated panel")
     parser.add_argument("--population", type=int, default=c.population, help="gestures in the population")
     parser.add_argument("--generations", type=int, default=c.max_generations, help="generation cap")
-    parser.add_argument("--stop", type=float, default=c.stop_fitness, help="stop at this average fitness (0-100)")
+    parser.add_argument(
+        "--stop", type=float, default=c.stop_fitness, help="stop at this average fitness (0-100)"
+    )
     parser.add_argument("--panel", type=int, default=5, help="simulated raters in the panel")
     parser.add_argument("--noise", type=float, default=5.0, help="simulated rating noise (points, std)")
-    parser.add_argument("--no-rerate", action="store_true",
-                        help="rate each gesture once (the thesis re-rates the whole population every generation)")
-    parser.add_argument("--clips", default="mp4", choices=("mp4", "rrd", "both", "none"),
-                        help="human rater: how each gesture is shown (files under DIR/clips)")
-    parser.add_argument("--viewer", action="store_true", help="human rater: open each rrd clip in the rerun viewer")
+    parser.add_argument(
+        "--no-rerate",
+        action="store_true",
+        help="rate each gesture once (the thesis re-rates the whole population every generation)",
+    )
+    parser.add_argument(
+        "--clips",
+        default="mp4",
+        choices=("mp4", "rrd", "both", "none"),
+        help="human rater: how each gesture is shown (files under DIR/clips)",
+    )
+    parser.add_argument(
+        "--viewer", action="store_true", help="human rater: open each rrd clip in the rerun viewer"
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -48,8 +63,12 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInputError(f"--panel must be >= 1, got {args.panel}")
     if args.noise < 0:
         raise InvalidInputError(f"--noise must be >= 0, got {args.noise}")
-    config = E.EvolutionConfig(population=args.population, max_generations=args.generations, stop_fitness=args.stop,
-                               rerate=not args.no_rerate)  # fmt: skip
+    config = E.EvolutionConfig(
+        population=args.population,
+        max_generations=args.generations,
+        stop_fitness=args.stop,
+        rerate=not args.no_rerate,
+    )
     out: Path = args.out
     ga_seq, rater_seq = np.random.SeedSequence(args.seed).spawn(2)
     if args.rater == "simulated":
@@ -58,35 +77,54 @@ def run(args: argparse.Namespace) -> int:
         formats = {"mp4": ("mp4",), "rrd": ("rrd",), "both": ("mp4", "rrd"), "none": ()}[args.clips]
         rater = E.HumanRater(out / "clips", formats=formats, viewer=args.viewer)
     evaluator = G.GestureEvaluator(args.mood)
-    meta = {"command": " ".join(sys.argv[1:]) or "evolve", "seed": args.seed, "rater": args.rater,
-            "panel": args.panel if args.rater == "simulated" else None}  # fmt: skip
+    meta = {
+        "command": " ".join(sys.argv[1:]) or "evolve",
+        "seed": args.seed,
+        "rater": args.rater,
+        "panel": args.panel if args.rater == "simulated" else None,
+    }
     state = out / "state.json"
     if state.is_file():
         evo = E.Evolution.load(out, rater, evaluator, config=config)
         if evo.mood != args.mood:
-            raise InvalidInputError(f"{out} holds a {evo.mood} run, not a {args.mood} one; pick another --out")
+            raise InvalidInputError(
+                f"{out} holds a {evo.mood} run, not a {args.mood} one; pick another --out"
+            )
         print(f"resuming {out} at generation {evo.generation} (average fitness {evo.average_fitness:.1f})")
     else:
-        evo = E.Evolution(args.mood, rater, evaluator, config, rng=np.random.default_rng(ga_seq), out_dir=out, meta=meta)
+        evo = E.Evolution(
+            args.mood, rater, evaluator, config, rng=np.random.default_rng(ga_seq), out_dir=out, meta=meta
+        )
     if args.rater == "human":
         print(f"Rate how {args.mood} each gesture looks, 0-100 (q stops; the same command resumes).")
     try:
         evo.run(progress=not args.no_progress and args.rater == "simulated")
     except E.StopEvolution as exc:
-        print(f"stopped ({exc}) during generation {evo.generation + 1}; generation {evo.generation} is saved in {out}; "
-              "run the same command to resume", file=sys.stderr)  # fmt: skip
+        print(
+            f"stopped ({exc}) during generation {evo.generation + 1}; generation {evo.generation} is saved "
+            f"in {out}; run the same command to resume",
+            file=sys.stderr,
+        )
         return 0
     best = evo.ranked()[0]
     result = evaluator.evaluate(best.genome)
     rrd = replay.write_gesture_replay(
-        result, out / "replay.rrd", history=evo.history, stop_fitness=config.stop_fitness,
+        result,
+        out / "replay.rrd",
+        history=evo.history,
+        stop_fitness=config.stop_fitness,
         title=f"best {args.mood} gesture (id {best.id}, fitness {best.fitness:.1f})",
     )
     f = result.features
-    print(f"{args.mood}: {evo.stop_reason} after generation {evo.generation}; average fitness {evo.average_fitness:.1f}, "
-          f"best {best.fitness:.1f} (id {best.id}); {evaluator.n_simulated} gestures simulated this session")  # fmt: skip
-    print(f"  best gesture measured: dy {f.dy:.3f} m, l2 {f.l2:.3f} m, dz {f.dz:.3f} m, hand speed {f.speed:.3f} m/s, "
-          f"direction change {f.direction_change:.3f}")  # fmt: skip
+    print(
+        f"{args.mood}: {evo.stop_reason} after generation {evo.generation}; "
+        f"average fitness {evo.average_fitness:.1f}, best {best.fitness:.1f} (id {best.id}); "
+        f"{evaluator.n_simulated} gestures simulated this session"
+    )
+    print(
+        f"  best gesture measured: dy {f.dy:.3f} m, l2 {f.l2:.3f} m, dz {f.dz:.3f} m, "
+        f"hand speed {f.speed:.3f} m/s, direction change {f.direction_change:.3f}"
+    )
     print(f"wrote {out / 'gestures.json'} and {rrd}")
     evaluator.close()
     return 0

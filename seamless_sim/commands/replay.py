@@ -6,26 +6,33 @@ import argparse
 from pathlib import Path
 
 HELP = (
-    "open a replay (.rrd) in the rerun viewer when a display exists, else print what it holds; or re-simulate a "
-    "gesture of a library (gestures.json) into an .mp4 clip and/or an .rrd replay"
+    "open a replay (.rrd) in the rerun viewer when a display exists, else print what it holds; or "
+    "re-simulate a gesture of a library (gestures.json) into an .mp4 clip and/or an .rrd replay"
 )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
     parser.add_argument("file", type=Path, help="a .rrd replay or a gestures.json library")
-    parser.add_argument("--summary", action="store_true", help=".rrd: print the contents even if a display exists")
+    parser.add_argument(
+        "--summary", action="store_true", help=".rrd: print the contents even if a display exists"
+    )
     parser.add_argument("--verify", action="store_true", help=".rrd: also run `rerun rrd verify`")
     parser.add_argument("--rank", type=int, default=1, help=".json: which gesture (1 = the fittest)")
     parser.add_argument("--mp4", type=Path, help=".json: write the clip here (default: next to the library)")
     parser.add_argument("--rrd", type=Path, help=".json: also write a replay here")
     parser.add_argument("--camera", default="front", help=".json: camera of the clip (front, kinect, side)")
-    parser.add_argument("--no-video", action="store_true", help=".json: skip the clip (simulate and print only)")
+    parser.add_argument(
+        "--no-video", action="store_true", help=".json: skip the clip (simulate and print only)"
+    )
 
 
 def _print_summary(summary: dict) -> None:
     ents = summary["entities"]
-    print(f"{summary['path']}: recording {summary['recording_id']} ({summary['application_id']}), {len(ents)} entities")
+    print(
+        f"{summary['path']}: recording {summary['recording_id']} ({summary['application_id']}), "
+        f"{len(ents)} entities"
+    )
     print(f"  {'entity':<44} {'rows':>6} {'static':>6}  time range")
     for name, e in ents.items():
         rng = ", ".join(f"{tl} {lo:g}..{hi:g}" for tl, (lo, hi) in e["timelines"].items())
@@ -70,10 +77,18 @@ def run(args: argparse.Namespace) -> int:
             print(f"wrote {args.rrd}")
         f = result.features
         fit = entry.get("fitness")
-        print(f"{mood} gesture rank {args.rank}" + (f", fitness {fit:.1f}" if isinstance(fit, (int, float)) else "")
-              + f", {plan.duration:.2f} s")  # fmt: skip
-        print(f"  genes   dx {plan.genome[6]:.3f}  dy {plan.genome[7]:.3f}  dz {plan.genome[8]:.3f} m, v {plan.genome[9]:.3f} rad/s")
-        print(f"  measured dx {f.dx:.3f}  dy {f.dy:.3f}  dz {f.dz:.3f} m, l2 {f.l2:.3f} m, speed {f.speed:.3f} m/s, "
-              f"direction change {f.direction_change:.3f}")  # fmt: skip
+        print(
+            f"{mood} gesture rank {args.rank}"
+            + (f", fitness {fit:.1f}" if isinstance(fit, (int, float)) else "")
+            + f", {plan.duration:.2f} s"
+        )
+        print(
+            f"  genes   dx {plan.genome[6]:.3f}  dy {plan.genome[7]:.3f}  dz {plan.genome[8]:.3f} m, "
+            f"v {plan.genome[9]:.3f} rad/s"
+        )
+        print(
+            f"  measured dx {f.dx:.3f}  dy {f.dy:.3f}  dz {f.dz:.3f} m, l2 {f.l2:.3f} m, "
+            f"speed {f.speed:.3f} m/s, direction change {f.direction_change:.3f}"
+        )
         return 0
     raise InvalidInputError(f"{path}: expected a .rrd replay or a .json gesture library")
