@@ -1,6 +1,6 @@
 <mujoco model="seamless">
   <compiler angle="radian" autolimits="true" />
-  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="10" noslip_iterations="2" />
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="10" />
   <default>
     <default class="seamless">
       <geom solref="0.004 1" solimp="0.95 0.99 0.001" />
