@@ -242,9 +242,9 @@ def _print_cell(c: dict[str, Any]) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seed", type=int, default=0, help="seed of episode 0 of every cell")
-    parser.add_argument("--episodes", type=int, default=20, help="persons per cell")
+    parser.add_argument("--episodes", type=int, default=16, help="persons per cell")
     parser.add_argument("--control-episodes", type=int, default=20, help="persons without a preference (0: skip)")
-    parser.add_argument("--cnn-episodes", type=int, default=10, help="persons with face images + CNN (0: skip)")
+    parser.add_argument("--cnn-episodes", type=int, default=8, help="persons with face images + CNN (0: skip)")
     parser.add_argument("--expressiveness", type=float, nargs="*", default=[0.1, 0.3, 0.6, 0.9], metavar="E")
     parser.add_argument("--noise", type=float, nargs="*", default=[0.005, 0.02, 0.04, 0.08], metavar="M",
                         help="Kinect joint noise SDs [m]")  # fmt: skip
