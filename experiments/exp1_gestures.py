@@ -33,6 +33,7 @@ THESIS = {
     "table_3_9": {"positive": {"dy": 0.316, "l2": 0.623}, "negative": {"dy": 0.122, "l2": 0.302}},
 }
 FEATURES = ("dx", "dy", "dz", "l2", "speed", "direction_change")
+CHECKS = ("centroid_error", "tracking_error", "n_steps")  # Eq. 3-10 as executed, servo lag, steps measured
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -80,6 +81,7 @@ def run_mood(mood: str, args: argparse.Namespace) -> list[dict]:
         )
         evaluator = G.GestureEvaluator(mood)
         panel = E.make_panel(mood, args.panel, np.random.default_rng(rater_seq), noise=args.noise)
+        timing_file = out_dir / "exp1_timing.json"
         t0 = time.perf_counter()
         evo = E.run_evolution(
             mood,
@@ -91,6 +93,12 @@ def run_mood(mood: str, args: argparse.Namespace) -> list[dict]:
             progress=not args.no_progress,
         )
         wall = time.perf_counter() - t0
+        if timing_file.is_file():  # a finished run reloaded: keep the time it took when it ran
+            timing = json.loads(timing_file.read_text())
+        else:
+            timing = {"wall_s": wall, "gestures_simulated": evaluator.n_simulated}
+            timing_file.write_text(json.dumps(timing) + "\n")
+        wall = timing["wall_s"]
         init = json.loads((out_dir / "generations" / "gen_0000.json").read_text())["population"]
         final = [
             {
@@ -100,7 +108,7 @@ def run_mood(mood: str, args: argparse.Namespace) -> list[dict]:
                 "born": ind.born,
                 "genome": G.genome_to_dict(ind.genome),
                 "repairs": list(ind.repairs),
-                **{k: float(ind.features[k]) for k in FEATURES},
+                **{k: float(ind.features[k]) for k in (*FEATURES, *CHECKS)},
                 "state_counts": ind.features["state_counts"],
             }
             for ind in evo.ranked()
@@ -115,7 +123,8 @@ def run_mood(mood: str, args: argparse.Namespace) -> list[dict]:
                 "initial_average_fitness": evo.history[0]["mean"],
                 "reached_stop": evo.average_fitness >= args.stop,
                 "wall_s": wall,
-                "gestures_simulated_this_session": evaluator.n_simulated,
+                "gestures_simulated": timing["gestures_simulated"],
+                "s_per_simulated_gesture": wall / max(timing["gestures_simulated"], 1),
                 "infeasible_draws": evo.n_infeasible,
                 "infeasible_reasons": evo.infeasible_reasons,
                 "history": [{k: h[k] for k in ("generation", "mean", "max", "min")} for h in evo.history],
@@ -136,7 +145,7 @@ def run_mood(mood: str, args: argparse.Namespace) -> list[dict]:
 
 def summarize(results: dict[str, list[dict]], args: argparse.Namespace) -> dict:
     pooled = {
-        m: {k: [g[k] for run in runs for g in run["final"]] for k in (*FEATURES, "fitness")}
+        m: {k: [g[k] for run in runs for g in run["final"]] for k in (*FEATURES, *CHECKS, "fitness")}
         for m, runs in results.items()
     }
     stats = {m: {k: _stats(v) for k, v in feats.items()} for m, feats in pooled.items()}

@@ -597,8 +597,8 @@ class EvolutionConfig:
     tournament: int = 3
     crossover_rate: float = 0.9
     mutation_rate: float = 0.2
-    mutation_scale: float = 0.07
-    min_distance: float = 0.05
+    mutation_scale: float = 0.1
+    min_distance: float = 0.03
     stop_fitness: float = 80.0
     max_generations: int = 60
     rerate: bool = True

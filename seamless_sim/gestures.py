@@ -31,11 +31,14 @@ From genes to a gesture (:func:`plan_gesture`):
    :attr:`GestureConfig.n_phase` samples of the loop, joined by a periodic cubic spline), so the
    centroid stays on the gene throughout the loop and the hands move in mirror-like counter-motion
    (``delta l = -delta r``). Head and eyes move with the same phase.
-3. **Timeline** (targets at the control rate, all joints): home -> a via pose that lifts the arms
-   sideways above the table -> m1 (minimum-jerk moves, each at most ``speed_margin`` of every servo's
-   rate limit), ``n_cycles`` loops m1 -> m2 -> m3 -> m1 with the phase rate ramped smoothly up and down
-   (velocity and acceleration continuous from rest to rest), then back m1 -> via -> home, and a short
-   hold. The gesture starts and ends at the ``home`` pose.
+3. **Timeline** (targets at the control rate, all joints): home -> via poses that lift the arms
+   sideways above the table (the first collision-free route of ``_VIA_ROUTES``) -> m1 (minimum-jerk
+   moves, each at most ``lead_speed_margin`` of every servo's rate limit), ``n_cycles`` loops
+   m1 -> m2 -> m3 -> m1 (at most ``speed_margin`` of the rate limits) with the phase rate ramped smoothly
+   up and down (velocity and acceleration continuous from rest to rest), then back the same route to
+   home, and a short hold. The gesture starts and ends at the ``home`` pose. The loop period is 1 s: the
+   direction-change feature (an elbow-angle spectrum over a 2 s window with its linear trend removed)
+   reads a slower, 0.5 Hz loop at much less than its amplitude.
 
 Feasibility and repair (each repair is recorded in :attr:`GesturePlan.repairs`, each rejection raises
 :class:`InfeasibleGestureError` with the reason):
@@ -131,7 +134,7 @@ _IV = 9  # index of v
 # (forward flexion to overhead, abduction to the side, no adduction across the chest, elbow never straight so
 # that the loop has room), always at least 0.05 rad inside the limits. Centroid: from arms hanging low to arms
 # over the head, up to 0.12 m to either side and 0.5 m forward. Speed: from still (a held posture) to a loop
-# whose elbow runs at about 85 % of its servo's rate limit.
+# whose elbow runs at about 77 % of its servo's rate limit.
 GENOME_LOWER = np.array([-0.35, -2.0, -1.0, 0.45, -1.0, -0.8, -0.12, -0.05, 0.00, 0.0])
 GENOME_UPPER = np.array([2.60, 0.10, 1.0, 2.10, 1.0, 0.8, 0.12, 0.85, 0.50, 2.00])
 GENOME_LOWER.setflags(write=False)
