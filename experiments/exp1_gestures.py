@@ -116,7 +116,7 @@ def run_mood(mood: str, args: argparse.Namespace) -> list[dict]:
         runs.append(
             {
                 "run": r,
-                "dir": str(out_dir),
+                "dir": str(out_dir.relative_to(ROOT)) if out_dir.is_relative_to(ROOT) else str(out_dir),
                 "generations": evo.generation,
                 "stop_reason": evo.stop_reason,
                 "final_average_fitness": evo.average_fitness,
@@ -167,6 +167,17 @@ def summarize(results: dict[str, list[dict]], args: argparse.Namespace) -> dict:
         "positive_wider_l2": stats["positive"]["l2"]["mean"] > stats["negative"]["l2"]["mean"],
         "positive_faster": stats["positive"]["speed"]["mean"] > stats["negative"]["speed"]["mean"],
     }
+    # Eq. 3-10 as executed: mean measured centroid over the loops minus the centroid genes, per gesture.
+    eq310 = {}
+    for m, runs in results.items():
+        off = np.array(
+            [[g[k] - g["genome"][k] for k in ("dx", "dy", "dz")] for run in runs for g in run["final"]]
+        )
+        eq310[m] = {
+            "mean_offset_m": off.mean(axis=0).tolist(),
+            "max_abs_offset_m": np.abs(off).max(axis=0).tolist(),
+            "worst_step_m": stats[m]["centroid_error"]["max"],
+        }
     main = {m: runs[0]["final"] for m, runs in results.items()}
     thesis_cmp = {
         "positive_dy_max": {
@@ -194,6 +205,7 @@ def summarize(results: dict[str, list[dict]], args: argparse.Namespace) -> dict:
         "final_average_fitness": final_avg,
         "final_gestures": stats,
         "rank_tests": tests,
+        "eq_3_10_executed": eq310,
         "thesis": thesis_cmp,
         "checks": checks,
     }
@@ -320,7 +332,7 @@ def render_best(results: dict[str, list[dict]], out: Path) -> Path:
         )
     fig.tight_layout()
     path = out / "gestures.png"
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=72)
     plt.close(fig)
     return path
 
