@@ -14,6 +14,9 @@ from seamless_sim import gestures as G
 from seamless_sim.errors import InvalidInputError, NotFoundError
 
 LO, HI = G.GENOME_LOWER, G.GENOME_UPPER
+# Hand-made typical gestures (the same as tests/test_gestures.py): arms up and fast / hands low and still.
+POSITIVE_ARM = (2.0, -0.5, 0.3, 1.6, 0.0, 0.0)
+NEGATIVE_ARM = (0.0, -0.3, -1.0, 0.9, 0.0, 0.0)
 
 
 def _features(**kw) -> G.GestureFeatures:
@@ -298,8 +301,6 @@ def test_panel_noise_bias_seeded_and_resumable():
 
 def test_simulated_raters_prefer_measured_typical_gestures():
     """On gestures run on the twin: each mood's panel rates its own mood's typical gesture far higher."""
-    from tests.test_gestures import NEGATIVE_ARM, POSITIVE_ARM
-
     feats = {}
     for mood, arm, v in (("positive", POSITIVE_ARM, 2.0), ("negative", NEGATIVE_ARM, 0.2)):
         ev = G.GestureEvaluator(mood)
@@ -362,8 +363,6 @@ def test_human_rated_evolution_stops_and_resumes_from_piped_input(tmp_path):
 
 
 def test_human_rater_writes_replay_clips(tmp_path):
-    from tests.test_gestures import POSITIVE_ARM
-
     ev = G.GestureEvaluator("positive")
     genome = G.clip_genome(G.symmetric_genome(POSITIVE_ARM, 1.0, "positive"))[0]
     ind = E.Individual(7, genome, 0)

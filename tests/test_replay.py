@@ -11,13 +11,14 @@ from seamless_sim import cli, replay
 from seamless_sim import gestures as G
 from seamless_sim.errors import InvalidInputError, NotFoundError
 
+# Hand-made typical gestures (the same as tests/test_gestures.py): arms up and fast / hands low and still.
+POSITIVE_ARM = (2.0, -0.5, 0.3, 1.6, 0.0, 0.0)
+
 pytestmark = pytest.mark.skipif(replay.rerun_cli() is None, reason="rerun command line not installed")
 
 
 @pytest.fixture(scope="module")
 def gesture():
-    from tests.test_gestures import POSITIVE_ARM
-
     ev = G.GestureEvaluator("positive")
     res = ev.evaluate(G.clip_genome(G.symmetric_genome(POSITIVE_ARM, 1.5, "positive"))[0])
     ev.close()
