@@ -44,6 +44,9 @@ class GameConfig:
         scoring: ``"hovered"``: a decoded mood changes only the score of the box the hand is over (the thesis'
             words, 4.2.2); ``"zero_sum"``: it also changes the other box's score by the opposite amount, reading
             "the person does not want this box" as "the person wants the other one" in a two-box game.
+        physics_timestep: Physics and servo-loop period [s]. 2 ms (500 Hz) instead of the twin's 1 ms doubles
+            the game's speed; the servos are continuous-time PIDs and their 30 deg step responses agree within
+            1 % at both rates (README), and the grasp and the drops behave the same.
     """
 
     decision_period: float = 0.5
@@ -55,8 +58,11 @@ class GameConfig:
     max_game_time: float = 120.0
     settle_ball_time: float = 0.3
     scoring: str = "zero_sum"
+    physics_timestep: float = 0.002
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.physics_timestep) and 0.0 < self.physics_timestep <= 0.005):
+            raise ValueError(f"GameConfig.physics_timestep must be in (0, 0.005] s, got {self.physics_timestep}")
         if self.scoring not in ("hovered", "zero_sum"):
             raise ValueError(f"GameConfig.scoring must be 'hovered' or 'zero_sum', got {self.scoring!r}")
         n = self.decision_period / STATE_PERIOD
@@ -184,7 +190,7 @@ class GuessingGameEnv(gym.Env):
         self.use_body, self.use_face = use_body, use_face
         self.face_stride = int(face_stride)
         self.show_person = show_person
-        self.twin = Twin(control_rate=100.0)
+        self.twin = Twin(control_rate=100.0, timestep=self.config.physics_timestep)
         if camera not in [self.twin.model.camera(i).name for i in range(self.twin.model.ncam)]:
             raise ValueError(f"unknown camera {camera!r}")
         self._ticks_per_step = round(self.config.decision_period / STATE_PERIOD)
@@ -266,6 +272,7 @@ class GuessingGameEnv(gym.Env):
         self._game_t0 = self.twin.time
         self._n_steps = 0
         self._last_chunk = None
+        self._pending: list = []  # person chunks not yet given to the estimator
         return self._get_obs(), self._info()
 
     def step(self, action):
@@ -276,6 +283,7 @@ class GuessingGameEnv(gym.Env):
             self._tick()
             if self._outcome is not None:
                 break
+        self._perceive()
         self._n_steps += 1
         reward, reward_info = self._get_rew()
         terminated = self._outcome is not None
@@ -306,7 +314,7 @@ class GuessingGameEnv(gym.Env):
     def _gripped(self) -> np.ndarray:
         """The physics state with the ball gripped at the start pose (computed once per process, then reused)."""
         if self._gripped_state is None:
-            self._gripped_state = motions.gripped_state(self.config.hover_clearance)
+            self._gripped_state = motions.gripped_state(self.config.hover_clearance, self.config.physics_timestep)
         return self._gripped_state
 
     def _move_to(self, box: str) -> None:
@@ -351,6 +359,23 @@ class GuessingGameEnv(gym.Env):
         self._over_log.append(scored)
         chunk = self.person.step(self._ball_over() if self._released_at is None else None)
         self._last_chunk = chunk
+        self._pending.append(chunk)
+        self._check_ball()
+        if self.tick_callback is not None:
+            self.tick_callback(self)
+
+    def _perceive(self) -> None:
+        """Feed the person's streams since the last call to the mood estimator and score its decided steps.
+
+        Called once per env step: the estimator batches the skeleton frames and faces of the whole decision
+        period (one face-CNN call), and each decided 100 ms step is credited to the box the hand was over then.
+        """
+        if not self._pending:
+            return
+        from perception.streams.person import PersonChunk
+
+        chunk = self._pending[0] if len(self._pending) == 1 else PersonChunk.concatenate(self._pending)
+        self._pending = []
         est = self.estimator.push(chunk.skeleton, chunk.faces)
         first = self.estimator.n_steps - len(est)
         for k in range(len(est)):
@@ -365,9 +390,6 @@ class GuessingGameEnv(gym.Env):
             self._mood = 0 if p >= 0.5 else 1
             s = int(est.states[k])
             self._body_state = s if s >= 0 else NO_STATE
-        self._check_ball()
-        if self.tick_callback is not None:
-            self.tick_callback(self)
 
     def _ball_near_hand(self) -> bool:
         hand = self.twin.data.site_xpos[self.twin._site["left_hand"]]

@@ -147,14 +147,19 @@ def grip_ball(twin: Twin, callback: Callback = None) -> np.ndarray:
     return twin.get_state()
 
 
-def gripped_state(hover_clearance: float = HOVER_CLEARANCE) -> np.ndarray:
-    """Physics state of the scene with the ball gripped at the "start" hover pose (computed on a fresh twin)."""
-    return _gripped_state(float(hover_clearance))
+def gripped_state(hover_clearance: float = HOVER_CLEARANCE, timestep: float | None = None) -> np.ndarray:
+    """Physics state of the scene with the ball gripped at the "start" hover pose (computed on a fresh twin).
+
+    Args:
+        hover_clearance: As for ``hover_poses``.
+        timestep: Physics timestep of the twin the state is for (``Twin(timestep=...)``); None: the model's.
+    """
+    return _gripped_state(float(hover_clearance), None if timestep is None else float(timestep))
 
 
 @functools.cache
-def _gripped_state(hover_clearance: float) -> np.ndarray:
-    twin = Twin(control_rate=100.0)
+def _gripped_state(hover_clearance: float, timestep: float | None) -> np.ndarray:
+    twin = Twin(control_rate=100.0, timestep=timestep)
     pose = hover_poses(hover_clearance)["start"].copy()
     pose[twin.joint_names.index("left_grip")] = 0.0  # the hand waits open for the ball
     twin.set_joint_positions(pose)

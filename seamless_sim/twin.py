@@ -43,6 +43,8 @@ class Twin:
         scene: MJCF file to load; default ``assets/seamless/scene.xml``.
         control_rate: Host command rate in [Hz]; the physics rate must be a whole multiple of it.
         quantize_targets: Round targets to whole hall counts, as the STM32 receives them.
+        timestep: Physics (and servo loop) period in [s] instead of the model's 1 ms, e.g. 0.002 for twice the
+            speed: the servos are continuous-time PIDs, so their step responses barely change (README).
 
     Raises:
         NotFoundError: The scene file does not exist.
@@ -50,11 +52,15 @@ class Twin:
     """
 
     def __init__(self, scene: str | Path | None = None, *, control_rate: float = 100.0,
-                 quantize_targets: bool = True) -> None:  # fmt: skip
+                 quantize_targets: bool = True, timestep: float | None = None) -> None:  # fmt: skip
         path = Path(scene) if scene is not None else assets.SCENE_XML
         if not path.is_file():
             raise NotFoundError("scene file", str(path))
         self.model = mujoco.MjModel.from_xml_path(str(path))
+        if timestep is not None:
+            if not (math.isfinite(timestep) and 0.0 < timestep <= 0.005):
+                raise InvalidInputError(f"timestep must be in (0, 0.005] s, got {timestep}")
+            self.model.opt.timestep = timestep
         self.data = mujoco.MjData(self.model)
         substeps = 1.0 / (control_rate * self.model.opt.timestep) if control_rate > 0 else 0.0
         if not math.isfinite(substeps) or substeps < 1 or abs(substeps - round(substeps)) > 1e-6:
