@@ -63,6 +63,25 @@ def _rel(path: str | Path) -> str:
     return str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(p)
 
 
+def _source_state() -> dict:
+    """The code the run used: git commit and the modified library/experiment files (None outside a checkout).
+
+    Outside a git checkout (e.g. a ``git archive`` export) the commit comes from ``$SEAMLESS_SOURCE_COMMIT``.
+    """
+    import os
+    import subprocess
+
+    paths = ["perception", "envs", "seamless_sim", "experiments", "assets"]
+    try:
+        commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True,
+                                check=True, timeout=10).stdout.strip()  # fmt: skip
+        status = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--", *paths],
+                                capture_output=True, text=True, check=True, timeout=10).stdout  # fmt: skip
+        return {"commit": commit, "modified": [line[3:] for line in status.splitlines()]}
+    except (OSError, subprocess.SubprocessError):
+        return {"commit": os.environ.get("SEAMLESS_SOURCE_COMMIT"), "modified": None, "checkout": False}
+
+
 def _num(s: str) -> float:
     return float(s)
 
@@ -1585,6 +1604,7 @@ def main(argv: list[str] | None = None) -> int:
         "args": {**vars(args), "data": _rel(args.data), "out": _rel(args.out)},
         "python": platform.python_version(),
         "numpy": np.__version__,
+        "source": _source_state(),
     }
     path = out_dir / f"{args.part}.json"
     path.write_text(json.dumps(_jsonable({"config": config, "results": results}), indent=1) + "\n")

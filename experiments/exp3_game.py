@@ -50,6 +50,25 @@ def _rel(path: Path) -> str:
     return str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(p)
 
 
+def _source_state() -> dict:
+    """The code the run used: git commit and the modified library/experiment files (None outside a checkout).
+
+    Outside a git checkout (e.g. a ``git archive`` export) the commit comes from ``$SEAMLESS_SOURCE_COMMIT``.
+    """
+    import os
+    import subprocess
+
+    paths = ["perception", "envs", "seamless_sim", "experiments", "assets"]
+    try:
+        commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True,
+                                check=True, timeout=10).stdout.strip()  # fmt: skip
+        status = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--", *paths],
+                                capture_output=True, text=True, check=True, timeout=10).stdout  # fmt: skip
+        return {"commit": commit, "modified": [line[3:] for line in status.splitlines()]}
+    except (OSError, subprocess.SubprocessError):
+        return {"commit": os.environ.get("SEAMLESS_SOURCE_COMMIT"), "modified": None, "checkout": False}
+
+
 def build_cells(args: argparse.Namespace) -> list[dict[str, Any]]:
     """The cells to run: name, sweep, level, channel flags and the environment keyword arguments."""
     from envs.person import PersonTraitRanges
@@ -277,7 +296,8 @@ def main(argv: list[str] | None = None) -> int:
     config = {k: (_rel(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
     out = {
         "config": {"command": cmd.strip(), "args": config, "python": platform.python_version(),
-                   "numpy": np.__version__, "face_images": "False in every cell except 'cnn'"},  # fmt: skip
+                   "numpy": np.__version__, "face_images": "False in every cell except 'cnn'",
+                   "source": _source_state()},  # fmt: skip
         "results": {"cells": results, "wall_s": wall, "plots": [png.name]},
     }
     (args.out / "exp3_tables.md").write_text(markdown(results))
