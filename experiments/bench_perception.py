@@ -107,12 +107,20 @@ def bench_pipeline(args: argparse.Namespace) -> dict[str, Any]:
 
     t_online, n_online = best_time(online, max(1, args.repeat // 2))
     # Live use as in the guessing game: a person rendered 100 ms at a time (face images included) and the
-    # estimator fed each chunk (body states online, one CNN face per step at batch 1).
+    # estimator fed each chunk (body states online, one CNN face per classified step at batch 1).
     from perception.estimator import MoodEstimator
 
-    def live(face_stride: int, n_live: int = 300) -> tuple[float, float]:
-        p = SyntheticPerson(np.random.default_rng(args.seed + 1), face_images=True, face_scores=False)
-        est = MoodEstimator(hmm, face_stride=face_stride, use_given_scores=False)
+    def live(
+        face_stride: int, face_fps: float = 30.0, frame_stride: int = 1, model: str = "thesis", n_live: int = 300
+    ) -> tuple[float, float]:
+        p = SyntheticPerson(
+            np.random.default_rng(args.seed + 1),
+            face_images=True,
+            face_scores=False,
+            face_fps=face_fps,
+            face_frame_stride=frame_stride,
+        )
+        est = MoodEstimator(model=model, face_stride=face_stride, use_given_scores=False)
         est.classifier  # load the CNN outside the timing
         t_gen = t_est = 0.0
         for m in p.mood_timeline(n_live):
@@ -125,11 +133,22 @@ def bench_pipeline(args: argparse.Namespace) -> dict[str, Any]:
         return 1e3 * t_gen / n_live, 1e3 * t_est / n_live
 
     live_res = {}
-    for stride in (1, 3):
-        gen_ms, est_ms = live(stride)
-        live_res[f"stride_{stride}"] = {"person_ms_per_step": gen_ms, "estimator_ms_per_step": est_ms}
+    configs = {
+        # 30 Hz faces, all rendered; the estimator classifies the last face of every (k-th) step.
+        "stride_1": dict(face_stride=1),
+        "stride_3": dict(face_stride=3),
+        # The guessing game before: a 10 Hz face camera, every face rendered, every 2nd step classified.
+        "game_10hz_stride_2": dict(face_stride=2, face_fps=10.0),
+        # Rendering only the faces that are classified: 30 Hz expression process, every 6th frame delivered
+        # (5 Hz: one face every 2nd step); thesis and fusion estimators.
+        "game_frame_stride_6": dict(face_stride=1, frame_stride=6),
+        "game_frame_stride_6_fusion": dict(face_stride=1, frame_stride=6, model="fusion"),
+    }
+    for name, cfg in configs.items():
+        gen_ms, est_ms = live(**cfg)  # type: ignore[arg-type]
+        live_res[name] = {"config": cfg, "person_ms_per_step": gen_ms, "estimator_ms_per_step": est_ms}
         print(
-            f"[pipeline] live, face every {stride} step(s): SyntheticPerson.step {gen_ms:.2f} ms + "
+            f"[pipeline] live {name} {cfg}: SyntheticPerson.step {gen_ms:.2f} ms + "
             f"MoodEstimator.push {est_ms:.2f} ms per 100 ms step = {100.0 / (gen_ms + est_ms):.0f}x real time"
         )
 

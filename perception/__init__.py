@@ -39,6 +39,7 @@ _EXPORTS: dict[str, str] = {
     "synthesize_body": "perception.streams.synthetic_body",
     "DiscreteHMM": "perception.mood",
     "MoodHMM": "perception.mood",
+    "MoodFusionHMM": "perception.mood",
     "MoodOnlineFilter": "perception.mood",
     "OnlineFilter": "perception.mood",
     "MoodEstimate": "perception.estimator",

@@ -12,8 +12,15 @@
   :meth:`perception.mood.MoodHMM.transitions` still holds about 10 / k faces): this is how to cut the CNN
   cost for live use. Face streams that already carry scores (an upstream classifier ran) are used as
   they are unless ``use_given_scores=False``.
-- Mood: per step the filtered P(positive) (:meth:`MoodHMM.filter`, causal) and, over a clip, the Viterbi
-  path (:meth:`MoodHMM.viterbi`).
+- Mood: per step the filtered P(positive) (causal) and, over a clip, the Viterbi path, from one of two models
+  (``model=``): ``"thesis"`` (default), :class:`perception.mood.MoodHMM`: the body state is the observation and
+  the face sets the transition matrix (thesis Eq. 3-5..3-8); or ``"fusion"``,
+  :class:`perception.mood.MoodFusionHMM`: the face group is a second observation, both channels are tempered
+  for the seconds-long holds of postures and expressions, and a constant sticky chain carries the memory.
+  Both see exactly the same body states and face rows. On held-out synthetic persons
+  (``experiments/mood_accuracy.py``) the fusion model is right on 0.965 of the 3 s clips (issue 3 asks 0.97)
+  and the thesis model on 0.822: the thesis model's face can favour a mood by at most a factor of 2 per step,
+  against a body state counted every step (see :mod:`perception.mood` and perception/README.md for the figures).
 
 Batch: :meth:`MoodEstimator.estimate` on whole recordings. Online: :meth:`MoodEstimator.push` chunks of
 either stream as they arrive (for example every 100 ms) and get back the steps that became final; a step
@@ -23,7 +30,12 @@ body features need 1 s of future data plus the gap allowance). Its filtered valu
 :meth:`MoodEstimator.history` returns everything so far with the Viterbi path over it.
 
 Ablations: ``use_body=False`` treats every body state as missing (face only); ``use_face=False`` ignores
-the face and uses ``fallback_transitions`` (default 0.5/0.5, the thesis' no-face value) at every step.
+the face: the thesis model then uses ``fallback_transitions`` (default 0.5/0.5, the thesis' no-face value) at
+every step, the fusion model just has no face evidence.
+
+Cost (one core, ``experiments/bench_perception.py``): :meth:`MoodEstimator.push` of a 100 ms chunk is about
+1 ms (the online body-state tracker) plus one CNN call at batch 1 (about 1.5-2 ms) for each step whose face
+is classified; the mood filter itself is a few microseconds for either model.
 """
 
 from __future__ import annotations
@@ -36,7 +48,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from perception.errors import MalformedInputError
-from perception.mood import MISSING, MoodHMM, MoodOnlineFilter, OnlineFilter
+from perception.mood import (
+    MISSING,
+    MoodFusionHMM,
+    MoodFusionOnlineFilter,
+    MoodHMM,
+    MoodOnlineFilter,
+    OnlineFilter,
+)
 from perception.thesis import FER_CLASSES, STATE_PERIOD
 
 if TYPE_CHECKING:
@@ -45,11 +64,12 @@ if TYPE_CHECKING:
     from perception.streams.face import FaceSequence
     from perception.streams.skeleton import SkeletonSequence
 
-__all__ = ["MoodEstimate", "MoodEstimator", "face_rows"]
+__all__ = ["MODELS", "MoodEstimate", "MoodEstimator", "face_rows"]
 
 _log = logging.getLogger(__name__)
 _N_CLASSES = len(FER_CLASSES)
 _STEP_EPS = 1e-6  # fraction of a step: float slack when assigning frame times to steps (as perception.lma)
+MODELS = ("thesis", "fusion")  # MoodEstimator(model=...): MoodHMM (default) or MoodFusionHMM
 
 
 @dataclass(frozen=True)
@@ -138,12 +158,17 @@ class MoodEstimator:
     """Mood from a skeleton stream and a face stream (see the module docstring).
 
     Args:
-        hmm: The mood model; default ``MoodHMM()`` (thesis parameters, 1 s face window).
+        hmm: The mood model, a :class:`~perception.mood.MoodHMM` or a
+            :class:`~perception.mood.MoodFusionHMM`; default the ``model``'s with its default parameters.
         classifier: Face CNN for face images; None loads the shipped checkpoint on first need.
+        model: ``"thesis"`` (default: :class:`~perception.mood.MoodHMM`, face -> transitions, Eq. 3-5..3-8)
+            or ``"fusion"`` (:class:`~perception.mood.MoodFusionHMM`, face as a second observation); must
+            agree with ``hmm`` when both are given.
         use_body: Use the body states (False: face only).
         use_face: Use the face (False: body only, with ``fallback_transitions``).
         fallback_transitions: (2, 2) transitions used at every step when ``use_face`` is False; default
-            0.5/0.5 (the thesis' value without a face).
+            0.5/0.5 (the thesis' value without a face). Thesis model only (the fusion model keeps its own
+            constant transitions and just drops the face evidence).
         faces_per_step: Detected face frames classified per 100 ms step (the last ones of the step).
         face_stride: Classify the face of every k-th step only.
         use_given_scores: Use a face stream's own scores when it has them (else classify its images).
@@ -152,9 +177,10 @@ class MoodEstimator:
 
     def __init__(
         self,
-        hmm: MoodHMM | None = None,
+        hmm: MoodHMM | MoodFusionHMM | None = None,
         classifier: FaceClassifier | None = None,
         *,
+        model: str | None = None,
         use_body: bool = True,
         use_face: bool = True,
         fallback_transitions: ArrayLike | None = None,
@@ -163,12 +189,24 @@ class MoodEstimator:
         use_given_scores: bool = True,
         t0: float | None = None,
     ) -> None:
-        self.hmm = MoodHMM() if hmm is None else hmm
+        if model is not None and model not in MODELS:
+            raise MalformedInputError(f"model must be one of {MODELS}, got {model!r}")
+        if hmm is None:
+            hmm = MoodFusionHMM() if model == "fusion" else MoodHMM()
+        elif not isinstance(hmm, (MoodHMM, MoodFusionHMM)):
+            raise MalformedInputError(f"hmm must be a MoodHMM or a MoodFusionHMM, got {type(hmm).__name__}")
+        kind = "fusion" if isinstance(hmm, MoodFusionHMM) else "thesis"
+        if model is not None and model != kind:
+            raise MalformedInputError(f"model={model!r} but hmm is a {type(hmm).__name__}")
+        self.model = kind
+        self.hmm: MoodHMM | MoodFusionHMM = hmm
         self._classifier = classifier
         self.use_body = bool(use_body)
         self.use_face = bool(use_face)
         if fallback_transitions is None:
             fb = np.full((2, 2), 0.5)
+        elif self.model == "fusion":
+            raise MalformedInputError("fallback_transitions applies to the thesis model only")
         else:
             fb = np.asarray(fallback_transitions, dtype=np.float64)
             if fb.shape != (2, 2) or not np.isfinite(fb).all() or (fb < 0).any():
@@ -223,9 +261,22 @@ class MoodEstimator:
         return states if self.use_body else np.full_like(states, MISSING)
 
     def _transitions(self, face: NDArray[np.float64]) -> NDArray[np.float64]:
+        assert isinstance(self.hmm, MoodHMM)
         if self.use_face:
             return self.hmm.transitions(face)
         return self.fallback_transitions
+
+    def _decode(
+        self, obs: NDArray[np.int64], face: NDArray[np.float64], *, filtered: bool = True
+    ) -> tuple[NDArray[np.float64] | None, NDArray[np.int8]]:
+        """Filtered P(positive) (unless ``filtered`` is False) and the Viterbi path of one recording."""
+        if isinstance(self.hmm, MoodFusionHMM):
+            f = face if self.use_face else None
+            p = self.hmm.filter(obs, face=f) if filtered else None
+            return p, self.hmm.viterbi(obs, face=f)
+        trans = self._transitions(face)
+        p = self.hmm.filter(obs, transitions=trans) if filtered else None
+        return p, self.hmm.viterbi(obs, transitions=trans)
 
     # ------------------------------------------------------------------------------------------ batch
 
@@ -259,9 +310,7 @@ class MoodEstimator:
         t0 = float(states.t[0])
         face = self._face_scores(faces, t0, n)
         obs = self._obs(np.asarray(states.labels))
-        trans = self._transitions(face)
-        p = self.hmm.filter(obs, transitions=trans)
-        path = self.hmm.viterbi(obs, transitions=trans)
+        p, path = self._decode(obs, face)
         labels = np.asarray(states.labels, dtype=np.int64)
         return MoodEstimate(np.asarray(states.t, dtype=np.float64), labels, face, p, path)
 
@@ -272,8 +321,12 @@ class MoodEstimator:
         from perception.states import BodyStateTracker
 
         self._tracker = BodyStateTracker(t0=self.t0)
-        self._filter = MoodOnlineFilter(self.hmm)
-        self._plain_filter = OnlineFilter(self.hmm)  # body only: fixed fallback transitions
+        self._filter: MoodOnlineFilter | MoodFusionOnlineFilter
+        if isinstance(self.hmm, MoodFusionHMM):
+            self._filter = self.hmm.online()
+        else:
+            self._filter = MoodOnlineFilter(self.hmm)
+            self._plain_filter = OnlineFilter(self.hmm)  # body only: fixed fallback transitions
         self._t0: float | None = self.t0
         self._pending_faces: list[FaceSequence] = []
         self._done: list[MoodEstimate] = []
@@ -311,7 +364,7 @@ class MoodEstimator:
         est = MoodEstimate.concatenate(self._done)
         if len(est) == 0:
             return est
-        path = self.hmm.viterbi(self._obs(est.states), transitions=self._transitions(est.face))
+        _, path = self._decode(self._obs(est.states), est.face, filtered=False)
         return MoodEstimate(est.t, est.states, est.face, est.p_positive, path)
 
     def _absorb(self, new: BodyStates) -> MoodEstimate:
@@ -329,6 +382,8 @@ class MoodEstimator:
             if self.use_face:
                 row = face[i]
                 p[i] = self._filter.step(int(obs[i]), row if row.any() else None)
+            elif self.model == "fusion":
+                p[i] = self._filter.step(int(obs[i]), None)
             else:
                 p[i] = float(self._plain_filter.step(int(obs[i]), self.fallback_transitions)[0])
         self._n_steps += n
@@ -352,7 +407,8 @@ class MoodEstimator:
         return seq.select(~later)
 
     def __repr__(self) -> str:
+        extra = f"window={self.hmm.window}" if isinstance(self.hmm, MoodHMM) else repr(self.hmm)
         return (
-            f"MoodEstimator(use_body={self.use_body}, use_face={self.use_face}, faces_per_step="
-            f"{self.faces_per_step}, face_stride={self.face_stride}, window={self.hmm.window})"
+            f"MoodEstimator(model={self.model!r}, use_body={self.use_body}, use_face={self.use_face}, "
+            f"faces_per_step={self.faces_per_step}, face_stride={self.face_stride}, {extra})"
         )

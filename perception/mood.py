@@ -1,6 +1,6 @@
 """HMM mood model (thesis Eq. 3-5..3-8): face-driven transitions, log-space Viterbi, forward filter, smoother.
 
-Two classes:
+Three model classes:
 
 - :class:`DiscreteHMM` is a categorical hidden Markov model with any number of hidden states ``K`` and
   symbols ``M`` whose transition matrix may change at every step. It offers the contract's
@@ -10,7 +10,12 @@ Two classes:
 - :class:`MoodHMM` is the thesis' two-mood model (0 = positive, 1 = negative) over the ten body states
   A..J, whose transitions come from the face (:meth:`MoodHMM.transitions`), with the SPEC.md section 7
   signatures ``viterbi(obs, face=None, transitions=None)`` and ``filter(...) -> P(positive)``, and an
-  online filter (:meth:`MoodHMM.online`) costing O(1) per 100 ms step.
+  online filter (:meth:`MoodHMM.online`) costing O(1) per 100 ms step. It is the default everywhere.
+- :class:`MoodFusionHMM` is an option with the same call signatures: the face group (positive, negative,
+  neutral) is a second observation next to the body state instead of the transition matrix, both
+  likelihoods are tempered for the seconds-long holds of postures and expressions, and a constant sticky
+  chain keeps the memory (its docstring explains why; ``perception.estimator.MoodEstimator(model="fusion")``
+  uses it). Its parameters are counted from labelled recordings (:meth:`MoodFusionHMM.fit`).
 
 Conventions (shared by every method):
 
@@ -82,12 +87,20 @@ from perception.errors import MalformedInputError
 __all__ = [
     "DEFAULT_FACE_WINDOW",
     "DEFAULT_MIN_PROB",
+    "FUSION_BODY_WEIGHT",
+    "FUSION_FACE_EMISSIONS",
+    "FUSION_FACE_WEIGHT",
+    "FUSION_SWITCH_PROB",
     "MISSING",
+    "N_FACE_SYMBOLS",
     "PROB_FLOOR",
     "DiscreteHMM",
+    "MoodFusionHMM",
+    "MoodFusionOnlineFilter",
     "MoodHMM",
     "MoodOnlineFilter",
     "OnlineFilter",
+    "face_symbols",
     "face_transition_probs",
 ]
 
@@ -1349,4 +1362,312 @@ class MoodOnlineFilter:
         m = np.array([[a_pp, 1.0 - a_pp], [1.0 - a_nn, a_nn]])
         post = self._filter.step(obs, m)
         self.p_positive = float(post[0])
+        return self.p_positive
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Evidence-fusion mood model (an option next to the thesis model, which stays the default)
+# ----------------------------------------------------------------------------------------------------------
+
+N_FACE_SYMBOLS = 3  # face groups: 0 positive (happy, surprise), 1 negative (angry, disgust, fear, sad), 2 neutral
+# Defaults of MoodFusionHMM: MoodFusionHMM.fit on the 20 labelled synthetic training persons of
+# experiments/mood_accuracy.py (seed 0; it prints the refit), rounded; counted, not tuned on accuracy.
+FUSION_FACE_EMISSIONS = np.array([[0.737, 0.020, 0.243], [0.018, 0.739, 0.243]])  # P(pos/neg/neutral | mood)
+FUSION_FACE_EMISSIONS.setflags(write=False)
+FUSION_BODY_WEIGHT = 0.0603  # 1 / 16.6 steps: mean run of equal decoded body states
+FUSION_FACE_WEIGHT = 0.0754  # 1 / 13.3 steps: mean run of equal face groups (one CNN face per step)
+FUSION_SWITCH_PROB = 0.00763  # per 100 ms step: moods switching every 5-20 s
+
+
+def face_symbols(face: ArrayLike) -> NDArray[np.intp]:
+    """Face group per step from FER scores: the group of the top class, or ``MISSING`` for no face.
+
+    Args:
+        face: FER scores (..., N, 7) in ``thesis.FER_CLASSES`` order; an all-zero row means no face.
+
+    Returns:
+        (..., N) ints: 0 positive group (happy, surprise), 1 negative group (angry, disgust, fear, sad),
+        2 neutral, ``MISSING`` (-1) where there is no face.
+    """
+    f = _check_face(face)
+    top = f.argmax(axis=-1)
+    group = np.full(top.shape, 2, dtype=np.intp)
+    group[np.isin(top, thesis.POSITIVE_EMOTIONS)] = 0
+    group[np.isin(top, thesis.NEGATIVE_EMOTIONS)] = 1
+    group[f.max(axis=-1) <= 0] = MISSING
+    return group
+
+
+def _mean_run_length(seqs: list[NDArray[np.intp]]) -> float:
+    """Mean length [steps] of the runs of equal symbols, ``MISSING`` steps left out (they split no run)."""
+    n_steps = n_runs = 0
+    for s in seqs:
+        v = s[s != MISSING]
+        if v.size:
+            n_steps += v.size
+            n_runs += 1 + int(np.count_nonzero(v[1:] != v[:-1]))
+    return n_steps / n_runs if n_runs else 1.0
+
+
+class MoodFusionHMM:
+    """Evidence-fusion mood model: the face is a second observation, not the transition matrix.
+
+    Hidden moods {0 positive, 1 negative} follow a constant Markov chain that switches with probability
+    ``switch_prob`` per 100 ms step. Each step brings two observations, both optional: the body state
+    (symbols 0..9, ``MISSING``) with the thesis emission rows (Eq. 3-8), and the face group of the step's
+    face (:func:`face_symbols`: positive, negative or neutral top class, or no face) with
+    ``face_emissions`` = P(group | mood). The per-step likelihood is a weighted (tempered) product::
+
+        L_n(mood) = P(body_n | mood) ** body_weight * P(face_n | mood) ** face_weight
+
+    The weights make this a composite likelihood: a person holds a posture or an expression for seconds, so
+    the 100 ms observations of one hold are nearly copies of each other, not independent draws. With a
+    weight of one over the mean run length of equal observations, a hold contributes about one draw's
+    evidence however long it lasts (the thesis model counts each of its steps, i.e. tens of times over).
+
+    Compared with :class:`MoodHMM`: the thesis turns the face into the transition matrix (a_pp, a_nn from
+    Eq. 3-6/3-7), so a confident face can only favour staying in a mood by up to a factor of 2 per step
+    (0.999 vs 0.5) while each held body state is counted every step; and a neutral face makes the chain
+    memoryless. Here both channels add evidence on one log-odds scale, and the memory comes from the
+    sticky chain.
+
+    Parameters come from labelled recordings with :meth:`fit` (counting, no accuracy tuning): the face
+    table is the per-mood frequency of the face groups, each weight is one over the mean run length of its
+    observations, and ``switch_prob`` is the observed mood switch rate. The defaults
+    (:data:`FUSION_FACE_EMISSIONS`, :data:`FUSION_BODY_WEIGHT`, :data:`FUSION_FACE_WEIGHT`,
+    :data:`FUSION_SWITCH_PROB`) were fitted on the synthetic training persons of
+    ``experiments/mood_accuracy.py`` (``--fit`` prints them): they describe the synthetic narrators and
+    the shipped face CNN, and should be refitted on real recordings.
+
+    Implementation: the pair (body, face) is one symbol of a :class:`DiscreteHMM` over 11 x 4 symbols
+    (``MISSING`` included), whose tempered emission table is scaled by one common constant (an extra,
+    never observed symbol takes up the rest of each row), so the likelihood ratios are exact and the fast
+    two-state Viterbi, filter and smoother apply.
+
+    Args:
+        body_emissions: (2, 10) P(body state | mood); default ``thesis.EMISSIONS``.
+        face_emissions: (2, 3) P(face group | mood); default :data:`FUSION_FACE_EMISSIONS`.
+        body_weight: Exponent of the body likelihood, in [0, 1].
+        face_weight: Exponent of the face likelihood, in [0, 1].
+        switch_prob: Mood switch probability per step, in (0, 0.5].
+        start: (2,) start distribution; default ``thesis.START_PROB``.
+        tie_tol: Viterbi tie tolerance (see the module docstring).
+
+    Attributes:
+        body_emissions_: (2, 10) body table (rows normalised).
+        face_emissions_: (2, 3) face table (rows normalised).
+        startprob_: (2,) start distribution.
+        transmat_: (2, 2) the constant transition matrix.
+    """
+
+    n_components = 2
+
+    def __init__(
+        self,
+        body_emissions: ArrayLike | None = None,
+        face_emissions: ArrayLike | None = None,
+        *,
+        body_weight: float = FUSION_BODY_WEIGHT,
+        face_weight: float = FUSION_FACE_WEIGHT,
+        switch_prob: float = FUSION_SWITCH_PROB,
+        start: ArrayLike | None = None,
+        tie_tol: float = _TIE_TOL,
+    ) -> None:
+        body = _check_emissions(thesis.EMISSIONS if body_emissions is None else body_emissions)
+        face = _check_emissions(FUSION_FACE_EMISSIONS if face_emissions is None else face_emissions)
+        if body.shape != (2, len(thesis.BODY_STATES)):
+            raise MalformedInputError(f"body_emissions must have shape (2, 10), got {body.shape}")
+        if face.shape != (2, N_FACE_SYMBOLS):
+            raise MalformedInputError(f"face_emissions must have shape (2, {N_FACE_SYMBOLS}), got {face.shape}")
+        for name, w in (("body_weight", body_weight), ("face_weight", face_weight)):
+            if isinstance(w, bool) or not isinstance(w, (int, float, np.floating)) or not 0.0 <= w <= 1.0:
+                raise MalformedInputError(f"{name} must be a number in [0, 1], got {w!r}")
+        if isinstance(switch_prob, bool) or not isinstance(switch_prob, (int, float, np.floating)) or not (
+            0.0 < switch_prob <= 0.5
+        ):
+            raise MalformedInputError(f"switch_prob must be in (0, 0.5], got {switch_prob!r}")
+        self.body_emissions_ = body
+        self.face_emissions_ = face
+        self.body_weight = float(body_weight)
+        self.face_weight = float(face_weight)
+        self.switch_prob = float(switch_prob)
+        q = self.switch_prob
+        self.transmat_ = np.array([[1.0 - q, q], [q, 1.0 - q]])
+        self.startprob_ = _check_prob_vector("start", thesis.START_PROB if start is None else start, 2)
+        for arr in (self.body_emissions_, self.face_emissions_, self.transmat_, self.startprob_):
+            arr.setflags(write=False)
+        # Joint symbol b * 4 + f with b in 0..10 (10 = no body state) and f in 0..3 (3 = no face).
+        pb = np.concatenate([np.maximum(body, PROB_FLOOR) ** self.body_weight, np.ones((2, 1))], axis=1)
+        pf = np.concatenate([np.maximum(face, PROB_FLOOR) ** self.face_weight, np.ones((2, 1))], axis=1)
+        joint = (pb[:, :, None] * pf[:, None, :]).reshape(2, -1)
+        scale = 1.0 / joint.sum(axis=1).max()
+        # Scaled by one constant; the never-observed last symbol makes the rows sum to 1 (ratios exact).
+        table = np.concatenate([joint * scale, 1.0 - joint.sum(axis=1, keepdims=True) * scale], axis=1)
+        self._hmm = DiscreteHMM(self.startprob_, table, self.transmat_, tie_tol=tie_tol)
+        self._log_lik = np.log(joint)  # (2, 44) per-step log-likelihoods (unscaled)
+
+    @classmethod
+    def fit(
+        cls,
+        obs: list[ArrayLike],
+        face: list[ArrayLike],
+        moods: list[ArrayLike],
+        *,
+        body_emissions: ArrayLike | None = None,
+        smoothing: float = 1.0,
+        **kwargs: Any,
+    ) -> MoodFusionHMM:
+        """Estimate the parameters from labelled recordings (counting; no accuracy tuning).
+
+        Args:
+            obs: Per recording, body states (N,) ints 0..9 or ``MISSING``.
+            face: Per recording, FER scores (N, 7) (all-zero rows: no face).
+            moods: Per recording, the true mood per step (N,), 0 / 1.
+            body_emissions: Body table to keep; default the thesis rows (the generator follows them).
+            smoothing: Added to every face-group count (Laplace smoothing).
+            **kwargs: Passed to the constructor (e.g. ``start``).
+
+        Returns:
+            The model: face table = per-mood face-group frequencies; body and face weights = one over the
+            mean run length of equal body states / face groups; switch probability = mood switches per step.
+        """
+        if not (len(obs) == len(face) == len(moods)) or not obs:
+            raise MalformedInputError("fit needs equally many (>= 1) obs, face and moods recordings")
+        counts = np.full((2, N_FACE_SYMBOLS), float(smoothing))
+        body_syms, face_syms = [], []
+        n_switch = n_pairs = 0
+        for i, (o, f, m) in enumerate(zip(obs, face, moods, strict=True)):
+            o = _as_obs(np.asarray(o), len(thesis.BODY_STATES))
+            o = np.where(o == len(thesis.BODY_STATES), MISSING, o)
+            g = face_symbols(f)
+            m = np.asarray(m)
+            if not (o.ndim == 1 and g.shape == o.shape and m.shape == o.shape and np.isin(m, (0, 1)).all()):
+                raise MalformedInputError(
+                    f"fit: recording {i}: obs {o.shape}, face {np.shape(f)} and moods {m.shape} must be "
+                    f"(N,), (N, 7) and (N,) with moods 0/1"
+                )
+            ok = g != MISSING
+            np.add.at(counts, (m[ok], g[ok]), 1.0)
+            body_syms.append(o)
+            face_syms.append(g)
+            n_switch += int(np.count_nonzero(m[1:] != m[:-1]))
+            n_pairs += max(m.size - 1, 0)
+        switch = min(max(n_switch / max(n_pairs, 1), 1e-4), 0.5)
+        return cls(
+            body_emissions,
+            counts / counts.sum(axis=1, keepdims=True),
+            body_weight=min(1.0, 1.0 / _mean_run_length(body_syms)),
+            face_weight=min(1.0, 1.0 / _mean_run_length(face_syms)),
+            switch_prob=switch,
+            **kwargs,
+        )
+
+    def symbols(self, obs: ArrayLike, face: ArrayLike | None = None) -> NDArray[np.intp]:
+        """Joint (body, face) symbols (..., N) of the internal :class:`DiscreteHMM`.
+
+        Args:
+            obs: Body states (N,) or (B, N), ints 0..9, ``MISSING`` or masked.
+            face: FER scores (..., N, 7) or None (no face at any step).
+        """
+        o = _as_obs(obs, len(thesis.BODY_STATES))  # MISSING -> 10
+        if face is None:
+            g = np.full(o.shape, N_FACE_SYMBOLS, dtype=np.intp)
+        else:
+            g = face_symbols(face)
+            if g.shape[-1] != o.shape[-1]:
+                raise MalformedInputError(
+                    f"face has {g.shape[-1]} steps (shape {np.shape(face)}) but obs has {o.shape[-1]}"
+                )
+            g = np.where(g == MISSING, N_FACE_SYMBOLS, g)
+            o, g = np.broadcast_arrays(o, g)
+        return o * (N_FACE_SYMBOLS + 1) + g
+
+    def log_likelihoods(self, obs: ArrayLike, face: ArrayLike | None = None) -> NDArray[np.float64]:
+        """Per-step tempered log-likelihoods (..., N, 2) of the observations under each mood."""
+        return np.moveaxis(self._log_lik[:, self.symbols(obs, face)], 0, -1)
+
+    def viterbi(
+        self, obs: ArrayLike, face: ArrayLike | None = None, transitions: ArrayLike | None = None
+    ) -> NDArray[np.int8]:
+        """Most likely mood path (..., N) int8 (0 positive, 1 negative).
+
+        Args:
+            obs: Body states (N,) or (B, N).
+            face: FER scores (..., N, 7), or None.
+            transitions: Transition matrices instead of the constant ``transmat_``, or None.
+        """
+        return self._hmm.viterbi(self.symbols(obs, face), transitions)
+
+    def decode(
+        self, obs: ArrayLike, face: ArrayLike | None = None, transitions: ArrayLike | None = None
+    ) -> tuple[Any, NDArray[np.int8]]:
+        """``(log_prob, states)`` of the Viterbi path; ``log_prob`` up to a constant per step."""
+        return self._hmm.decode(self.symbols(obs, face), transitions)
+
+    def filter(
+        self, obs: ArrayLike, face: ArrayLike | None = None, transitions: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """P(positive | observations up to n), (..., N), by the normalised forward algorithm."""
+        return self._hmm.filter_proba(self.symbols(obs, face), transitions)[..., 0]
+
+    def predict_proba(
+        self, obs: ArrayLike, face: ArrayLike | None = None, transitions: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """Smoothed posteriors (..., N, 2) given the whole sequence (forward-backward)."""
+        return self._hmm.predict_proba(self.symbols(obs, face), transitions)
+
+    def score(
+        self, obs: ArrayLike, face: ArrayLike | None = None, transitions: ArrayLike | None = None
+    ) -> Any:
+        """Log-likelihood of the observations, up to a constant per step (the common table scale)."""
+        return self._hmm.score(self.symbols(obs, face), transitions)
+
+    def online(self) -> MoodFusionOnlineFilter:
+        """A fresh online filter (one 100 ms step at a time, O(1) per step)."""
+        return MoodFusionOnlineFilter(self)
+
+    def __repr__(self) -> str:
+        return (
+            f"MoodFusionHMM(body_weight={self.body_weight:.4g}, face_weight={self.face_weight:.4g}, "
+            f"switch_prob={self.switch_prob:.4g}, face_emissions={np.round(self.face_emissions_, 4).tolist()})"
+        )
+
+
+class MoodFusionOnlineFilter:
+    """Online P(positive) of a :class:`MoodFusionHMM`: one body state and optionally one face per step.
+
+    Equals :meth:`MoodFusionHMM.filter` on the sequence so far (up to rounding); O(1) per step.
+
+    Args:
+        hmm: The model.
+    """
+
+    def __init__(self, hmm: MoodFusionHMM) -> None:
+        self.hmm = hmm
+        self._filter = OnlineFilter(hmm._hmm)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the history."""
+        self._filter.reset()
+        self.p_positive = float(self._filter.posterior[0])
+
+    @property
+    def n_steps(self) -> int:
+        """Steps absorbed so far."""
+        return self._filter.n_steps
+
+    def step(self, obs: int, face: ArrayLike | None = None) -> float:
+        """Absorb one 100 ms step.
+
+        Args:
+            obs: Body state 0..9, or ``MISSING``.
+            face: FER scores (7,) of this step's face, or None (no face).
+
+        Returns:
+            P(positive | everything so far).
+        """
+        f = None if face is None else np.asarray(face, dtype=np.float64).reshape(1, -1)
+        sym = int(self.hmm.symbols(np.asarray([obs]), f)[0])
+        self.p_positive = float(self._filter.step(sym)[0])
         return self.p_positive

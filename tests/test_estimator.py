@@ -6,7 +6,7 @@ import pytest
 
 from perception.errors import MalformedInputError
 from perception.estimator import MoodEstimate, MoodEstimator, face_rows
-from perception.mood import MISSING, MoodHMM
+from perception.mood import MISSING, MoodFusionHMM, MoodHMM
 from perception.states import body_states
 from perception.streams.face import FaceSequence
 from perception.streams.person import SyntheticPerson, mood_timeline
@@ -140,6 +140,53 @@ def test_ablations(recording):
     np.testing.assert_allclose(online.p_positive, body_only.p_positive, atol=1e-12)
 
 
+def test_fusion_model_batch_online_and_ablations():
+    p = SyntheticPerson(np.random.default_rng(SEED + 2), face_images=False)
+    moods = mood_timeline(np.random.default_rng(SEED + 3), 150, switch_s=(4.0, 8.0))
+    chunks = [p.step(int(m)) for m in moods]
+    from perception.streams.person import PersonChunk
+
+    whole = PersonChunk.concatenate(chunks)
+    est = MoodEstimator(model="fusion")
+    assert isinstance(est.hmm, MoodFusionHMM) and est.model == "fusion"
+    batch = est.estimate(whole.skeleton, whole.faces)
+    hmm = est.hmm
+    np.testing.assert_allclose(batch.p_positive, hmm.filter(batch.states, face=batch.face))
+    np.testing.assert_array_equal(batch.path, hmm.viterbi(batch.states, face=batch.face))
+    # The same face rows and body states as the thesis model sees: only the fusion rule differs.
+    thesis_est = MoodEstimator().estimate(whole.skeleton, whole.faces)
+    np.testing.assert_array_equal(thesis_est.states, batch.states)
+    np.testing.assert_allclose(thesis_est.face, batch.face)
+    online = MoodEstimator(model="fusion")
+    outs = [online.push(c.skeleton, c.faces) for c in chunks] + [online.flush()]
+    got = MoodEstimate.concatenate(outs)
+    np.testing.assert_allclose(got.p_positive, batch.p_positive, atol=1e-12)
+    np.testing.assert_array_equal(online.history().path, batch.path)
+    # Ablations drop one channel's evidence.
+    body_only = MoodEstimator(model="fusion", use_face=False).estimate(whole.skeleton, whole.faces)
+    np.testing.assert_allclose(body_only.p_positive, hmm.filter(batch.states))
+    face_only = MoodEstimator(model="fusion", use_body=False).estimate(whole.skeleton, whole.faces)
+    np.testing.assert_allclose(face_only.p_positive, hmm.filter(np.full(len(batch), MISSING), face=batch.face))
+    on_body = MoodEstimator(model="fusion", use_face=False)
+    on_body.push(whole.skeleton, whole.faces)
+    rest = MoodEstimate.concatenate([on_body.history(), on_body.flush()])
+    np.testing.assert_allclose(rest.p_positive, body_only.p_positive, atol=1e-12)
+    # A custom fusion model is used as given.
+    custom = MoodFusionHMM(switch_prob=0.05)
+    assert MoodEstimator(custom).hmm is custom and MoodEstimator(custom, model="fusion").model == "fusion"
+
+
+def test_model_choice_errors():
+    with pytest.raises(MalformedInputError, match="model must be one of"):
+        MoodEstimator(model="bayes")
+    with pytest.raises(MalformedInputError, match="MoodHMM"):
+        MoodEstimator(MoodHMM(), model="fusion")
+    with pytest.raises(MalformedInputError, match="thesis model only"):
+        MoodEstimator(model="fusion", use_face=False, fallback_transitions=[[0.9, 0.1], [0.1, 0.9]])
+    with pytest.raises(MalformedInputError, match="MoodHMM or a MoodFusionHMM"):
+        MoodEstimator(hmm="thesis")
+
+
 def test_face_rows_average():
     scores = np.array([[1, 0, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0, 0], [0, 0, 0, 1, 0, 0, 0.0]])
     rows = face_rows(scores, np.array([0, 0, 2]), 4)
@@ -180,44 +227,65 @@ def _cnn_or_skip():
 
 
 def _run_accuracy(n_persons, seconds, n_clips, seed):
-    """Small version of experiments/mood_accuracy.py: skeleton frames and face images through the CNN."""
-    est = MoodEstimator(classifier=_cnn_or_skip(), use_given_scores=False)
+    """Small version of experiments/mood_accuracy.py: skeleton frames and face images through the CNN.
+
+    Returns per model ("thesis", "fusion"): (filtered accuracy per person, clip Viterbi-majority accuracy).
+    """
+    clf = _cnn_or_skip()
+    models = {m: MoodEstimator(model=m) for m in ("thesis", "fusion")}
     root = np.random.SeedSequence(seed)
     s_persons, s_clips = root.spawn(2)
-    accs = []
-    for s in s_persons.spawn(n_persons):
-        p = SyntheticPerson(np.random.default_rng(s), face_scores=False)
-        moods = p.mood_timeline(int(seconds * 10))
+    accs = {m: [] for m in models}
+    clips = {m: [] for m in models}
+
+    def record(s, moods=None, n=0):
+        # One rendered face per 100 ms step: the one the estimator classifies (see mood_accuracy.py).
+        p = SyntheticPerson(np.random.default_rng(s), face_scores=False, face_frame_stride=3)
+        moods = p.mood_timeline(n) if moods is None else moods
         rec = p.record(moods)
-        accs.append(_accuracy(moods, est.estimate(rec.skeleton, rec.faces)))
-    clips = []
+        return moods, body_states(rec.skeleton), clf.classify(rec.faces)
+
+    for s in s_persons.spawn(n_persons):
+        moods, states, faces = record(s, n=int(seconds * 10))
+        for m, est in models.items():
+            accs[m].append(_accuracy(moods, est.estimate(states=states, faces=faces)))
     for i, s in enumerate(s_clips.spawn(n_clips)):
-        p = SyntheticPerson(np.random.default_rng(s), face_scores=False)
-        rec = p.record(np.full(30, i % 2))
-        clips.append(np.mean(est.estimate(rec.skeleton, rec.faces).path == i % 2) > 0.5)
-    return np.array(accs), float(np.mean(clips))
+        _, states, faces = record(s, np.full(30, i % 2))
+        for m, est in models.items():
+            clips[m].append(np.mean(est.estimate(states=states, faces=faces).path == i % 2) > 0.5)
+    return {m: (np.array(accs[m]), float(np.mean(clips[m]))) for m in models}
 
 
 def test_mood_accuracy_fast():
-    """3 persons x 60 s and 20 clips of 3 s.
+    """3 persons x 60 s and 30 clips of 3 s, both models.
 
-    At scale (experiments/mood_accuracy.py: 20 persons, 200 clips) the thesis model reaches about 0.84
-    filtered and 0.75-0.83 on clips, short of the issue's 0.90 / 0.97 (its report gives the diagnosis);
-    these thresholds guard against regressions, with room for the small N.
+    At scale (experiments/mood_accuracy.py: 40 persons, 1000 clips) the thesis model reaches about 0.90
+    filtered and 0.81 on clips, the fusion model about 0.94 and 0.97 (issue 3's targets: 0.90 / 0.97); these
+    thresholds guard against regressions, with room for the small N.
     """
-    accs, clips = _run_accuracy(3, 60.0, 20, SEED)
-    print(f"filtered accuracy per person {np.round(accs, 3)}, clip majority {clips:.2f}")
-    assert accs.mean() >= 0.72 and accs.min() >= 0.6
+    res = _run_accuracy(3, 60.0, 30, SEED)
+    for m, (accs, clips) in res.items():
+        print(f"{m}: filtered accuracy per person {np.round(accs, 3)}, clip majority {clips:.2f}")
+    accs, clips = res["thesis"]
+    assert accs.mean() >= 0.8 and accs.min() >= 0.65
     assert clips >= 0.6
+    accs, clips = res["fusion"]
+    assert accs.mean() >= 0.88 and accs.min() >= 0.75
+    assert clips >= 0.85
 
 
 @pytest.mark.slow
 def test_mood_accuracy_at_scale():
-    """8 persons x 90 s and 60 clips (about 40 s): the experiment's levels (0.84, 0.75), minus a margin."""
-    accs, clips = _run_accuracy(8, 90.0, 60, SEED + 1)
-    print(f"filtered accuracy {accs.mean():.3f} (min {accs.min():.3f}), clip majority {clips:.3f}")
-    assert accs.mean() >= 0.75
-    assert clips >= 0.62
+    """10 persons x 120 s and 200 clips (about 60 s): the experiment's levels, minus a margin."""
+    res = _run_accuracy(10, 120.0, 200, SEED + 1)
+    for m, (accs, clips) in res.items():
+        print(f"{m}: filtered accuracy {accs.mean():.3f} (min {accs.min():.3f}), clip majority {clips:.3f}")
+    accs, clips = res["thesis"]
+    assert accs.mean() >= 0.85
+    assert clips >= 0.74
+    accs, clips = res["fusion"]
+    assert accs.mean() >= 0.91
+    assert clips >= 0.94
 
 
 def test_cli_perceive(tmp_path):

@@ -8,7 +8,9 @@ from perception.errors import MalformedInputError
 from perception.mood import (
     MISSING,
     DiscreteHMM,
+    MoodFusionHMM,
     MoodHMM,
+    face_symbols,
     face_transition_probs,
 )
 
@@ -462,3 +464,161 @@ def test_no_nan_with_extreme_inputs():
     logp, path = hmm.decode(obs, face=face)
     assert np.isfinite(logp)
     assert (path[:50] == 0).all() and (path[50:100] == 1).all()
+
+
+# ---------------------------------------------------------------------------------------------------- fusion
+
+
+def _face_rows(rng, n, p_none=0.2):
+    """Random FER rows (n, 7): a peaked softmax per step, all-zero ('no face') with probability p_none."""
+    f = rng.dirichlet(np.full(7, 0.4), size=n)
+    f[rng.random(n) < p_none] = 0.0
+    return f
+
+
+def _fusion_reference_loglik(hmm, obs, face):
+    """Per-step tempered log-likelihoods (N, 2), written out from the class docstring's formula."""
+    g = face_symbols(face)
+    out = np.zeros((len(obs), 2))
+    for n in range(len(obs)):
+        for x in (0, 1):
+            if obs[n] >= 0:
+                out[n, x] += hmm.body_weight * np.log(hmm.body_emissions_[x, obs[n]])
+            if g[n] >= 0:
+                out[n, x] += hmm.face_weight * np.log(hmm.face_emissions_[x, g[n]])
+    return out
+
+
+def test_face_symbols_groups_and_no_face():
+    face = np.zeros((5, 7))
+    face[0, 3] = 1.0  # happy
+    face[1, 5] = 0.9  # surprise (a row may sum to less than 1: only its top class counts)
+    face[1, 6] = 0.1
+    face[2, [0, 4]] = [0.7, 0.3]  # angry
+    face[3, 6] = 1.0  # neutral
+    np.testing.assert_array_equal(face_symbols(face), [0, 0, 1, 2, MISSING])
+    for c in thesis.NEGATIVE_EMOTIONS:
+        assert face_symbols(np.eye(7)[[c]])[0] == 1
+    with pytest.raises(MalformedInputError, match="finite"):
+        face_symbols(np.full((2, 7), np.nan))
+
+
+def test_fusion_filter_and_viterbi_equal_brute_force():
+    rng = np.random.default_rng(SEED)
+    for trial in range(25):
+        hmm = MoodFusionHMM(
+            rng.dirichlet(np.ones(10), size=2),
+            rng.dirichlet(np.ones(3), size=2),
+            body_weight=float(rng.uniform(0.05, 1.0)),
+            face_weight=float(rng.uniform(0.05, 1.0)),
+            switch_prob=float(rng.uniform(0.01, 0.5)),
+        )
+        n = int(rng.integers(1, 9))
+        obs = rng.integers(-1, 10, n)
+        face = _face_rows(rng, n)
+        ll = _fusion_reference_loglik(hmm, obs, face)
+        np.testing.assert_allclose(hmm.log_likelihoods(obs, face), ll, atol=1e-12)
+        a = hmm.transmat_
+        # Forward algorithm with the tempered likelihoods.
+        post, ref = hmm.startprob_ * np.exp(ll[0]), []
+        post /= post.sum()
+        ref.append(post[0])
+        for k in range(1, n):
+            post = (post @ a) * np.exp(ll[k])
+            post /= post.sum()
+            ref.append(post[0])
+        np.testing.assert_allclose(hmm.filter(obs, face), ref, atol=1e-12)
+        # Viterbi against enumeration of all 2^n paths (ties: reversed-lexicographic smallest).
+        paths = _all_paths(2, n)
+        score = np.log(hmm.startprob_)[paths[:, 0]] + ll[np.arange(n), paths].sum(axis=1)
+        score += np.log(a)[paths[:, :-1], paths[:, 1:]].sum(axis=1)
+        best = score.max()
+        tied = [tuple(p[::-1]) for p, sc in zip(paths, score) if sc >= best - hmm._hmm.tie_tol]
+        np.testing.assert_array_equal(hmm.viterbi(obs, face), np.array(min(tied)[::-1]))
+        # Online, one step at a time.
+        online = hmm.online()
+        got = [online.step(int(o), f if f.any() else None) for o, f in zip(obs, face)]
+        np.testing.assert_allclose(got, ref, atol=1e-12)
+        assert online.n_steps == n
+
+
+def test_fusion_batched_long_and_missing():
+    rng = np.random.default_rng(SEED + 1)
+    hmm = MoodFusionHMM()
+    obs = rng.integers(-1, 10, (3, 400))
+    face = _face_rows(rng, 3 * 400).reshape(3, 400, 7)
+    batched = hmm.filter(obs, face)
+    path = hmm.viterbi(obs, face)
+    assert batched.shape == (3, 400) and path.shape == (3, 400) and path.dtype == np.int8
+    for b in range(3):
+        np.testing.assert_allclose(batched[b], hmm.filter(obs[b], face[b]), atol=1e-12)
+        np.testing.assert_array_equal(path[b], hmm.viterbi(obs[b], face[b]))
+    post = hmm.predict_proba(obs[0], face[0])
+    np.testing.assert_allclose(post.sum(axis=-1), 1.0)
+    assert np.isfinite(hmm.score(obs[0], face[0]))
+    # No observation at all: the filter stays at the start distribution; masked == MISSING.
+    np.testing.assert_allclose(hmm.filter(np.full(50, MISSING)), 0.5)
+    masked = np.ma.masked_array(obs[0], mask=obs[0] == 3)
+    np.testing.assert_allclose(hmm.filter(masked, face[0]), hmm.filter(np.where(obs[0] == 3, -1, obs[0]), face[0]))
+
+
+def test_fusion_channels_add_up_and_face_group_moves_the_mood():
+    hmm = MoodFusionHMM()
+    happy, sad = np.eye(7)[3], np.eye(7)[4]
+    assert hmm.filter(np.full(30, MISSING), np.tile(happy, (30, 1)))[-1] > 0.9
+    assert hmm.filter(np.full(30, MISSING), np.tile(sad, (30, 1)))[-1] < 0.1
+    # State B favours positive (thesis row: 0.368 vs 0.068); with a sad face the two channels compete.
+    b_only = hmm.filter(np.full(30, 1))[-1]
+    both = hmm.filter(np.full(30, 1), np.tile(sad, (30, 1)))[-1]
+    face_only = hmm.filter(np.full(30, MISSING), np.tile(sad, (30, 1)))[-1]
+    assert face_only < both < b_only and b_only > 0.5
+    ll = hmm.log_likelihoods(np.array([1]), sad[None])[0]
+    lb = hmm.log_likelihoods(np.array([1]))[0]
+    lf = hmm.log_likelihoods(np.array([MISSING]), sad[None])[0]
+    np.testing.assert_allclose(ll, lb + lf)  # log-likelihoods of the two channels add
+
+
+def test_fusion_fit_counts_tables_and_run_lengths():
+    rng = np.random.default_rng(SEED + 2)
+    table = np.array([[0.6, 0.1, 0.3], [0.05, 0.65, 0.3]])
+    obs_l, face_l, mood_l = [], [], []
+    for _ in range(6):
+        moods = np.repeat(rng.integers(0, 2, 40), 50)  # runs of 5 s (switches where two runs differ)
+        body = np.repeat(rng.integers(0, 10, 200), 10)  # body runs of 10 steps
+        groups = np.array([rng.choice(3, p=table[m]) for m in moods[::4]]).repeat(4)  # face runs of 4
+        face = np.zeros((2000, 7))
+        face[np.arange(2000), np.array([3, 4, 6])[groups]] = 1.0
+        obs_l.append(body)
+        face_l.append(face)
+        mood_l.append(moods)
+    hmm = MoodFusionHMM.fit(obs_l, face_l, mood_l, smoothing=0.0)
+    np.testing.assert_allclose(hmm.face_emissions_, table, atol=0.03)
+    # Equal neighbours merge runs: mean run = run / (1 - P(same symbol again)).
+    assert hmm.body_weight == pytest.approx(0.9 / 10, rel=0.1)
+    p_same = (table**2).sum(axis=1).mean()
+    assert hmm.face_weight == pytest.approx((1 - p_same) / 4, rel=0.15)
+    n_switch = sum(int(np.count_nonzero(np.diff(m))) for m in mood_l)
+    assert hmm.switch_prob == pytest.approx(n_switch / (6 * 1999))
+    np.testing.assert_array_equal(hmm.body_emissions_, MoodFusionHMM().body_emissions_)  # thesis rows kept
+
+
+def test_fusion_bad_input():
+    with pytest.raises(MalformedInputError, match="body_weight"):
+        MoodFusionHMM(body_weight=1.5)
+    with pytest.raises(MalformedInputError, match="face_weight"):
+        MoodFusionHMM(face_weight=-0.1)
+    with pytest.raises(MalformedInputError, match="switch_prob"):
+        MoodFusionHMM(switch_prob=0.0)
+    with pytest.raises(MalformedInputError, match="face_emissions"):
+        MoodFusionHMM(face_emissions=np.ones((2, 7)))
+    with pytest.raises(MalformedInputError, match="body_emissions"):
+        MoodFusionHMM(body_emissions=np.ones((3, 10)))
+    hmm = MoodFusionHMM()
+    with pytest.raises(MalformedInputError, match="steps"):
+        hmm.filter(np.zeros(5, dtype=int), np.zeros((4, 7)))
+    with pytest.raises(MalformedInputError, match="out of range"):
+        hmm.viterbi(np.array([0, 10]))
+    with pytest.raises(MalformedInputError, match="equally many"):
+        MoodFusionHMM.fit([np.zeros(3, dtype=int)], [], [np.zeros(3, dtype=int)])
+    with pytest.raises(MalformedInputError, match="recording 0"):
+        MoodFusionHMM.fit([np.zeros(3, dtype=int)], [np.zeros((3, 7))], [np.full(3, 2)])

@@ -112,11 +112,14 @@ def test_sensor_model_noise_drops_and_untracked_hands() -> None:
 
 
 def test_state_frequencies_follow_the_emission_rows() -> None:
-    # Segments last 1.5 s + Gamma(2, 1.25 s) independent of the state; so the steps' state frequencies are
-    # the emission row, with a variance inflated by the segment lengths: N_eff = N E[D] / E[D^2].
+    # Segments last D = min + Gamma(shape, scale) seconds independent of the state; so the steps' state
+    # frequencies are the emission row, with a variance inflated by the segment lengths:
+    # N_eff = N E[D] / E[D^2] (D in steps).
+    from perception.streams.synthetic_body import _DUR_MIN, _DUR_SCALE, _DUR_SHAPE
+
     n = 20_000
-    mean_d = 1.5 + 2 * 1.25
-    mean_d2 = mean_d**2 + 2 * 1.25**2
+    mean_d = _DUR_MIN + _DUR_SHAPE * _DUR_SCALE
+    mean_d2 = mean_d**2 + _DUR_SHAPE * _DUR_SCALE**2
     n_eff = n * mean_d / mean_d2 * STATE_PERIOD
     for mood in (0, 1):
         body = SyntheticBody(np.random.default_rng(SEED + mood), **CLEAN)

@@ -168,3 +168,56 @@ def test_haar_detector_finds_most_rendered_scenes():
             assert abs(found[2] - box[2]) < 0.3 * box[2]
     print(f"Haar detections: {hits}/{n}")
     assert hits >= 0.75 * n
+
+
+def test_frame_stride_delivers_every_kth_frame_of_the_same_stream():
+    traits = FaceTraits.sample(np.random.default_rng(SEED), expressiveness=0.7)
+    moods = [0] * 40 + [1] * 30 + [0] * 20
+    full_face = SyntheticFace(np.random.default_rng(SEED + 1), traits, images=False)
+    full = FaceSequence.concat([full_face.step(m, 0.1) for m in moods])
+    for stride in (2, 3, 6):
+        face = SyntheticFace(np.random.default_rng(SEED + 1), traits, frame_stride=stride)
+        parts = [face.step(m, 0.1) for m in moods]
+        got = FaceSequence.concat([p for p in parts if len(p)])
+        # Same expression process: the delivered frames show what the full-rate camera shows then.
+        np.testing.assert_array_equal(got.t, full.t[::stride])
+        np.testing.assert_array_equal(got.labels, full.labels[::stride])
+        assert got.images.shape == (len(full) // stride, 48, 48) and got.scores.shape == (len(got), 7)
+        # Chunk invariance holds with a stride too.
+        once = SyntheticFace(np.random.default_rng(SEED + 1), traits, frame_stride=stride)
+        whole = FaceSequence.concat(
+            [once.step(0, 4.0), once.step(1, 3.0), once.step(0, 2.0)]
+        )
+        np.testing.assert_array_equal(whole.images, got.images)
+        np.testing.assert_array_equal(whole.scores, got.scores)
+    with pytest.raises(ValueError, match="frame_stride"):
+        SyntheticFace(np.random.default_rng(0), frame_stride=0)
+
+
+def test_episode_lengths_and_neutral_share_follow_expressiveness():
+    from perception.streams.synthetic_face import neutral_share
+
+    assert neutral_share(0.0) == pytest.approx(0.6) and neutral_share(1.0) == pytest.approx(0.2)
+
+    def runs(labels):
+        edge = np.flatnonzero(np.diff(labels)) + 1
+        starts = np.r_[0, edge]
+        return labels[starts], np.diff(np.r_[starts, labels.size]) / 30.0  # class, duration [s]
+
+    for e in (0.2, 0.9):
+        cls, dur = runs(_long(0, e, seconds=1500.0).labels)
+        neutral = cls == NEUTRAL
+        congruent = np.isin(cls, POSITIVE_EMOTIONS)
+        incongruent = np.isin(cls, NEGATIVE_EMOTIONS)
+        print(
+            f"e={e}: episodes neutral {dur[neutral].mean():.2f} s, congruent {dur[congruent].mean():.2f} s, "
+            f"incongruent {dur[incongruent].mean():.2f} s; neutral share of time "
+            f"{dur[neutral].sum() / dur.sum():.2f}"
+        )
+        # Congruent expressions last longest (runs merge equal neighbours, so means exceed the draws').
+        assert dur[congruent].mean() > 1.5 and dur[incongruent].mean() < 1.0
+        assert dur[incongruent].sum() / dur.sum() < 0.06
+        if e == 0.2:
+            low_share, low_neutral = dur[neutral].sum() / dur.sum(), dur[neutral].mean()
+    assert low_share > dur[neutral].sum() / dur.sum() + 0.2  # e = 0.2 vs 0.9: far more neutral time
+    assert low_neutral > dur[neutral].mean() + 0.4  # and longer neutral stretches

@@ -10,11 +10,22 @@ at once (bit-identical to stepping, since both generators consume their random s
 
 Traits (:class:`PersonTraits`):
 
-- ``expressiveness`` in [0, 1]: how often and how strongly the face shows emotion instead of a neutral face
-  (:class:`~perception.streams.synthetic_face.FaceTraits`); the body generator has no such knob (its states
-  follow the emission rows).
+- ``expressiveness`` in [0, 1]: how often, how long and how strongly the face shows emotion instead of a
+  neutral face (:mod:`~perception.streams.synthetic_face`: neutral in 60 % of the expression episodes at 0,
+  20 % at 1, neutral stretches 1.55 s vs 0.8 s); the body generator has no such knob (its states follow the
+  emission rows). **Default population: uniform on 0.4..1** (:data:`DEFAULT_EXPRESSIVENESS`), the same range
+  as the guessing game's persons (``envs.person.PersonTraitRanges``) and the persons of issue 3's evaluation
+  (``experiments/mood_accuracy.py``): narrators recalling an emotional experience for the robot, as in the
+  thesis' data collection (3.2.3), show their mood. More impassive persons (below 0.4: neutral half of the
+  time or more, for seconds on end) are left out of the default because within a 3 s clip their face often
+  shows nothing, and the body alone decides only about 73 % of such clips (the thesis' emission rows overlap);
+  pass ``expressiveness=`` for them. The experiment reports the accuracy by expressiveness tercile.
 - ``noise_std`` [m] and ``drop_rate``: the Kinect's joint noise and dropped frames (body); the face
   camera noise is part of the face traits.
+
+Speed: ``face_frame_stride=k`` renders only every k-th face camera frame (the expression process still runs
+at ``face_fps``): give it the frames the consumer classifies, e.g. ``face_fps=30, face_frame_stride=6`` for one
+face every 200 ms, the guessing game's rate.
 
 Mood timelines (:func:`mood_timeline`): the mood switches after a uniform 5..20 s (issue 3's evaluation
 setting), or stays fixed (``np.full(n, mood)``, e.g. the 3 s clips).
@@ -35,7 +46,10 @@ from perception.streams.synthetic_body import DEFAULT_DROP_RATE, DEFAULT_NOISE_S
 from perception.streams.synthetic_face import FaceTraits, SyntheticFace
 from perception.thesis import KINECT_FPS, STATE_PERIOD
 
-__all__ = ["PersonChunk", "PersonTraits", "SyntheticPerson", "mood_timeline"]
+__all__ = ["DEFAULT_EXPRESSIVENESS", "PersonChunk", "PersonTraits", "SyntheticPerson", "mood_timeline"]
+
+# Default expressiveness of a person: uniform on this range (see the module docstring).
+DEFAULT_EXPRESSIVENESS = (0.4, 1.0)
 
 
 def mood_timeline(
@@ -137,14 +151,17 @@ class SyntheticPerson:
 
     Args:
         rng: Random source; traits (if drawn), body and face get independent child streams.
-        traits: Person traits; None draws the expressiveness (Beta(2.5, 2), about 0.55) and keeps the
-            default Kinect noise (5 mm, 2 % dropped frames).
+        traits: Person traits; None draws the expressiveness (uniform on :data:`DEFAULT_EXPRESSIVENESS`,
+            0.4..1) and keeps the default Kinect noise (5 mm, 2 % dropped frames).
         expressiveness: Overrides ``traits.expressiveness``.
         body_traits: Skeleton proportions; None draws them.
         face_traits: Face look; None draws it (with the person's expressiveness).
         face_images: Render face crops (the costly part).
         face_scores: Produce "upstream classifier" FER scores as well.
         face_fps: Face camera rate [Hz].
+        face_frame_stride: Deliver only every k-th face camera frame (see
+            :class:`~perception.streams.synthetic_face.SyntheticFace`): render just the faces that will be
+            classified.
         t0: Time of the first frame [s].
     """
 
@@ -159,13 +176,14 @@ class SyntheticPerson:
         face_images: bool = True,
         face_scores: bool = True,
         face_fps: float = KINECT_FPS,
+        face_frame_stride: int = 1,
         t0: float = 0.0,
     ) -> None:
         if not isinstance(rng, np.random.Generator):
             raise MalformedInputError(f"rng must be a numpy Generator, got {type(rng).__name__}")
         r_traits, r_body, r_face, self._r_timeline = rng.spawn(4)
         if traits is None:
-            traits = PersonTraits(expressiveness=float(r_traits.beta(2.5, 2.0)))
+            traits = PersonTraits(expressiveness=float(r_traits.uniform(*DEFAULT_EXPRESSIVENESS)))
         if expressiveness is not None:
             traits = PersonTraits(expressiveness, traits.noise_std, traits.drop_rate)
         self.traits = traits
@@ -175,7 +193,13 @@ class SyntheticPerson:
             r_body, body_traits, noise_std=traits.noise_std, drop_rate=traits.drop_rate, t0=t0
         )
         self.face = SyntheticFace(
-            r_face, face_traits, fps=face_fps, images=face_images, scores=face_scores, t0=t0
+            r_face,
+            face_traits,
+            fps=face_fps,
+            images=face_images,
+            scores=face_scores,
+            frame_stride=face_frame_stride,
+            t0=t0,
         )
         self.t0 = float(t0)
         self._n_steps = 0

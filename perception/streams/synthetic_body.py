@@ -9,10 +9,20 @@ Model, per 100 ms step (moods: 0 = positive, 1 = negative):
 
 1. **Body state.** The person performs *segments*: a body state A..J drawn from
    :data:`perception.thesis.EMISSIONS` (row = the mood), held for a duration drawn independently of the state:
-   ``1.5 s + Gamma(shape 2, scale 1.25 s)`` (mean 4 s, a gesture phrase or a held posture), rounded to whole
-   steps. A mood change ends the current segment at once. Because the duration never depends on the state
-   (and truncation by a mood change does not either), the fraction of steps in each state is exactly the
-   emission row in expectation. The intended state of each step is returned.
+   ``1.2 s + Gamma(shape 3, scale 0.4 s)`` (mean 2.4 s, sd 0.7 s, rarely above 4.5 s: a gesture phrase or a
+   held posture), rounded to whole steps. A mood change ends the current segment at once. Because the
+   duration never depends on the state (and truncation by a mood change does not either), the fraction of
+   steps in each state is exactly the emission row in expectation, and so is the fraction of segments. The
+   intended state of each step is returned.
+
+   *Why 2.4 s.* Each segment is one independent draw from the emission row, so shorter holds carry more mood
+   information per second (the thesis rows overlap: one draw decides the mood right 68 % of the time, six
+   draws 87 %). But the decoder's windows (1 s hands-moving gate, 2 s elbow spectrum, posture transitions of
+   0.1-0.3 s) cost about two steps of disagreement at every segment boundary, so the skeleton -> state
+   recovery falls with the hold (measured on synthetic persons at Kinect-like noise, mood switching every
+   5-20 s; mean hold -> agreement): 4.0 s -> 0.94, 2.5 s -> 0.92, 2.4 s -> 0.92, 2.2 s -> 0.91,
+   2.0 s -> 0.90, 1.6 s -> 0.86, 1.2 s -> 0.81, 1.0 s -> 0.77, 0.8 s -> 0.67. 2.4 s keeps the issue's
+   >= 90 % with a margin and is within the 0.5-4 s of real gesture phrases and held postures.
 2. **Posture (states E..J)**: both hands are placed so that the thesis thresholds hold with a margin:
    ``dy`` raised (>= 0.14 m + 0.03) or normal (<= 0.14 m - 0.025; arms hanging nearly straight), ``l2``
    closed (0.08..0.15 m), neutral (0.23 m .. shoulder width - 0.04) or opened (shoulder width + 0.06 and
@@ -77,10 +87,11 @@ DEFAULT_DROP_RATE = 0.02  # fraction of frames dropped
 _FPS = KINECT_FPS
 _FPSTEP = int(round(_FPS * STATE_PERIOD))  # 3 frames per step
 
-# Segment durations [s]: _DUR_MIN + Gamma(_DUR_SHAPE, _DUR_SCALE), independent of the state.
-_DUR_MIN = 1.5
-_DUR_SHAPE = 2.0
-_DUR_SCALE = 1.25
+# Segment durations [s]: _DUR_MIN + Gamma(_DUR_SHAPE, _DUR_SCALE), independent of the state (mean 2.4 s; the
+# module docstring gives the trade-off against skeleton -> state recovery).
+_DUR_MIN = 1.2
+_DUR_SHAPE = 3.0
+_DUR_SCALE = 0.4
 # Posture margins from the thresholds [m].
 _DY_RAISED_MARGIN = 0.03
 _DY_NORMAL_MARGIN = 0.025
