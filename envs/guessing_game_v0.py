@@ -152,7 +152,8 @@ class GuessingGameEnv(gym.Env):
     ## Episode End
 
     Terminated when the released (or dropped) ball has come to rest (in a box, on the table or the floor).
-    Truncated by ``TimeLimit`` after ``max_game_time`` (120 s; 240 steps of 0.5 s).
+    Truncated after ``max_game_time`` of game time (120 s; the registered ``TimeLimit`` of 240 steps of 0.5 s
+    agrees for the default config).
 
     ## Arguments
 
@@ -287,9 +288,11 @@ class GuessingGameEnv(gym.Env):
         self._n_steps += 1
         reward, reward_info = self._get_rew()
         terminated = self._outcome is not None
+        # The registered TimeLimit gives the same step count for the default config; this honours any config.
+        truncated = not terminated and self.twin.time - self._game_t0 >= self.config.max_game_time - 1e-6
         if self.render_mode == "human":
             self.render()
-        return self._get_obs(), reward, terminated, False, {**self._info(), **reward_info}
+        return self._get_obs(), reward, terminated, truncated, {**self._info(), **reward_info}
 
     def _apply_action(self, action: Any) -> None:
         """High-level action: start the move to a box, or open the gripper."""

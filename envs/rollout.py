@@ -85,6 +85,14 @@ def _make_env(spec: EpisodeSpec, **extra: Any):
     return gym.make(spec.env_id, **{**spec.env_kwargs, **extra})
 
 
+def _optional_time(value: Any) -> float | None:
+    """A time from an info dict, None when absent (a vector env's info arrays turn None into NaN)."""
+    if value is None:
+        return None
+    value = float(value)
+    return None if math.isnan(value) else value
+
+
 def _result(spec: EpisodeSpec, env_unwrapped: Any, info: dict, total: float, n: int, truncated: bool,
             game_time: float) -> EpisodeResult:  # fmt: skip
     traits = {f.name: float(getattr(env_unwrapped.person.traits, f.name)) for f in fields(env_unwrapped.person.traits)}
@@ -93,7 +101,7 @@ def _result(spec: EpisodeSpec, env_unwrapped: Any, info: dict, total: float, n: 
         preferred_box=info["preferred_box"],
         outcome=info["outcome"],
         success=info["outcome"] == info["preferred_box"],
-        decision_time=info["decision_time"],
+        decision_time=_optional_time(info["decision_time"]),
         game_time=game_time,
         episode_return=total,
         n_steps=n,

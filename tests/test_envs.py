@@ -196,6 +196,18 @@ def test_vector_rollouts_equal_serial_episodes():
     assert s["episodes"] == 3 and 0.0 <= s["success_rate"] <= 1.0
 
 
+def test_truncated_episodes_have_no_decision_time_in_vector_rollouts():
+    # A vector env's info arrays turn a missing decision time (None) into NaN; results must still say None.
+    from envs.guessing_game_v0 import GameConfig
+
+    specs = [EpisodeSpec(seed=s, env_kwargs={**FAST, "config": GameConfig(max_game_time=4.0)}) for s in (31, 32)]
+    vec = run_episodes(specs, workers=2, mode="async", progress=False)
+    assert vec == [run_episode(s) for s in specs]
+    assert all(r.truncated and r.outcome is None and r.decision_time is None for r in vec)
+    s = summarize(vec)
+    assert s["truncated"] == 2 and s["decision_time_mean_s"] is None
+
+
 def test_voice_commands_as_env_events(env):
     env.reset(seed=4)
     u = env.unwrapped
