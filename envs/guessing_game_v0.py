@@ -39,7 +39,7 @@ class GameConfig:
             mood still meant for the previous box is not credited to this one.
         hover_clearance: Height of the ball's bottom above the box rim while hovering [m].
         time_cost: Reward per second of game time (negative: a small cost).
-        max_game_time: Truncation time [s] (also ``max_episode_steps`` x ``decision_period``).
+        max_game_time: Truncation time [s] (the registered ``max_episode_steps`` matches the default).
         settle_ball_time: After a release, the ball counts as at rest after this long below 2 cm/s [s].
         scoring: ``"hovered"``: a decoded mood changes only the score of the box the hand is over (the thesis'
             words, 4.2.2); ``"zero_sum"``: it also changes the other box's score by the opposite amount, reading
