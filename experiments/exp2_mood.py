@@ -12,14 +12,17 @@ Parts (``--part``), each writing ``OUT/<part>.json`` and its PNG plots:
   100 ms steps whose Viterbi mood is right, face crops through the shipped CNN) against simulated human
   judges' score (share of judges who name the mood; :class:`JudgeModel`, calibrated to the thesis' judges),
   paired t-tests per replicate and pooled, accuracy per mood and channel, confusion matrices, and sweeps
-  over Kinect joint noise and dropped frames with both channels, body only and face only.
+  over Kinect joint noise and dropped frames with both channels, body only and face only (the thesis model),
+  plus the optional fusion model (``MoodEstimator(model="fusion")``) on both channels. Narrators come from
+  SyntheticPerson's default population (expressiveness uniform on 0.4..1). Defaults: about 3.5 min on 2 cores.
 
 A new part is a function ``run_<part>(args, out_dir) -> dict`` added to ``PARTS`` (and its flags to ``main``).
 
 Usage::
 
     .venv/bin/python experiments/exp2_mood.py --part thesis --out experiments/results/exp2
-    flock /tmp/seamless-train.lock .venv/bin/python experiments/exp2_mood.py --part synthetic --seed 0
+    flock /tmp/seamless-train.lock .venv/bin/python experiments/exp2_mood.py --part synthetic --seed 0 \
+        --out experiments/results/exp2
 """
 
 from __future__ import annotations
@@ -630,10 +633,13 @@ def run_thesis(args: argparse.Namespace, out_dir: Path) -> dict:
 # Part (b): the thesis' protocol on synthetic narrators
 
 _FACE_FPS = 10.0  # one face frame per 100 ms step: the thesis feeds one observation every 100 ms
-_CHANNELS = ("both", "body_only", "face_only")
+# Channels of the thesis model (MoodHMM), plus the optional fusion model (MoodFusionHMM) on both channels.
+_CHANNELS = ("both", "body_only", "face_only", "fusion")
+_SKELETON_CHANNELS = ("both", "body_only", "fusion")  # the channels that read the skeleton (sensor sweeps)
+_CHANNEL_LABELS = {"both": "both", "body_only": "body only", "face_only": "face only",
+                   "fusion": "fusion, both"}  # fmt: skip
 _MOODS = ("positive", "negative")
 _FACE_GROUPS = ("positive", "negative", "neutral", "no face")
-_EXPRESSIVENESS_BETA = (2.5, 2.0)  # narrators' expressiveness ~ Beta(2.5, 2): SyntheticPerson's own default draw
 
 
 def _sigmoid(z: np.ndarray) -> np.ndarray:
@@ -927,12 +933,13 @@ def _record_clip(
     The same seed gives the same narrator and the same behaviour (body states, faces) at any sensor setting:
     the body, face and trait streams are independent children of the seed.
     """
-    from perception.streams.person import PersonTraits, SyntheticPerson
+    from perception.streams.person import DEFAULT_EXPRESSIVENESS, PersonTraits, SyntheticPerson
 
     # A fresh copy of the seed: SyntheticPerson spawns children from its generator's SeedSequence, which
     # would otherwise advance the caller's object and give another narrator on the next call.
     rng = np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key))
-    expr = float(rng.beta(*_EXPRESSIVENESS_BETA))
+    # SyntheticPerson's own default population (uniform 0.4..1), drawn here because the sensor traits are set.
+    expr = float(rng.uniform(*DEFAULT_EXPRESSIVENESS))
     traits = PersonTraits(expressiveness=expr, noise_std=float(noise_std), drop_rate=float(drop_rate))
     person = SyntheticPerson(rng, traits, face_images=images, face_scores=not images, face_fps=_FACE_FPS)
     return person.record(np.full(n_steps, mood, dtype=np.int64)), expr
@@ -1016,6 +1023,7 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
         "both": MoodEstimator(),
         "body_only": MoodEstimator(use_face=False),
         "face_only": MoodEstimator(use_body=False),
+        "fusion": MoodEstimator(model="fusion"),
     }
     sweeps = {
         "noise_std": [(v, default.drop_rate) for v in args.noise_levels],
@@ -1062,7 +1070,7 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
                                                     minlength=len(BODY_STATES) + 1)  # fmt: skip
                 m_ = min(lab.size, rec2.states.size)
                 sweep_agree[key][k] += (int(np.sum(lab[:m_] == rec2.states[:m_])), m_)
-                for ch in ("both", "body_only"):
+                for ch in _SKELETON_CHANNELS:
                     sweep_x[key][ch][k, c] = _model_scores(estimators[ch].estimate(states=st2, faces=faces), mood)[0]
                 sweep_x[key]["face_only"][k, c] = x["face_only"][c]  # no skeleton in it: unchanged
 
@@ -1112,7 +1120,7 @@ def _summarize_synthetic(
     sweep_x: dict,
     expressiveness: np.ndarray,
 ) -> dict:
-    from perception.streams.person import PersonTraits
+    from perception.streams.person import DEFAULT_EXPRESSIVENESS, PersonTraits
 
     n_rep = args.replicates
     per = args.positive_clips + args.negative_clips
@@ -1125,7 +1133,13 @@ def _summarize_synthetic(
             "replicates": n_rep,
             "judges_per_clip": args.judges,
             "face_fps": _FACE_FPS,
-            "narrator_expressiveness": f"Beta{_EXPRESSIVENESS_BETA}",
+            "narrator_expressiveness_uniform": list(DEFAULT_EXPRESSIVENESS),
+            "channels": {
+                "both": "thesis model (MoodHMM), body + face",
+                "body_only": "thesis model, body only",
+                "face_only": "thesis model, face only",
+                "fusion": "MoodFusionHMM, body + face",
+            },
             "default_sensor": {"noise_std_m": default.noise_std, "drop_rate": default.drop_rate},
             "model_score": "share of the clip's 100 ms steps whose Viterbi mood is the clip's mood, in %",
             "human_score": "share of the clip's simulated judges who name its mood, in %",
@@ -1140,6 +1154,7 @@ def _summarize_synthetic(
     tables: dict = {}
     reps: dict = {name: {} for name in judges}
     pooled: dict = {name: {} for name in judges}
+    pooled_fusion: dict = {name: {} for name in judges}  # the fusion model's scores against the same judges
     for m, mood_name in enumerate(_MOODS):
         sel = moods == m
         xm = x["both"][sel].reshape(n_rep, -1)
@@ -1157,6 +1172,7 @@ def _summarize_synthetic(
                 else None,
             }
             pooled[name][mood_name] = _t_tests(x["both"][sel], y[name][sel])[0]
+            pooled_fusion[name][mood_name] = _t_tests(x["fusion"][sel], y[name][sel])[0]
         d = xm[0] - y["thesis_calibrated"][sel].reshape(n_rep, -1)[0]
         rows = []
         for i in range(d.size):
@@ -1180,6 +1196,7 @@ def _summarize_synthetic(
     res["replicate_0"] = tables
     res["replicates"] = reps
     res["pooled"] = pooled
+    res["pooled_fusion"] = pooled_fusion
     res["replicate_of_clip"] = rep.tolist()
 
     # --- accuracy per mood and channel, confusion matrices
@@ -1330,11 +1347,12 @@ def markdown_synthetic(res: dict) -> str:
             lines.append(f"| {mood} | {name} | {xs:.1f} | {ys:.1f} | {dbar} | {sd} | {t} | {pv} | {thesis_tp[mood]} |")
     lines += [
         "",
-        f"All {p['replicates']} replicates (`results.replicates`, `results.pooled`):",
+        f"All {p['replicates']} replicates (`results.replicates`, `results.pooled`, "
+        "`results.pooled_fusion`):",
         "",
         "| clips | judges | replicates with p < 0.05 and model better | t per replicate (min .. max) | "
-        "pooled: n, dbar, t, p |",
-        "| --- | --- | ---: | --- | --- |",
+        "pooled: n, dbar, t, p | fusion model pooled: dbar, t, p |",
+        "| --- | --- | ---: | --- | --- | --- |",
     ]
     for mood in _MOODS:
         for name, label in (("thesis_calibrated", "thesis-calibrated"), ("attentive", "attentive")):
@@ -1343,6 +1361,8 @@ def markdown_synthetic(res: dict) -> str:
             pooled = res["pooled"][name][mood]
             pl = "undefined" if pooled is None else (
                 f"{pooled['n']}, {pooled['dbar']:+.2f}, {pooled['t']:.2f}, {pooled['p']:.2g}")
+            pf = res["pooled_fusion"][name][mood]
+            pl += " | undefined" if pf is None else f" | {pf['dbar']:+.2f}, {pf['t']:.2f}, {pf['p']:.2g}"
             share = rr["share_model_better_p_below_0.05"]
             lines.append(
                 f"| {mood} | {label} | {'-' if share is None else f'{100 * share:.0f} %'} | "
@@ -1359,7 +1379,7 @@ def markdown_synthetic(res: dict) -> str:
     for ch in _CHANNELS:
         a = res["accuracy"][ch]
         lines.append(
-            f"| model, {ch.replace('_', ' ')} | {_ci_txt(a['positive']['viterbi'])} | "
+            f"| model, {_CHANNEL_LABELS[ch]} | {_ci_txt(a['positive']['viterbi'])} | "
             f"{_ci_txt(a['negative']['viterbi'])} | {_ci_txt(a['positive']['filtered'])} | "
             f"{_ci_txt(a['negative']['filtered'])} | {100 * a['positive']['clips_majority_right']:.0f} % / "
             f"{100 * a['negative']['clips_majority_right']:.0f} % |"
@@ -1381,16 +1401,19 @@ def markdown_synthetic(res: dict) -> str:
         "Confusion, rows = true mood, columns = decoded (positive, negative); per 100 ms step (Viterbi) and per "
         "clip (majority of its steps) (`results.confusion`):",
         "",
-        "| | steps: both | steps: body only | steps: face only | clips: both |",
-        "| --- | --- | --- | --- | --- |",
+        "| | " + " | ".join(f"steps: {_CHANNEL_LABELS[ch]}" for ch in _CHANNELS)
+        + " | clips: both | clips: fusion |",
+        "| --- " * (len(_CHANNELS) + 3) + "|",
     ]
     for i, mood in enumerate(_MOODS):
         cells = []
         for ch in _CHANNELS:
             r = res["confusion"]["steps"][ch]["row_normalised"][i]
             cells.append(f"{r[0]:.3f} / {r[1]:.3f}")
-        c = res["confusion"]["clips_majority"]["both"]["counts"][i]
-        lines.append(f"| true {mood} | " + " | ".join(cells) + f" | {c[0]} / {c[1]} |")
+        for ch in ("both", "fusion"):
+            c = res["confusion"]["clips_majority"][ch]["counts"][i]
+            cells.append(f"{c[0]} / {c[1]}")
+        lines.append(f"| true {mood} | " + " | ".join(cells) + " |")
     for key, sw in res["sweeps"].items():
         unit = (1000.0, "Kinect joint noise SD [mm]") if key == "noise_std" else (100.0, "dropped frames [%]")
         lines += [
@@ -1398,8 +1421,9 @@ def markdown_synthetic(res: dict) -> str:
             f"Sweep over {unit[1]} (default {sw['default'] * unit[0]:g}), model Viterbi accuracy [%], positive / "
             f"negative clips (`results.sweeps.{key}`):",
             "",
-            "| " + unit[1] + " | both | body only | face only | body states decoded = performed |",
-            "| ---: | ---: | ---: | ---: | ---: |",
+            "| " + unit[1] + " | " + " | ".join(_CHANNEL_LABELS[ch] for ch in _CHANNELS)
+            + " | body states decoded = performed |",
+            "| ---: " * (len(_CHANNELS) + 2) + "|",
         ]
         for k, lv in enumerate(sw["levels"]):
             cells = []
@@ -1485,7 +1509,7 @@ def plot_synthetic_pairs(res: dict, examples: dict, path: Path) -> None:
             ax.axis("off")
             continue
         ests, mood = examples[k]
-        for ch, col in zip(_CHANNELS, ("tab:purple", "tab:brown", "tab:cyan"), strict=True):
+        for ch, col in zip(_CHANNELS, ("tab:purple", "tab:brown", "tab:cyan", "tab:olive"), strict=True):
             e = ests[ch]
             ax.plot(e.t, e.p_positive, color=col, lw=0.8, label=f"P(positive), {ch.replace('_', ' ')}")
         e = ests["both"]
@@ -1510,7 +1534,7 @@ def plot_synthetic_sweeps(res: dict, path: Path) -> None:
     axes = grid[0]
     labels = {"noise_std": "Kinect joint noise SD [mm]", "drop_rate": "dropped skeleton frames [%]"}
     scale = {"noise_std": 1000.0, "drop_rate": 100.0}
-    colors = {"both": "tab:blue", "body_only": "tab:red", "face_only": "tab:green"}
+    colors = {"both": "tab:blue", "body_only": "tab:red", "face_only": "tab:green", "fusion": "tab:purple"}
     for ax, (key, sw) in zip(axes, res["sweeps"].items(), strict=True):
         lv = np.array(sw["levels"]) * scale[key]
         for ch in _CHANNELS:
@@ -1527,7 +1551,7 @@ def plot_synthetic_sweeps(res: dict, path: Path) -> None:
             ax.axhline(res["accuracy"]["judges"]["thesis_calibrated"][mood]["mean"], color="tab:orange", ls=ls,
                        lw=1, label=f"judges (thesis-calibrated), {mood}")  # fmt: skip
         ax.axvline(sw["default"] * scale[key], color="0.6", lw=0.8, ls=":")
-        ax.set_ylim(0, 100)
+        ax.set_ylim(0, 102)  # room for the fusion model at 100 %
         ax.grid(alpha=0.3)
         ax2 = grid[1, list(res["sweeps"]).index(key)]
         for ch in _CHANNELS:
@@ -1541,7 +1565,7 @@ def plot_synthetic_sweeps(res: dict, path: Path) -> None:
                     label="judges (thesis-calibrated)")  # fmt: skip
         ax2.axhline(50, color="k", lw=0.5)
         ax2.axvline(sw["default"] * scale[key], color="0.6", lw=0.8, ls=":")
-        ax2.set_ylim(0, 100)
+        ax2.set_ylim(0, 102)
         ax2.set_xlabel(labels[key])
         ax2.grid(alpha=0.3)
     axes[0].set_ylabel("model accuracy per clip (Viterbi) [%]")

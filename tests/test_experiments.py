@@ -47,7 +47,7 @@ def test_exp2_synthetic_writes_json_and_plots(synthetic_run):
     assert doc["config"]["args"]["seed"] == 3 and "--part synthetic" in doc["config"]["command"]
     n_clips = 2 * (3 + 3)
     assert len(res["per_clip"]["mood"]) == n_clips and sum(res["per_clip"]["mood"]) == 2 * 3
-    for ch in ("both", "body_only", "face_only"):
+    for ch in ("both", "body_only", "face_only", "fusion"):
         xs = np.array(res["per_clip"]["x"][ch])
         assert xs.shape == (n_clips,) and np.all((xs >= 0) & (xs <= 100))
         steps = res["confusion"]["steps"][ch]
@@ -80,12 +80,44 @@ def test_exp2_synthetic_sweeps_share_the_narrators(synthetic_run):
     for key, default_index in (("noise_std", 1), ("drop_rate", 0)):
         sw = res["sweeps"][key]
         assert sw["levels"][default_index] == sw["default"]
-        for ch in ("both", "body_only", "face_only"):
+        for ch in ("both", "body_only", "face_only", "fusion"):
             for m, mood in enumerate(("positive", "negative")):
                 got = sw["channels"][ch][mood]["mean"][default_index]
                 assert got == pytest.approx(np.mean(np.array(x[ch])[moods == m]))
         face = sw["channels"]["face_only"]["positive"]["mean"]
         assert max(face) == min(face)  # the face-only model never sees the skeleton
+
+
+def test_exp2_synthetic_narrators_are_the_default_population(synthetic_run):
+    """Narrators' expressiveness is SyntheticPerson's own default draw (uniform 0.4..1 since dfdde1a)."""
+    from perception.streams.person import DEFAULT_EXPRESSIVENESS
+
+    _, _, doc = synthetic_run
+    res = doc["results"]
+    assert res["protocol"]["narrator_expressiveness_uniform"] == list(DEFAULT_EXPRESSIVENESS)
+    e = np.array(res["per_clip"]["expressiveness"])
+    lo, hi = DEFAULT_EXPRESSIVENESS
+    assert np.all((e >= lo) & (e <= hi)) and e.std() > 0.05  # 12 clips: a Beta(2.5, 2) draw falls below 0.4
+
+
+def test_exp2_synthetic_fusion_row_is_the_fusion_model(synthetic_run):
+    """The fusion channel scores clip 0 exactly as MoodEstimator(model="fusion") decodes it."""
+    from perception.estimator import MoodEstimator
+    from perception.face import FaceClassifier
+    from perception.states import body_states
+
+    mod, out, doc = synthetic_run
+    res = doc["results"]
+    assert "fusion" in res["protocol"]["channels"] and "positive" in res["pooled_fusion"]["thesis_calibrated"]
+    x = np.array(res["per_clip"]["x"]["fusion"])
+    assert not np.array_equal(x, np.array(res["per_clip"]["x"]["both"]))  # another model, other scores
+    assert "| model, fusion, both |" in (out / "synthetic_tables.md").read_text()
+    # clip 0 (positive) again, from the script's seed tree (root seed 3 -> calibration, clips, judges)
+    _, s_clips, _ = np.random.SeedSequence(3).spawn(3)
+    rec, _ = mod._record_clip(s_clips.spawn(len(x))[0], 0, 80, 0.005, 0.02, images=True)
+    faces = FaceClassifier.load(num_threads=1).classify(rec.faces)
+    est = MoodEstimator(model="fusion").estimate(states=body_states(rec.skeleton), faces=faces)
+    assert 100.0 * np.mean(est.path == 0) == pytest.approx(x[0])
 
 
 def test_exp2_synthetic_is_deterministic(synthetic_run, tmp_path):
