@@ -1078,6 +1078,13 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
         args, targets, judges, achieved, moods, x, x_filtered, y, conf_steps, sweeps, sweep_x, expressiveness
     )
     results["behaviour_identical_across_sensor_settings"] = same_behaviour
+    fusion = estimators["fusion"].hmm  # the shipped defaults in use (they are refitted now and then)
+    results["fusion_parameters"] = {
+        "body_weight": fusion.body_weight,
+        "face_weight": fusion.face_weight,
+        "switch_prob": fusion.switch_prob,
+        "face_emissions": np.asarray(fusion.face_emissions_).tolist(),
+    }
     for key in sweeps:
         cnt = sweep_states[key]
         results["sweeps"][key]["decoded_states"] = {

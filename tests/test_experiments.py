@@ -116,7 +116,10 @@ def test_exp2_synthetic_fusion_row_is_the_fusion_model(synthetic_run):
     _, s_clips, _ = np.random.SeedSequence(3).spawn(3)
     rec, _ = mod._record_clip(s_clips.spawn(len(x))[0], 0, 80, 0.005, 0.02, images=True)
     faces = FaceClassifier.load(num_threads=1).classify(rec.faces)
-    est = MoodEstimator(model="fusion").estimate(states=body_states(rec.skeleton), faces=faces)
+    fusion = MoodEstimator(model="fusion")
+    est = fusion.estimate(states=body_states(rec.skeleton), faces=faces)
+    assert res["fusion_parameters"]["body_weight"] == fusion.hmm.body_weight
+    assert res["fusion_parameters"]["face_weight"] == fusion.hmm.face_weight
     assert 100.0 * np.mean(est.path == 0) == pytest.approx(x[0])
 
 
