@@ -19,11 +19,14 @@ and ``fusion`` (``MoodFusionHMM``: face group as a second observation, tempered 
 ``MoodEstimator(model="fusion")``), each with both channels, body only and face only. The thesis model also
 runs with a sticky 0.99 prior for body only, with the face generator's own scores instead of the CNN
 (isolates the CNN) and with the generator's intended body states instead of the decoded ones (isolates
-skeleton -> states). The fusion model uses its shipped defaults; the script also refits them on
-``--train-persons`` separate training persons (``MoodFusionHMM.fit``: counting, no accuracy tuning) and
-prints the fitted values (``--use-fit`` evaluates with those instead). Per-mood accuracies compare with the
-thesis' 84.52 % (positive) and 86.20 % (negative) on real people; accuracies by expressiveness tercile show
-who is hard to read.
+skeleton -> states). The fusion model uses its shipped defaults (``fusion_counted``: the counted refit, both
+channels, on the same data, for a paired comparison); the script also refits them on
+``--train-persons`` separate training persons, once by counting (``MoodFusionHMM.fit``) and once with
+calibrated tempering weights (``MoodFusionHMM.fit(calibrate=True)``: the weights that maximise the filtered
+log-likelihood of the true moods on the training persons; the held-out persons and clips are never used),
+and prints both (``--use-fit`` / ``--use-calibrated`` evaluate with those instead of the shipped defaults).
+Per-mood accuracies compare with the thesis' 84.52 % (positive) and 86.20 % (negative) on real people;
+accuracies by expressiveness tercile show who is hard to read.
 
 Writes ``OUT/mood_accuracy.json`` (every number, the config and the command) and ``OUT/mood_accuracy.png``
 (accuracies against the targets, and one person's timeline under both models).
@@ -142,9 +145,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--train-persons", type=int, default=20, help="persons for MoodFusionHMM.fit")
     parser.add_argument("--window", type=int, default=10, help="thesis face window [100 ms steps]")
     parser.add_argument("--use-fit", action="store_true", help="evaluate the fusion model refitted here")
+    parser.add_argument(
+        "--use-calibrated", action="store_true", help="evaluate the refit with calibrated tempering weights"
+    )
     args = parser.parse_args(argv)
     if min(args.persons, args.clips, args.train_persons) < 1 or args.duration < 10:
         parser.error("--persons, --clips, --train-persons must be >= 1 and --duration >= 10 s")
+    if args.use_fit and args.use_calibrated:
+        parser.error("--use-fit and --use-calibrated exclude each other")
     t_start = time.perf_counter()
     clf = FaceClassifier.load(num_threads=1)
     root = np.random.SeedSequence(args.seed)
@@ -158,8 +166,10 @@ def main(argv: list[str] | None = None) -> int:
     shipped = MoodFusionHMM()
     # The fit sees the same inputs as the estimator: decoded states, one CNN face row per step.
     rows = [MoodEstimator(shipped).estimate(states=r["states"], faces=r["cnn_faces"]).face for r in train]
-    fitted = MoodFusionHMM.fit([r["states"].labels for r in train], rows, [r["moods"] for r in train])
-    fusion = fitted if args.use_fit else shipped
+    train_obs, train_moods = [r["states"].labels for r in train], [r["moods"] for r in train]
+    fitted = MoodFusionHMM.fit(train_obs, rows, train_moods)
+    calibrated = MoodFusionHMM.fit(train_obs, rows, train_moods, calibrate=True)
+    fusion = fitted if args.use_fit else calibrated if args.use_calibrated else shipped
 
     thesis = MoodHMM(window=args.window)
     estimators = {
@@ -172,6 +182,8 @@ def main(argv: list[str] | None = None) -> int:
         "fusion": MoodEstimator(fusion),
         "fusion_body_only": MoodEstimator(fusion, use_face=False),
         "fusion_face_only": MoodEstimator(fusion, use_body=False),
+        # The counted refit (run-length weights) on both channels, paired with "fusion" on the same data.
+        "fusion_counted": MoodEstimator(fitted),
     }
     modes = list(estimators)
     sw: dict[str, dict[str, list[float]]] = {
@@ -264,10 +276,17 @@ def main(argv: list[str] | None = None) -> int:
         "face_frame_stride": FACE_FRAME_STRIDE,
         "targets": {"switching_filtered": TARGET_FILTERED, "clips_viterbi_majority": TARGET_CLIPS},
         "thesis_real_people": THESIS,
-        "fusion_parameters": {"evaluated": params(fusion), "shipped": params(shipped), "fitted": params(fitted)},
+        "fusion_parameters": {
+            "evaluated": params(fusion),
+            "shipped": params(shipped),
+            "fitted": params(fitted),
+            "calibrated": params(calibrated),
+            "calibration": calibrated.fit_info_,
+        },
         "summary": summary,
         "diagnosis": diagnosis,
         "per_person": {m: sw[m] for m in modes},
+        "per_clip_viterbi_majority": {m: [int(v) for v in clips[m]["viterbi"]] for m in modes},
         "machine": {"python": platform.python_version()},
         "seconds": time.perf_counter() - t_start,
     }
@@ -298,8 +317,19 @@ def main(argv: list[str] | None = None) -> int:
         f"{diagnosis['cnn_group_vs_shown']:.3f} ({diagnosis['cnn_frames']} frames); body states agree "
         f"with the intended ones at {diagnosis['body_states_agreement']:.3f} of the steps"
     )
+    a, b = np.array(clips["fusion"]["viterbi"]), np.array(clips["fusion_counted"]["viterbi"])
+    print(
+        f"clips, fusion vs fusion_counted (same clips): {int((a > b).sum())} right only with the evaluated "
+        f"fusion model, {int((b > a).sum())} right only with the counted refit"
+    )
     print(f"fusion model evaluated: {params(fusion)}")
     print(f"refitted on {args.train_persons} training persons: {params(fitted)}")
+    info = calibrated.fit_info_ or {}
+    ll0, ll1 = info.get("log_lik_counted", float("nan")), info.get("log_lik", float("nan"))
+    print(
+        f"calibrated on the same training persons: {params(calibrated)} (mean filtered log-likelihood per "
+        f"step {ll0:.4f} counted -> {ll1:.4f})"
+    )
     print(f"wrote {args.out / 'mood_accuracy.json'} and {args.out / 'mood_accuracy.png'}")
     return 0
 

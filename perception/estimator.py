@@ -18,7 +18,7 @@
   :class:`perception.mood.MoodFusionHMM`: the face group is a second observation, both channels are tempered
   for the seconds-long holds of postures and expressions, and a constant sticky chain carries the memory.
   Both see exactly the same body states and face rows. On held-out synthetic persons
-  (``experiments/mood_accuracy.py``) the fusion model is right on 0.965 of the 3 s clips (issue 3 asks 0.97)
+  (``experiments/mood_accuracy.py``) the fusion model is right on 0.966 of the 3 s clips (issue 3 asks 0.97)
   and the thesis model on 0.822: the thesis model's face can favour a mood by at most a factor of 2 per step,
   against a body state counted every step (see :mod:`perception.mood` and perception/README.md for the figures).
 

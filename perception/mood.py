@@ -15,7 +15,8 @@ Three model classes:
   neutral) is a second observation next to the body state instead of the transition matrix, both
   likelihoods are tempered for the seconds-long holds of postures and expressions, and a constant sticky
   chain keeps the memory (its docstring explains why; ``perception.estimator.MoodEstimator(model="fusion")``
-  uses it). Its parameters are counted from labelled recordings (:meth:`MoodFusionHMM.fit`).
+  uses it). Its parameters are counted from labelled recordings, the two tempering weights calibrated on them
+  (:meth:`MoodFusionHMM.fit`).
 
 Conventions (shared by every method):
 
@@ -1370,13 +1371,17 @@ class MoodOnlineFilter:
 # ----------------------------------------------------------------------------------------------------------
 
 N_FACE_SYMBOLS = 3  # face groups: 0 positive (happy, surprise), 1 negative (angry, disgust, fear, sad), 2 neutral
-# Defaults of MoodFusionHMM: MoodFusionHMM.fit on the 20 labelled synthetic training persons of
-# experiments/mood_accuracy.py (seed 0; it prints the refit), rounded; counted, not tuned on accuracy.
+# Defaults of MoodFusionHMM: MoodFusionHMM.fit(..., calibrate=True) on the 20 labelled synthetic training
+# persons of experiments/mood_accuracy.py (seed 0; `experiments/mood_accuracy.py` prints the counted and the
+# calibrated refit), rounded. The face table and the switch rate are counted; the two weights maximise the
+# filtered log-likelihood of the true moods on those training persons (never on the held-out ones). The
+# counted run-length weights were 0.0603 (1 / 16.6 steps, mean run of equal decoded body states) and 0.0754
+# (1 / 13.3 steps, face groups): about 3x too little evidence per step, the body relatively over-weighted.
 FUSION_FACE_EMISSIONS = np.array([[0.737, 0.020, 0.243], [0.018, 0.739, 0.243]])  # P(pos/neg/neutral | mood)
 FUSION_FACE_EMISSIONS.setflags(write=False)
-FUSION_BODY_WEIGHT = 0.0603  # 1 / 16.6 steps: mean run of equal decoded body states
-FUSION_FACE_WEIGHT = 0.0754  # 1 / 13.3 steps: mean run of equal face groups (one CNN face per step)
-FUSION_SWITCH_PROB = 0.00763  # per 100 ms step: moods switching every 5-20 s
+FUSION_BODY_WEIGHT = 0.157  # calibrated (counted: 0.0603)
+FUSION_FACE_WEIGHT = 0.240  # calibrated (counted: 0.0754)
+FUSION_SWITCH_PROB = 0.00763  # per 100 ms step, counted: moods switching every 5-20 s
 
 
 def face_symbols(face: ArrayLike) -> NDArray[np.intp]:
@@ -1409,6 +1414,33 @@ def _mean_run_length(seqs: list[NDArray[np.intp]]) -> float:
     return n_steps / n_runs if n_runs else 1.0
 
 
+_CALIB_SWEEPS = 20  # at most this many cycles of line searches in MoodFusionHMM.fit(calibrate=True)
+_CALIB_XTOL = 1e-3  # line-search tolerance in log-parameter (relative 0.1 %)
+_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+def _golden_max(f: Any, lo: float, hi: float, xtol: float) -> tuple[float, float]:
+    """Golden-section search for the maximum of ``f`` on ``[lo, hi]``; returns ``(x, f(x))``.
+
+    Finds the maximum of a unimodal function; for other functions a local one. The ends are compared too,
+    so a maximum at a bound is found.
+    """
+    a, b = lo, hi
+    c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+    fc, fd = f(c), f(d)
+    while b - a > xtol:
+        if fc >= fd:
+            b, d, fd = d, c, fc
+            c = b - _GOLDEN * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + _GOLDEN * (b - a)
+            fd = f(d)
+    best = max(((c, fc), (d, fd), (lo, f(lo)), (hi, f(hi))), key=lambda t: t[1])
+    return best
+
+
 class MoodFusionHMM:
     """Evidence-fusion mood model: the face is a second observation, not the transition matrix.
 
@@ -1433,11 +1465,13 @@ class MoodFusionHMM:
 
     Parameters come from labelled recordings with :meth:`fit` (counting, no accuracy tuning): the face
     table is the per-mood frequency of the face groups, each weight is one over the mean run length of its
-    observations, and ``switch_prob`` is the observed mood switch rate. The defaults
-    (:data:`FUSION_FACE_EMISSIONS`, :data:`FUSION_BODY_WEIGHT`, :data:`FUSION_FACE_WEIGHT`,
-    :data:`FUSION_SWITCH_PROB`) were fitted on the synthetic training persons of
-    ``experiments/mood_accuracy.py`` (``--fit`` prints them): they describe the synthetic narrators and
-    the shipped face CNN, and should be refitted on real recordings.
+    observations, and ``switch_prob`` is the observed mood switch rate. ``fit(calibrate=True)`` instead
+    takes the two weights that maximise the filtered log-likelihood of the true moods on the same
+    recordings (:meth:`calibration_log_lik`), which accounts for how reliable each channel is and for
+    decoder flicker. The defaults (:data:`FUSION_FACE_EMISSIONS`, :data:`FUSION_BODY_WEIGHT`,
+    :data:`FUSION_FACE_WEIGHT`, :data:`FUSION_SWITCH_PROB`) were fitted with ``calibrate=True`` on the
+    synthetic training persons of ``experiments/mood_accuracy.py`` (which prints the refit): they describe
+    the synthetic narrators and the shipped face CNN, and should be refitted on real recordings.
 
     Implementation: the pair (body, face) is one symbol of a :class:`DiscreteHMM` over 11 x 4 symbols
     (``MISSING`` included), whose tempered emission table is scaled by one common constant (an extra,
@@ -1458,6 +1492,8 @@ class MoodFusionHMM:
         face_emissions_: (2, 3) face table (rows normalised).
         startprob_: (2,) start distribution.
         transmat_: (2, 2) the constant transition matrix.
+        fit_info_: None, or (models made by :meth:`fit`) the counted weights and switch probability and,
+            with ``calibrate``, the filtered log-likelihood before and after the calibration.
     """
 
     n_components = 2
@@ -1505,6 +1541,7 @@ class MoodFusionHMM:
         table = np.concatenate([joint * scale, 1.0 - joint.sum(axis=1, keepdims=True) * scale], axis=1)
         self._hmm = DiscreteHMM(self.startprob_, table, self.transmat_, tie_tol=tie_tol)
         self._log_lik = np.log(joint)  # (2, 44) per-step log-likelihoods (unscaled)
+        self.fit_info_: dict[str, Any] | None = None  # set by fit
 
     @classmethod
     def fit(
@@ -1515,9 +1552,26 @@ class MoodFusionHMM:
         *,
         body_emissions: ArrayLike | None = None,
         smoothing: float = 1.0,
+        calibrate: bool = False,
+        calibrate_switch: bool = False,
         **kwargs: Any,
     ) -> MoodFusionHMM:
-        """Estimate the parameters from labelled recordings (counting; no accuracy tuning).
+        """Estimate the parameters from labelled recordings (counting; optionally calibrated weights).
+
+        Counting: the face table is the per-mood frequency of the face groups, each tempering weight is
+        one over the mean run length of its observations, and the switch probability is the observed
+        rate of mood switches. The run-length rule ignores how reliable a channel is and is thrown off by
+        decoder flicker (a flickering channel has short runs and so too large a weight).
+
+        ``calibrate=True`` then replaces the two weights by the maximiser of the conditional
+        log-likelihood of the true moods under the *filtered* posterior on these same recordings,
+        ``sum_n log P(mood_n | body_1..n, face_1..n)`` (:meth:`calibration_log_lik`), a proper scoring
+        rule: if the model with some weights is the true conditional model, those weights maximise it in
+        expectation. The search is over log-weights in [1e-4, 1] (cyclic golden-section line searches,
+        starting at the counted weights; deterministic). ``calibrate_switch=True`` also calibrates the
+        switch probability (over [1e-4, 0.5]); by default it stays the counted switch rate, which is
+        observed directly (the filtered log-likelihood rewards reacting fast right after a switch and so
+        tends to push it above the true rate).
 
         Args:
             obs: Per recording, body states (N,) ints 0..9 or ``MISSING``.
@@ -1525,14 +1579,27 @@ class MoodFusionHMM:
             moods: Per recording, the true mood per step (N,), 0 / 1.
             body_emissions: Body table to keep; default the thesis rows (the generator follows them).
             smoothing: Added to every face-group count (Laplace smoothing).
+            calibrate: Calibrate the body and face weights (see above).
+            calibrate_switch: Calibrate the switch probability as well (needs ``calibrate``).
             **kwargs: Passed to the constructor (e.g. ``start``).
 
         Returns:
             The model: face table = per-mood face-group frequencies; body and face weights = one over the
-            mean run length of equal body states / face groups; switch probability = mood switches per step.
+            mean run length of equal body states / face groups, or calibrated; switch probability = mood
+            switches per step, or calibrated. Its ``fit_info_`` holds the counted weights and switch
+            probability and the mean per-step filtered log-likelihood before and after the calibration.
+
+        Raises:
+            MalformedInputError: Unequal numbers of recordings, wrong shapes, moods other than 0/1, or
+                ``calibrate`` / ``calibrate_switch`` not booleans, ``calibrate_switch`` without ``calibrate``.
         """
         if not (len(obs) == len(face) == len(moods)) or not obs:
             raise MalformedInputError("fit needs equally many (>= 1) obs, face and moods recordings")
+        for name, flag in (("calibrate", calibrate), ("calibrate_switch", calibrate_switch)):
+            if not isinstance(flag, (bool, np.bool_)):
+                raise MalformedInputError(f"fit: {name} must be True or False, got {flag!r}")
+        if calibrate_switch and not calibrate:
+            raise MalformedInputError("fit: calibrate_switch=True needs calibrate=True")
         counts = np.full((2, N_FACE_SYMBOLS), float(smoothing))
         body_syms, face_syms = [], []
         n_switch = n_pairs = 0
@@ -1553,14 +1620,103 @@ class MoodFusionHMM:
             n_switch += int(np.count_nonzero(m[1:] != m[:-1]))
             n_pairs += max(m.size - 1, 0)
         switch = min(max(n_switch / max(n_pairs, 1), 1e-4), 0.5)
-        return cls(
-            body_emissions,
-            counts / counts.sum(axis=1, keepdims=True),
-            body_weight=min(1.0, 1.0 / _mean_run_length(body_syms)),
-            face_weight=min(1.0, 1.0 / _mean_run_length(face_syms)),
-            switch_prob=switch,
-            **kwargs,
-        )
+        face_table = counts / counts.sum(axis=1, keepdims=True)
+        counted = {
+            "body_weight": min(1.0, 1.0 / _mean_run_length(body_syms)),
+            "face_weight": min(1.0, 1.0 / _mean_run_length(face_syms)),
+            "switch_prob": switch,
+        }
+        model = cls(body_emissions, face_table, **counted, **kwargs)
+        info: dict[str, Any] = {"counted": dict(counted), "calibrated": False}
+        if calibrate:
+            # Joint symbols once; recordings padded at the end with "no body, no face" (the filter is
+            # causal, so padding changes no real step) and left out of the sum by the weights.
+            n_max = max(s.size for s in body_syms)
+            none = len(thesis.BODY_STATES) * (N_FACE_SYMBOLS + 1) + N_FACE_SYMBOLS
+            sym = np.full((len(body_syms), n_max), none, dtype=np.intp)
+            true = np.zeros((len(body_syms), n_max), dtype=np.intp)
+            valid = np.zeros((len(body_syms), n_max), dtype=bool)
+            for i, (o, g, m) in enumerate(zip(body_syms, face_syms, moods, strict=True)):
+                b = np.where(o == MISSING, len(thesis.BODY_STATES), o)
+                sym[i, : o.size] = b * (N_FACE_SYMBOLS + 1) + np.where(g == MISSING, N_FACE_SYMBOLS, g)
+                true[i, : o.size] = np.asarray(m)
+                valid[i, : o.size] = True
+            names = ["body_weight", "face_weight"] + (["switch_prob"] if calibrate_switch else [])
+            bounds = {"body_weight": (1e-4, 1.0), "face_weight": (1e-4, 1.0), "switch_prob": (1e-4, 0.5)}
+            params = dict(counted)
+
+            def objective(values: dict[str, float]) -> float:
+                h = cls(body_emissions, face_table, **values, **kwargs)
+                return h._filtered_log_lik(sym, true, valid)
+
+            info["log_lik_counted"] = best = objective(params)
+            for _sweep in range(_CALIB_SWEEPS):
+                moved = 0.0
+                for name in names:
+                    lo, hi = bounds[name]
+                    x0 = math.log(params[name])
+
+                    def f(x: float, name: str = name) -> float:
+                        return objective({**params, name: min(max(math.exp(x), lo), hi)})
+
+                    x, fx = _golden_max(f, math.log(lo), math.log(hi), _CALIB_XTOL)
+                    if fx > best:  # a line search never makes the objective worse
+                        params[name] = min(max(math.exp(x), lo), hi)
+                        best = fx
+                        moved = max(moved, abs(x - x0))
+                if moved <= _CALIB_XTOL:
+                    break
+            model = cls(body_emissions, face_table, **params, **kwargs)
+            info.update(calibrated=True, log_lik=best, sweeps=_sweep + 1)
+            _log.info(
+                "MoodFusionHMM.fit calibrated %s -> %s (mean filtered log-lik per step %.4f -> %.4f)",
+                {k: round(v, 4) for k, v in counted.items()},
+                {k: round(v, 4) for k, v in params.items()},
+                info["log_lik_counted"],
+                best,
+            )
+        model.fit_info_ = info
+        return model
+
+    def calibration_log_lik(
+        self, obs: list[ArrayLike], face: list[ArrayLike | None], moods: list[ArrayLike]
+    ) -> float:
+        """Mean per-step log-probability of the true moods under the filtered posterior.
+
+        ``mean_n log P(mood_n | body_1..n, face_1..n)`` over all steps of all recordings: the objective
+        that ``fit(calibrate=True)`` maximises (0 is perfect, log 0.5 = -0.693 is a coin).
+
+        Args:
+            obs: Per recording, body states (N,) ints 0..9 or ``MISSING``.
+            face: Per recording, FER scores (N, 7), or None (no face).
+            moods: Per recording, the true mood per step (N,), 0 / 1.
+        """
+        if not (len(obs) == len(face) == len(moods)) or not obs:
+            raise MalformedInputError(
+                "calibration_log_lik needs equally many (>= 1) obs, face and moods recordings"
+            )
+        total = 0.0
+        n = 0
+        for i, (o, f, m) in enumerate(zip(obs, face, moods, strict=True)):
+            sym = self.symbols(o, f)
+            m = np.asarray(m)
+            if sym.ndim != 1 or m.shape != sym.shape or not np.isin(m, (0, 1)).all():
+                raise MalformedInputError(
+                    f"calibration_log_lik: recording {i}: moods {m.shape} must be (N,) 0/1 like obs "
+                    f"{sym.shape}"
+                )
+            ones = np.ones((1, m.size), dtype=bool)
+            total += self._filtered_log_lik(sym[None], m[None].astype(np.intp), ones) * m.size
+            n += m.size
+        return total / max(n, 1)
+
+    def _filtered_log_lik(
+        self, sym: NDArray[np.intp], true: NDArray[np.intp], valid: NDArray[np.bool_]
+    ) -> float:
+        """Mean log P(true_n | symbols_1..n) over the ``valid`` steps of (B, N) joint symbols."""
+        p_pos = self._hmm.filter_proba(sym)[..., 0]
+        p_true = np.where(true == 0, p_pos, 1.0 - p_pos)[valid]
+        return float(np.log(np.maximum(p_true, PROB_FLOOR)).mean()) if p_true.size else 0.0
 
     def symbols(self, obs: ArrayLike, face: ArrayLike | None = None) -> NDArray[np.intp]:
         """Joint (body, face) symbols (..., N) of the internal :class:`DiscreteHMM`.

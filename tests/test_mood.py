@@ -622,3 +622,109 @@ def test_fusion_bad_input():
         MoodFusionHMM.fit([np.zeros(3, dtype=int)], [], [np.zeros(3, dtype=int)])
     with pytest.raises(MalformedInputError, match="recording 0"):
         MoodFusionHMM.fit([np.zeros(3, dtype=int)], [np.zeros((3, 7))], [np.full(3, 2)])
+
+
+def _calibration_data(rng, n_rec, n, w_body, q):
+    """Recordings whose true conditional model is a MoodFusionHMM with known weights.
+
+    Moods: a chain switching with probability ``q``, start 0.5/0.5. Body: i.i.d. per step, symbol 0 or 1 with
+    log-odds ``w_body * logit(0.9)`` (the model's body table is 0.9/0.1, so weight ``w_body`` is exact).
+    Face: i.i.d. groups from ``face_table`` (weight 1 is exact), no face on 20 % of the steps.
+    """
+    face_table = np.array([[0.6, 0.1, 0.3], [0.1, 0.6, 0.3]])
+    p_body = 1.0 / (1.0 + np.exp(-w_body * np.log(9.0)))
+    obs_l, face_l, mood_l = [], [], []
+    for _ in range(n_rec):
+        m = np.empty(n, dtype=np.intp)
+        m[0] = rng.integers(0, 2)
+        flips = rng.random(n) < q
+        for k in range(1, n):
+            m[k] = m[k - 1] ^ flips[k]
+        body = np.where(rng.random(n) < p_body, m, 1 - m)  # symbol == mood with probability p_body
+        u = rng.random(n)
+        groups = np.where(u < face_table[m, 0], 0, np.where(u < face_table[m, 0] + face_table[m, 1], 1, 2))
+        face = np.zeros((n, 7))
+        face[np.arange(n), np.array([3, 4, 6])[groups]] = 1.0
+        face[rng.random(n) < 0.2] = 0.0
+        obs_l.append(body)
+        face_l.append(face)
+        mood_l.append(m)
+    body_table = np.zeros((2, 10))
+    body_table[0, :2] = [0.9, 0.1]
+    body_table[1, :2] = [0.1, 0.9]
+    return obs_l, face_l, mood_l, body_table, face_table
+
+
+def test_fusion_fit_calibrate_recovers_the_true_weights():
+    rng = np.random.default_rng(SEED + 3)
+    w_body, q = 0.3, 0.02
+    obs_l, face_l, mood_l, body_table, face_table = _calibration_data(rng, 10, 2000, w_body, q)
+    counted = MoodFusionHMM.fit(obs_l, face_l, mood_l, body_emissions=body_table, smoothing=0.0)
+    # The run-length rule is wrong here: i.i.d. observations have runs of about 2 steps.
+    assert counted.body_weight > 0.4 and counted.face_weight < 0.65
+    cal = MoodFusionHMM.fit(obs_l, face_l, mood_l, body_emissions=body_table, smoothing=0.0, calibrate=True)
+    assert cal.body_weight == pytest.approx(w_body, rel=0.12)
+    assert cal.face_weight > 0.85  # the true 1 (the upper bound)
+    assert cal.switch_prob == counted.switch_prob  # counted unless calibrate_switch
+    np.testing.assert_array_equal(cal.face_emissions_, counted.face_emissions_)
+    info = cal.fit_info_
+    assert info["calibrated"] and not counted.fit_info_["calibrated"]
+    assert counted.fit_info_["counted"] == info["counted"] == {
+        "body_weight": counted.body_weight,
+        "face_weight": counted.face_weight,
+        "switch_prob": counted.switch_prob,
+    }
+    ll_cal = cal.calibration_log_lik(obs_l, face_l, mood_l)
+    ll_counted = counted.calibration_log_lik(obs_l, face_l, mood_l)
+    assert info["log_lik"] == pytest.approx(ll_cal) and info["log_lik_counted"] == pytest.approx(ll_counted)
+    assert ll_cal > ll_counted
+    # The objective written out: mean log P(true mood | obs so far) from the filter, recording by recording.
+    p_pos = [cal.filter(o, f) for o, f in zip(obs_l, face_l)]
+    ref = np.concatenate([np.log(np.where(m == 0, p, 1 - p)) for p, m in zip(p_pos, mood_l)]).mean()
+    assert ll_cal == pytest.approx(ref, rel=1e-12)
+    # The true model scores at least as well as the calibrated one, up to the search tolerance / sampling.
+    true = MoodFusionHMM(body_table, face_table, body_weight=w_body, face_weight=1.0, switch_prob=q)
+    assert true.calibration_log_lik(obs_l, face_l, mood_l) == pytest.approx(ll_cal, abs=2e-3)
+    # A local perturbation never beats the calibrated optimum (it is a maximum, not just an improvement).
+    for db, df in ((1.1, 1.0), (0.9, 1.0), (1.0, 0.9)):
+        h = MoodFusionHMM(
+            body_table,
+            cal.face_emissions_,
+            body_weight=cal.body_weight * db,
+            face_weight=min(1.0, cal.face_weight * df),
+            switch_prob=cal.switch_prob,
+        )
+        assert h.calibration_log_lik(obs_l, face_l, mood_l) <= ll_cal + 1e-12
+
+
+def test_fusion_fit_calibrate_switch_recovers_the_switch_rate():
+    rng = np.random.default_rng(SEED + 4)
+    w_body, q = 0.3, 0.02
+    obs_l, face_l, mood_l, body_table, _ = _calibration_data(rng, 10, 2000, w_body, q)
+    cal = MoodFusionHMM.fit(
+        obs_l, face_l, mood_l, body_emissions=body_table, smoothing=0.0, calibrate=True, calibrate_switch=True
+    )
+    assert cal.switch_prob == pytest.approx(q, rel=0.3)
+    assert cal.body_weight == pytest.approx(w_body, rel=0.12) and cal.face_weight > 0.85
+
+
+def test_fusion_fit_calibrate_bad_input():
+    obs, face, moods = [np.zeros(5, dtype=int)], [np.zeros((5, 7))], [np.zeros(5, dtype=int)]
+    with pytest.raises(MalformedInputError, match="calibrate must be True or False"):
+        MoodFusionHMM.fit(obs, face, moods, calibrate="yes")
+    with pytest.raises(MalformedInputError, match="calibrate_switch must be True or False"):
+        MoodFusionHMM.fit(obs, face, moods, calibrate=True, calibrate_switch=1)
+    with pytest.raises(MalformedInputError, match="needs calibrate=True"):
+        MoodFusionHMM.fit(obs, face, moods, calibrate_switch=True)
+    with pytest.raises(MalformedInputError, match="recording 0"):
+        MoodFusionHMM.fit(obs, face, [np.full(5, 3)], calibrate=True)
+    hmm = MoodFusionHMM()
+    with pytest.raises(MalformedInputError, match="equally many"):
+        hmm.calibration_log_lik(obs, [], moods)
+    with pytest.raises(MalformedInputError, match="recording 0"):
+        hmm.calibration_log_lik(obs, face, [np.full(5, 2)])
+    with pytest.raises(MalformedInputError, match="recording 0"):
+        hmm.calibration_log_lik(obs, face, [np.zeros(4, dtype=int)])
+    # No evidence at all: the weights do not matter, the fit still returns finite in-range parameters.
+    h = MoodFusionHMM.fit([np.full(20, -1)], [np.zeros((20, 7))], [np.zeros(20, dtype=int)], calibrate=True)
+    assert 0 < h.body_weight <= 1 and 0 < h.face_weight <= 1 and np.isfinite(h.fit_info_["log_lik"])
