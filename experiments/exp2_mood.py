@@ -44,13 +44,13 @@ import numpy as np
 from perception.thesis import BODY_STATES, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS, STATE_PERIOD
 from seamless_sim import stats
 from seamless_sim.errors import InvalidInputError
+from seamless_sim.provenance import relative_to_repo, source_state
 
 if TYPE_CHECKING:
     from perception.estimator import MoodEstimate
     from perception.streams.person import PersonChunk
 
 HERE = Path(__file__).resolve().parent
-REPO = HERE.parent
 DEFAULT_DATA = HERE / "data" / "thesis_tables.json"
 DEFAULT_OUT = HERE / "results" / "exp2"
 
@@ -58,31 +58,6 @@ DEFAULT_OUT = HERE / "results" / "exp2"
 _ROW_TOL = 0.001 + 1e-9
 # Thesis 4.2.1: 42 male + 133 female judges; every human score should be a whole number of them, in %.
 _N_JUDGES = 42 + 133
-
-
-def _rel(path: str | Path) -> str:
-    """``path`` relative to the repository root where it lies inside it (keeps committed results portable)."""
-    p = Path(path).resolve()
-    return str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(p)
-
-
-def _source_state() -> dict:
-    """The code the run used: git commit and the modified library/experiment files (None outside a checkout).
-
-    Outside a git checkout (e.g. a ``git archive`` export) the commit comes from ``$SEAMLESS_SOURCE_COMMIT``.
-    """
-    import os
-    import subprocess
-
-    paths = ["perception", "envs", "seamless_sim", "experiments", "assets"]
-    try:
-        commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True,
-                                check=True, timeout=10).stdout.strip()  # fmt: skip
-        status = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--", *paths],
-                                capture_output=True, text=True, check=True, timeout=10).stdout  # fmt: skip
-        return {"commit": commit, "modified": [line[3:] for line in status.splitlines()]}
-    except (OSError, subprocess.SubprocessError):
-        return {"commit": os.environ.get("SEAMLESS_SOURCE_COMMIT"), "modified": None, "checkout": False}
 
 
 def _num(s: str) -> float:
@@ -590,7 +565,11 @@ def run_thesis(args: argparse.Namespace, out_dir: Path) -> dict:
     data = json.loads(raw)
     tables = data["tables"]
     names = list(tables)
-    res: dict = {"data_file": _rel(data_path), "data_sha256": hashlib.sha256(raw).hexdigest(), "tables": {}}
+    res: dict = {
+        "data_file": relative_to_repo(data_path),
+        "data_sha256": hashlib.sha256(raw).hexdigest(),
+        "tables": {},
+    }
     for i, name in enumerate(names):
         other = tables[names[1 - i]] if len(names) == 2 else None
         r = analyse_table(name, tables[name], other, tables)
@@ -1632,10 +1611,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     config = {
         "command": "experiments/exp2_mood.py " + " ".join(sys.argv[1:] if argv is None else argv),
-        "args": {**vars(args), "data": _rel(args.data), "out": _rel(args.out)},
+        "args": {**vars(args), "data": relative_to_repo(args.data), "out": relative_to_repo(args.out)},
         "python": platform.python_version(),
         "numpy": np.__version__,
-        "source": _source_state(),
+        "source": source_state(),
     }
     path = out_dir / f"{args.part}.json"
     path.write_text(json.dumps(_jsonable({"config": config, "results": results}), indent=1) + "\n")

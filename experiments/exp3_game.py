@@ -40,33 +40,10 @@ from typing import Any
 
 import numpy as np
 
+from seamless_sim.provenance import relative_to_repo, source_state
+
 HERE = Path(__file__).resolve().parent
-REPO = HERE.parent
 DEFAULT_OUT = HERE / "results" / "exp3"
-
-
-def _rel(path: Path) -> str:
-    p = Path(path).resolve()
-    return str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(p)
-
-
-def _source_state() -> dict:
-    """The code the run used: git commit and the modified library/experiment files (None outside a checkout).
-
-    Outside a git checkout (e.g. a ``git archive`` export) the commit comes from ``$SEAMLESS_SOURCE_COMMIT``.
-    """
-    import os
-    import subprocess
-
-    paths = ["perception", "envs", "seamless_sim", "experiments", "assets"]
-    try:
-        commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True,
-                                check=True, timeout=10).stdout.strip()  # fmt: skip
-        status = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--", *paths],
-                                capture_output=True, text=True, check=True, timeout=10).stdout  # fmt: skip
-        return {"commit": commit, "modified": [line[3:] for line in status.splitlines()]}
-    except (OSError, subprocess.SubprocessError):
-        return {"commit": os.environ.get("SEAMLESS_SOURCE_COMMIT"), "modified": None, "checkout": False}
 
 
 def build_cells(args: argparse.Namespace) -> list[dict[str, Any]]:
@@ -293,11 +270,11 @@ def main(argv: list[str] | None = None) -> int:
     png = args.out / "exp3_game.png"
     plot(results, png)
     cmd = "experiments/exp3_game.py " + " ".join(sys.argv[1:] if argv is None else argv)
-    config = {k: (_rel(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
+    config = {k: (relative_to_repo(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
     out = {
         "config": {"command": cmd.strip(), "args": config, "python": platform.python_version(),
                    "numpy": np.__version__, "face_images": "False in every cell except 'cnn'",
-                   "source": _source_state()},  # fmt: skip
+                   "source": source_state()},  # fmt: skip
         "results": {"cells": results, "wall_s": wall, "plots": [png.name]},
     }
     (args.out / "exp3_tables.md").write_text(markdown(results))

@@ -208,3 +208,15 @@ def test_exp3_game_rejects_bad_levels(tmp_path):
     with pytest.raises(SystemExit) as exc:
         mod.main(["--expressiveness", "1.5", "--out", str(tmp_path)])
     assert exc.value.code == 2
+
+
+def test_source_state_names_the_commit_or_says_there_is_no_checkout(tmp_path, monkeypatch):
+    from seamless_sim.provenance import REPO, relative_to_repo, source_state
+
+    state = source_state()
+    if (REPO / ".git").exists():
+        assert len(state["commit"]) == 40 and isinstance(state["modified"], list)
+    monkeypatch.setenv("SEAMLESS_SOURCE_COMMIT", "abc123")
+    assert source_state(repo=tmp_path) == {"commit": "abc123", "modified": None, "checkout": False}
+    assert relative_to_repo(REPO / "experiments" / "x.json") == "experiments/x.json"
+    assert relative_to_repo(tmp_path / "y.json") == str((tmp_path / "y.json").resolve())
