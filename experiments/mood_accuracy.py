@@ -25,6 +25,9 @@ channels, on the same data, for a paired comparison); the script also refits the
 calibrated tempering weights (``MoodFusionHMM.fit(calibrate=True)``: the weights that maximise the filtered
 log-likelihood of the true moods on the training persons; the held-out persons and clips are never used),
 and prints both (``--use-fit`` / ``--use-calibrated`` evaluate with those instead of the shipped defaults).
+``fusion_confidence`` is a third refit, paired with ``fusion`` on the same persons and clips: calibrated as
+well, but its face symbol is (group, confidence bin), the top-class score split at ``--confidence-bins``
+(default 0.9, 0.99, fixed before any held-out run; ``MoodFusionHMM(confidence_bins=...)``).
 Per-mood accuracies compare with the thesis' 84.52 % (positive) and 86.20 % (negative) on real people;
 accuracies by expressiveness tercile show who is hard to read.
 
@@ -148,7 +151,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--use-calibrated", action="store_true", help="evaluate the refit with calibrated tempering weights"
     )
+    parser.add_argument(
+        "--confidence-bins",
+        default="0.9,0.99",
+        help="comma-separated top-class score edges of the fusion_confidence refit (symbol = group, bin)",
+    )
     args = parser.parse_args(argv)
+    try:
+        conf_edges = tuple(float(x) for x in args.confidence_bins.split(",") if x.strip())
+    except ValueError:
+        parser.error(f"--confidence-bins must be comma-separated numbers, got {args.confidence_bins!r}")
     if min(args.persons, args.clips, args.train_persons) < 1 or args.duration < 10:
         parser.error("--persons, --clips, --train-persons must be >= 1 and --duration >= 10 s")
     if args.use_fit and args.use_calibrated:
@@ -170,6 +182,7 @@ def main(argv: list[str] | None = None) -> int:
     fitted = MoodFusionHMM.fit(train_obs, rows, train_moods)
     calibrated = MoodFusionHMM.fit(train_obs, rows, train_moods, calibrate=True)
     fusion = fitted if args.use_fit else calibrated if args.use_calibrated else shipped
+    conf_fit = MoodFusionHMM.fit(train_obs, rows, train_moods, calibrate=True, confidence_bins=conf_edges)
 
     thesis = MoodHMM(window=args.window)
     estimators = {
@@ -184,6 +197,8 @@ def main(argv: list[str] | None = None) -> int:
         "fusion_face_only": MoodEstimator(fusion, use_body=False),
         # The counted refit (run-length weights) on both channels, paired with "fusion" on the same data.
         "fusion_counted": MoodEstimator(fitted),
+        # Calibrated refit with (group, confidence bin) face symbols, paired with "fusion" on the same data.
+        "fusion_confidence": MoodEstimator(conf_fit),
     }
     modes = list(estimators)
     sw: dict[str, dict[str, list[float]]] = {
@@ -268,6 +283,7 @@ def main(argv: list[str] | None = None) -> int:
             "body_weight": h.body_weight,
             "face_weight": h.face_weight,
             "switch_prob": h.switch_prob,
+            "confidence_bins": list(h.confidence_bins),
         }
 
     results = {
@@ -282,6 +298,8 @@ def main(argv: list[str] | None = None) -> int:
             "fitted": params(fitted),
             "calibrated": params(calibrated),
             "calibration": calibrated.fit_info_,
+            "confidence": params(conf_fit),
+            "confidence_calibration": conf_fit.fit_info_,
         },
         "summary": summary,
         "diagnosis": diagnosis,
@@ -322,6 +340,11 @@ def main(argv: list[str] | None = None) -> int:
         f"clips, fusion vs fusion_counted (same clips): {int((a > b).sum())} right only with the evaluated "
         f"fusion model, {int((b > a).sum())} right only with the counted refit"
     )
+    c = np.array(clips["fusion_confidence"]["viterbi"])
+    print(
+        f"clips, fusion vs fusion_confidence (same clips): {int((a > c).sum())} right only with the "
+        f"evaluated fusion model, {int((c > a).sum())} right only with the confidence-binned refit"
+    )
     print(f"fusion model evaluated: {params(fusion)}")
     print(f"refitted on {args.train_persons} training persons: {params(fitted)}")
     info = calibrated.fit_info_ or {}
@@ -329,6 +352,12 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"calibrated on the same training persons: {params(calibrated)} (mean filtered log-likelihood per "
         f"step {ll0:.4f} counted -> {ll1:.4f})"
+    )
+    ci = conf_fit.fit_info_ or {}
+    cl0, cl1 = ci.get("log_lik_counted", float("nan")), ci.get("log_lik", float("nan"))
+    print(
+        f"confidence-binned refit (edges {conf_edges}), calibrated on the training persons: "
+        f"{params(conf_fit)} (log-likelihood per step {cl0:.4f} counted -> {cl1:.4f})"
     )
     print(f"wrote {args.out / 'mood_accuracy.json'} and {args.out / 'mood_accuracy.png'}")
     return 0

@@ -1384,22 +1384,44 @@ FUSION_FACE_WEIGHT = 0.240  # calibrated (counted: 0.0754)
 FUSION_SWITCH_PROB = 0.00763  # per 100 ms step, counted: moods switching every 5-20 s
 
 
-def face_symbols(face: ArrayLike) -> NDArray[np.intp]:
-    """Face group per step from FER scores: the group of the top class, or ``MISSING`` for no face.
+def _check_confidence_bins(edges: Any) -> tuple[float, ...]:
+    """Validated confidence-bin edges: a strictly increasing tuple of numbers in (0, 1), maybe empty."""
+    if edges is None:
+        return ()
+    try:
+        e = tuple(float(x) for x in edges)
+    except (TypeError, ValueError):
+        raise MalformedInputError(f"confidence_bins must be a sequence of numbers, got {edges!r}") from None
+    if any(not (0.0 < x < 1.0) for x in e) or any(b <= a for a, b in zip(e, e[1:])):
+        raise MalformedInputError(
+            f"confidence_bins must be strictly increasing numbers in (0, 1), got {edges!r}"
+        )
+    return e
+
+
+def face_symbols(face: ArrayLike, confidence_bins: Any = None) -> NDArray[np.intp]:
+    """Face symbol per step from FER scores: the group of the top class (and its confidence bin).
 
     Args:
         face: FER scores (..., N, 7) in ``thesis.FER_CLASSES`` order; an all-zero row means no face.
+        confidence_bins: Edges ``e_1 < ... < e_{K-1}`` in (0, 1) that split the top-class score (the
+            thesis' confidence, Eq. 3-6/3-7) into K bins: bin k holds ``e_k <= score < e_{k+1}`` (a score
+            exactly on an edge goes to the upper bin). None or () = one bin (the face group alone).
 
     Returns:
-        (..., N) ints: 0 positive group (happy, surprise), 1 negative group (angry, disgust, fear, sad),
-        2 neutral, ``MISSING`` (-1) where there is no face.
+        (..., N) ints ``group * K + bin``: group 0 positive (happy, surprise), 1 negative (angry, disgust,
+        fear, sad), 2 neutral; ``MISSING`` (-1) where there is no face. With one bin, just the group.
     """
+    edges = _check_confidence_bins(confidence_bins)
     f = _check_face(face)
     top = f.argmax(axis=-1)
+    conf = f.max(axis=-1)
     group = np.full(top.shape, 2, dtype=np.intp)
     group[np.isin(top, thesis.POSITIVE_EMOTIONS)] = 0
     group[np.isin(top, thesis.NEGATIVE_EMOTIONS)] = 1
-    group[f.max(axis=-1) <= 0] = MISSING
+    if edges:
+        group = group * (len(edges) + 1) + np.searchsorted(np.asarray(edges), conf, side="right")
+    group[conf <= 0] = MISSING
     return group
 
 
@@ -1473,23 +1495,33 @@ class MoodFusionHMM:
     synthetic training persons of ``experiments/mood_accuracy.py`` (which prints the refit): they describe
     the synthetic narrators and the shipped face CNN, and should be refitted on real recordings.
 
-    Implementation: the pair (body, face) is one symbol of a :class:`DiscreteHMM` over 11 x 4 symbols
+    With ``confidence_bins`` the face symbol is (group, bin of the top-class score) and the face table has
+    3 x K columns, counted by :meth:`fit` the same way; on the synthetic persons of
+    ``experiments/mood_accuracy.py`` (CNN scores saturated near 1) it changed nothing beyond noise (3 s clips
+    0.966 -> 0.968, perception/README.md), so the defaults use the groups alone.
+
+    Implementation: the pair (body, face) is one symbol of a :class:`DiscreteHMM` over 11 x (3 K + 1) symbols
     (``MISSING`` included), whose tempered emission table is scaled by one common constant (an extra,
     never observed symbol takes up the rest of each row), so the likelihood ratios are exact and the fast
     two-state Viterbi, filter and smoother apply.
 
     Args:
         body_emissions: (2, 10) P(body state | mood); default ``thesis.EMISSIONS``.
-        face_emissions: (2, 3) P(face group | mood); default :data:`FUSION_FACE_EMISSIONS`.
+        face_emissions: (2, 3 * K) P(face symbol | mood); default :data:`FUSION_FACE_EMISSIONS` (K = 1).
         body_weight: Exponent of the body likelihood, in [0, 1].
         face_weight: Exponent of the face likelihood, in [0, 1].
         switch_prob: Mood switch probability per step, in (0, 0.5].
         start: (2,) start distribution; default ``thesis.START_PROB``.
         tie_tol: Viterbi tie tolerance (see the module docstring).
+        confidence_bins: Edges in (0, 1) splitting the top-class confidence into K bins, so that the face
+            symbol is (group, bin) (:func:`face_symbols`) and ``face_emissions`` is (2, 3 * K), columns
+            ``group * K + bin``; it must then be given (e.g. by :meth:`fit`). None or () = groups only.
 
     Attributes:
         body_emissions_: (2, 10) body table (rows normalised).
-        face_emissions_: (2, 3) face table (rows normalised).
+        face_emissions_: (2, 3 * K) face table (rows normalised; K = 1 without confidence bins).
+        confidence_bins: The edges, a tuple (empty: groups only).
+        n_face_symbols: 3 * K.
         startprob_: (2,) start distribution.
         transmat_: (2, 2) the constant transition matrix.
         fit_info_: None, or (models made by :meth:`fit`) the counted weights and switch probability and,
@@ -1508,13 +1540,25 @@ class MoodFusionHMM:
         switch_prob: float = FUSION_SWITCH_PROB,
         start: ArrayLike | None = None,
         tie_tol: float = _TIE_TOL,
+        confidence_bins: Any = None,
     ) -> None:
+        self.confidence_bins = _check_confidence_bins(confidence_bins)
+        nf = N_FACE_SYMBOLS * (len(self.confidence_bins) + 1)
+        self.n_face_symbols = nf
+        if face_emissions is None and self.confidence_bins:
+            raise MalformedInputError(
+                f"confidence_bins {self.confidence_bins} need face_emissions of shape (2, {nf}) "
+                "(e.g. from fit)"
+            )
         body = _check_emissions(thesis.EMISSIONS if body_emissions is None else body_emissions)
         face = _check_emissions(FUSION_FACE_EMISSIONS if face_emissions is None else face_emissions)
         if body.shape != (2, len(thesis.BODY_STATES)):
             raise MalformedInputError(f"body_emissions must have shape (2, 10), got {body.shape}")
-        if face.shape != (2, N_FACE_SYMBOLS):
-            raise MalformedInputError(f"face_emissions must have shape (2, {N_FACE_SYMBOLS}), got {face.shape}")
+        if face.shape != (2, nf):
+            raise MalformedInputError(
+                f"face_emissions must have shape (2, {nf}) (3 groups x {nf // N_FACE_SYMBOLS} confidence "
+                f"bins), got {face.shape}"
+            )
         for name, w in (("body_weight", body_weight), ("face_weight", face_weight)):
             if isinstance(w, bool) or not isinstance(w, (int, float, np.floating)) or not 0.0 <= w <= 1.0:
                 raise MalformedInputError(f"{name} must be a number in [0, 1], got {w!r}")
@@ -1532,7 +1576,7 @@ class MoodFusionHMM:
         self.startprob_ = _check_prob_vector("start", thesis.START_PROB if start is None else start, 2)
         for arr in (self.body_emissions_, self.face_emissions_, self.transmat_, self.startprob_):
             arr.setflags(write=False)
-        # Joint symbol b * 4 + f with b in 0..10 (10 = no body state) and f in 0..3 (3 = no face).
+        # Joint symbol b * (nf + 1) + f with b in 0..10 (10 = no body state) and f in 0..nf (nf = no face).
         pb = np.concatenate([np.maximum(body, PROB_FLOOR) ** self.body_weight, np.ones((2, 1))], axis=1)
         pf = np.concatenate([np.maximum(face, PROB_FLOOR) ** self.face_weight, np.ones((2, 1))], axis=1)
         joint = (pb[:, :, None] * pf[:, None, :]).reshape(2, -1)
@@ -1540,7 +1584,7 @@ class MoodFusionHMM:
         # Scaled by one constant; the never-observed last symbol makes the rows sum to 1 (ratios exact).
         table = np.concatenate([joint * scale, 1.0 - joint.sum(axis=1, keepdims=True) * scale], axis=1)
         self._hmm = DiscreteHMM(self.startprob_, table, self.transmat_, tie_tol=tie_tol)
-        self._log_lik = np.log(joint)  # (2, 44) per-step log-likelihoods (unscaled)
+        self._log_lik = np.log(joint)  # (2, 11 * (nf + 1)) per-step log-likelihoods (unscaled)
         self.fit_info_: dict[str, Any] | None = None  # set by fit
 
     @classmethod
@@ -1554,6 +1598,7 @@ class MoodFusionHMM:
         smoothing: float = 1.0,
         calibrate: bool = False,
         calibrate_switch: bool = False,
+        confidence_bins: Any = None,
         **kwargs: Any,
     ) -> MoodFusionHMM:
         """Estimate the parameters from labelled recordings (counting; optionally calibrated weights).
@@ -1581,6 +1626,8 @@ class MoodFusionHMM:
             smoothing: Added to every face-group count (Laplace smoothing).
             calibrate: Calibrate the body and face weights (see above).
             calibrate_switch: Calibrate the switch probability as well (needs ``calibrate``).
+            confidence_bins: Confidence-bin edges of the face symbols (:func:`face_symbols`); the face
+                table is then counted over (group, bin) symbols, shape (2, 3 * K). None = groups only.
             **kwargs: Passed to the constructor (e.g. ``start``).
 
         Returns:
@@ -1600,13 +1647,16 @@ class MoodFusionHMM:
                 raise MalformedInputError(f"fit: {name} must be True or False, got {flag!r}")
         if calibrate_switch and not calibrate:
             raise MalformedInputError("fit: calibrate_switch=True needs calibrate=True")
-        counts = np.full((2, N_FACE_SYMBOLS), float(smoothing))
+        bins = _check_confidence_bins(confidence_bins)
+        nf = N_FACE_SYMBOLS * (len(bins) + 1)
+        kwargs = {**kwargs, "confidence_bins": bins}
+        counts = np.full((2, nf), float(smoothing))
         body_syms, face_syms = [], []
         n_switch = n_pairs = 0
         for i, (o, f, m) in enumerate(zip(obs, face, moods, strict=True)):
             o = _as_obs(np.asarray(o), len(thesis.BODY_STATES))
             o = np.where(o == len(thesis.BODY_STATES), MISSING, o)
-            g = face_symbols(f)
+            g = face_symbols(f, bins)
             m = np.asarray(m)
             if not (o.ndim == 1 and g.shape == o.shape and m.shape == o.shape and np.isin(m, (0, 1)).all()):
                 raise MalformedInputError(
@@ -1632,13 +1682,13 @@ class MoodFusionHMM:
             # Joint symbols once; recordings padded at the end with "no body, no face" (the filter is
             # causal, so padding changes no real step) and left out of the sum by the weights.
             n_max = max(s.size for s in body_syms)
-            none = len(thesis.BODY_STATES) * (N_FACE_SYMBOLS + 1) + N_FACE_SYMBOLS
+            none = len(thesis.BODY_STATES) * (nf + 1) + nf
             sym = np.full((len(body_syms), n_max), none, dtype=np.intp)
             true = np.zeros((len(body_syms), n_max), dtype=np.intp)
             valid = np.zeros((len(body_syms), n_max), dtype=bool)
             for i, (o, g, m) in enumerate(zip(body_syms, face_syms, moods, strict=True)):
                 b = np.where(o == MISSING, len(thesis.BODY_STATES), o)
-                sym[i, : o.size] = b * (N_FACE_SYMBOLS + 1) + np.where(g == MISSING, N_FACE_SYMBOLS, g)
+                sym[i, : o.size] = b * (nf + 1) + np.where(g == MISSING, nf, g)
                 true[i, : o.size] = np.asarray(m)
                 valid[i, : o.size] = True
             names = ["body_weight", "face_weight"] + (["switch_prob"] if calibrate_switch else [])
@@ -1726,17 +1776,18 @@ class MoodFusionHMM:
             face: FER scores (..., N, 7) or None (no face at any step).
         """
         o = _as_obs(obs, len(thesis.BODY_STATES))  # MISSING -> 10
+        nf = self.n_face_symbols
         if face is None:
-            g = np.full(o.shape, N_FACE_SYMBOLS, dtype=np.intp)
+            g = np.full(o.shape, nf, dtype=np.intp)
         else:
-            g = face_symbols(face)
+            g = face_symbols(face, self.confidence_bins)
             if g.shape[-1] != o.shape[-1]:
                 raise MalformedInputError(
                     f"face has {g.shape[-1]} steps (shape {np.shape(face)}) but obs has {o.shape[-1]}"
                 )
-            g = np.where(g == MISSING, N_FACE_SYMBOLS, g)
+            g = np.where(g == MISSING, nf, g)
             o, g = np.broadcast_arrays(o, g)
-        return o * (N_FACE_SYMBOLS + 1) + g
+        return o * (nf + 1) + g
 
     def log_likelihoods(self, obs: ArrayLike, face: ArrayLike | None = None) -> NDArray[np.float64]:
         """Per-step tempered log-likelihoods (..., N, 2) of the observations under each mood."""
@@ -1785,7 +1836,9 @@ class MoodFusionHMM:
     def __repr__(self) -> str:
         return (
             f"MoodFusionHMM(body_weight={self.body_weight:.4g}, face_weight={self.face_weight:.4g}, "
-            f"switch_prob={self.switch_prob:.4g}, face_emissions={np.round(self.face_emissions_, 4).tolist()})"
+            f"switch_prob={self.switch_prob:.4g}, face_emissions={np.round(self.face_emissions_, 4).tolist()}"
+            + (f", confidence_bins={self.confidence_bins}" if self.confidence_bins else "")
+            + ")"
         )
 
 

@@ -728,3 +728,184 @@ def test_fusion_fit_calibrate_bad_input():
     # No evidence at all: the weights do not matter, the fit still returns finite in-range parameters.
     h = MoodFusionHMM.fit([np.full(20, -1)], [np.zeros((20, 7))], [np.zeros(20, dtype=int)], calibrate=True)
     assert 0 < h.body_weight <= 1 and 0 < h.face_weight <= 1 and np.isfinite(h.fit_info_["log_lik"])
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Face symbols with confidence bins: (group, bin of the top-class score)
+# ---------------------------------------------------------------------------------------------------------
+
+EDGES = (0.6, 0.9)
+
+
+def _ref_face_symbol(row, edges):
+    """(group, bin) symbol of one FER row, written out: group of the top class, bin = edges <= top score."""
+    if row.max() <= 0:
+        return MISSING
+    top = int(np.argmax(row))
+    group = 0 if top in thesis.POSITIVE_EMOTIONS else 1 if top in thesis.NEGATIVE_EMOTIONS else 2
+    return group * (len(edges) + 1) + sum(1 for e in edges if row.max() >= e)
+
+
+def test_face_symbols_confidence_bins_at_the_edges():
+    cls_ = {"happy": 3, "surprise": 5, "angry": 0, "sad": 4, "neutral": 6}
+    cases = [  # (top class, top score, expected symbol with edges 0.6, 0.9)
+        ("happy", 0.5, 0),
+        ("happy", np.nextafter(0.6, 0.0), 0),
+        ("happy", 0.6, 1),  # on an edge: the upper bin
+        ("surprise", 0.89, 1),
+        ("happy", 0.9, 2),
+        ("happy", 1.0, 2),
+        ("angry", 0.4, 3),
+        ("sad", 0.6, 4),
+        ("angry", 0.95, 5),
+        ("neutral", 0.3, 6),
+        ("neutral", 0.75, 7),
+        ("neutral", 0.9, 8),
+    ]
+    face = np.zeros((len(cases) + 1, 7))
+    for i, (c, p, _) in enumerate(cases):
+        face[i, cls_[c]] = p
+        other = 1 if c == "neutral" else 6  # the rest of the mass on one lower class
+        face[i, other] = min(1.0 - p, p * 0.99)
+    want = [w for *_, w in cases] + [MISSING]  # last row: no face
+    np.testing.assert_array_equal(face_symbols(face, EDGES), want)
+    np.testing.assert_array_equal(face_symbols(face, EDGES), [_ref_face_symbol(r, EDGES) for r in face])
+    # No bins (None or ()): the plain groups, i.e. the symbol // K.
+    g = face_symbols(face)
+    np.testing.assert_array_equal(face_symbols(face, ()), g)
+    np.testing.assert_array_equal(np.where(g == MISSING, MISSING, np.array(want) // 3), g)
+    # One edge: two bins per group; batched shapes are kept.
+    ref_one = [_ref_face_symbol(r, (0.9,)) for r in face]
+    np.testing.assert_array_equal(face_symbols(face[None], [0.9])[0], ref_one)
+    for bad in ((0.9, 0.6), (0.5, 0.5), (0.0, 0.5), (0.5, 1.0), ("x",), 0.5):
+        with pytest.raises(MalformedInputError, match="confidence_bins"):
+            face_symbols(face, bad)
+
+
+def test_fusion_confidence_bins_equal_brute_force():
+    rng = np.random.default_rng(SEED + 5)
+    for trial in range(20):
+        k = int(rng.integers(2, 4))
+        edges = tuple(np.sort(rng.uniform(0.2, 0.95, k - 1)).round(3))
+        if len(set(edges)) < len(edges):
+            continue
+        hmm = MoodFusionHMM(
+            rng.dirichlet(np.ones(10), size=2),
+            rng.dirichlet(np.ones(3 * k), size=2),
+            body_weight=float(rng.uniform(0.05, 1.0)),
+            face_weight=float(rng.uniform(0.05, 1.0)),
+            switch_prob=float(rng.uniform(0.01, 0.5)),
+            confidence_bins=edges,
+        )
+        assert hmm.face_emissions_.shape == (2, 3 * k) and hmm.n_face_symbols == 3 * k
+        n = int(rng.integers(1, 9))
+        obs = rng.integers(-1, 10, n)
+        face = _face_rows(rng, n)
+        sym = [_ref_face_symbol(r, edges) for r in face]
+        ll = np.zeros((n, 2))
+        for t in range(n):
+            for x in (0, 1):
+                if obs[t] >= 0:
+                    ll[t, x] += hmm.body_weight * np.log(hmm.body_emissions_[x, obs[t]])
+                if sym[t] >= 0:
+                    ll[t, x] += hmm.face_weight * np.log(hmm.face_emissions_[x, sym[t]])
+        np.testing.assert_allclose(hmm.log_likelihoods(obs, face), ll, atol=1e-12)
+        a = hmm.transmat_
+        post, ref = hmm.startprob_ * np.exp(ll[0]), []
+        post /= post.sum()
+        ref.append(post[0])
+        for t in range(1, n):
+            post = (post @ a) * np.exp(ll[t])
+            post /= post.sum()
+            ref.append(post[0])
+        np.testing.assert_allclose(hmm.filter(obs, face), ref, atol=1e-12)
+        paths = _all_paths(2, n)
+        score = np.log(hmm.startprob_)[paths[:, 0]] + ll[np.arange(n), paths].sum(axis=1)
+        score += np.log(a)[paths[:, :-1], paths[:, 1:]].sum(axis=1)
+        best = score.max()
+        tied = [tuple(p[::-1]) for p, sc in zip(paths, score) if sc >= best - hmm._hmm.tie_tol]
+        np.testing.assert_array_equal(hmm.viterbi(obs, face), np.array(min(tied)[::-1]))
+        online = hmm.online()
+        got = [online.step(int(o), f if f.any() else None) for o, f in zip(obs, face)]
+        np.testing.assert_allclose(got, ref, atol=1e-12)
+
+
+def test_fusion_confidence_bins_uninformative_split_equals_groups():
+    """Splitting each group's probability evenly over the bins leaves every likelihood ratio unchanged."""
+    rng = np.random.default_rng(SEED + 6)
+    plain = MoodFusionHMM(body_weight=0.3, face_weight=0.4)
+    split = MoodFusionHMM(
+        face_emissions=np.repeat(plain.face_emissions_, 3, axis=1) / 3,
+        body_weight=0.3,
+        face_weight=0.4,
+        confidence_bins=EDGES,
+    )
+    obs = rng.integers(-1, 10, 300)
+    face = _face_rows(rng, 300)
+    np.testing.assert_allclose(split.filter(obs, face), plain.filter(obs, face), atol=1e-12)
+    np.testing.assert_array_equal(split.viterbi(obs, face), plain.viterbi(obs, face))
+    # A mood-dependent split does change the result (the bins are really used).
+    table = np.repeat(plain.face_emissions_, 3, axis=1) * np.array([[0.1, 0.3, 0.6] * 3, [0.6, 0.3, 0.1] * 3])
+    informative = MoodFusionHMM(face_emissions=table, body_weight=0.3, face_weight=0.4, confidence_bins=EDGES)
+    assert np.abs(informative.filter(obs, face) - plain.filter(obs, face)).max() > 1e-3
+
+
+def test_fusion_fit_counts_confidence_bin_symbols():
+    rng = np.random.default_rng(SEED + 7)
+    # P(group, bin | mood), columns group * 3 + bin, bins [0, 0.6), [0.6, 0.9), [0.9, 1].
+    table = np.array(
+        [
+            [0.05, 0.15, 0.5, 0.04, 0.02, 0.01, 0.08, 0.1, 0.05],
+            [0.01, 0.03, 0.01, 0.2, 0.2, 0.3, 0.1, 0.1, 0.05],
+        ]
+    )
+    score_of_bin = np.array([0.45, 0.75, 0.97])
+    cls_of_group = np.array([3, 4, 6])
+    obs_l, face_l, mood_l = [], [], []
+    for _ in range(4):
+        moods = np.repeat(rng.integers(0, 2, 50), 40)
+        syms = np.array([rng.choice(9, p=table[m]) for m in moods])
+        face = np.zeros((moods.size, 7))
+        face[np.arange(moods.size), cls_of_group[syms // 3]] = score_of_bin[syms % 3]
+        face[np.arange(moods.size), 1 + (cls_of_group[syms // 3] == 1)] = 0.01  # a small second class
+        face[rng.random(moods.size) < 0.1] = 0.0  # no face: not counted
+        obs_l.append(rng.integers(0, 10, moods.size))
+        face_l.append(face)
+        mood_l.append(moods)
+    hmm = MoodFusionHMM.fit(obs_l, face_l, mood_l, smoothing=0.0, confidence_bins=EDGES)
+    assert hmm.confidence_bins == EDGES and hmm.face_emissions_.shape == (2, 9)
+    np.testing.assert_allclose(hmm.face_emissions_, table, atol=0.03)
+    # Exact counts with Laplace smoothing: face_emissions_ = (count + s) / (total + 9 s) per mood.
+    counts = np.zeros((2, 9))
+    for f, m in zip(face_l, mood_l):
+        s = face_symbols(f, EDGES)
+        np.add.at(counts, (m[s >= 0], s[s >= 0]), 1.0)
+    smoothed = MoodFusionHMM.fit(obs_l, face_l, mood_l, smoothing=1.0, confidence_bins=EDGES)
+    want = (counts + 1) / (counts + 1).sum(axis=1, keepdims=True)
+    np.testing.assert_allclose(smoothed.face_emissions_, want)
+    # Summing the bins gives the group table of the fit without bins (same counts, same recordings).
+    groups = MoodFusionHMM.fit(obs_l, face_l, mood_l, smoothing=0.0)
+    np.testing.assert_allclose(hmm.face_emissions_.reshape(2, 3, 3).sum(axis=2), groups.face_emissions_)
+    assert hmm.switch_prob == groups.switch_prob and hmm.body_weight == groups.body_weight
+    # Calibration runs on the binned symbols and keeps the binned table.
+    cal = MoodFusionHMM.fit(obs_l, face_l, mood_l, smoothing=0.0, confidence_bins=EDGES, calibrate=True)
+    np.testing.assert_array_equal(cal.face_emissions_, hmm.face_emissions_)
+    assert cal.confidence_bins == EDGES
+    assert cal.fit_info_["log_lik"] == pytest.approx(cal.calibration_log_lik(obs_l, face_l, mood_l))
+    assert cal.fit_info_["log_lik"] >= cal.fit_info_["log_lik_counted"]
+    assert "confidence_bins=(0.6, 0.9)" in repr(cal)
+
+
+def test_fusion_confidence_bins_bad_input():
+    with pytest.raises(MalformedInputError, match="need face_emissions"):
+        MoodFusionHMM(confidence_bins=EDGES)
+    with pytest.raises(MalformedInputError, match=r"shape \(2, 9\)"):
+        MoodFusionHMM(face_emissions=np.ones((2, 3)), confidence_bins=EDGES)
+    with pytest.raises(MalformedInputError, match=r"shape \(2, 3\)"):
+        MoodFusionHMM(face_emissions=np.ones((2, 9)))
+    with pytest.raises(MalformedInputError, match="strictly increasing"):
+        MoodFusionHMM(face_emissions=np.ones((2, 9)), confidence_bins=(0.9, 0.6))
+    obs, face, moods = [np.zeros(5, dtype=int)], [np.zeros((5, 7))], [np.zeros(5, dtype=int)]
+    with pytest.raises(MalformedInputError, match="confidence_bins"):
+        MoodFusionHMM.fit(obs, face, moods, confidence_bins=(1.5,))
+    assert MoodFusionHMM(confidence_bins=()).n_face_symbols == 3  # () = groups only, default table
