@@ -503,6 +503,33 @@ def test_face_symbols_groups_and_no_face():
         face_symbols(np.full((2, 7), np.nan))
 
 
+def _check_fusion_against_brute_force(hmm, obs, face, ll):
+    """Filter, Viterbi and online filter of a fusion model against references built from its log-likelihoods."""
+    n = len(obs)
+    a = hmm.transmat_
+    # Forward algorithm with the tempered likelihoods.
+    post, ref = hmm.startprob_ * np.exp(ll[0]), []
+    post /= post.sum()
+    ref.append(post[0])
+    for t in range(1, n):
+        post = (post @ a) * np.exp(ll[t])
+        post /= post.sum()
+        ref.append(post[0])
+    np.testing.assert_allclose(hmm.filter(obs, face), ref, atol=1e-12)
+    # Viterbi against enumeration of all 2^n paths (ties: reversed-lexicographic smallest).
+    paths = _all_paths(2, n)
+    score = np.log(hmm.startprob_)[paths[:, 0]] + ll[np.arange(n), paths].sum(axis=1)
+    score += np.log(a)[paths[:, :-1], paths[:, 1:]].sum(axis=1)
+    best = score.max()
+    tied = [tuple(p[::-1]) for p, sc in zip(paths, score) if sc >= best - hmm._hmm.tie_tol]
+    np.testing.assert_array_equal(hmm.viterbi(obs, face), np.array(min(tied)[::-1]))
+    # Online, one step at a time.
+    online = hmm.online()
+    got = [online.step(int(o), f if f.any() else None) for o, f in zip(obs, face)]
+    np.testing.assert_allclose(got, ref, atol=1e-12)
+    assert online.n_steps == n
+
+
 def test_fusion_filter_and_viterbi_equal_brute_force():
     rng = np.random.default_rng(SEED)
     for trial in range(25):
@@ -518,28 +545,7 @@ def test_fusion_filter_and_viterbi_equal_brute_force():
         face = _face_rows(rng, n)
         ll = _fusion_reference_loglik(hmm, obs, face)
         np.testing.assert_allclose(hmm.log_likelihoods(obs, face), ll, atol=1e-12)
-        a = hmm.transmat_
-        # Forward algorithm with the tempered likelihoods.
-        post, ref = hmm.startprob_ * np.exp(ll[0]), []
-        post /= post.sum()
-        ref.append(post[0])
-        for k in range(1, n):
-            post = (post @ a) * np.exp(ll[k])
-            post /= post.sum()
-            ref.append(post[0])
-        np.testing.assert_allclose(hmm.filter(obs, face), ref, atol=1e-12)
-        # Viterbi against enumeration of all 2^n paths (ties: reversed-lexicographic smallest).
-        paths = _all_paths(2, n)
-        score = np.log(hmm.startprob_)[paths[:, 0]] + ll[np.arange(n), paths].sum(axis=1)
-        score += np.log(a)[paths[:, :-1], paths[:, 1:]].sum(axis=1)
-        best = score.max()
-        tied = [tuple(p[::-1]) for p, sc in zip(paths, score) if sc >= best - hmm._hmm.tie_tol]
-        np.testing.assert_array_equal(hmm.viterbi(obs, face), np.array(min(tied)[::-1]))
-        # Online, one step at a time.
-        online = hmm.online()
-        got = [online.step(int(o), f if f.any() else None) for o, f in zip(obs, face)]
-        np.testing.assert_allclose(got, ref, atol=1e-12)
-        assert online.n_steps == n
+        _check_fusion_against_brute_force(hmm, obs, face, ll)
 
 
 def test_fusion_batched_long_and_missing():
@@ -810,24 +816,7 @@ def test_fusion_confidence_bins_equal_brute_force():
                 if sym[t] >= 0:
                     ll[t, x] += hmm.face_weight * np.log(hmm.face_emissions_[x, sym[t]])
         np.testing.assert_allclose(hmm.log_likelihoods(obs, face), ll, atol=1e-12)
-        a = hmm.transmat_
-        post, ref = hmm.startprob_ * np.exp(ll[0]), []
-        post /= post.sum()
-        ref.append(post[0])
-        for t in range(1, n):
-            post = (post @ a) * np.exp(ll[t])
-            post /= post.sum()
-            ref.append(post[0])
-        np.testing.assert_allclose(hmm.filter(obs, face), ref, atol=1e-12)
-        paths = _all_paths(2, n)
-        score = np.log(hmm.startprob_)[paths[:, 0]] + ll[np.arange(n), paths].sum(axis=1)
-        score += np.log(a)[paths[:, :-1], paths[:, 1:]].sum(axis=1)
-        best = score.max()
-        tied = [tuple(p[::-1]) for p, sc in zip(paths, score) if sc >= best - hmm._hmm.tie_tol]
-        np.testing.assert_array_equal(hmm.viterbi(obs, face), np.array(min(tied)[::-1]))
-        online = hmm.online()
-        got = [online.step(int(o), f if f.any() else None) for o, f in zip(obs, face)]
-        np.testing.assert_allclose(got, ref, atol=1e-12)
+        _check_fusion_against_brute_force(hmm, obs, face, ll)
 
 
 def test_fusion_confidence_bins_uninformative_split_equals_groups():
