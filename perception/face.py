@@ -43,6 +43,7 @@ import numpy as np
 import torch
 from torch import nn
 
+import seamless_assets
 from perception.errors import MalformedInputError, PerceptionError
 from perception.streams.face import FACE_SIZE, N_CLASSES, FaceSequence
 from perception.thesis import FER_CLASSES, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
@@ -69,7 +70,7 @@ __all__ = [
 
 _log = logging.getLogger(__name__)
 
-WEIGHTS_DIR = Path(__file__).resolve().parents[1] / "assets" / "weights"
+WEIGHTS_DIR = seamless_assets.path("weights")  # package data (the repository's assets/weights)
 DEFAULT_CHECKPOINT = WEIGHTS_DIR / "face_cnn_synthetic.pt"
 CHECKPOINT_FORMAT = "seamless-face-cnn"
 _CHECKPOINT_VERSION = 1

@@ -5,11 +5,15 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+import seamless_assets
+
 __all__ = ["ASSET_DIR", "REPO_ROOT", "SCENE_XML", "ROBOT_XML", "ROBOT_URDF", "WEIGHTS_DIR", "check", "generate", "write"]
 
+# The checkout's root (README, experiments); meaningful only when running from a clone, not from a wheel.
 REPO_ROOT = Path(__file__).resolve().parents[1]
-ASSET_DIR = REPO_ROOT / "assets" / "seamless"
-WEIGHTS_DIR = REPO_ROOT / "assets" / "weights"
+# Package data of ``seamless_assets`` (the repository's assets/ folder), wherever the package is installed.
+ASSET_DIR = seamless_assets.path("seamless")
+WEIGHTS_DIR = seamless_assets.path("weights")
 ROBOT_XML = ASSET_DIR / "seamless.xml"
 SCENE_XML = ASSET_DIR / "scene.xml"
 ROBOT_URDF = ASSET_DIR / "seamless.urdf"

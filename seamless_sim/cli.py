@@ -6,46 +6,81 @@ import argparse
 import importlib
 import logging
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
-from seamless_sim.errors import SeamlessError
+from perception.errors import PerceptionError
+from seamless_sim import __version__
+from seamless_sim.errors import Interrupted, SeamlessError
 
-__all__ = ["COMMANDS", "build_parser", "main"]
+__all__ = ["COMMANDS", "EXIT_ERROR", "EXIT_INTERRUPTED", "build_parser", "main"]
 
-# Subcommand -> module with ``HELP: str``, ``add_arguments(parser)`` and ``run(args) -> int``.
-# Command modules import their heavy dependencies inside ``run`` so that ``--help`` stays fast.
-COMMANDS: dict[str, str] = {
-    "info": "seamless_sim.commands.info",
-    "train-face": "seamless_sim.commands.train_face",
-    "perceive": "seamless_sim.commands.perceive",
-    "train-ik": "seamless_sim.commands.train_ik",
-    "build-assets": "seamless_sim.commands.build_assets",
-    "servo-demo": "seamless_sim.commands.demo",
-    "talk": "seamless_sim.commands.talk",
-    "evolve": "seamless_sim.commands.evolve",
-    "replay": "seamless_sim.commands.replay",
+EXIT_ERROR = 2  # bad input, unreadable or unwritable files (argparse's own code for usage errors)
+EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT, as shells report it)
+
+# Subcommand -> (module with ``HELP: str``, ``add_arguments(parser)`` and ``run(args) -> int``, one-line summary).
+# The summary lives here so that ``seamless-sim --help`` imports no command module: the rollout and demo
+# modules live in ``envs``, whose import pulls in Gymnasium and MuJoCo. Only the chosen command's module is
+# imported, and command modules import their heavy dependencies inside ``run``.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "info": ("seamless_sim.commands.info", "print the robot model summary: joints, limits, drives, servo figures"),
+    "train-face": ("seamless_sim.commands.train_face", "train the face-expression CNN (FER2013 or synthetic faces)"),
+    "perceive": ("seamless_sim.commands.perceive", "body-state and mood timeline of a recording or synthetic person"),
+    "train-ik": ("seamless_sim.commands.train_ik", "train the neural IK network and write its weights"),
+    "build-assets": ("seamless_sim.commands.build_assets", "generate (or --check) the MJCF and URDF model files"),
+    "servo-demo": ("seamless_sim.commands.demo", "scripted servo motions of the twin and their tracking errors"),
+    "talk": ("seamless_sim.commands.talk", "talk to the robot: Hello, Take this, Game start, Bye bye, Set home"),
+    "evolve": ("seamless_sim.commands.evolve", "evolve emotional gestures with the interactive GA (resumable)"),
+    "replay": ("seamless_sim.commands.replay", "open an .rrd replay, or re-simulate a gesture of a library into .mp4/.rrd"),
     # Commands whose code lives in envs (which builds on seamless_sim, never the reverse): looked up by name.
-    "rollout": "envs.rollout",
-    "demo": "envs.demo",
+    "rollout": ("envs.rollout", "run guessing-game episodes headless with a policy; write results as they finish"),
+    "demo": ("envs.demo", "play one headless guessing-game episode (thesis policy); write .mp4 and .rrd"),
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Build the top-level parser with every registered subcommand."""
-    parser = argparse.ArgumentParser(prog="seamless-sim", description=__doc__)
+def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
+    """Build the top-level parser.
+
+    Args:
+        commands: Subcommands whose modules are imported to add their arguments (None: all of them). The
+            others are listed with their summary only, so that ``--help`` stays light.
+    """
+    load = set(COMMANDS) if commands is None else set(commands)
+    parser = argparse.ArgumentParser(
+        prog="seamless-sim",
+        description="MuJoCo digital twin of the Seamless social robot. `seamless-sim COMMAND --help` lists a "
+        "command's options.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress and debug details")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name, module_name in COMMANDS.items():
+    for name, (module_name, summary) in COMMANDS.items():
+        if name not in load:
+            sub.add_parser(name, help=summary, add_help=False)
+            continue
         module = importlib.import_module(module_name)
-        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        p = sub.add_parser(name, help=summary, description=module.HELP)
         module.add_arguments(p)
         p.set_defaults(_run=module.run)
     return parser
 
 
+def _command_in(argv: Sequence[str]) -> str | None:
+    """The subcommand named on a command line (top-level options take no values, so it is the first word)."""
+    word = next((a for a in argv if not a.startswith("-")), None)
+    return word if word in COMMANDS else None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the process exit status."""
-    parser = build_parser()
+    """Run the command line; returns the process exit status.
+
+    The one place where errors meet the user: the project's errors (``SeamlessError``, ``PerceptionError``),
+    bad values (``ValueError``) and operating-system errors (unreadable input, unwritable output, a full
+    disk) print one line and exit with :data:`EXIT_ERROR`; Ctrl-C prints what was saved and exits with
+    :data:`EXIT_INTERRUPTED`. ``--verbose`` shows the traceback instead.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = _command_in(argv)
+    parser = build_parser([command] if command else [])
     args = parser.parse_args(argv)
     # Our loggers speak at INFO; third-party ones (PyOpenGL, matplotlib) only at WARNING.
     logging.basicConfig(level=logging.WARNING, format="%(message)s")
@@ -53,12 +88,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         logging.getLogger(name).setLevel(logging.DEBUG if args.verbose else logging.INFO)
     try:
         return int(args._run(args) or 0)
-    except (SeamlessError, OSError, ValueError) as exc:
-        # One-line reason on bad input (SPEC.md section 7); --verbose shows the traceback.
+    except (KeyboardInterrupt, Interrupted) as exc:
         if args.verbose:
             raise
-        print(f"seamless-sim {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        detail = f": {exc}" if isinstance(exc, Interrupted) else ""
+        print(f"seamless-sim {args.command}: interrupted{detail}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except (SeamlessError, PerceptionError, OSError, ValueError) as exc:
+        # One-line reason on bad input (SPEC.md section 7).
+        if args.verbose:
+            raise
+        print(f"seamless-sim {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_ERROR
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    if isinstance(exc, OSError) and exc.filename is not None and str(exc.filename) not in text:
+        text += f": {exc.filename}"
+    return text
 
 
 if __name__ == "__main__":

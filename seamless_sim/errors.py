@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-__all__ = ["InvalidInputError", "NotFoundError", "SeamlessError", "UnreachableError"]
+__all__ = ["Interrupted", "InvalidInputError", "NotFoundError", "SeamlessError", "UnreachableError"]
 
 
 class SeamlessError(Exception):
@@ -34,3 +34,7 @@ class NotFoundError(SeamlessError, KeyError):
 
 class UnreachableError(SeamlessError):
     """A motion target cannot be reached (only raised where the API promises an exception)."""
+
+
+class Interrupted(SeamlessError):
+    """A long run stopped early (Ctrl-C); the message says what was saved, e.g. "3 episodes saved in DIR"."""

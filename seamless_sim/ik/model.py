@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+import seamless_assets
 from seamless_sim import robot
 from seamless_sim.errors import InvalidInputError, NotFoundError
 
@@ -52,10 +53,10 @@ class NetConfig:
 
 
 def default_weights_path(arm: str = "left") -> Path:
-    """Shipped checkpoint of the given arm: ``<repo>/assets/weights/ik_<arm>.pt``."""
+    """Shipped checkpoint of the given arm: ``weights/ik_<arm>.pt`` of the ``seamless_assets`` package data."""
     if arm not in robot.ARMS:
         raise NotFoundError("arm", arm, robot.ARMS)
-    return Path(__file__).resolve().parents[2] / "assets" / "weights" / f"ik_{arm}.pt"
+    return seamless_assets.path("weights", f"ik_{arm}.pt")
 
 
 def encode_pose(pos: np.ndarray, rot: np.ndarray | None, config: NetConfig) -> np.ndarray:

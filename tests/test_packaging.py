@@ -1,0 +1,145 @@
+"""Packaging: a built wheel works in a fresh venv outside the repository; metadata, floors, a light ``--help``."""
+
+import ast
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+import seamless_sim
+from seamless_sim import assets, cli
+
+tomllib = pytest.importorskip("tomllib")
+
+REPO = assets.REPO_ROOT
+PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())
+CODE = ("envs", "perception", "seamless_sim")
+# Import name -> distribution, where they differ.
+_DIST_OF = {"cv2": "opencv-python-headless", "rerun": "rerun-sdk", "imageio_ffmpeg": "imageio-ffmpeg"}
+
+
+def _requirement_names(reqs: list[str]) -> set[str]:
+    import re
+
+    return {re.split(r"[<>=!~\[; ]", r, maxsplit=1)[0].lower() for r in reqs}
+
+
+def _clean_env() -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
+    env.setdefault("MUJOCO_GL", "egl")
+    return env
+
+
+def test_pyproject_lists_every_package_and_asset_folder():
+    listed = set(PYPROJECT["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(REPO).parts) for top in CODE for p in (REPO / top).rglob("__init__.py")}
+    found |= {"seamless_assets"} | {
+        "seamless_assets." + ".".join(d.relative_to(REPO / "assets").parts)
+        for d in (REPO / "assets").rglob("*")
+        if d.is_dir() and d.name != "__pycache__"
+    }
+    assert listed == found
+
+
+def test_dependency_floors_and_declared_imports():
+    deps = PYPROJECT["project"]["dependencies"]
+    assert any(d.replace(" ", "").startswith("mujoco>=4.0") for d in deps), deps  # 3.3-3.6 reject <dcmotor>
+    assert any(d.replace(" ", "").startswith("numpy>=1.25") for d in deps), deps  # Generator.spawn
+    declared = _requirement_names(deps)
+    stdlib = set(sys.stdlib_module_names)
+    ours = set(CODE) | {"seamless_assets"}
+    imported = set()
+    for top in CODE:
+        for path in (REPO / top).rglob("*.py"):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.Import):
+                    imported |= {a.name.split(".")[0] for a in node.names}
+                elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                    imported.add(node.module.split(".")[0])
+    third_party = {m for m in imported - stdlib - ours if m != "__future__"}
+    missing = {m for m in third_party if _DIST_OF.get(m, m).lower() not in declared}
+    assert not missing, f"imported but not declared in [project].dependencies: {sorted(missing)}"
+
+
+def test_metadata():
+    project = PYPROJECT["project"]
+    assert project["license"] == "MIT" and (REPO / "LICENSE").is_file()  # an SPDX expression
+    assert any(c.startswith("Programming Language :: Python :: 3.") for c in project["classifiers"])
+    assert project["dynamic"] == ["version"] and seamless_sim.__version__
+
+
+def test_version_and_python_m(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["--version"])
+    assert exc.value.code == 0 and capsys.readouterr().out.strip() == f"seamless-sim {seamless_sim.__version__}"
+    res = subprocess.run([sys.executable, "-m", "seamless_sim", "info", "--json"], capture_output=True, text=True)
+    assert res.returncode == 0 and '"neck_roll"' in res.stdout
+
+
+def test_help_imports_neither_gymnasium_mujoco_nor_torch():
+    code = (
+        "import sys\nfrom seamless_sim import cli\n"
+        "try:\n    cli.main(['--help'])\nexcept SystemExit:\n    pass\n"
+        "print(sorted(m for m in ('gymnasium', 'mujoco', 'torch', 'cv2', 'envs') if m in sys.modules))"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert res.stdout.strip().splitlines()[-1] == "[]", res.stdout
+
+
+def _build_wheel(tmp: Path) -> Path:
+    """Build the wheel from a copy of the working tree (the checkout stays free of build/ and egg-info)."""
+    src = tmp / "src"
+    src.mkdir()
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy2(REPO / name, src / name)
+    for name in ("assets", *CODE):
+        shutil.copytree(REPO / name, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    dist = tmp / "dist"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation",
+                    "--wheel-dir", str(dist), str(src)], check=True, env=_clean_env())  # fmt: skip
+    (wheel,) = dist.glob("seamless_sim-*.whl")
+    return wheel
+
+
+def _fresh_venv(tmp: Path) -> Path:
+    """A venv without pip that sees this venv's installed dependencies (torch, mujoco, ...) through a .pth.
+
+    Its own site-packages comes first on ``sys.path``, so the wheel installed there shadows the checkout's
+    editable install; a ``.pth`` line only adds a directory (the editable finder's own ``.pth`` in it is not run).
+    """
+    venv = tmp / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    python = venv / "bin" / "python"
+    purelib = subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                             capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+    (Path(purelib) / "_seamless_test_deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    return python
+
+
+@pytest.mark.render
+def test_wheel_in_a_fresh_venv_outside_the_repo(tmp_path):
+    wheel = _build_wheel(tmp_path)
+    names = set(__import__("zipfile").ZipFile(wheel).namelist())
+    for shipped in ("seamless_assets/seamless/scene.xml", "seamless_assets/weights/ik_left.pt",
+                    "seamless_assets/weights/face_cnn_synthetic.pt", "seamless_sim/__main__.py"):  # fmt: skip
+        assert shipped in names
+    python = _fresh_venv(tmp_path)
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps",
+                    "--no-index", str(wheel)], check=True, env=_clean_env())  # fmt: skip
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    env = _clean_env()
+    script = python.parent / "seamless-sim"
+    res = subprocess.run([str(script), "--version"], cwd=work, capture_output=True, text=True, env=env)
+    assert res.returncode == 0 and res.stdout.strip() == f"seamless-sim {seamless_sim.__version__}", res.stderr
+    res = subprocess.run([str(python), "-m", "seamless_sim", "--help"], cwd=work, capture_output=True, text=True,
+                         env=env)  # fmt: skip
+    assert res.returncode == 0 and "rollout" in res.stdout, res.stderr
+    res = subprocess.run([str(python), str(REPO / "tests" / "wheel_smoke.py")], cwd=work, capture_output=True,
+                         text=True, env=env, timeout=600)  # fmt: skip
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    assert "wheel smoke test passed" in res.stdout
