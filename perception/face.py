@@ -28,7 +28,6 @@ The shipped checkpoint, trained on synthetic faces by ``seamless-sim train-face 
 
 from __future__ import annotations
 
-import csv
 import json
 import logging
 import math
@@ -46,11 +45,22 @@ from torch import nn
 import seamless_assets
 from perception.errors import MalformedInputError, PerceptionError
 from perception.streams.face import FACE_SIZE, N_CLASSES, FaceSequence
+from perception.streams.fer2013 import (
+    FER_USAGES,
+    LabeledFaces,
+    load_fer2013,
+    load_fer2013_folder,
+    read_fer2013,
+    write_fer2013,
+)
 from perception.thesis import FER_CLASSES, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
 
 __all__ = [
+    "CHECKPOINTS",
     "CHECKPOINT_FORMAT",
     "DEFAULT_CHECKPOINT",
+    "FER2013_CHECKPOINT",
+    "SYNTHETIC_CHECKPOINT",
     "FER_USAGES",
     "WEIGHTS_DIR",
     "FaceCNN",
@@ -61,6 +71,8 @@ __all__ = [
     "evaluate",
     "load_checkpoint",
     "load_fer2013",
+    "load_fer2013_folder",
+    "read_fer2013",
     "plot_confusion",
     "save_checkpoint",
     "save_report",
@@ -71,183 +83,19 @@ __all__ = [
 _log = logging.getLogger(__name__)
 
 WEIGHTS_DIR = seamless_assets.path("weights")  # package data (the repository's assets/weights)
-DEFAULT_CHECKPOINT = WEIGHTS_DIR / "face_cnn_synthetic.pt"
+SYNTHETIC_CHECKPOINT = WEIGHTS_DIR / "face_cnn_synthetic.pt"
+FER2013_CHECKPOINT = WEIGHTS_DIR / "face_cnn_fer2013.pt"
+# Shipped checkpoints by name: "fer2013" reads real camera faces, "synthetic" the simulated person's cartoons.
+CHECKPOINTS = {"fer2013": FER2013_CHECKPOINT, "synthetic": SYNTHETIC_CHECKPOINT}
+_DEFAULT_NAME = "synthetic"
+DEFAULT_CHECKPOINT = CHECKPOINTS[_DEFAULT_NAME]
 CHECKPOINT_FORMAT = "seamless-face-cnn"
 _CHECKPOINT_VERSION = 1
-FER_USAGES = ("Training", "PublicTest", "PrivateTest")
-_N_PIXELS = FACE_SIZE * FACE_SIZE
 _GROUPS = {
     "positive": POSITIVE_EMOTIONS,
     "negative": NEGATIVE_EMOTIONS,
     "neutral": (FER_CLASSES.index("neutral"),),
 }
-
-
-# ---------------------------------------------------------------------------------------------- data
-
-
-@dataclass(frozen=True)
-class LabeledFaces:
-    """Labelled 48x48 grey faces (a FER2013 split, or synthetic faces).
-
-    Attributes:
-        images: Shape (N, 48, 48), uint8.
-        labels: Shape (N,), int64, FER class indices 0..6 (:data:`perception.thesis.FER_CLASSES`).
-
-    Raises:
-        MalformedInputError: Wrong shapes or dtypes, or labels outside 0..6.
-    """
-
-    images: np.ndarray
-    labels: np.ndarray
-
-    def __post_init__(self) -> None:
-        images, labels = np.asarray(self.images), np.asarray(self.labels)
-        if images.ndim != 3 or images.shape[1:] != (FACE_SIZE, FACE_SIZE) or images.dtype != np.uint8:
-            raise MalformedInputError(
-                f"LabeledFaces.images: expected uint8 (N, 48, 48), got {images.dtype} {images.shape}"
-            )
-        if labels.shape != (images.shape[0],) or not np.issubdtype(labels.dtype, np.integer):
-            raise MalformedInputError(
-                f"LabeledFaces.labels: expected integer shape ({images.shape[0]},), "
-                f"got {labels.dtype} {labels.shape}"
-            )
-        bad = np.flatnonzero((labels < 0) | (labels >= N_CLASSES))
-        if bad.size:
-            raise MalformedInputError(
-                f"LabeledFaces.labels: index {bad[0]}: {labels[bad[0]]} not in 0..{N_CLASSES - 1}"
-            )
-        object.__setattr__(self, "images", images)
-        object.__setattr__(self, "labels", labels.astype(np.int64))
-
-    def __len__(self) -> int:
-        return int(self.labels.shape[0])
-
-
-def load_fer2013(path: str | Path, *, progress: bool = False) -> dict[str, LabeledFaces]:
-    """Read ``fer2013.csv`` (columns ``emotion``, ``pixels``, ``Usage``, in any order).
-
-    ``pixels`` holds 2304 space-separated grey levels 0..255, row by row; ``Usage`` is one of
-    ``Training`` (28,709 rows in the real file), ``PublicTest`` (3,589, the usual validation split) and
-    ``PrivateTest`` (3,589, the usual test split). A file without a ``Usage`` column (Kaggle's ``train.csv``)
-    counts as all ``Training``. Header names are matched after stripping spaces (``icml_face_data.csv``
-    writes ``" Usage"``).
-
-    Args:
-        path: The CSV file.
-        progress: Show a tqdm progress bar (by bytes read).
-
-    Returns:
-        ``{"Training": ..., "PublicTest": ..., "PrivateTest": ...}``; a split absent from the file is empty.
-
-    Raises:
-        MalformedInputError: Missing/empty file, missing columns, or a malformed row (wrong field count,
-            non-integer or out-of-range emotion or pixel, wrong pixel count, unknown Usage); the message
-            names the file and line.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise MalformedInputError(f"{path}: no such file")
-    images: dict[str, list[np.ndarray]] = {u: [] for u in FER_USAGES}
-    labels: dict[str, list[int]] = {u: [] for u in FER_USAGES}
-    from tqdm import tqdm
-
-    size = path.stat().st_size
-    with (
-        open(path, newline="", encoding="utf-8-sig") as fh,
-        tqdm(total=size, unit="B", unit_scale=True, desc=f"reading {path.name}", disable=not progress) as bar,
-    ):
-        reader = csv.reader(fh)
-        try:
-            header = next(reader)
-        except StopIteration:
-            raise MalformedInputError(
-                f"{path}: empty file (expected a header: emotion,pixels,Usage)"
-            ) from None
-        except (csv.Error, UnicodeDecodeError) as exc:
-            raise MalformedInputError(f"{path}:1: cannot parse the header ({exc})") from None
-        names = [h.strip() for h in header]
-        missing = [c for c in ("emotion", "pixels") if c not in names]
-        if missing:
-            raise MalformedInputError(f"{path}:1: header {header} lacks column(s) {', '.join(missing)}")
-        i_emo, i_pix = names.index("emotion"), names.index("pixels")
-        i_use = names.index("Usage") if "Usage" in names else None
-        n_fields = len(names)
-        last = done = 0
-        while True:
-            try:
-                row = next(reader)
-            except StopIteration:
-                break
-            except (csv.Error, UnicodeDecodeError) as exc:
-                raise MalformedInputError(f"{path}:{reader.line_num + 1}: cannot parse CSV ({exc})") from None
-            line = reader.line_num
-            if not row:  # blank line
-                continue
-            if len(row) != n_fields:
-                hint = " (truncated row?)" if len(row) < n_fields else ""
-                raise MalformedInputError(f"{path}:{line}: expected {n_fields} fields, got {len(row)}{hint}")
-            emo = row[i_emo].strip()
-            try:
-                label = int(emo)
-            except ValueError:
-                raise MalformedInputError(f"{path}:{line}: emotion {emo!r} is not an integer") from None
-            if not 0 <= label < N_CLASSES:
-                raise MalformedInputError(f"{path}:{line}: emotion {label} not in 0..{N_CLASSES - 1}")
-            usage = row[i_use].strip() if i_use is not None else "Training"
-            if usage not in images:
-                raise MalformedInputError(
-                    f"{path}:{line}: Usage {usage!r} not one of {', '.join(FER_USAGES)}"
-                )
-            images[usage].append(_parse_pixels(row[i_pix], path, line))
-            labels[usage].append(label)
-            if progress:
-                done += sum(map(len, row)) + len(row)  # about the bytes of the row (ASCII file)
-                if line - last >= 256:
-                    bar.update(min(done, size) - bar.n)
-                    last = line
-        bar.update(size - bar.n)
-    total = sum(len(v) for v in labels.values())
-    if total == 0:
-        raise MalformedInputError(f"{path}: no data rows")
-    out = {}
-    for u in FER_USAGES:
-        arr = np.stack(images[u]) if images[u] else np.zeros((0, FACE_SIZE, FACE_SIZE), np.uint8)
-        out[u] = LabeledFaces(arr, np.array(labels[u], dtype=np.int64))
-    _log.info("%s: %s", path, ", ".join(f"{u} {len(out[u])}" for u in FER_USAGES))
-    return out
-
-
-def _parse_pixels(text: str, path: Path, line: int) -> np.ndarray:
-    tokens = text.split()
-    if len(tokens) != _N_PIXELS:
-        raise MalformedInputError(f"{path}:{line}: pixels has {len(tokens)} values, expected {_N_PIXELS}")
-    try:
-        values = np.array(tokens, dtype=np.int64)
-    except ValueError:
-        bad = next(t for t in tokens if not t.isdigit())
-        raise MalformedInputError(f"{path}:{line}: pixels: value {bad!r} is not an integer 0..255") from None
-    out_of_range = (values < 0) | (values > 255)
-    if out_of_range.any():
-        k = int(np.flatnonzero(out_of_range)[0])
-        raise MalformedInputError(f"{path}:{line}: pixels: value {values[k]} (pixel {k}) outside 0..255")
-    return values.astype(np.uint8).reshape(FACE_SIZE, FACE_SIZE)
-
-
-def write_fer2013(path: str | Path, splits: Mapping[str, LabeledFaces]) -> Path:
-    """Write faces in the ``fer2013.csv`` format (header ``emotion,pixels,Usage``), splits in order given."""
-    path = Path(path)
-    for u in splits:
-        if u not in FER_USAGES:
-            raise ValueError(f"unknown Usage {u!r}; valid: {', '.join(FER_USAGES)}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["emotion", "pixels", "Usage"])
-        for usage, data in splits.items():
-            for img, label in zip(data.images, data.labels, strict=True):
-                w.writerow([int(label), " ".join(map(str, img.reshape(-1).tolist())), usage])
-    return path
 
 
 # ---------------------------------------------------------------------------------------------- model
@@ -391,16 +239,26 @@ def load_checkpoint(path: str | Path) -> tuple[FaceCNN, dict[str, Any]]:
 class TrainConfig:
     """Training settings (thesis: Adam, batch 128, cross-entropy; the rest are our choices).
 
+    The defaults are the recipe of the shipped synthetic-face checkpoint; :meth:`fer2013` is the recipe of
+    the real-camera checkpoint.
+
     Attributes:
         epochs: Passes over the training set.
         batch_size: Images per step.
-        lr: Adam learning rate.
-        weight_decay: Adam L2 weight decay.
+        lr: Learning rate (the peak rate under ``schedule="onecycle"``).
+        weight_decay: Weight decay (L2 for ``adam``, decoupled for ``adamw``).
         dropout_conv: Dropout after each conv block.
         dropout_fc: Dropout after FC 1 and FC 2.
-        augment: Random horizontal flip and shift of up to ``max_shift`` px.
+        augment: Random horizontal flip and shift of up to ``max_shift`` px (plus rotation and scale where
+            ``max_rotation`` / ``max_scale`` are non-zero).
         max_shift: Largest augmentation shift [px].
         seed: Seed of initialisation, dropout, shuffling and augmentation.
+        optimizer: ``"adam"`` or ``"adamw"``.
+        schedule: ``"constant"`` or ``"onecycle"`` (cosine warm-up over the first 20 % of the steps, then
+            cosine decay; stepped per batch).
+        label_smoothing: Cross-entropy label smoothing in [0, 1).
+        max_rotation: Largest augmentation rotation [deg] (0: none).
+        max_scale: Largest relative augmentation zoom, e.g. 0.1 for 0.9..1.1 (0: none).
     """
 
     epochs: int = 10
@@ -412,15 +270,65 @@ class TrainConfig:
     augment: bool = True
     max_shift: int = 2
     seed: int = 0
+    optimizer: str = "adam"
+    schedule: str = "constant"
+    label_smoothing: float = 0.0
+    max_rotation: float = 0.0
+    max_scale: float = 0.0
 
     def __post_init__(self) -> None:
         if self.epochs < 1 or self.batch_size < 1 or self.max_shift < 0:
             raise ValueError("epochs and batch_size must be >= 1, max_shift >= 0")
         if not (self.lr > 0 and math.isfinite(self.lr)) or self.weight_decay < 0:
             raise ValueError(f"lr must be > 0 and weight_decay >= 0, got {self.lr}, {self.weight_decay}")
-        for p in (self.dropout_conv, self.dropout_fc):
+        for p in (self.dropout_conv, self.dropout_fc, self.label_smoothing):
             if not 0 <= p < 1:
-                raise ValueError(f"dropout must be in [0, 1), got {p}")
+                raise ValueError(f"dropout and label_smoothing must be in [0, 1), got {p}")
+        if self.optimizer not in _OPTIMIZERS:
+            raise ValueError(f"optimizer {self.optimizer!r} not one of {', '.join(_OPTIMIZERS)}")
+        if self.schedule not in _SCHEDULES:
+            raise ValueError(f"schedule {self.schedule!r} not one of {', '.join(_SCHEDULES)}")
+        if not 0 <= self.max_rotation <= 45 or not 0 <= self.max_scale < 0.5:
+            raise ValueError(
+                f"max_rotation must be in [0, 45] deg and max_scale in [0, 0.5), "
+                f"got {self.max_rotation}, {self.max_scale}"
+            )
+
+    @classmethod
+    def fer2013(cls, **overrides: Any) -> TrainConfig:
+        """The real-camera recipe (``seamless-sim train-face --data``), ``overrides`` replacing its fields.
+
+        AdamW with a one-cycle schedule, label smoothing 0.1, and flips, shifts of up to 4 px, rotations of
+        up to 10 deg and zooms of 0.9..1.1 (the pose and framing spread of FER2013's web-crawled faces);
+        20 epochs, dropout 0.4 after the FC layers.
+        """
+        base = {
+            "epochs": 20,
+            "batch_size": 128,
+            "lr": 3e-3,
+            "weight_decay": 0.05,
+            "dropout_conv": 0.1,
+            "dropout_fc": 0.4,
+            "augment": True,
+            "max_shift": 4,
+            "optimizer": "adamw",
+            "schedule": "onecycle",
+            "label_smoothing": 0.1,
+            "max_rotation": 10.0,
+            "max_scale": 0.1,
+        }
+        base.update(overrides)
+        return cls(**base)
+
+
+_OPTIMIZERS = ("adam", "adamw")
+_REBUILD = {
+    "synthetic": "rebuild it with `seamless-sim train-face --synthetic 14000 --epochs 5 --seed 0 --half "
+    "--out assets/weights --name face_cnn_synthetic`",
+    "fer2013": "rebuild it with `seamless-sim train-face --data DIR/fer2013 --seed 0 --half "
+    "--out assets/weights --name face_cnn_fer2013` (see README, FER2013)",
+}
+_SCHEDULES = ("constant", "onecycle")
 
 
 @dataclass
@@ -448,10 +356,13 @@ def _seeded(seed: int) -> Iterator[None]:
         yield
 
 
-def _augment(x: torch.Tensor, max_shift: int, g: torch.Generator) -> torch.Tensor:
+def _augment(x: torch.Tensor, config: TrainConfig, g: torch.Generator) -> torch.Tensor:
     n = x.shape[0]
     flip = torch.rand(n, generator=g) < 0.5
     x = torch.where(flip[:, None, None, None], x.flip(-1), x)
+    if config.max_rotation > 0 or config.max_scale > 0:
+        return _affine(x, config, g)
+    max_shift = config.max_shift
     if max_shift > 0:
         pad = nn.functional.pad(x, (max_shift,) * 4, mode="replicate")
         dx = torch.randint(0, 2 * max_shift + 1, (n,), generator=g)
@@ -461,6 +372,62 @@ def _augment(x: torch.Tensor, max_shift: int, g: torch.Generator) -> torch.Tenso
         cols = (dx[:, None] + torch.arange(FACE_SIZE)[None, :])[:, None, :]
         x = pad[torch.arange(n)[:, None, None], 0, rows, cols].unsqueeze(1)
     return x
+
+
+def _affine(x: torch.Tensor, config: TrainConfig, g: torch.Generator) -> torch.Tensor:
+    # One batched warp: rotation, zoom and sub-pixel shift drawn uniformly per image; borders replicated.
+    n = x.shape[0]
+    angle = (torch.rand(n, generator=g) * 2 - 1) * math.radians(config.max_rotation)
+    zoom = 1 + (torch.rand(n, generator=g) * 2 - 1) * config.max_scale
+    shift = (torch.rand(n, 2, generator=g) * 2 - 1) * (2 * config.max_shift / FACE_SIZE)
+    cos, sin = torch.cos(angle) / zoom, torch.sin(angle) / zoom
+    theta = torch.stack(
+        [torch.stack([cos, -sin, shift[:, 0]], 1), torch.stack([sin, cos, shift[:, 1]], 1)], 1
+    )
+    grid = nn.functional.affine_grid(theta, list(x.shape), align_corners=False)
+    return nn.functional.grid_sample(x, grid, mode="bilinear", padding_mode="border", align_corners=False)
+
+
+def _learning_rate(config: TrainConfig, step: int, n_steps: int) -> float:
+    if config.schedule == "constant":
+        return config.lr
+    # One cycle: cosine rise from lr/25 over the first 20 % of the steps, cosine fall to lr/1e4.
+    warm = max(1, round(0.2 * n_steps))
+    if step < warm:
+        lo, hi, frac = config.lr / 25, config.lr, step / warm
+    else:
+        lo, hi, frac = config.lr, config.lr / 1e4, (step - warm) / max(1, n_steps - warm)
+    return hi + (lo - hi) * (1 + math.cos(math.pi * frac)) / 2
+
+
+def _make_optimizer(model: FaceCNN, config: TrainConfig) -> torch.optim.Optimizer:
+    if config.optimizer == "adamw":
+        return torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    return torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+
+
+_STATE_FORMAT = "seamless-face-train-state"
+
+
+def _save_train_state(path: Path, payload: dict[str, Any]) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(payload, tmp)
+    tmp.replace(path)
+
+
+def _load_train_state(path: Path, config: TrainConfig, n_train: int) -> dict[str, Any]:
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises several types on bad files
+        raise MalformedInputError(f"{path}: not a readable training state ({type(exc).__name__})") from None
+    if not isinstance(payload, dict) or payload.get("format") != _STATE_FORMAT:
+        raise MalformedInputError(f"{path}: not a {_STATE_FORMAT} file")
+    if payload.get("config") != asdict(config) or payload.get("n_train") != n_train:
+        raise PerceptionError(
+            f"{path}: saved by a run with another configuration or training set; "
+            "delete it or use the same settings to resume"
+        )
+    return payload
 
 
 def train_face_cnn(
@@ -473,8 +440,9 @@ def train_face_cnn(
     meta: Mapping[str, Any] | None = None,
     half: bool = False,
     on_epoch: Callable[[dict[str, Any]], None] | None = None,
+    state: str | Path | None = None,
 ) -> TrainResult:
-    """Train a :class:`FaceCNN` with Adam and cross-entropy; seeded, on the CPU.
+    """Train a :class:`FaceCNN` (Adam/AdamW, cross-entropy with optional label smoothing); seeded, CPU.
 
     Args:
         train: Training faces.
@@ -485,44 +453,66 @@ def train_face_cnn(
         meta: Extra checkpoint metadata (the training config and history are added).
         half: Store the checkpoint in float16.
         on_epoch: Called with each epoch's history entry.
+        state: Training-state file, written atomically after every epoch (weights, optimiser, random
+            generators, history, best weights). If it exists, training resumes after its last epoch and
+            ends bit-identical to an uninterrupted run.
 
     Returns:
         The trained model (eval mode), history and best epoch. Bit-identical for the same seed and torch
         thread count.
+
+    Raises:
+        PerceptionError: ``state`` was written by a run with other settings or another training set.
     """
     from tqdm import tqdm
 
     config = config or TrainConfig()
     if len(train) == 0:
         raise ValueError("train: no images")
+    state_path = Path(state) if state is not None else None
     with _seeded(config.seed):
         model = FaceCNN(dropout_conv=config.dropout_conv, dropout_fc=config.dropout_fc)
-        opt = torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
-        loss_fn = nn.CrossEntropyLoss()
+        opt = _make_optimizer(model, config)
+        loss_fn = nn.CrossEntropyLoss(label_smoothing=config.label_smoothing)
         g = torch.Generator().manual_seed(config.seed + 1)
         x_all = _to_tensor(train.images)
         y_all = torch.from_numpy(train.labels)
         n = len(train)
+        n_batches = math.ceil(n / config.batch_size)
+        n_steps = n_batches * config.epochs
         result = TrainResult(model=model)
         best_acc, best_state = -1.0, None
-        for epoch in range(1, config.epochs + 1):
+        first_epoch = 1
+        if state_path is not None and state_path.is_file():
+            saved = _load_train_state(state_path, config, n)
+            model.load_state_dict(saved["model"])
+            opt.load_state_dict(saved["optimizer"])
+            g.set_state(saved["generator"])
+            torch.set_rng_state(saved["torch_rng"])
+            result.history = list(saved["history"])
+            result.best_epoch, best_acc, best_state = saved["best_epoch"], saved["best_score"], saved["best"]
+            first_epoch = len(result.history) + 1
+            _log.info("%s: resuming after epoch %d", state_path, first_epoch - 1)
+        for epoch in range(first_epoch, config.epochs + 1):
             t0 = time.perf_counter()
             model.train()
             order = torch.randperm(n, generator=g)
             total_loss, correct = 0.0, 0
-            batches = range(0, n, config.batch_size)
             bar = tqdm(
-                batches,
+                range(n_batches),
                 desc=f"epoch {epoch}/{config.epochs}",
                 unit="batch",
                 disable=not progress,
                 leave=False,
             )
-            for start in bar:
-                idx = order[start : start + config.batch_size]
+            for b in bar:
+                lr = _learning_rate(config, (epoch - 1) * n_batches + b, n_steps)
+                for group in opt.param_groups:
+                    group["lr"] = lr
+                idx = order[b * config.batch_size : (b + 1) * config.batch_size]
                 x, y = x_all[idx], y_all[idx]
                 if config.augment:
-                    x = _augment(x, config.max_shift, g)
+                    x = _augment(x, config, g)
                 logits = model(x)
                 loss = loss_fn(logits, y)
                 opt.zero_grad(set_to_none=True)
@@ -552,8 +542,6 @@ def train_face_cnn(
                 "-" if entry["val_accuracy"] is None else f"{entry['val_accuracy']:.4f}",
                 entry["seconds"],
             )
-            if on_epoch is not None:
-                on_epoch(entry)
             score = entry["val_accuracy"] if entry["val_accuracy"] is not None else float(epoch)
             if score > best_acc:
                 best_acc, result.best_epoch = score, epoch
@@ -566,21 +554,49 @@ def train_face_cnn(
                         "best_epoch": epoch,
                     }
                     save_checkpoint(checkpoint, model, info, half=half)
+            if state_path is not None:
+                _save_train_state(
+                    state_path,
+                    {
+                        "format": _STATE_FORMAT,
+                        "config": asdict(config),
+                        "n_train": n,
+                        "model": model.state_dict(),
+                        "optimizer": opt.state_dict(),
+                        "generator": g.get_state(),
+                        "torch_rng": torch.get_rng_state(),
+                        "history": result.history,
+                        "best_epoch": result.best_epoch,
+                        "best_score": best_acc,
+                        "best": best_state,
+                    },
+                )
+            if on_epoch is not None:
+                on_epoch(entry)
     assert best_state is not None
     model.load_state_dict(best_state)
     model.eval()
     return result
 
 
-def _predict_logits(model: FaceCNN, images: np.ndarray, batch_size: int = 512) -> np.ndarray:
+def _predict_logits(
+    model: FaceCNN, images: np.ndarray, batch_size: int = 512, *, flip: bool = False
+) -> np.ndarray:
+    # Logits (float64) of the images, or of their mirror images with flip.
     was_training = model.training
     model.eval()
     out = []
     with torch.inference_mode():
         for start in range(0, len(images), batch_size):
-            out.append(model(_to_tensor(images[start : start + batch_size])).double().numpy())
+            x = _to_tensor(images[start : start + batch_size])
+            out.append(model(x.flip(-1) if flip else x).double().numpy())
     model.train(was_training)
     return np.concatenate(out) if out else np.zeros((0, model.config["n_classes"]))
+
+
+def _softmax(logits: np.ndarray) -> np.ndarray:
+    p = np.exp(logits - logits.max(axis=1, keepdims=True))
+    return p / p.sum(axis=1, keepdims=True)
 
 
 # ---------------------------------------------------------------------------------------------- inference
@@ -594,6 +610,9 @@ class FaceClassifier:
         meta: Checkpoint metadata (kept as ``self.meta``).
         batch_size: Images per forward pass.
         num_threads: Torch intra-op threads during a call (restored afterwards); None leaves torch's setting.
+        flip: Test-time flip averaging (the mean of the softmax of the image and of its mirror image; twice
+            the compute); None takes the checkpoint's ``meta["tta_flip"]`` (chosen on the validation split
+            when it was trained), False when absent.
     """
 
     def __init__(
@@ -603,6 +622,7 @@ class FaceClassifier:
         *,
         batch_size: int = 256,
         num_threads: int | None = None,
+        flip: bool | None = None,
     ) -> None:
         if batch_size < 1:
             raise ValueError(f"batch_size must be >= 1, got {batch_size}")
@@ -612,23 +632,23 @@ class FaceClassifier:
         self.meta = dict(meta or {})
         self.batch_size = int(batch_size)
         self.num_threads = num_threads
+        self.flip = bool(self.meta.get("tta_flip", False)) if flip is None else bool(flip)
 
     @classmethod
     def load(cls, path: str | Path | None = None, **kwargs: Any) -> FaceClassifier:
-        """Load a checkpoint; None loads the shipped synthetic-face model :data:`DEFAULT_CHECKPOINT`.
+        """Load a checkpoint file, a shipped one by name (``"fer2013"``, ``"synthetic"``), or the default.
+
+        :data:`CHECKPOINTS` maps the names to files; None loads :data:`DEFAULT_CHECKPOINT`.
 
         Raises:
-            PerceptionError: The shipped checkpoint is missing (retrain it with ``seamless-sim train-face``).
+            PerceptionError: A shipped checkpoint is missing (the message says how to rebuild it).
             MalformedInputError: The file is unreadable or not a face-CNN checkpoint.
         """
-        if path is None:
-            path = DEFAULT_CHECKPOINT
+        if path is None or (isinstance(path, str) and path in CHECKPOINTS):
+            name = _DEFAULT_NAME if path is None else path
+            path = CHECKPOINTS[name]
             if not path.is_file():
-                raise PerceptionError(
-                    f"{path}: shipped face checkpoint missing; rebuild it with "
-                    "`seamless-sim train-face --synthetic 14000 --epochs 5 --seed 0 --half "
-                    "--out assets/weights --name face_cnn_synthetic`"
-                )
+                raise PerceptionError(f"{path}: shipped face checkpoint {name!r} missing; {_REBUILD[name]}")
         model, meta = load_checkpoint(path)
         meta["path"] = str(path)
         return cls(model, meta, **kwargs)
@@ -652,12 +672,13 @@ class FaceClassifier:
             MalformedInputError: Wrong shape or dtype.
         """
         images = _check_images(images)
-        with self._threads():
-            logits = _predict_logits(self.model, images, self.batch_size)
-        if len(logits) == 0:
+        if len(images) == 0:
             return np.zeros((0, N_CLASSES))
-        p = np.exp(logits - logits.max(axis=1, keepdims=True))
-        return p / p.sum(axis=1, keepdims=True)
+        with self._threads():
+            p = _softmax(_predict_logits(self.model, images, self.batch_size))
+            if self.flip:
+                p = (p + _softmax(_predict_logits(self.model, images, self.batch_size, flip=True))) / 2
+        return p
 
     def predict(self, images: np.ndarray) -> np.ndarray:
         """Top class (N,) int64 of grey crops (N, 48, 48) uint8."""

@@ -329,9 +329,11 @@ def test_train_face_command(tmp_path, capsys):
         cli.main(["train-face", "--csv", str(csv_path), "--epochs", "1", "--no-progress", "--out", str(out)])
         == 0
     )
-    assert json.loads((out / "face_cnn.json").read_text())["data"] == {
+    data = json.loads((out / "face_cnn.json").read_text())["data"]
+    assert {k: data[k] for k in ("source", "path", "layout", "train", "val", "test")} == {
         "source": "fer2013",
-        "csv": str(csv_path),
+        "path": str(csv_path),
+        "layout": "csv",
         "train": 14,
         "val": 14,
         "test": 14,
@@ -398,3 +400,82 @@ def test_shipped_checkpoint_on_detected_crops_and_mood_driven_faces(shipped):
         seq = SyntheticFace(np.random.default_rng(SEED + mood)).step(mood, 20.0)
         top = shipped.classify(seq).scores.argmax(1)
         assert np.isin(top, own).mean() > 3 * np.isin(top, other).mean()
+
+
+# ---------------------------------------------------------------- real-camera recipe, resume, TTA, names
+
+
+def _tiny_faces(n: int, seed: int) -> LabeledFaces:
+    return LabeledFaces(*synthetic_face_dataset(n, np.random.default_rng(seed)))
+
+
+def test_interrupted_training_resumes_bit_identical(tmp_path):
+    train, val = _tiny_faces(42, 1), _tiny_faces(14, 2)
+    config = TrainConfig.fer2013(epochs=3, batch_size=16, seed=5)
+    whole = train_face_cnn(train, val, config, progress=False)
+
+    class Stop(Exception):
+        pass
+
+    def stop_after_2(entry):
+        if entry["epoch"] == 2:
+            raise Stop
+
+    state = tmp_path / "run.state.pt"
+    with pytest.raises(Stop):
+        train_face_cnn(train, val, config, progress=False, state=state, on_epoch=stop_after_2)
+    assert state.is_file() and not (tmp_path / "run.state.pt.tmp").exists()
+    resumed = train_face_cnn(train, val, config, progress=False, state=state)
+    assert [h["epoch"] for h in resumed.history] == [1, 2, 3]
+    assert resumed.best_epoch == whole.best_epoch
+    for k, v in whole.model.state_dict().items():
+        assert torch.equal(v, resumed.model.state_dict()[k]), k
+    with pytest.raises(PerceptionError, match="another configuration"):
+        train_face_cnn(train, val, TrainConfig.fer2013(epochs=4, batch_size=16, seed=5), state=state)
+
+
+def test_affine_augmentation_stays_within_the_image_range():
+    from perception.face import _augment
+
+    config = TrainConfig.fer2013()
+    x = torch.rand(64, 1, 48, 48) * 100 + 50
+    g = torch.Generator().manual_seed(0)
+    y = _augment(x, config, g)
+    assert y.shape == x.shape
+    # Bilinear sampling with border padding mixes input pixels only: no value leaves the input's range.
+    assert y.min() >= x.min() - 1e-4 and y.max() <= x.max() + 1e-4
+    assert not torch.allclose(y, x)
+    flat = torch.full((4, 1, 48, 48), 77.0)
+    torch.testing.assert_close(_augment(flat, config, g), flat)  # a flat image stays flat
+    with pytest.raises(ValueError, match="optimizer"):
+        TrainConfig(optimizer="sgd")
+    with pytest.raises(ValueError, match="max_rotation"):
+        TrainConfig(max_rotation=90)
+
+
+def test_flip_averaging_is_the_mean_of_both_softmaxes():
+    with torch.random.fork_rng():
+        torch.manual_seed(0)
+        model = FaceCNN().eval()
+    rng = np.random.default_rng(SEED)
+    images = rng.integers(0, 256, (5, 48, 48), dtype=np.uint8)
+    with torch.no_grad():
+        x = torch.from_numpy(images.astype(np.float32)).unsqueeze(1)
+        want = (torch.softmax(model(x).double(), 1) + torch.softmax(model(x.flip(-1)).double(), 1)) / 2
+    got = FaceClassifier(model, flip=True).predict_proba(images)
+    np.testing.assert_allclose(got, want.numpy(), atol=1e-6)
+    sym = np.concatenate([images[:, :, :24], images[:, :, :24][:, :, ::-1]], axis=2)  # mirror-symmetric
+    np.testing.assert_allclose(
+        FaceClassifier(model, flip=True).predict_proba(sym), FaceClassifier(model).predict_proba(sym), atol=1e-6
+    )
+    assert FaceClassifier(model, {"tta_flip": True}).flip and not FaceClassifier(model).flip
+
+
+def test_shipped_checkpoints_load_by_name(monkeypatch, tmp_path):
+    from perception import face
+
+    syn = FaceClassifier.load("synthetic")
+    assert syn.meta["path"] == str(face.SYNTHETIC_CHECKPOINT) and not syn.flip
+    monkeypatch.setitem(face.CHECKPOINTS, "fer2013", tmp_path / "gone.pt")
+    with pytest.raises(PerceptionError, match="'fer2013' missing; rebuild it with `seamless-sim train-face --data"):
+        FaceClassifier.load("fer2013")

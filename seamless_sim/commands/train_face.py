@@ -12,7 +12,8 @@ from pathlib import Path
 from typing import Any
 
 HELP = (
-    "train the face-emotion CNN (thesis Table 3-11) on fer2013.csv or synthetic faces; write weights + report"
+    "train the face-emotion CNN (thesis Table 3-11) on FER2013 (csv or image folders) or synthetic faces; "
+    "write weights + report"
 )
 
 _log = logging.getLogger(__name__)
@@ -22,10 +23,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments."""
     src = parser.add_mutually_exclusive_group(required=True)
     src.add_argument(
+        "--data",
         "--csv",
+        dest="data",
         type=Path,
-        metavar="FILE",
-        help="fer2013.csv (emotion,pixels,Usage): train on Training, select on PublicTest, "
+        metavar="PATH",
+        help="FER2013: fer2013.csv (emotion,pixels,Usage) or the image-folder tree "
+        "(train/<class>/Training_*.jpg, test/<class>/{PublicTest,PrivateTest}_*.jpg): "
+        "train on Training, select the epoch on PublicTest, "
         "report on PrivateTest",
     )
     src.add_argument(
@@ -40,9 +45,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="face_cnn",
         help="file stem: NAME.pt, NAME.json (report), NAME_confusion.png, NAME_training.png",
     )
-    parser.add_argument("--epochs", type=int, default=None, help="epochs (default 5 synthetic, 30 FER2013)")
+    parser.add_argument("--epochs", type=int, default=None, help="epochs (default 5 synthetic, 20 FER2013)")
     parser.add_argument("--batch-size", type=int, default=128, help="batch size (thesis: 128)")
-    parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
+    parser.add_argument(
+        "--lr",
+        type=float,
+        default=None,
+        help="learning rate (default: 1e-3 Adam for synthetic faces, 3e-3 AdamW one-cycle peak for FER2013)",
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue an interrupted run from OUT/NAME.state.pt (written after every epoch)",
+    )
     parser.add_argument(
         "--seed", type=int, default=0, help="seed of data generation, init, dropout, shuffling"
     )
@@ -66,7 +81,7 @@ def _check(args: argparse.Namespace) -> None:
         raise InvalidInputError(f"--synthetic must be >= 7 (one face per class), got {args.synthetic}")
     if args.epochs is not None and args.epochs < 1:
         raise InvalidInputError(f"--epochs must be >= 1, got {args.epochs}")
-    if args.batch_size < 1 or not args.lr > 0:
+    if args.batch_size < 1 or (args.lr is not None and not args.lr > 0):
         raise InvalidInputError("--batch-size must be >= 1 and --lr > 0")
     if (args.val is not None and args.val < 0) or args.test < 0:
         raise InvalidInputError("--val and --test must be >= 0")
@@ -79,22 +94,24 @@ def _check(args: argparse.Namespace) -> None:
 def _data(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any]]:
     import numpy as np
 
-    from perception.face import LabeledFaces, load_fer2013
+    from perception.face import LabeledFaces, read_fer2013
     from perception.streams.synthetic_face import synthetic_face_dataset
 
-    if args.csv is not None:
-        splits = load_fer2013(args.csv, progress=not args.no_progress)
+    if args.data is not None:
+        from perception.errors import MalformedInputError
+
+        splits = read_fer2013(args.data, progress=not args.no_progress)
         train, val, test = splits["Training"], splits["PublicTest"], splits["PrivateTest"]
         if len(train) == 0:
-            raise ValueError(f"{args.csv}: no Training rows")
-        if len(test) == 0:  # a file with two splits: report on the validation split
-            test = val
+            raise MalformedInputError(f"{args.data}: no Training images")
         info = {
             "source": "fer2013",
-            "csv": str(args.csv),
+            "path": str(args.data),
+            "layout": "image folders" if args.data.is_dir() else "csv",
             "train": len(train),
             "val": len(val),
             "test": len(test),
+            "protocol": "Training: fit; PublicTest: epoch and test-time-flip choice; PrivateTest: reported",
         }
         return train, (val if len(val) else None), (test if len(test) else None), info
     n_val = args.val if args.val is not None else max(args.synthetic // 10, 700)
@@ -150,6 +167,8 @@ def _plot_history(history: list[dict[str, Any]], path: Path) -> None:
 def run(args: argparse.Namespace) -> int:
     """Train, evaluate and write the checkpoint and report."""
     _check(args)
+    out: Path = args.out
+    _check_out(out)
     import torch
 
     from perception.face import (
@@ -163,16 +182,30 @@ def run(args: argparse.Namespace) -> int:
 
     if args.threads is not None:
         torch.set_num_threads(args.threads)
-    epochs = args.epochs if args.epochs is not None else (5 if args.synthetic is not None else 30)
-    config = TrainConfig(epochs=epochs, batch_size=args.batch_size, lr=args.lr, seed=args.seed)
-    train, val, test, data_info = _data(args)
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    real = args.data is not None
+    overrides: dict[str, Any] = {"batch_size": args.batch_size, "seed": args.seed}
+    if args.epochs is not None:
+        overrides["epochs"] = args.epochs
+    if args.lr is not None:
+        overrides["lr"] = args.lr
+    if real:
+        config = TrainConfig.fer2013(**overrides)
+    else:
+        config = TrainConfig(**{"epochs": 5, **overrides})
     ckpt = out / f"{args.name}.pt"
+    state = out / f"{args.name}.state.pt"
+    if state.exists() and not args.resume:
+        from seamless_sim.errors import InvalidInputError
+
+        raise InvalidInputError(
+            f"{state}: an earlier run's training state is there; pass --resume to continue it, "
+            "or delete it to start again"
+        )
+    train, val, test, data_info = _data(args)
     command = (
         "seamless-sim train-face "
-        + (f"--csv {args.csv}" if args.csv is not None else f"--synthetic {args.synthetic}")
-        + f" --epochs {epochs} --batch-size {args.batch_size} --lr {args.lr} --seed {args.seed}"
+        + (f"--data {args.data}" if real else f"--synthetic {args.synthetic}")
+        + f" --epochs {config.epochs} --batch-size {config.batch_size} --lr {config.lr} --seed {config.seed}"
         + (" --half" if args.half else "")
     )
     meta: dict[str, Any] = {
@@ -181,43 +214,82 @@ def run(args: argparse.Namespace) -> int:
         "torch": torch.__version__,
         "threads": torch.get_num_threads(),
     }
-    t0 = time.perf_counter()
     result = train_face_cnn(
-        train, val, config, progress=not args.no_progress, checkpoint=ckpt, meta=meta, half=args.half
+        train,
+        val,
+        config,
+        progress=not args.no_progress,
+        checkpoint=ckpt,
+        meta=meta,
+        half=args.half,
+        state=state,
     )
-    train_seconds = time.perf_counter() - t0
+    # The epochs' own times, so a resumed run reports the whole training.
+    train_seconds = round(sum(h["seconds"] for h in result.history), 1)
     report: dict[str, Any] = {
         "checkpoint": ckpt.name,
         **meta,
         "platform": platform.platform(),
         "train_config": asdict(config),
-        "train_seconds": round(train_seconds, 1),
+        "train_seconds": train_seconds,
         "best_epoch": result.best_epoch,
         "history": result.history,
     }
-    # Evaluate the weights as stored (float16 rounding included).
     meta_final = {
         **meta,
         "train_config": report["train_config"],
         "history": result.history,
         "best_epoch": result.best_epoch,
-        "train_seconds": report["train_seconds"],
+        "train_seconds": train_seconds,
     }
+    # Evaluate the weights as stored (float16 rounding included); test-time flip averaging is kept
+    # only where it helps on the validation split (never decided on the test split).
     save_checkpoint(ckpt, result.model, meta_final, half=args.half)
-    clf = FaceClassifier.load(ckpt)
+    clf = FaceClassifier.load(ckpt, flip=False)
     if val is not None:
-        report["val"] = {k: v for k, v in evaluate(clf, val).items() if k != "confusion"}
+        plain = evaluate(clf, val)
+        flipped = evaluate(FaceClassifier.load(ckpt, flip=True), val)
+        meta_final["tta_flip"] = bool(flipped["accuracy"] > plain["accuracy"])
+        report["val"] = {
+            k: v for k, v in (flipped if meta_final["tta_flip"] else plain).items() if k != "confusion"
+        }
+        report["val_accuracy_plain"] = plain["accuracy"]
+        report["val_accuracy_flip"] = flipped["accuracy"]
+    else:
+        meta_final["tta_flip"] = False
+    report["tta_flip"] = meta_final["tta_flip"]
     if test is not None:
+        clf = FaceClassifier.load(ckpt, flip=meta_final["tta_flip"])
         report["test"] = evaluate(clf, test)
         meta_final["test_accuracy"] = report["test"]["accuracy"]
         meta_final["test_group_accuracy"] = report["test"]["group_accuracy"]
-        save_checkpoint(ckpt, result.model, meta_final, half=args.half)
         plot_confusion(report["test"], out / f"{args.name}_confusion.png", title=f"{args.name} test")
-    (out / f"{args.name}.json").write_text(json.dumps(report, indent=2) + "\n")
+    save_checkpoint(ckpt, result.model, meta_final, half=args.half)
+    _write_text(out / f"{args.name}.json", json.dumps(report, indent=2) + "\n")
     _plot_history(result.history, out / f"{args.name}_training.png")
+    state.unlink(missing_ok=True)  # finished: the checkpoint and report hold everything
     acc = report.get("test", {}).get("accuracy")
     print(
         f"wrote {ckpt} ({ckpt.stat().st_size / 1e6:.2f} MB), best epoch {result.best_epoch}, "
         f"{train_seconds:.0f} s training" + (f", test accuracy {acc:.4f}" if acc is not None else "")
     )
     return 0
+
+
+def _check_out(out: Path) -> None:
+    # Fail before loading data or training, not after.
+    from seamless_sim.errors import InvalidInputError
+
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".seamless-write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise InvalidInputError(f"--out {out}: not a writable folder ({exc.strerror or exc})") from None
+
+
+def _write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
