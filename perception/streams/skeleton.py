@@ -66,7 +66,6 @@ from __future__ import annotations
 import io
 import logging
 import math
-import zipfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -75,6 +74,7 @@ from typing import NamedTuple, overload
 import numpy as np
 
 from perception.errors import MalformedInputError, PerceptionError
+from perception.io import load_npz, parse_ascii_float, parse_ascii_int
 from perception.thesis import KINECT_FPS, KINECT_JOINTS
 
 __all__ = [
@@ -381,11 +381,8 @@ def _write_npz(path: Path, seq: SkeletonSequence) -> None:
 
 
 def _read_npz(path: Path) -> SkeletonSequence:
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-    except (zipfile.BadZipFile, EOFError, ValueError, KeyError) as exc:
-        raise MalformedInputError(f"{path}: not a readable {FORMAT_NAME} .npz file ({exc})") from None
+    # Member headers are checked against their sizes before anything is allocated (perception.io).
+    data = load_npz(path, kind=FORMAT_NAME)
     for key in ("format", "version", "joints", "t", "xyz", "tracked"):
         if key not in data:
             raise MalformedInputError(f"{path}: key {key!r} missing (keys: {sorted(data)})")
@@ -508,7 +505,7 @@ def _read_lines(path: Path) -> list[str]:
 
 def _parse_float(tok: str, path: Path, lineno: int, field: str) -> float:
     try:
-        v = float(tok)
+        v = parse_ascii_float(tok.strip(" \t"))  # plain ASCII only: no "1_0", no Unicode digits
     except ValueError:
         raise MalformedInputError(f"{path}:{lineno}: {field}: not a number: {tok!r}") from None
     if not math.isfinite(v):
@@ -518,7 +515,7 @@ def _parse_float(tok: str, path: Path, lineno: int, field: str) -> float:
 
 def _parse_int(tok: str, path: Path, lineno: int, field: str) -> int:
     try:
-        return int(tok)
+        return parse_ascii_int(tok.strip(" \t"))  # plain ASCII only: no "1_0", no Unicode digits
     except ValueError:
         raise MalformedInputError(f"{path}:{lineno}: {field}: not an integer: {tok!r}") from None
 

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from perception.errors import MalformedInputError
+from perception import io as safe_io
 from seamless_sim import kinematics, robot
 from seamless_sim.errors import InvalidInputError
 
@@ -201,21 +203,24 @@ def load_npz(path: str | Path) -> IKDataset:
         InvalidInputError: A field is missing or has the wrong shape (the message names the file and field).
     """
     path = Path(path)
-    with np.load(path, allow_pickle=False) as f:
-        for key in ("q", "pos", "rot", "arm"):
-            if key not in f:
-                raise InvalidInputError(f"{path}: missing field {key!r}")
-        arm = str(f["arm"])
-        if arm not in robot.ARMS:
-            raise InvalidInputError(f"{path}: field 'arm' is {arm!r}, expected one of {robot.ARMS}")
-        try:
-            data = IKDataset(
-                np.asarray(f["q"], float), np.asarray(f["pos"], float), np.asarray(f["rot"], float), arm,
-                int(f["seed"]) if "seed" in f else -1,
-                float(f["gesture_fraction"]) if "gesture_fraction" in f else math.nan,
-            )
-        except InvalidInputError as exc:
-            raise InvalidInputError(f"{path}: {exc}") from None
+    try:
+        f = safe_io.load_npz(path)  # member headers checked before allocating; zip/deflate errors named
+    except MalformedInputError as exc:
+        raise InvalidInputError(str(exc)) from None
+    for key in ("q", "pos", "rot", "arm"):
+        if key not in f:
+            raise InvalidInputError(f"{path}: missing field {key!r}")
+    arm = str(f["arm"])
+    if arm not in robot.ARMS:
+        raise InvalidInputError(f"{path}: field 'arm' is {arm!r}, expected one of {robot.ARMS}")
+    try:
+        data = IKDataset(
+            np.asarray(f["q"], float), np.asarray(f["pos"], float), np.asarray(f["rot"], float), arm,
+            int(f["seed"]) if "seed" in f else -1,
+            float(f["gesture_fraction"]) if "gesture_fraction" in f else math.nan,
+        )
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"{path}: {exc}") from None
     if not (np.isfinite(data.q).all() and np.isfinite(data.pos).all() and np.isfinite(data.rot).all()):
         raise InvalidInputError(f"{path}: non-finite values in the dataset")
     return data

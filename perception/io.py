@@ -1,0 +1,221 @@
+"""Safe file input and output: atomic writes, and ``.npz`` reading that checks sizes before it allocates.
+
+``perception`` depends on nothing else of ours, so these helpers live here and ``seamless_sim`` and ``envs``
+use them too: every writer of results, checkpoints and state goes through :func:`atomic_write`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tempfile
+import zipfile
+import zlib
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from perception.errors import MalformedInputError
+
+__all__ = [
+    "MAX_NPZ_BYTES",
+    "atomic_write",
+    "load_npz",
+    "parse_ascii_float",
+    "parse_ascii_int",
+    "write_bytes",
+    "write_text",
+]
+
+# Cap of the uncompressed arrays of one .npz file [bytes]: 1 GiB is 16 h of a 30 Hz Kinect skeleton
+# (25 x 3 float64 + tracked flags) or 4 h of 30 Hz 48 x 48 grey faces.
+MAX_NPZ_BYTES = 1 << 30
+_READ_CHUNK = 1 << 20
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@contextmanager
+def atomic_write(path: str | Path, mode: str = "w", *, encoding: str | None = None,
+                 newline: str | None = None) -> Iterator[IO[Any]]:  # fmt: skip
+    """Open a temporary file next to ``path``; on success flush, fsync and rename it onto ``path``.
+
+    Readers (and a crash at any moment) see either the old file or the complete new one, never a part. On
+    an exception the temporary file is removed and ``path`` is untouched.
+
+    Args:
+        path: Target file; its folder must exist.
+        mode: ``"w"`` (text) or ``"wb"`` (bytes).
+        encoding: Text encoding (``"utf-8"`` when None, for text mode).
+        newline: As for :func:`open` (text mode).
+
+    Yields:
+        The open temporary file.
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"mode must be 'w' or 'wb', got {mode!r}")
+    path = Path(path)
+    fd, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = Path(tmp_name)
+    try:
+        # mkstemp creates 0600; give the file the mode a plain open() would.
+        os.chmod(tmp, 0o666 & ~_umask())
+        if mode == "w":
+            fh: IO[Any] = os.fdopen(fd, "w", encoding=encoding or "utf-8", newline=newline)
+        else:
+            fh = os.fdopen(fd, "wb")
+        with fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    _fsync_dir(path.parent)
+
+
+def _fsync_dir(directory: Path) -> None:
+    """Make the rename itself durable (POSIX); a no-op where folders cannot be opened."""
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically; returns the path."""
+    with atomic_write(path, "w") as fh:
+        fh.write(text)
+    return Path(path)
+
+
+def write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically; returns the path."""
+    with atomic_write(path, "wb") as fh:
+        fh.write(data)
+    return Path(path)
+
+
+# --------------------------------------------------------------------------------------------------- .npz
+def load_npz(path: str | Path, *, kind: str = "", max_bytes: int = MAX_NPZ_BYTES) -> dict[str, np.ndarray]:
+    """Read every array of an ``.npz`` file, checking each member before allocating it.
+
+    Each member's ``.npy`` header is read first: its dtype must hold no Python objects, and its shape times
+    item size plus the header must equal the size the zip directory declares; the declared sizes must stay
+    under ``max_bytes`` in total. The data is then decompressed in chunks up to exactly that size (a zip
+    bomb stops at the declared size), and the CRC is checked. A header claiming a shape of 10^10 frames thus
+    fails in microseconds instead of allocating terabytes.
+
+    Args:
+        path: The file.
+        kind: The file's format for messages, e.g. ``"seamless-skeleton"``.
+        max_bytes: Cap of the uncompressed arrays together [bytes].
+
+    Returns:
+        Arrays by name (without the ``.npy`` suffix), in file order.
+
+    Raises:
+        MalformedInputError: Not a zip file, a corrupt or truncated member, a header that disagrees with the
+            member's size, object arrays, or more than ``max_bytes`` (the message names the file and member).
+    """
+    path = Path(path)
+    try:
+        with zipfile.ZipFile(path) as zf:
+            infos = [i for i in zf.infolist() if not i.is_dir()]
+            total = sum(i.file_size for i in infos)
+            if total > max_bytes:
+                raise MalformedInputError(
+                    f"{path}: arrays of {total} bytes uncompressed exceed the cap of {max_bytes} bytes"
+                )
+            out: dict[str, np.ndarray] = {}
+            for info in infos:
+                name = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+                out[name] = _read_member(zf, info, path)
+            return out
+    except MalformedInputError:
+        raise
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, EOFError, NotImplementedError,
+            RuntimeError, ValueError) as exc:  # fmt: skip
+        raise MalformedInputError(f"{path}: not a readable {kind + ' ' if kind else ''}.npz file ({exc})") from None
+
+
+def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path) -> np.ndarray:
+    where = f"{path}: member {info.filename!r}"
+    with zf.open(info) as fh:
+        try:
+            version = np.lib.format.read_magic(fh)
+            if version == (1, 0):
+                shape, fortran, dtype = np.lib.format.read_array_header_1_0(fh)
+            elif version == (2, 0):
+                shape, fortran, dtype = np.lib.format.read_array_header_2_0(fh)
+            else:
+                raise MalformedInputError(f"{where}: unsupported .npy version {version}")
+        except ValueError as exc:
+            raise MalformedInputError(f"{where}: not a .npy array ({exc})") from None
+        if dtype.hasobject:
+            raise MalformedInputError(f"{where}: holds Python objects (dtype {dtype}); refusing to unpickle")
+        n_items = math.prod(shape)
+        n_bytes = n_items * dtype.itemsize
+        header = fh.tell()
+        if header + n_bytes != info.file_size:
+            raise MalformedInputError(
+                f"{where}: header says shape {shape} of {dtype} ({n_bytes} bytes), but the member holds "
+                f"{info.file_size - header} bytes of data"
+            )
+        buf = bytearray(n_bytes)
+        view = memoryview(buf)
+        got = 0
+        while got < n_bytes:
+            n = fh.readinto(view[got : got + _READ_CHUNK])
+            if not n:
+                raise MalformedInputError(f"{where}: truncated after {got} of {n_bytes} bytes")
+            got += n
+        if fh.read(1):  # also makes zipfile check the CRC
+            raise MalformedInputError(f"{where}: more data than its header declares")
+    array = np.frombuffer(buf, dtype=dtype, count=n_items)
+    return array.reshape(shape, order="F" if fortran else "C")
+
+
+# ------------------------------------------------------------------------------------------------ numbers
+# Python's int() and float() also take "1_000", surrounding blanks and non-ASCII digits ("١٢"); recorded
+# files hold plain ASCII numbers, so anything else is a malformed file, not a number.
+_INT = re.compile(r"[+-]?[0-9]+", re.ASCII)
+_FLOAT = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf|infinity)",
+                    re.ASCII | re.IGNORECASE)  # fmt: skip
+
+
+def parse_ascii_int(token: str) -> int:
+    """``int(token)`` for plain ASCII decimal integers only (``[+-]digits``).
+
+    Raises:
+        ValueError: Anything else (underscores, blanks, non-ASCII digits, decimals).
+    """
+    if not _INT.fullmatch(token):
+        raise ValueError(f"not an integer: {token!r}")
+    return int(token)
+
+
+def parse_ascii_float(token: str) -> float:
+    """``float(token)`` for plain ASCII decimal numbers only (and ``nan``/``inf``, which callers may reject).
+
+    Raises:
+        ValueError: Anything else (underscores, blanks, non-ASCII digits, hexadecimal).
+    """
+    if not _FLOAT.fullmatch(token):
+        raise ValueError(f"not a number: {token!r}")
+    return float(token)
