@@ -1,4 +1,4 @@
-"""Model files (``seamless/``) and shipped weights (``weights/``) of seamless-sim, installed as ``seamless_assets``."""
+"""Model files (``seamless/``) and weights (``weights/``) of seamless-sim, installed as ``seamless_assets``."""
 
 from __future__ import annotations
 

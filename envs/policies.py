@@ -1,19 +1,27 @@
 """Baseline policies for ``Seamless/GuessingGame-v0``: the thesis' hover-and-score rule and a random policy.
 
 A policy is called as ``policy(obs, info) -> action``. Policies never read ``info["preferred_box"]`` (the hidden
-preference; tests enforce it): they see only what the robot perceives.
+preference; tests enforce it): they see only what the robot perceives. :func:`make_policy` also loads a user's
+policy (``"MODULE:CALLABLE"``) or a saved Stable-Baselines3 model (``"sb3:ALGO:MODEL.zip"``), for both envs.
 """
 
 from __future__ import annotations
 
+import functools
+import importlib
+import inspect
+import os
+import sys
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from envs.guessing_game_v0 import ACTION_A, ACTION_B, ACTION_RELEASE, HOVER_NONE
+from seamless_sim.errors import InvalidInputError
 
-__all__ = ["POLICIES", "RandomPolicy", "ThesisPolicy", "make_policy"]
+__all__ = ["POLICIES", "RandomPolicy", "SB3Policy", "ThesisPolicy", "make_policy"]
 
 
 class ThesisPolicy:
@@ -66,28 +74,124 @@ class RandomPolicy:
         p_release: Probability of releasing at each step.
     """
 
-    def __init__(self, rng: np.random.Generator | None = None, p_release: float = 0.05) -> None:
+    def __init__(self, rng: np.random.Generator | None = None, p_release: float = 0.05,
+                 action_space: Any = None) -> None:  # fmt: skip
         if not 0.0 <= p_release <= 1.0:
             raise ValueError(f"p_release must be in [0, 1], got {p_release}")
         self.rng = rng if rng is not None else np.random.default_rng()
         self.p_release = float(p_release)
+        # A Box action space (GuessingGameJoint-v0): uniform joint targets instead of box choices.
+        box = action_space is not None and hasattr(action_space, "low")
+        self._box = (action_space.low, action_space.high, action_space.dtype) if box else None
 
     def reset(self) -> None:
         """Nothing to forget."""
 
-    def __call__(self, obs: Mapping[str, Any], info: Mapping[str, Any] | None = None) -> int:
+    def __call__(self, obs: Mapping[str, Any], info: Mapping[str, Any] | None = None) -> Any:
+        if self._box is not None:
+            low, high, dtype = self._box
+            return self.rng.uniform(low, high).astype(dtype)
         if self.rng.random() < self.p_release:
             return ACTION_RELEASE
         return int(self.rng.integers(2))
 
 
+class SB3Policy:
+    """A saved Stable-Baselines3 model as a policy: ``model.predict(obs, deterministic=True)``.
+
+    Args:
+        model: A loaded model (e.g. ``stable_baselines3.PPO.load("ppo_game.zip")``), trained on the env's own
+            observation space (a ``Dict``: ``MultiInputPolicy``).
+    """
+
+    def __init__(self, model: Any) -> None:
+        self.model = model
+
+    def __call__(self, obs: Mapping[str, Any], info: Mapping[str, Any] | None = None) -> Any:
+        action, _ = self.model.predict(obs, deterministic=True)
+        action = np.asarray(action)
+        return int(action) if action.ndim == 0 and action.dtype.kind in "iu" else action
+
+
 POLICIES = {"thesis": ThesisPolicy, "random": RandomPolicy}
 
 
-def make_policy(name: str, seed: int | None = None, **kwargs: Any):
-    """Build a policy by name (``thesis`` or ``random``); ``seed`` seeds the random one."""
-    if name not in POLICIES:
-        raise ValueError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}")
+def make_policy(name: str, seed: int | None = None, *, action_space: Any = None, **kwargs: Any):
+    """Build a policy for one episode.
+
+    Args:
+        name: ``"thesis"``, ``"random"`` (seeded with ``seed``; uniform joint targets for a Box
+            ``action_space``), ``"MODULE:CALLABLE"`` (imported, with the working directory on the path; a class
+            is instantiated once per episode with ``kwargs``, any other callable is used as
+            ``policy(obs, info) -> action`` for every episode), or ``"sb3:ALGO:MODEL.zip"`` (a saved
+            Stable-Baselines3 model, e.g. ``sb3:PPO:ppo_game.zip``).
+        seed: The episode's seed.
+        action_space: The env's action space (``random`` samples it; ``thesis`` needs ``Discrete(3)``).
+        kwargs: Keyword arguments of a policy class.
+
+    Raises:
+        InvalidInputError: Unknown name, a module or attribute that does not import, or a policy that does not
+            fit the action space.
+    """
     if name == "random":
         kwargs.setdefault("rng", np.random.default_rng(seed))
-    return POLICIES[name](**kwargs)
+        return RandomPolicy(action_space=action_space, **kwargs)
+    if name == "thesis":
+        if action_space is not None and getattr(action_space, "n", None) != 3:
+            raise InvalidInputError("the thesis policy chooses box A / box B / release (Discrete(3) actions); "
+                                    "for joint-target actions use random or your own MODULE:CALLABLE")  # fmt: skip
+        return ThesisPolicy(**kwargs)
+    if name.startswith("sb3:"):
+        algo, _, path = name[4:].partition(":")
+        if not algo or not path:
+            raise InvalidInputError(f"policy {name!r}: expected sb3:ALGO:MODEL.zip, e.g. sb3:PPO:ppo_game.zip")
+        return SB3Policy(_load_sb3(algo, str(Path(path).resolve())))
+    if ":" in name:
+        obj = _import_object(name)
+        if isinstance(obj, type):
+            offered = {"action_space": action_space, "seed": seed, "rng": np.random.default_rng(seed)}
+            params = inspect.signature(obj).parameters
+            return obj(**{k: v for k, v in offered.items() if k in params and k not in kwargs}, **kwargs)
+        if kwargs:
+            raise InvalidInputError(f"policy {name!r} is not a class; it takes no keyword arguments")
+        return obj
+    raise InvalidInputError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}, MODULE:CALLABLE, sb3:ALGO:MODEL.zip")
+
+
+def _import_object(spec: str) -> Any:
+    module_name, _, attr = spec.partition(":")
+    cwd = os.getcwd()
+    added = cwd not in sys.path
+    if added:  # a console script's sys.path lacks the working directory, where a user's policy file sits
+        sys.path.insert(0, cwd)
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise InvalidInputError(f"policy {spec!r}: cannot import module {module_name!r} ({exc})") from None
+    finally:
+        if added:
+            sys.path.remove(cwd)
+    obj: Any = module
+    for part in attr.split("."):
+        try:
+            obj = getattr(obj, part)
+        except AttributeError:
+            raise InvalidInputError(f"policy {spec!r}: {module_name} has no attribute {attr!r}") from None
+    if not callable(obj):
+        raise InvalidInputError(f"policy {spec!r} is not callable (policy(obs, info) -> action)")
+    return obj
+
+
+@functools.cache
+def _load_sb3(algo: str, path: str) -> Any:
+    """A Stable-Baselines3 model, loaded once per process (policies are made once per episode)."""
+    try:
+        import stable_baselines3
+    except ImportError:
+        raise InvalidInputError("sb3:... policies need stable-baselines3 (pip install stable-baselines3)") from None
+    cls = getattr(stable_baselines3, algo, None)
+    if cls is None or not hasattr(cls, "load"):
+        raise InvalidInputError(f"stable_baselines3 has no algorithm {algo!r} (e.g. PPO, A2C, DQN, SAC)")
+    if not Path(path).is_file():
+        raise InvalidInputError(f"no saved model at {path}")
+    return cls.load(path, device="cpu")

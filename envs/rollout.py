@@ -6,7 +6,9 @@ can ship specs to workers and call it there. ``run_episodes(specs, workers=...)`
 ``gymnasium.vector.AsyncVectorEnv`` (one process per core; ``mode="sync"`` for one process) with one policy per
 sub-environment, and returns the same results in spec order: a spec gives bit-identical results either way.
 
-This module is also the ``seamless-sim rollout`` command (and ``experiments/rollout.py``).
+This module is also the ``seamless-sim rollout`` command (and ``experiments/rollout.py``): it appends each
+episode to ``OUT/episodes.jsonl`` as it ends (so a crash loses at most the episodes in flight), ``--resume``
+plays only the missing seeds, and ``summary.json`` / ``episodes.csv`` are written (atomically) at the end.
 """
 
 from __future__ import annotations
@@ -15,9 +17,10 @@ import argparse
 import csv
 import json
 import math
+import sys
 import time
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -128,7 +131,7 @@ def run_episode(spec: EpisodeSpec, *, env: Any = None, frame_callback: Any = Non
     own = env is None
     env = env if env is not None else _make_env(spec)
     try:
-        policy = make_policy(spec.policy, seed=spec.seed, **spec.policy_kwargs)
+        policy = make_policy(spec.policy, seed=spec.seed, action_space=env.action_space, **spec.policy_kwargs)
         obs, info = env.reset(seed=spec.seed)
         if frame_callback is not None:
             frame_callback(env)
@@ -152,8 +155,8 @@ def _public(info: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in info.items() if k not in ("preferred_box", "true_mood")}
 
 
-def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = "async",
-                 progress: bool = True) -> list[EpisodeResult]:  # fmt: skip
+def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = "async", progress: bool = True,
+                 on_result: Callable[[int, EpisodeResult], None] | None = None) -> list[EpisodeResult]:  # fmt: skip
     """Run episodes on a Gymnasium vector env (one sub-env per worker) and return results in spec order.
 
     All specs must share ``env_id`` and ``env_kwargs`` (one vector env serves them). Each sub-env runs one spec
@@ -166,6 +169,8 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
         mode: ``"async"`` (``AsyncVectorEnv``, one process each), ``"sync"`` (``SyncVectorEnv``) or
             ``"serial"`` (a plain loop over ``run_episode`` with one reused env).
         progress: Show a tqdm progress bar.
+        on_result: Called as ``on_result(i, result)`` as soon as episode ``specs[i]`` has finished (episodes
+            finish out of order in vector modes), e.g. to save it before the others are done.
     """
     import os
 
@@ -187,6 +192,8 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
         try:
             for i, s in enumerate(specs):
                 results[i] = run_episode(s, env=env)
+                if on_result is not None:
+                    on_result(i, results[i])
                 bar.update(1)
         finally:
             env.close()
@@ -206,12 +213,15 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
         next_spec = n_env
         seeds = [specs[i].seed for i in slot]
         obs, infos = venv.reset(seed=seeds)
-        policies = [make_policy(specs[i].policy, seed=specs[i].seed, **specs[i].policy_kwargs) for i in slot]
+        space = venv.single_action_space
+        idle = np.zeros(space.shape, space.dtype) if space.shape else 0  # what an idle sub-env is stepped with
+        policies = [make_policy(specs[i].policy, seed=specs[i].seed, action_space=space, **specs[i].policy_kwargs)
+                    for i in slot]  # fmt: skip
         totals = np.zeros(n_env)
         steps = np.zeros(n_env, dtype=int)
         while any(s >= 0 for s in slot):
             actions = np.array([
-                policies[k](_index(obs, k), _public(_index(infos, k))) if slot[k] >= 0 else 0 for k in range(n_env)
+                policies[k](_index(obs, k), _public(_index(infos, k))) if slot[k] >= 0 else idle for k in range(n_env)
             ])  # fmt: skip
             obs, rewards, term, trunc, infos = venv.step(actions)
             totals += rewards
@@ -228,13 +238,15 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
                     unwrapped = _Snapshot(info_k["traits"])
                     results[i] = _result(specs[i], unwrapped, info_k, float(totals[k]), int(steps[k]),
                                          bool(trunc[k]) and not bool(term[k]), float(_index(obs, k)["time"][0]))  # fmt: skip
+                    if on_result is not None:
+                        on_result(i, results[i])
                     bar.update(1)
                 totals[k], steps[k] = 0.0, 0
                 reset_mask[k] = True
                 if next_spec < len(specs):
                     slot[k] = next_spec
                     new_seeds[k] = specs[next_spec].seed
-                    policies[k] = make_policy(specs[next_spec].policy, seed=specs[next_spec].seed,
+                    policies[k] = make_policy(specs[next_spec].policy, seed=specs[next_spec].seed, action_space=space,
                                               **specs[next_spec].policy_kwargs)  # fmt: skip
                     next_spec += 1
                 else:
@@ -298,12 +310,22 @@ def summarize(results: Sequence[EpisodeResult]) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------------------------- command
+ENV_IDS = ("Seamless/GuessingGame-v0", "Seamless/GuessingGameJoint-v0")
+EPISODES_LOG = "episodes.jsonl"  # one finished episode per line, appended (and fsynced) as each one ends
+RUN_FILE = "run.json"  # the settings that determine the episodes, to check a --resume against
+# Arguments that change how a run executes or what it records, not which episodes it plays.
+_RUN_CONTROL = ("workers", "mode", "quiet", "out", "resume", "overwrite", "video", "rrd")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``seamless-sim rollout`` / ``experiments/rollout.py``."""
     parser.add_argument("--episodes", type=int, default=20, help="number of episodes (seeds seed .. seed+N-1)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
-    parser.add_argument("--policy", choices=("thesis", "random"), default="thesis")
-    parser.add_argument("--env", default="Seamless/GuessingGame-v0", help="environment id")
+    parser.add_argument("--policy", default="thesis", metavar="POLICY",
+                        help="thesis, random, MODULE:CALLABLE (a class is instantiated per episode, given action_space, seed, rng if it takes them; a function "
+                             "or object is called as policy(obs, info) -> action), or sb3:ALGO:MODEL.zip "
+                             "(a saved Stable-Baselines3 model, e.g. sb3:PPO:ppo_game.zip)")  # fmt: skip
+    parser.add_argument("--env", default=ENV_IDS[0], help=f"environment id: {', '.join(ENV_IDS)}")
     parser.add_argument("--workers", type=int, default=0, help="vector-env workers (0: one per core)")
     parser.add_argument("--mode", choices=("async", "sync", "serial"), default="async")
     parser.add_argument("--preference", type=float, default=None,
@@ -319,6 +341,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--video", type=int, nargs="*", default=[], metavar="SEED", help="episodes to save as .mp4")
     parser.add_argument("--rrd", type=int, nargs="*", default=[], metavar="SEED", help="episodes to save as .rrd")
     parser.add_argument("--out", type=Path, default=Path("out/rollout"), help="output directory")
+    again = parser.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true",
+                       help=f"finish the run in --out: keep its finished episodes ({EPISODES_LOG}), play the rest")  # fmt: skip
+    again.add_argument("--overwrite", action="store_true", help="replace the results of an earlier run in --out")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -326,13 +352,16 @@ def specs_from_args(args: argparse.Namespace) -> list[EpisodeSpec]:
     """The episode specs an argument namespace asks for."""
     from envs.guessing_game_v0 import GameConfig
     from envs.person import PersonTraitRanges
+    from seamless_sim.errors import InvalidInputError, NotFoundError
 
     if args.episodes < 1:
-        raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+        raise InvalidInputError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.env not in ENV_IDS:
+        raise NotFoundError("environment", args.env, ENV_IDS)
     ranges: dict[str, tuple[float, float]] = {}
     if args.preference is not None:
         if not 0.0 <= args.preference <= 1.0:
-            raise ValueError(f"--preference must be in [0, 1], got {args.preference}")
+            raise InvalidInputError(f"--preference must be in [0, 1], got {args.preference}")
         ranges["preference"] = (args.preference, args.preference)
     if args.expressiveness is not None:
         ranges["expressiveness"] = tuple(args.expressiveness)
@@ -350,32 +379,144 @@ def specs_from_args(args: argparse.Namespace) -> list[EpisodeSpec]:
             for i in range(args.episodes)]  # fmt: skip
 
 
+def _action_space(env_id: str) -> Any:
+    """The action space of a registered id, without building the env."""
+    from gymnasium import spaces
+
+    from envs.guessing_game_joint_v0 import ACTION_JOINTS
+
+    if env_id == "Seamless/GuessingGameJoint-v0":
+        return spaces.Box(-1.0, 1.0, (len(ACTION_JOINTS),), np.float32)
+    return spaces.Discrete(3)
+
+
+def _settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The arguments that determine the episodes (JSON-ready)."""
+    return {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()
+            if k not in _RUN_CONTROL and not k.startswith("_")}  # fmt: skip
+
+
+def _result_from_dict(d: dict[str, Any]) -> EpisodeResult:
+    return EpisodeResult(**{f.name: d[f.name] for f in fields(EpisodeResult)})
+
+
+def _read_log(path: Path) -> list[EpisodeResult]:
+    """Finished episodes of an earlier run; a last line cut short by a crash is dropped (and cut off the file)."""
+    from seamless_sim.errors import InvalidInputError
+
+    if not path.is_file():
+        return []
+    raw = path.read_bytes()
+    complete = raw[: raw.rfind(b"\n") + 1]  # a line without its newline was being written when the run died
+    results: list[EpisodeResult] = []
+    for lineno, line in enumerate(complete.splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            results.append(_result_from_dict(json.loads(line)))
+        except (ValueError, KeyError, TypeError) as exc:
+            raise InvalidInputError(f"{path}:{lineno}: not an episode record ({exc})") from None
+    if len(complete) < len(raw):
+        with open(path, "r+b") as fh:
+            fh.truncate(len(complete))
+    return results
+
+
+def _prepare_out(args: argparse.Namespace, settings: dict[str, Any]) -> dict[int, EpisodeResult]:
+    """Check ``--out`` before any episode runs; returns the episodes already finished there (``--resume``)."""
+    from perception.io import prepare_output_dir, write_text
+    from seamless_sim.errors import InvalidInputError
+
+    out = prepare_output_dir(args.out)
+    log, run_file = out / EPISODES_LOG, out / RUN_FILE
+    earlier = log.exists() or run_file.exists() or (out / "summary.json").exists()
+    done: dict[int, EpisodeResult] = {}
+    if args.resume and run_file.is_file():
+        try:
+            saved = json.loads(run_file.read_text())["settings"]
+        except (ValueError, KeyError, TypeError) as exc:
+            raise InvalidInputError(f"{run_file}: not a rollout run file ({exc})") from None
+        diff = sorted(k for k in set(saved) | set(settings) if saved.get(k) != settings.get(k))
+        if diff:
+            changes = ", ".join(f"--{k.replace('_', '-')} {saved.get(k)!r} -> {settings.get(k)!r}" for k in diff)
+            raise InvalidInputError(f"{out} holds a run with other settings ({changes}); resume with the same ones")
+        done = {r.seed: r for r in _read_log(log)}
+    elif args.resume:
+        if earlier:
+            raise InvalidInputError(f"{out} holds results but no {RUN_FILE}; it cannot be resumed (use --overwrite)")
+    elif earlier and not args.overwrite:
+        raise InvalidInputError(f"{out} already holds a rollout; pass --resume to finish it, --overwrite to "
+                                "replace it, or pick another --out")  # fmt: skip
+    else:
+        log.unlink(missing_ok=True)
+    write_text(run_file, json.dumps({"settings": settings}, indent=2, default=str) + "\n")
+    return done
+
+
+def _write_results(out: Path, results: Sequence[EpisodeResult], summary: dict[str, Any]) -> None:
+    import io
+
+    from perception.io import write_text
+
+    write_text(out / "summary.json", json.dumps(summary, indent=2, default=str) + "\n")
+    buf = io.StringIO(newline="")
+    w = csv.writer(buf)
+    trait_names = sorted(results[0].traits)
+    w.writerow([f.name for f in fields(EpisodeResult) if f.name != "traits"] + trait_names)
+    for r in results:
+        row = asdict(r)
+        traits = row.pop("traits")
+        w.writerow(list(row.values()) + [traits[t] for t in trait_names])
+    write_text(out / "episodes.csv", buf.getvalue())
+
+
 def run(args: argparse.Namespace) -> int:
-    """Run the rollouts, print and save the summary."""
+    """Run the rollouts, saving each episode as it ends; then write the summary and the table."""
+    import os
+
+    from envs.policies import make_policy
+    from seamless_sim.errors import Interrupted
+
     specs = specs_from_args(args)
+    # A bad --policy fails now, not in the first episode.
+    make_policy(args.policy, seed=args.seed, action_space=_action_space(args.env))
+    settings = _settings(args)
+    done = _prepare_out(args, settings)
+    out: Path = args.out
+    wanted = {s.seed for s in specs}
+    done = {seed: r for seed, r in done.items() if seed in wanted}
+    todo = [s for s in specs if s.seed not in done]
+    if done:
+        print(f"resuming {out}: {len(done)} of {len(specs)} episodes already finished")
     t0 = time.perf_counter()
-    results = run_episodes(specs, workers=args.workers, mode=args.mode, progress=not args.quiet)
+    new: list[EpisodeResult] = []
+    with open(out / EPISODES_LOG, "a", encoding="utf-8") as log:
+
+        def save(i: int, result: EpisodeResult) -> None:
+            log.write(json.dumps(asdict(result)) + "\n")
+            log.flush()
+            os.fsync(log.fileno())
+            done[result.seed] = result
+            new.append(result)
+
+        try:
+            run_episodes(todo, workers=args.workers, mode=args.mode, progress=not args.quiet, on_result=save)
+        except KeyboardInterrupt:
+            raise Interrupted(f"{len(done)} of {len(specs)} episodes saved in {out}; the same command with "
+                              "--resume finishes the run") from None  # fmt: skip
     wall = time.perf_counter() - t0
+    results = [done[s.seed] for s in specs]
     summary = summarize(results)
+    # Timing covers the episodes this invocation played (all of them, unless it resumed a run).
     summary["wall_time_s"] = wall
-    summary["real_time_factor"] = summary["game_time_total_s"] / wall
-    summary["config"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()
-                         if k not in ("_run",)}  # fmt: skip
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
-    with open(args.out / "episodes.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        trait_names = sorted(results[0].traits)
-        w.writerow([f.name for f in fields(EpisodeResult) if f.name != "traits"] + trait_names)
-        for r in results:
-            row = asdict(r)
-            traits = row.pop("traits")
-            w.writerow(list(row.values()) + [traits[t] for t in trait_names])
+    summary["real_time_factor"] = sum(r.game_time for r in new) / wall if new else None
+    summary["config"] = settings
+    _write_results(out, results, summary)
     for seed in sorted(set(args.video) | set(args.rrd)):
         from envs.recording import record_episode
 
         spec = next((s for s in specs if s.seed == seed), EpisodeSpec(seed, args.policy, args.env, specs[0].env_kwargs))
-        _, paths = record_episode(spec, args.out, video=seed in args.video, rrd=seed in args.rrd)
+        _, paths = record_episode(spec, out, video=seed in args.video, rrd=seed in args.rrd)
         for p in paths:
             print(f"wrote {p}")
     lo, hi = summary["success_ci95"]
@@ -384,13 +525,14 @@ def run(args: argparse.Namespace) -> int:
     if summary["decision_time_mean_s"] is not None:
         print(f"decision time: mean {summary['decision_time_mean_s']:.1f} s, median "
               f"{summary['decision_time_median_s']:.1f} s, 90th percentile {summary['decision_time_p90_s']:.1f} s")  # fmt: skip
-    print(f"{wall:.1f} s wall for {summary['game_time_total_s']:.0f} s of game time "
-          f"(x{summary['real_time_factor']:.1f} real time); wrote {args.out / 'summary.json'}, {args.out / 'episodes.csv'}")  # fmt: skip
+    speed = f" (x{summary['real_time_factor']:.1f} real time)" if new else ""
+    print(f"{wall:.1f} s wall for {sum(r.game_time for r in new):.0f} s of game time{speed}; wrote "
+          f"{out / 'summary.json'}, {out / 'episodes.csv'}")  # fmt: skip
     return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``experiments/rollout.py``."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_arguments(parser)
-    return run(parser.parse_args(argv))
+    """Entry point of ``experiments/rollout.py`` (errors and Ctrl-C as in the ``seamless-sim`` command line)."""
+    from seamless_sim import cli
+
+    return cli.main(["rollout", *(sys.argv[1:] if argv is None else argv)])

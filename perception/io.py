@@ -1,4 +1,4 @@
-"""Safe file input and output: atomic writes, and ``.npz`` reading that checks sizes before it allocates.
+"""Safe file input and output: atomic writes, output checks, folder locks, ``.npz`` reading that checks first.
 
 ``perception`` depends on nothing else of ours, so these helpers live here and ``seamless_sim`` and ``envs``
 use them too: every writer of results, checkpoints and state goes through :func:`atomic_write`.
@@ -23,10 +23,13 @@ from perception.errors import MalformedInputError
 
 __all__ = [
     "MAX_NPZ_BYTES",
+    "DirectoryLock",
     "atomic_write",
     "load_npz",
     "parse_ascii_float",
     "parse_ascii_int",
+    "prepare_output_dir",
+    "prepare_output_file",
     "write_bytes",
     "write_text",
 ]
@@ -219,3 +222,71 @@ def parse_ascii_float(token: str) -> float:
     if not _FLOAT.fullmatch(token):
         raise ValueError(f"not a number: {token!r}")
     return float(token)
+
+
+# ---------------------------------------------------------------------------------------------- outputs
+def prepare_output_dir(path: str | Path) -> Path:
+    """Create ``path`` (with parents) and prove that files can be created in it, before any work starts.
+
+    Raises:
+        OSError: The folder cannot be created or written (the message names it), e.g. a file of that name
+            exists, or no permission.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise NotADirectoryError(20, "output location exists and is not a folder", str(path))
+    path.mkdir(parents=True, exist_ok=True)
+    fd, probe = tempfile.mkstemp(dir=path, prefix=".write-test.")
+    os.close(fd)
+    os.unlink(probe)
+    return path
+
+
+def prepare_output_file(path: str | Path) -> Path:
+    """Create the folder of an output file and prove it writable (see :func:`prepare_output_dir`)."""
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(21, "output file is a folder", str(path))
+    prepare_output_dir(path.parent)
+    return path
+
+
+class DirectoryLock:
+    """An exclusive lock on a folder, held until :meth:`release` (or the process ends, even by kill -9).
+
+    The lock is ``fcntl.flock`` on ``DIR/.lock``, which records the holder's pid for the message.
+
+    Raises:
+        BlockingIOError: From the constructor when another process holds the lock (the message names the
+            folder and that process).
+    """
+
+    def __init__(self, directory: str | Path, what: str = "run") -> None:
+        import fcntl
+
+        self.path = Path(directory) / ".lock"
+        self._fh = open(self.path, "a+")  # noqa: SIM115  (held open for the lock's lifetime)
+        try:
+            fcntl.flock(self._fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._fh.seek(0)
+            holder = self._fh.read().strip() or "unknown"
+            self._fh.close()
+            raise BlockingIOError(
+                11, f"another {what} is using this folder (pid {holder}); wait for it or pick another", str(directory)
+            ) from None
+        self._fh.seek(0)
+        self._fh.truncate()
+        self._fh.write(f"{os.getpid()}\n")
+        self._fh.flush()
+
+    def release(self) -> None:
+        """Give the lock up (idempotent)."""
+        if not self._fh.closed:
+            self._fh.close()
+
+    def __enter__(self) -> DirectoryLock:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()

@@ -17,22 +17,31 @@ __all__ = ["COMMANDS", "EXIT_ERROR", "EXIT_INTERRUPTED", "build_parser", "main"]
 EXIT_ERROR = 2  # bad input, unreadable or unwritable files (argparse's own code for usage errors)
 EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT, as shells report it)
 
-# Subcommand -> (module with ``HELP: str``, ``add_arguments(parser)`` and ``run(args) -> int``, one-line summary).
+# Subcommand -> (module with ``HELP: str``, ``add_arguments(parser)``, ``run(args) -> int``; one-line summary).
 # The summary lives here so that ``seamless-sim --help`` imports no command module: the rollout and demo
 # modules live in ``envs``, whose import pulls in Gymnasium and MuJoCo. Only the chosen command's module is
 # imported, and command modules import their heavy dependencies inside ``run``.
-COMMANDS: dict[str, tuple[str, str]] = {
-    "info": ("seamless_sim.commands.info", "print the robot model summary: joints, limits, drives, servo figures"),
-    "train-face": ("seamless_sim.commands.train_face", "train the face-expression CNN (FER2013 or synthetic faces)"),
-    "perceive": ("seamless_sim.commands.perceive", "body-state and mood timeline of a recording or synthetic person"),
+COMMANDS: dict[str, tuple[str, str]] = {  # fmt: skip
+    "info": ("seamless_sim.commands.info",
+             "print the robot model summary: joints, limits, drives, servo figures"),
+    "train-face": ("seamless_sim.commands.train_face",
+                   "train the face-expression CNN (FER2013 or synthetic faces)"),
+    "perceive": ("seamless_sim.commands.perceive",
+                 "body-state and mood timeline of a recording or synthetic person"),
     "train-ik": ("seamless_sim.commands.train_ik", "train the neural IK network and write its weights"),
-    "build-assets": ("seamless_sim.commands.build_assets", "generate (or --check) the MJCF and URDF model files"),
-    "servo-demo": ("seamless_sim.commands.demo", "scripted servo motions of the twin and their tracking errors"),
-    "talk": ("seamless_sim.commands.talk", "talk to the robot: Hello, Take this, Game start, Bye bye, Set home"),
-    "evolve": ("seamless_sim.commands.evolve", "evolve emotional gestures with the interactive GA (resumable)"),
-    "replay": ("seamless_sim.commands.replay", "open an .rrd replay, or re-simulate a gesture of a library into .mp4/.rrd"),
+    "build-assets": ("seamless_sim.commands.build_assets",
+                     "generate (or --check) the MJCF and URDF model files"),
+    "servo-demo": ("seamless_sim.commands.demo",
+                   "scripted servo motions of the twin and their tracking errors"),
+    "talk": ("seamless_sim.commands.talk",
+             "talk to the robot: Hello, Take this, Game start, Bye bye, Set home"),
+    "evolve": ("seamless_sim.commands.evolve",
+               "evolve emotional gestures with the interactive GA (resumable)"),
+    "replay": ("seamless_sim.commands.replay",
+               "open an .rrd replay, or re-simulate a gesture of a library into .mp4/.rrd"),
     # Commands whose code lives in envs (which builds on seamless_sim, never the reverse): looked up by name.
-    "rollout": ("envs.rollout", "run guessing-game episodes headless with a policy; write results as they finish"),
+    "rollout": ("envs.rollout",
+                "run guessing-game episodes headless with a policy; write results as they finish"),
     "demo": ("envs.demo", "play one headless guessing-game episode (thesis policy); write .mp4 and .rrd"),
 }
 
@@ -103,10 +112,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    if isinstance(exc, OSError) and exc.filename is not None and str(exc.filename) not in text:
-        text += f": {exc.filename}"
-    return text
+    if isinstance(exc, OSError) and exc.strerror:  # "No such file or directory: 'x.npz'", without "[Errno 2]"
+        text = exc.strerror + (f": {exc.filename}" if exc.filename is not None else "")
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
 
 
 if __name__ == "__main__":

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from perception.errors import MalformedInputError
 from perception import io as safe_io
+from perception.errors import MalformedInputError
 from seamless_sim import kinematics, robot
 from seamless_sim.errors import InvalidInputError
 
