@@ -27,7 +27,9 @@ def run(args: argparse.Namespace) -> int:
     """Play, record, report."""
     from envs.recording import record_episode
     from envs.rollout import EpisodeSpec
+    from perception.io import prepare_output_dir, write_text
 
+    prepare_output_dir(args.out)
     spec = EpisodeSpec(seed=args.seed, env_kwargs={"face_images": not args.face_scores})
     print(f"Guessing game, seed {args.seed}: the robot holds the ball and reads the person's mood "
           "from their Kinect skeleton and face (HMM, thesis 4.2).")  # fmt: skip
@@ -42,8 +44,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"return {result.episode_return:+.3f}, {result.n_steps} steps, {result.game_time:.1f} s of game time "
           f"in {wall:.1f} s (recording included)")  # fmt: skip
     summary = {"result": asdict(result), "files": [str(p) for p in paths], "wall_time_s": wall}
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_text(args.out / "summary.json", json.dumps(summary, indent=2) + "\n")
     for p in paths:
         print(f"wrote {p}")
     print(f"wrote {args.out / 'summary.json'}; open the replay with: rerun {paths[-1]}" if paths else "")

@@ -6,6 +6,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import seamless_assets
+from perception.io import write_text
 
 __all__ = ["ASSET_DIR", "REPO_ROOT", "SCENE_XML", "ROBOT_XML", "ROBOT_URDF", "WEIGHTS_DIR", "check", "generate", "write"]
 
@@ -40,7 +41,7 @@ def write(directory: Path | None = None) -> list[Path]:
     for path, text in generate().items():
         target = path if directory is None else Path(directory) / path.name
         target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_text(text)
+        write_text(target, text)
         out.append(target)
     return out
 

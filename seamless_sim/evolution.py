@@ -53,6 +53,7 @@ from typing import Any, Protocol, TextIO
 
 import numpy as np
 
+from perception import io as safe_io
 from seamless_sim import gestures as G
 from seamless_sim.errors import InvalidInputError, NotFoundError, SeamlessError
 
@@ -886,19 +887,20 @@ class Evolution:
         }
 
     def save(self) -> None:
-        """Write ``state.json`` and ``generations/gen_NNNN.json`` (atomic replace)."""
+        """Write ``generations/gen_NNNN.json``, then ``state.json`` (each an atomic replace)."""
         if self.out_dir is None:
             return
         state = self.state_dict()
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        _write_json(self.out_dir / _STATE_FILE, state)
         snap = {
             "generation": self.generation,
             "mood": self.mood,
             "population": state["population"],
             "stats": self.history[-1] if self.history else None,
         }
+        # The snapshot first: state.json names the generation to resume from, so once it says N, gen_N exists.
         _write_json(self.out_dir / "generations" / f"gen_{self.generation:04d}.json", snap)
+        _write_json(self.out_dir / _STATE_FILE, state)
 
     @classmethod
     def load(
@@ -924,8 +926,22 @@ class Evolution:
             st = json.loads(path.read_text())
         except json.JSONDecodeError as exc:
             raise InvalidInputError(f"{path}: not JSON ({exc.msg} at line {exc.lineno})") from None
-        if st.get("format") != _FORMAT:
+        if not isinstance(st, dict) or st.get("format") != _FORMAT:
             raise InvalidInputError(f"{path}: not a saved evolution run")
+        try:
+            return cls._from_state(st, path, rater, evaluator, config)
+        except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+            if isinstance(exc, SeamlessError):
+                raise
+            what = f"field {exc}" if isinstance(exc, KeyError) else str(exc)
+            raise InvalidInputError(
+                f"{path}: not a valid saved evolution run ({type(exc).__name__}: {what})"
+            ) from None
+
+    @classmethod
+    def _from_state(
+        cls, st: dict[str, Any], path: Path, rater: Rater, evaluator: Any, config: EvolutionConfig | None
+    ) -> Evolution:
         saved_cfg = EvolutionConfig(**st["config"])
         if config is not None:
             keep = {"max_generations", "stop_fitness"}
@@ -947,7 +963,7 @@ class Evolution:
             )
         rater.load_state_dict(st["rater"])
         rng = _rng_from_state(st["rng"])
-        evo = cls(st["mood"], rater, evaluator, saved_cfg, rng=rng, out_dir=out_dir, meta=st["meta"])
+        evo = cls(st["mood"], rater, evaluator, saved_cfg, rng=rng, out_dir=path.parent, meta=st["meta"])
         evo.generation = int(st["generation"])
         evo.next_id = int(st["next_id"])
         evo.n_infeasible = int(st["n_infeasible"])
@@ -986,9 +1002,7 @@ class Evolution:
 
 def _write_json(path: Path, obj: Any) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=1) + "\n")
-    tmp.replace(path)
+    safe_io.write_text(path, json.dumps(obj, indent=1) + "\n")
 
 
 def run_evolution(
@@ -1003,13 +1017,19 @@ def run_evolution(
 ) -> Evolution:
     """Start (or resume, when ``out_dir`` holds a saved run) and run an evolution to its end.
 
+    Holds a lock on ``out_dir`` while it runs, so that a second run on the same folder refuses.
+
     Raises:
         InvalidInputError: The saved run in ``out_dir`` is for another mood (or see :meth:`Evolution.load`).
+        BlockingIOError: Another process is running an evolution in ``out_dir``.
     """
-    if out_dir is not None and (Path(out_dir) / _STATE_FILE).is_file():
-        evo = Evolution.load(out_dir, rater, evaluator, config=config)
-        if evo.mood != mood:
-            raise InvalidInputError(f"{out_dir} holds a {evo.mood} run, not a {mood} one")
-    else:
-        evo = Evolution(mood, rater, evaluator, config, rng=rng, out_dir=out_dir)
-    return evo.run(progress=progress)
+    if out_dir is None:
+        return Evolution(mood, rater, evaluator, config, rng=rng).run(progress=progress)
+    with safe_io.DirectoryLock(safe_io.prepare_output_dir(out_dir), "evolve run"):
+        if (Path(out_dir) / _STATE_FILE).is_file():
+            evo = Evolution.load(out_dir, rater, evaluator, config=config)
+            if evo.mood != mood:
+                raise InvalidInputError(f"{out_dir} holds a {evo.mood} run, not a {mood} one")
+        else:
+            evo = Evolution(mood, rater, evaluator, config, rng=rng, out_dir=out_dir)
+        return evo.run(progress=progress)

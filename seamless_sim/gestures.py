@@ -75,6 +75,7 @@ from typing import Any
 
 import numpy as np
 
+from perception import io as safe_io
 from seamless_sim import kinematics, robot
 from seamless_sim.errors import InvalidInputError, NotFoundError, SeamlessError
 
@@ -1533,10 +1534,7 @@ def save_library(
     doc["gestures"] = items
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=1) + "\n")
-    tmp.replace(path)
-    return path
+    return safe_io.write_text(path, json.dumps(doc, indent=1) + "\n")
 
 
 def load_library(path: str | Path) -> tuple[str, list[dict[str, Any]]]:

@@ -369,3 +369,53 @@ def test_human_rater_writes_replay_clips(tmp_path):
     r = E.HumanRater(tmp_path, formats=("rrd",), stdin=io.StringIO("55\n"), stdout=io.StringIO())
     assert r.rate(E.RatingItem(ind, "positive", 0, 1, 1, ev)) == 55.0
     assert (tmp_path / "gesture_0007.rrd").stat().st_size > 10_000
+
+
+# ------------------------------------------------------------------------------------- crash safety
+def test_generation_snapshot_is_written_before_state(tmp_path, monkeypatch):
+    written = []
+    real = E._write_json
+    monkeypatch.setattr(E, "_write_json", lambda path, obj: (written.append(path.name), real(path, obj)))
+    _panel_run(tmp_path, 2)
+    states = [i for i, n in enumerate(written) if n == "state.json"]
+    assert states and all(i > 0 and written[i - 1].startswith("gen_") for i in states), written
+
+
+def test_wrong_shape_state_json_is_a_one_line_error(tmp_path, capsys):
+    from seamless_sim import cli
+
+    _panel_run(tmp_path, 1)
+    st = json.loads((tmp_path / "state.json").read_text())
+    no_rng = {k: v for k, v in st.items() if k != "rng"}
+    for broken in ({**st, "config": [1, 2]}, {**st, "population": [{"id": 1}]}, no_rng):
+        (tmp_path / "state.json").write_text(json.dumps(broken))
+        with pytest.raises(InvalidInputError, match="state.json: not a valid saved evolution run"):
+            E.Evolution.load(tmp_path, E.make_panel("positive", 3, np.random.default_rng(0)), FakeEvaluator())
+    code = cli.main(["evolve", "--mood", "positive", "--panel", "3", "--population", "5", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == cli.EXIT_ERROR and err.count("\n") == 1 and "not a valid saved evolution run" in err
+
+
+def test_second_evolve_run_on_one_folder_refuses(tmp_path, capsys):
+    from perception.io import DirectoryLock
+    from seamless_sim import cli
+
+    with DirectoryLock(tmp_path, "evolve run"):  # stands in for a run in another process
+        code = cli.main(["evolve", "--mood", "positive", "--generations", "1", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == cli.EXIT_ERROR and "another evolve run is using this folder" in err and err.count("\n") == 1
+    assert not (tmp_path / "state.json").exists()
+    with pytest.raises(BlockingIOError), DirectoryLock(tmp_path, "evolve run"):
+        E.run_evolution("positive", E.make_panel("positive", 1, np.random.default_rng(0)), FakeEvaluator(),
+                        E.EvolutionConfig(population=5, max_generations=1), rng=np.random.default_rng(0),
+                        out_dir=tmp_path)  # fmt: skip
+
+
+def test_evolve_checks_its_folder_before_any_work(tmp_path, capsys):
+    from seamless_sim import cli
+
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    assert cli.main(["evolve", "--mood", "positive", "--out", str(blocker)]) == cli.EXIT_ERROR
+    err = capsys.readouterr().err
+    assert "not a folder" in err and str(blocker) in err

@@ -43,10 +43,14 @@ def run(args: argparse.Namespace) -> int:
     """Run the scripted episode."""
     import numpy as np
 
+    from perception.io import prepare_output_dir, write_text
+    from seamless_sim.errors import InvalidInputError
     from seamless_sim.twin import Twin, VideoWriter
 
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    for name in ("fps", "width", "height"):
+        if getattr(args, name) < 1:
+            raise InvalidInputError(f"--{name} must be >= 1, got {getattr(args, name)}")
+    out: Path = prepare_output_dir(args.out)
     twin = Twin(control_rate=100.0)
     every = max(1, round(twin.control_rate / args.fps))
     video = None if args.no_video else VideoWriter(out / "servo_demo.mp4", fps=twin.control_rate / every)
@@ -78,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
         "video": None if video is None else str(out / "servo_demo.mp4"),
         "frames": 0 if video is None else video.n_frames,
     }
-    (out / "servo_demo.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_text(out / "servo_demo.json", json.dumps(summary, indent=2) + "\n")
     print(f"simulated {twin.time:.2f} s; servo tracking error while following the min-jerk targets:")
     print(f"  {'joint':<10} {'rms [deg]':>10} {'max [deg]':>10} {'final [deg]':>12}")
     for i in moved:

@@ -52,17 +52,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run (or resume) the evolution, then write the library and the replay."""
-    import numpy as np
-
-    from seamless_sim import evolution as E
-    from seamless_sim import gestures as G
-    from seamless_sim import replay
+    from perception.io import DirectoryLock, prepare_output_dir
     from seamless_sim.errors import InvalidInputError
 
     if args.panel < 1:
         raise InvalidInputError(f"--panel must be >= 1, got {args.panel}")
     if args.noise < 0:
         raise InvalidInputError(f"--noise must be >= 0, got {args.noise}")
+    # Before any work: the run folder must be writable, and no other evolve run may be using it.
+    with DirectoryLock(prepare_output_dir(args.out), "evolve run"):
+        return _run_locked(args)
+
+
+def _run_locked(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from seamless_sim import evolution as E
+    from seamless_sim import gestures as G
+    from seamless_sim import replay
+    from seamless_sim.errors import InvalidInputError, Interrupted
     config = E.EvolutionConfig(
         population=args.population,
         max_generations=args.generations,
@@ -99,6 +107,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"Rate how {args.mood} each gesture looks, 0-100 (q stops; the same command resumes).")
     try:
         evo.run(progress=not args.no_progress and args.rater == "simulated")
+    except KeyboardInterrupt:
+        raise Interrupted(f"generation {evo.generation} is saved in {out}; the same command resumes") from None
     except E.StopEvolution as exc:
         print(
             f"stopped ({exc}) during generation {evo.generation + 1}; generation {evo.generation} is saved "

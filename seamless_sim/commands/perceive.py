@@ -159,6 +159,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from perception.errors import PerceptionError
+    from perception.io import prepare_output_file
     from seamless_sim.errors import InvalidInputError
 
     if (args.file is None) == (args.synthetic is None):
@@ -167,6 +168,9 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInputError("--face goes with a FILE; --synthetic makes its own face stream")
     if not (np.isfinite(args.duration) and 0.5 <= args.duration <= 3600):
         raise InvalidInputError(f"--duration must be in [0.5, 3600] s, got {args.duration}")
+    for target in (args.plot, args.json):  # outputs checked before any work
+        if target is not None:
+            prepare_output_file(target)
     try:
         from perception.estimator import MoodEstimator
         from perception.mood import MoodHMM

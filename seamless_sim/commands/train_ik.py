@@ -46,9 +46,14 @@ def run(args: argparse.Namespace) -> int:
     from seamless_sim.ik.model import NetConfig, save_checkpoint
     from seamless_sim.ik.train import TrainConfig, train_network
 
+    from perception.io import prepare_output_file, write_text
+
     out = Path(args.out)
     if out.suffix != ".pt":
         raise ValueError(f"--out must end in .pt, got {out}")
+    # Before minutes of training: every output must be writable.
+    for path in (out, out.with_suffix(".json"), *([Path(args.save_data)] if args.save_data else [])):
+        prepare_output_file(path)
     config = TrainConfig(
         n_samples=args.samples, gesture_fraction=args.gesture_fraction, steps=args.steps, batch=args.batch,
         lr=args.lr, position_only_fraction=args.position_only_fraction, seed=args.seed, threads=args.threads,
@@ -68,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     if args.data:
         meta["data_file"] = str(args.data)
     save_checkpoint(out, module, net_config, meta)
-    out.with_suffix(".json").write_text(json.dumps({"config": net_config.__dict__, **meta}, indent=2) + "\n")
+    write_text(out.with_suffix(".json"), json.dumps({"config": net_config.__dict__, **meta}, indent=2) + "\n")
     v = meta["validation"]
     print(
         f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB) after {meta['train_seconds']:.0f} s training. "

@@ -182,8 +182,15 @@ def save_npz(path: str | Path, data: IKDataset) -> Path:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    with safe_io.atomic_write(path, "wb") as fh:
+        _savez(fh, data)
+    log.info("wrote %d IK samples to %s", len(data), path)
+    return path
+
+
+def _savez(fh, data: IKDataset) -> None:
     np.savez_compressed(
-        path,
+        fh,
         q=data.q,
         pos=data.pos,
         rot=data.rot,
@@ -192,8 +199,6 @@ def save_npz(path: str | Path, data: IKDataset) -> Path:
         gesture_fraction=np.array(data.gesture_fraction),
         limits=robot.arm_limits(data.arm),
     )
-    log.info("wrote %d IK samples to %s", len(data), path)
-    return path
 
 
 def load_npz(path: str | Path) -> IKDataset:

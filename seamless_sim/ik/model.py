@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 import seamless_assets
+from perception.io import atomic_write
 from seamless_sim import robot
 from seamless_sim.errors import InvalidInputError, NotFoundError
 
@@ -164,7 +165,10 @@ def save_checkpoint(path: str | Path, module, config: NetConfig, meta: dict) -> 
     path.parent.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().to(torch.float32).cpu().clone() for k, v in module.state_dict().items()}
     ckpt = {"format": CHECKPOINT_FORMAT, "config": asdict(config), "meta": meta, "state_dict": state}
-    torch.save(ckpt, path)
+    # Atomic: the shipped weights are read by ik.solve, the gestures and both envs; a failed save must not
+    # leave a truncated file in their place.
+    with atomic_write(path, "wb") as fh:
+        torch.save(ckpt, fh)
     log.info("wrote IK checkpoint %s", path)
     return path
 
