@@ -12,6 +12,7 @@ import numpy as np
 from gymnasium import spaces
 
 from envs.person import BOXES, GamePerson, GamePersonTraits, PersonTraitRanges, sample_traits
+from perception.streams.synthetic_face import RealFaceBank
 from perception.thesis import KINECT_JOINTS, STATE_PERIOD
 from seamless_sim import model, motions, robot
 from seamless_sim.twin import Twin
@@ -153,30 +154,37 @@ class GuessingGameEnv(gym.Env):
 
     Terminated when the released (or dropped) ball has come to rest (in a box, on the table or the floor).
     Truncated after ``max_game_time`` of game time (120 s; the registered ``TimeLimit`` of 240 steps of 0.5 s
-    agrees for the default config).
+    agrees for the default config). ``step()`` after the end raises ``RuntimeError``: call ``reset()``.
 
     ## Arguments
 
     ``gym.make("Seamless/GuessingGame-v0", render_mode=None, obs_mode="default", camera="front", width=480,
     height=360, config=GameConfig(), person_ranges=PersonTraitRanges(), face_images=True, use_body=True,
-    use_face=True, face_stride=2, show_person=True)``. ``render_mode="rgb_array"`` renders ``camera``
+    use_face=True, face_stride=2, show_person=True, real_faces=None)``. ``render_mode="rgb_array"`` renders ``camera``
     (``front``, ``kinect``, ``overview``, ``side``) with the person's tracked skeleton drawn in front of the
     Kinect (``show_person``); ``"human"`` opens MuJoCo's viewer (needs a display). ``face_images=False`` gives
     the person's FER scores directly (an upstream classifier), which skips the face CNN; ``face_stride=k``
     classifies the face of every k-th 100 ms step; ``use_body`` / ``use_face`` switch the perception channels
-    off.
+    off. The person's faces are cartoons, read by the CNN trained on them (``FaceClassifier.load("synthetic")``);
+    ``real_faces=RealFaceBank.from_fer2013(DIR)`` shows real FER2013 photographs of the same expressions instead,
+    read by the real-camera CNN (``"fer2013"``): the sim-to-real experiment ``experiments/face_sim2real.py``.
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version. December 2026, Gymnasium conventions only (every seeded episode is unchanged):
+      ``step()`` after the end raises, ``dt`` and ``metadata["render_fps"] = 1 / dt`` (was 10),
+      ``options["preferred_box"]`` other than "A", "B" or None raises.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+    # One rendered frame per step: 2 fps for the default 0.5 s step (an instance with another
+    # ``decision_period`` carries its own ``metadata["render_fps"] = 1 / dt``), so RecordVideo plays in real time.
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
 
     def __init__(self, render_mode: str | None = None, *, obs_mode: str = "default", camera: str = "front",
                  width: int = 480, height: int = 360, config: GameConfig | None = None,
                  person_ranges: PersonTraitRanges | None = None, face_images: bool = True, use_body: bool = True,
-                 use_face: bool = True, face_stride: int = 2, show_person: bool = True) -> None:  # fmt: skip
+                 use_face: bool = True, face_stride: int = 2, show_person: bool = True,
+                 real_faces: RealFaceBank | None = None) -> None:  # fmt: skip
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         if obs_mode not in ("default", "full"):
@@ -191,10 +199,15 @@ class GuessingGameEnv(gym.Env):
         self.use_body, self.use_face = use_body, use_face
         self.face_stride = int(face_stride)
         self.show_person = show_person
+        if real_faces is not None and not isinstance(real_faces, RealFaceBank):
+            raise ValueError("real_faces must be a perception.streams.synthetic_face.RealFaceBank or None")
+        self.real_faces = real_faces
         self.twin = Twin(control_rate=100.0, timestep=self.config.physics_timestep)
         if camera not in [self.twin.model.camera(i).name for i in range(self.twin.model.ncam)]:
             raise ValueError(f"unknown camera {camera!r}")
         self._ticks_per_step = round(self.config.decision_period / STATE_PERIOD)
+        fps = 1.0 / self.dt
+        self.metadata = {**type(self).metadata, "render_fps": round(fps) if math.isclose(fps, round(fps)) else fps}
         self._controls_per_tick = round(STATE_PERIOD * self.twin.control_rate)
         m = self.twin.model
         self._ball_body = m.body("ball").id
@@ -236,16 +249,23 @@ class GuessingGameEnv(gym.Env):
         if start not in ("gripped", "take_this"):
             raise ValueError(f"options['start'] must be 'gripped' or 'take_this', got {start!r}")
         rng = self.np_random
-        preferred = options.get("preferred_box") or BOXES[int(rng.integers(2))]
-        if preferred not in BOXES:
-            raise ValueError(f"preferred_box must be 'A' or 'B', got {preferred!r}")
-        traits = options.get("traits") or sample_traits(rng, self.person_ranges)
+        preferred = options.get("preferred_box")
+        if preferred is None:
+            preferred = BOXES[int(rng.integers(2))]
+        elif preferred not in BOXES:  # "" or "a" is a mistake, not "pick one at random"
+            raise ValueError(f"options['preferred_box'] must be 'A', 'B' or None (random), got {preferred!r}")
+        traits = options.get("traits")
+        if traits is None:
+            traits = sample_traits(rng, self.person_ranges)
         if not isinstance(traits, GamePersonTraits):
             raise ValueError("options['traits'] must be an envs.person.GamePersonTraits")
-        self.person = GamePerson(rng.spawn(1)[0], preferred, traits, face_images=self.face_images)
+        self.person = GamePerson(rng.spawn(1)[0], preferred, traits, face_images=self.face_images,
+                                 real_faces=self.real_faces)  # fmt: skip
         from perception.estimator import MoodEstimator
 
-        self.estimator = MoodEstimator(classifier=_face_classifier() if self.face_images else None,
+        # Cartoon faces are read by the CNN trained on cartoons; real photographs by the real-camera CNN.
+        classifier = _face_classifier("fer2013" if self.real_faces is not None else "synthetic")
+        self.estimator = MoodEstimator(classifier=classifier if self.face_images else None,
                                        use_body=self.use_body, use_face=self.use_face,
                                        face_stride=self.face_stride, t0=0.0)  # fmt: skip
         from seamless_sim.voice import VoiceInterface
@@ -272,13 +292,21 @@ class GuessingGameEnv(gym.Env):
         self._body_state = NO_STATE
         self._game_t0 = self.twin.time
         self._n_steps = 0
+        self._ended = False
         self._last_chunk = None
         self._pending: list = []  # person chunks not yet given to the estimator
         return self._get_obs(), self._info()
 
+    @property
+    def dt(self) -> float:
+        """Game time per ``step`` [s] (``config.decision_period``), as Gymnasium's MuJoCo envs define ``dt``."""
+        return self.config.decision_period
+
     def step(self, action):
         if self.person is None:
             raise RuntimeError("call reset() before step()")
+        if self._ended:
+            raise RuntimeError("step() after the episode ended (terminated or truncated); call reset() first")
         self._apply_action(action)
         for _ in range(self._ticks_per_step):
             self._tick()
@@ -290,6 +318,7 @@ class GuessingGameEnv(gym.Env):
         terminated = self._outcome is not None
         # The registered TimeLimit gives the same step count for the default config; this honours any config.
         truncated = not terminated and self.twin.time - self._game_t0 >= self.config.max_game_time - 1e-6
+        self._ended = terminated or truncated
         if self.render_mode == "human":
             self.render()
         return self._get_obs(), reward, terminated, truncated, {**self._info(), **reward_info}
@@ -525,11 +554,11 @@ class GuessingGameEnv(gym.Env):
 
 
 @functools.cache
-def _face_classifier():
-    """The shipped face CNN, loaded once per process, one torch thread (vector envs run one env per core)."""
+def _face_classifier(name: str):
+    """A shipped face CNN by name, loaded once per process, one torch thread (one env per core)."""
     from perception.face import FaceClassifier
 
-    return FaceClassifier.load(num_threads=1)
+    return FaceClassifier.load(name, num_threads=1)
 
 
 _BONE_NAMES = (

@@ -26,6 +26,7 @@ import numpy as np
 
 from perception.streams.person import PersonChunk, SyntheticPerson, mood_timeline
 from perception.streams.person import PersonTraits as StreamTraits
+from perception.streams.synthetic_face import RealFaceBank
 from perception.thesis import STATE_PERIOD
 
 __all__ = ["BOXES", "GamePerson", "GamePersonTraits", "PersonTraitRanges", "sample_traits", "with_preference"]
@@ -109,10 +110,11 @@ class GamePerson:
         traits: Reaction and expression traits.
         face_images: Render face crops (the robot runs its face CNN on them); False gives only FER scores,
             as if an upstream classifier ran (faster, for large sweeps).
+        real_faces: Show real face photographs instead of cartoons (:class:`RealFaceBank`).
     """
 
     def __init__(self, rng: np.random.Generator, preferred_box: str, traits: GamePersonTraits | None = None,
-                 *, face_images: bool = True) -> None:  # fmt: skip
+                 *, face_images: bool = True, real_faces: RealFaceBank | None = None) -> None:  # fmt: skip
         if preferred_box not in BOXES:
             raise ValueError(f"preferred_box must be one of {BOXES}, got {preferred_box!r}")
         self.preferred_box = preferred_box
@@ -125,6 +127,7 @@ class GamePerson:
             face_images=face_images,
             face_scores=not face_images,
             face_fps=_FACE_FPS,
+            real_faces=real_faces,
         )
         self._own = mood_timeline(r_own, 6000)  # 10 min of a mood of their own (used when preference < 1)
         self._delay = deque([None] * max(0, round(t.reaction_delay / STATE_PERIOD)))

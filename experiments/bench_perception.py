@@ -109,6 +109,7 @@ def bench_pipeline(args: argparse.Namespace) -> dict[str, Any]:
     # Live use as in the guessing game: a person rendered 100 ms at a time (face images included) and the
     # estimator fed each chunk (body states online, one CNN face per classified step at batch 1).
     from perception.estimator import MoodEstimator
+    from perception.face import FaceClassifier
 
     def live(
         face_stride: int, face_fps: float = 30.0, frame_stride: int = 1, model: str = "thesis", n_live: int = 300
@@ -120,8 +121,13 @@ def bench_pipeline(args: argparse.Namespace) -> dict[str, Any]:
             face_fps=face_fps,
             face_frame_stride=frame_stride,
         )
-        est = MoodEstimator(model=model, face_stride=face_stride, use_given_scores=False)
-        est.classifier  # load the CNN outside the timing
+        # The cartoon faces are read by the CNN trained on them, as in the game.
+        est = MoodEstimator(
+            model=model,
+            classifier=FaceClassifier.load("synthetic"),
+            face_stride=face_stride,
+            use_given_scores=False,
+        )
         t_gen = t_est = 0.0
         for m in p.mood_timeline(n_live):
             t0 = time.perf_counter()
@@ -292,7 +298,7 @@ def bench_face(args: argparse.Namespace) -> dict[str, Any]:
     from perception.face import FaceClassifier
     from perception.streams.synthetic_face import synthetic_face_dataset
 
-    clf = FaceClassifier.load()
+    clf = FaceClassifier.load("synthetic")
     images, _ = synthetic_face_dataset(256, np.random.default_rng(args.seed))
     res: dict[str, Any] = {"torch_threads": torch.get_num_threads(), "checkpoint": clf.meta.get("path")}
     for batch in (1, 64):

@@ -997,7 +997,7 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
     )
 
     # --- the clips: model (CNN on face images) and judges, then the sensor sweeps on the same narrators
-    classifier = FaceClassifier.load(num_threads=1)
+    classifier = FaceClassifier.load("synthetic", num_threads=1)
     estimators = {
         "both": MoodEstimator(),
         "body_only": MoodEstimator(use_face=False),

@@ -166,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.use_fit and args.use_calibrated:
         parser.error("--use-fit and --use-calibrated exclude each other")
     t_start = time.perf_counter()
-    clf = FaceClassifier.load(num_threads=1)
+    clf = FaceClassifier.load("synthetic", num_threads=1)
     root = np.random.SeedSequence(args.seed)
     s_train, s_test, s_clips = root.spawn(3)
     n_steps = int(round(args.duration / 0.1))

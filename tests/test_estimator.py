@@ -221,7 +221,7 @@ def _cnn_or_skip():
     from perception.face import FaceClassifier
 
     try:
-        return FaceClassifier.load()
+        return FaceClassifier.load("synthetic")
     except PerceptionError as exc:  # pragma: no cover - the checkpoint ships with the repository
         pytest.skip(str(exc))
 

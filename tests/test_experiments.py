@@ -115,7 +115,7 @@ def test_exp2_synthetic_fusion_row_is_the_fusion_model(synthetic_run):
     # clip 0 (positive) again, from the script's seed tree (root seed 3 -> calibration, clips, judges)
     _, s_clips, _ = np.random.SeedSequence(3).spawn(3)
     rec, _ = mod._record_clip(s_clips.spawn(len(x))[0], 0, 80, 0.005, 0.02, images=True)
-    faces = FaceClassifier.load(num_threads=1).classify(rec.faces)
+    faces = FaceClassifier.load("synthetic", num_threads=1).classify(rec.faces)
     fusion = MoodEstimator(model="fusion")
     est = fusion.estimate(states=body_states(rec.skeleton), faces=faces)
     assert res["fusion_parameters"]["body_weight"] == fusion.hmm.body_weight

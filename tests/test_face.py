@@ -465,9 +465,8 @@ def test_flip_averaging_is_the_mean_of_both_softmaxes():
     got = FaceClassifier(model, flip=True).predict_proba(images)
     np.testing.assert_allclose(got, want.numpy(), atol=1e-6)
     sym = np.concatenate([images[:, :, :24], images[:, :, :24][:, :, ::-1]], axis=2)  # mirror-symmetric
-    np.testing.assert_allclose(
-        FaceClassifier(model, flip=True).predict_proba(sym), FaceClassifier(model).predict_proba(sym), atol=1e-6
-    )
+    plain, flipped = FaceClassifier(model), FaceClassifier(model, flip=True)
+    np.testing.assert_allclose(flipped.predict_proba(sym), plain.predict_proba(sym), atol=1e-6)
     assert FaceClassifier(model, {"tta_flip": True}).flip and not FaceClassifier(model).flip
 
 
@@ -477,5 +476,6 @@ def test_shipped_checkpoints_load_by_name(monkeypatch, tmp_path):
     syn = FaceClassifier.load("synthetic")
     assert syn.meta["path"] == str(face.SYNTHETIC_CHECKPOINT) and not syn.flip
     monkeypatch.setitem(face.CHECKPOINTS, "fer2013", tmp_path / "gone.pt")
-    with pytest.raises(PerceptionError, match="'fer2013' missing; rebuild it with `seamless-sim train-face --data"):
+    msg = "'fer2013' missing; rebuild it with `seamless-sim train-face --data"
+    with pytest.raises(PerceptionError, match=msg):
         FaceClassifier.load("fer2013")

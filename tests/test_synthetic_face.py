@@ -221,3 +221,37 @@ def test_episode_lengths_and_neutral_share_follow_expressiveness():
             low_share, low_neutral = dur[neutral].sum() / dur.sum(), dur[neutral].mean()
     assert low_share > dur[neutral].sum() / dur.sum() + 0.2  # e = 0.2 vs 0.9: far more neutral time
     assert low_neutral > dur[neutral].mean() + 0.4  # and longer neutral stretches
+
+
+# ---------------------------------------------------------------- real photographs instead of cartoons
+
+
+def test_real_face_bank_replaces_only_the_pixels():
+    from perception.streams.synthetic_face import RealFaceBank
+
+    rng = np.random.default_rng(77)
+    labels = np.repeat(np.arange(7), 3)
+    # Photo i is flat grey 10 * i + 20: a frame's class and source photo can be read back from its pixels.
+    photos = (np.arange(21, dtype=np.uint8)[:, None, None] * 10 + 20).repeat(48, 1).repeat(48, 2)
+    bank = RealFaceBank(photos, labels, source="flat test photos")
+    moods = np.repeat([0, 1, 0], 40)  # 12 s of 100 ms steps
+
+    def run(real):
+        face = SyntheticFace(np.random.default_rng(5), fps=30.0, real_faces=real)
+        return [face.step(int(m), 0.1) for m in moods]
+
+    cartoon, real = run(None), run(bank)
+    for a, b in zip(cartoon, real, strict=True):
+        np.testing.assert_array_equal(a.labels, b.labels)  # same expression process
+        np.testing.assert_array_equal(a.scores, b.scores)  # same upstream scores
+        np.testing.assert_array_equal(a.t, b.t)
+    labels_all = np.concatenate([c.labels for c in real])
+    images = np.concatenate([c.images for c in real])
+    source = np.rint((images.astype(float).mean(axis=(1, 2)) - 20) / 10).astype(int)  # noise sd 2 averages out
+    assert (labels[source] == labels_all).all()  # every frame shows a photo of its shown class
+    # One photograph per episode: the source changes only where the shown class (or the episode) changes.
+    changes = np.flatnonzero(np.diff(source))
+    assert changes.size < len(source) / 10
+    assert np.abs(images.astype(int) - photos[source]).max() <= 10  # +-1 px shift of a flat photo + noise
+    with pytest.raises(ValueError, match="no images of class"):
+        RealFaceBank(photos[:3], labels[:3])

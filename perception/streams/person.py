@@ -43,7 +43,7 @@ from perception.errors import MalformedInputError
 from perception.streams.face import FaceSequence
 from perception.streams.skeleton import SkeletonSequence
 from perception.streams.synthetic_body import DEFAULT_DROP_RATE, DEFAULT_NOISE_STD, BodyTraits, SyntheticBody
-from perception.streams.synthetic_face import FaceTraits, SyntheticFace
+from perception.streams.synthetic_face import FaceTraits, RealFaceBank, SyntheticFace
 from perception.thesis import KINECT_FPS, STATE_PERIOD
 
 __all__ = ["DEFAULT_EXPRESSIVENESS", "PersonChunk", "PersonTraits", "SyntheticPerson", "mood_timeline"]
@@ -163,6 +163,8 @@ class SyntheticPerson:
             :class:`~perception.streams.synthetic_face.SyntheticFace`): render just the faces that will be
             classified.
         t0: Time of the first frame [s].
+        real_faces: Show real face photographs of the shown expressions instead of cartoons (see
+            :class:`~perception.streams.synthetic_face.RealFaceBank`); every other stream is unchanged.
     """
 
     def __init__(
@@ -178,6 +180,7 @@ class SyntheticPerson:
         face_fps: float = KINECT_FPS,
         face_frame_stride: int = 1,
         t0: float = 0.0,
+        real_faces: RealFaceBank | None = None,
     ) -> None:
         if not isinstance(rng, np.random.Generator):
             raise MalformedInputError(f"rng must be a numpy Generator, got {type(rng).__name__}")
@@ -200,6 +203,7 @@ class SyntheticPerson:
             scores=face_scores,
             frame_stride=face_frame_stride,
             t0=t0,
+            real_faces=real_faces,
         )
         self.t0 = float(t0)
         self._n_steps = 0

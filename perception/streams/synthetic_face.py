@@ -65,17 +65,21 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass, fields
+from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 
+from perception.errors import MalformedInputError
 from perception.streams.face import FACE_SIZE, N_CLASSES, FaceSequence
+from perception.streams.fer2013 import read_fer2013
 from perception.thesis import FER_CLASSES, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
 
 __all__ = [
     "EMOTION_GIVEN_MOOD",
     "EXPRESSIONS",
     "FaceTraits",
+    "RealFaceBank",
     "SyntheticFace",
     "neutral_share",
     "render_face",
@@ -556,7 +560,9 @@ def _emotion_probs(mood: int, expressiveness: float) -> np.ndarray:
     return p / p.sum()
 
 
-def _episode_duration(rng: np.random.Generator, shown: int, incongruent: bool, expressiveness: float) -> float:
+def _episode_duration(
+    rng: np.random.Generator, shown: int, incongruent: bool, expressiveness: float
+) -> float:
     """Length of an expression episode [s] (see the module docstring)."""
     if shown == _NEUTRAL:
         lo, shape, scale = _NEUTRAL_EPISODE
@@ -584,6 +590,71 @@ def _scores(
     return e / e.sum(axis=1, keepdims=True)
 
 
+class RealFaceBank:
+    """Real face photographs by FER class, shown by :class:`SyntheticFace` instead of cartoons (sim-to-real).
+
+    Each expression episode of the simulated person shows one photograph of the episode's class, drawn from
+    the bank, for all of the episode's frames, each frame shifted by up to 1 px and with camera noise (sd 2
+    grey levels), as a video of a person holding an expression would give. What cartoons model and photos
+    cannot: the onset ramp and the weaker incongruent displays (a photograph has its own intensity, and the
+    identity changes between episodes, since FER2013 has one photo per person). Never ship the photos: give
+    the bank a user's own FER2013 copy (:meth:`from_fer2013`, by default its PrivateTest split, which no
+    shipped model was trained or selected on).
+
+    Args:
+        images: Grey 48x48 crops, shape (N, 48, 48), uint8.
+        labels: FER class index per image, shape (N,); every class must have at least one image.
+        source: Where the photos come from (for records).
+
+    Raises:
+        ValueError: A class without images, or wrong shapes.
+    """
+
+    def __init__(self, images: np.ndarray, labels: np.ndarray, source: str = "") -> None:
+        images, labels = np.asarray(images), np.asarray(labels)
+        if images.ndim != 3 or images.shape[1:] != (FACE_SIZE, FACE_SIZE) or images.dtype != np.uint8:
+            raise ValueError(f"images must be uint8 (N, 48, 48), got {images.dtype} {images.shape}")
+        if labels.shape != (len(images),):
+            raise ValueError(f"labels must have shape ({len(images)},), got {labels.shape}")
+        self._by_class = [np.flatnonzero(labels == c) for c in range(N_CLASSES)]
+        empty = [FER_CLASSES[c] for c in range(N_CLASSES) if self._by_class[c].size == 0]
+        if empty:
+            raise ValueError(f"RealFaceBank: no images of class(es) {', '.join(empty)}")
+        self.images = images
+        self.images.setflags(write=False)
+        self.labels = labels
+        self.source = source
+
+    @classmethod
+    def from_fer2013(cls, path: str | Path, split: str = "PrivateTest") -> RealFaceBank:
+        """The ``split`` of a FER2013 csv or image-folder tree (read by :func:`read_fer2013`).
+
+        Raises:
+            MalformedInputError: Unreadable data, or the split is empty.
+        """
+        data = read_fer2013(path)[split]
+        if len(data) == 0:
+            raise MalformedInputError(f"{path}: no {split} images")
+        return cls(data.images, data.labels, source=f"{path} ({split})")
+
+    def __len__(self) -> int:
+        return int(len(self.images))
+
+    def draw(self, expression: int, rng: np.random.Generator) -> np.ndarray:
+        """One photograph (48, 48) uint8 of class ``expression``, uniformly among the bank's."""
+        idx = self._by_class[int(expression)]
+        return self.images[idx[int(rng.integers(idx.size))]]
+
+    @staticmethod
+    def frame(photo: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """A video frame of a held photograph: shifted by up to 1 px (edges replicated), noise sd 2."""
+        dy, dx = rng.integers(-1, 2, size=2)
+        padded = np.pad(photo, 1, mode="edge")
+        img = padded[1 + dy : 1 + dy + FACE_SIZE, 1 + dx : 1 + dx + FACE_SIZE].astype(np.float32)
+        img += rng.normal(0.0, 2.0, size=img.shape).astype(np.float32)
+        return np.clip(img + 0.5, 0, 255).astype(np.uint8)
+
+
 class SyntheticFace:
     """A synthetic person's face over time; call :meth:`step` with the current mood to get the next frames.
 
@@ -602,6 +673,9 @@ class SyntheticFace:
             expressions are those of the full-rate stream at the delivered times; images and scores are
             drawn only for the delivered frames.
         t0: Time of the first frame [s].
+        real_faces: Show real photographs of the shown class (:class:`RealFaceBank`) instead of drawing
+            cartoons; the expression process and the scores are the same as with cartoons (same seed, same
+            shown classes), only the images differ.
     """
 
     def __init__(
@@ -614,10 +688,15 @@ class SyntheticFace:
         scores: bool = True,
         frame_stride: int = 1,
         t0: float = 0.0,
+        real_faces: RealFaceBank | None = None,
     ) -> None:
         if not (math.isfinite(fps) and fps > 0):
             raise ValueError(f"fps must be a positive number, got {fps}")
-        if isinstance(frame_stride, bool) or not isinstance(frame_stride, numbers.Integral) or frame_stride < 1:
+        if (
+            isinstance(frame_stride, bool)
+            or not isinstance(frame_stride, numbers.Integral)
+            or frame_stride < 1
+        ):
             raise ValueError(f"frame_stride must be an int >= 1, got {frame_stride!r}")
         if not (images or scores):
             raise ValueError("SyntheticFace needs images=True or scores=True")
@@ -636,6 +715,10 @@ class SyntheticFace:
         self._intensity = 1.0
         self._mood = -1
         self._blink_left = 0.0  # [s]
+        self.real_faces = real_faces
+        self._episode = 0  # count of expression episodes begun
+        self._photo_episode = -1  # episode whose photograph self._photo holds
+        self._photo: np.ndarray | None = None
 
     @property
     def time(self) -> float:
@@ -648,6 +731,7 @@ class SyntheticFace:
         incongruent = self._shown in _INCONGRUENT[mood]
         self._episode_left = _episode_duration(rng, self._shown, incongruent, e)
         self._episode_age = 0.0
+        self._episode += 1
         self._intensity = float(np.clip(0.45 + 0.55 * e + rng.normal(0, 0.12), 0.3, 1.0))
         if incongruent:
             # Expressions against the mood are fleeting and weak (a smile while telling a sad story).
@@ -678,6 +762,7 @@ class SyntheticFace:
         shown = np.empty(n, np.int64)
         strength = np.empty(n)
         blink = np.empty(n)
+        episode = np.empty(n, np.int64)
         for i in range(n):
             if mood != self._mood:
                 # A mood change ends the current episode: the face follows the mood promptly.
@@ -686,6 +771,7 @@ class SyntheticFace:
                 self._new_episode(mood)
             ramp = min(self._episode_age / _ONSET, 1.0)
             shown[i] = self._shown
+            episode[i] = self._episode
             strength[i] = 1.0 if self._shown == _NEUTRAL else self._intensity * ramp
             if self._blink_left <= 0 and rng.random() < _BLINK_RATE * dt:
                 self._blink_left = _BLINK_LEN
@@ -699,10 +785,24 @@ class SyntheticFace:
             # Only every frame_stride-th camera frame is delivered (and drawn): the expression process above
             # ran at the full rate, so the delivered frames show what a full-rate camera would show then.
             keep = k % self.frame_stride == 0
-            k, shown, strength, blink = k[keep], shown[keep], strength[keep], blink[keep]
+            k, shown, strength, blink, episode = (
+                k[keep],
+                shown[keep],
+                strength[keep],
+                blink[keep],
+                episode[keep],
+            )
         t = self.t0 + k / self.fps
         imgs = None
-        if self.images:
+        if self.images and self.real_faces is not None:
+            imgs = np.empty((k.size, FACE_SIZE, FACE_SIZE), np.uint8)
+            for i in range(k.size):
+                if episode[i] != self._photo_episode:
+                    self._photo = self.real_faces.draw(int(shown[i]), self._rng_img)
+                    self._photo_episode = int(episode[i])
+                assert self._photo is not None
+                imgs[i] = RealFaceBank.frame(self._photo, self._rng_img)
+        elif self.images:
             imgs = np.empty((k.size, FACE_SIZE, FACE_SIZE), np.uint8)
             for i in range(k.size):
                 imgs[i] = render_face(
