@@ -16,7 +16,6 @@ __all__ = ["ACTION_JOINTS", "GuessingGameJointEnv"]
 ACTION_JOINTS: tuple[str, ...] = (
     "neck_roll", "neck_yaw", *robot.arm_joint_names("left"), *robot.arm_joint_names("right"), "left_grip",
 )  # fmt: skip
-_TOL = 1e-6
 
 
 class GuessingGameJointEnv(GuessingGameEnv):
@@ -28,7 +27,8 @@ class GuessingGameJointEnv(GuessingGameEnv):
     ``Box(-1, 1, (15,))``: targets of ``ACTION_JOINTS`` (neck_roll, neck_yaw, left_q1..6, right_q1..6, left_grip),
     each mapped linearly from [-1, 1] onto the joint's range (``Twin.lower`` .. ``Twin.upper``). The servos
     rate-limit and track them. ``left_grip`` at -1 opens the hand (the ball falls), at +1 closes it. Actions
-    outside [-1, 1] or non-finite raise ``ValueError`` (they are not clipped silently).
+    outside [-1, 1] are clipped to it (as Gymnasium's MuJoCo envs do); a wrong shape, a non-numeric dtype
+    (bool, complex, object, str) or a non-finite entry raises ``ValueError``.
 
     ## Observation Space
 
@@ -42,8 +42,11 @@ class GuessingGameJointEnv(GuessingGameEnv):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version. December 2026, Gymnasium conventions only: out-of-bounds actions are clipped (they
+      raised), non-numeric dtypes raise; ``metadata["render_fps"]`` is 10, one frame per 0.1 s step.
     """
+
+    metadata = {**GuessingGameEnv.metadata, "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, *, config: GameConfig | None = None, **kwargs: Any) -> None:
         kwargs.setdefault("obs_mode", "full")
@@ -56,14 +59,14 @@ class GuessingGameJointEnv(GuessingGameEnv):
 
     def action_to_targets(self, action: np.ndarray) -> np.ndarray:
         """Joint targets (16,) in ``Twin.joint_names`` order for an action (15,) in [-1, 1]."""
-        a = np.asarray(action, dtype=float)
+        raw = np.asarray(action)
+        if raw.dtype.kind not in "fiu":
+            raise ValueError(f"action must be a float array, got dtype {raw.dtype}")
+        a = raw.astype(float)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
         if not np.isfinite(a).all():
             raise ValueError(f"action has a non-finite entry at index {int(np.argmax(~np.isfinite(a)))}")
-        if (np.abs(a) > 1.0 + _TOL).any():
-            k = int(np.argmax(np.abs(a) > 1.0 + _TOL))
-            raise ValueError(f"action[{k}] ({ACTION_JOINTS[k]}) = {a[k]} is outside [-1, 1]")
         targets = self.twin.targets.copy()
         targets[self._action_index] = self._lo + (np.clip(a, -1.0, 1.0) + 1.0) / 2.0 * (self._hi - self._lo)
         return targets

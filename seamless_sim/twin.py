@@ -390,7 +390,11 @@ class Twin:
 
 
 class VideoWriter:
-    """Write RGB frames to an ``.mp4`` (MPEG-4 via OpenCV; opens on the first frame).
+    """Write RGB frames to an H.264 ``.mp4`` (yuv420p, ffmpeg from imageio-ffmpeg; opens on the first frame).
+
+    H.264 in yuv420p is what browsers, Jupyter and VS Code play (OpenCV's ``mp4v`` is not). Frames of odd
+    width or height are padded by one edge row/column (yuv420p needs even sizes). The video is written to a
+    temporary file next to ``path`` and renamed onto it by :meth:`close`, so ``path`` is never a partial video.
 
     Args:
         path: Output file; parent directories are created.
@@ -405,31 +409,42 @@ class VideoWriter:
         self.n_frames = 0
         self._writer: Any = None
         self._size: tuple[int, int] | None = None
+        self._tmp = self.path.with_name(f".{self.path.stem}.partial{self.path.suffix or '.mp4'}")
 
     def write(self, frame: np.ndarray) -> None:
         """Append one (H, W, 3) uint8 RGB frame."""
-        import cv2
-
         frame = np.asarray(frame)
         if frame.ndim != 3 or frame.shape[2] != 3 or frame.dtype != np.uint8:
             raise InvalidInputError(f"frame must be (H, W, 3) uint8, got {frame.shape} {frame.dtype}")
         h, w = frame.shape[:2]
         if self._writer is None:
+            import imageio_ffmpeg
+
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (w, h))
-            if not self._writer.isOpened():
-                raise SeamlessError(f"OpenCV cannot write {self.path}")
+            self._writer = imageio_ffmpeg.write_frames(
+                str(self._tmp), (w + w % 2, h + h % 2), fps=self.fps, codec="libx264", pix_fmt_in="rgb24",
+                pix_fmt_out="yuv420p", macro_block_size=1, quality=None, ffmpeg_log_level="error",
+                output_params=["-crf", "23", "-preset", "veryfast", "-movflags", "+faststart", "-f", "mp4"],
+            )  # fmt: skip
+            self._writer.send(None)  # start ffmpeg
             self._size = (w, h)
         elif (w, h) != self._size:
             raise InvalidInputError(f"frame size {(w, h)} differs from the video's {self._size}")
-        self._writer.write(frame[:, :, ::-1])
+        if w % 2 or h % 2:
+            frame = np.pad(frame, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+        self._writer.send(np.ascontiguousarray(frame))
         self.n_frames += 1
 
     def close(self) -> None:
-        """Finish the file."""
+        """Finish the file (and move it into place)."""
         if self._writer is not None:
-            self._writer.release()
-            self._writer = None
+            writer, self._writer = self._writer, None
+            try:
+                writer.close()
+            except BaseException:
+                self._tmp.unlink(missing_ok=True)
+                raise
+            self._tmp.replace(self.path)
 
     def __enter__(self) -> VideoWriter:
         return self

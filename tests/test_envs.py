@@ -111,7 +111,7 @@ def test_invalid_actions_raise(env):
             env.step(bad)
     j = gym.make("Seamless/GuessingGameJoint-v0", **FAST)
     j.reset(seed=0)
-    for bad in (np.zeros(14), np.full(15, 1.5), np.full(15, np.nan)):
+    for bad in (np.zeros(14), np.full(15, np.nan), np.ones(15, bool), np.full(15, "x")):
         with pytest.raises(ValueError):
             j.step(bad)
     j.close()
