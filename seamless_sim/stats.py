@@ -1,4 +1,4 @@
-"""Paired t-test as in thesis Eq. 4-1..4-3, with an exact Student t distribution that needs no scipy."""
+"""Paired t-test as in thesis Eq. 4-1..4-3; the Student t distribution comes from scipy."""
 
 from __future__ import annotations
 
@@ -6,8 +6,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import special
+from scipy import stats as _sps
 
-from seamless_sim.errors import InvalidInputError, SeamlessError
+from seamless_sim.errors import InvalidInputError
 
 __all__ = [
     "ALTERNATIVES",
@@ -25,171 +27,13 @@ __all__ = [
 ALTERNATIVES = ("two-sided", "greater", "less")
 
 _EPS = float(np.finfo(float).eps)
-_FLOAT_MAX = float(np.finfo(float).max)
-_TINY = 1e-300
-_LOG2 = math.log(2.0)
 # A spread of differences below this many ulps of the data's magnitude is rounding noise (for example
 # x = y + 0.1 in binary floats), not a variance: t would be a meaningless 1e15.
 _ZERO_VARIANCE_ULPS = 16.0
-# Stirling correction series delta(z) = lgamma(z) - [(z - 1/2) ln z - z + ln(2 pi) / 2], coefficients of
-# z^-1, z^-3, ..., z^-13 (Abramowitz & Stegun 6.1.41); for z >= 8 the omitted terms are below 1e-15.
-_STIRLING = (1 / 12, -1 / 360, 1 / 1260, -1 / 1680, 1 / 1188, -691 / 360360, 1 / 156)
-_STIRLING_MIN = 8.0
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Special functions (scalar kernels on Python floats; the public wrappers broadcast them over arrays)
-
-
-def _stirling_delta(z: float) -> float:
-    inv2 = 1.0 / (z * z)
-    acc = 0.0
-    for c in reversed(_STIRLING):
-        acc = acc * inv2 + c
-    return acc / z
-
-
-def _lgamma_diff(a: float, b: float) -> float:
-    """Return lgamma(a) - lgamma(a + b) for a >= 8, b > 0, without cancelling two large numbers."""
-    return (
-        -(a - 0.5) * math.log1p(b / a) - b * math.log(a + b) + b + _stirling_delta(a) - _stirling_delta(a + b)
-    )
-
-
-def _log_beta(a: float, b: float) -> float:
-    small, big = (a, b) if a <= b else (b, a)
-    if big < _STIRLING_MIN:
-        return math.lgamma(a) + math.lgamma(b) - math.lgamma(a + b)
-    return math.lgamma(small) + _lgamma_diff(big, small)
-
-
-def _beta_continued_fraction(a: float, b: float, x: float) -> float:
-    """Continued fraction of I_x(a, b) (Numerical Recipes 6.4, modified Lentz); fast for x < (a+1)/(a+b+2)."""
-    qab, qap, qam = a + b, a + 1.0, a - 1.0
-    c = 1.0
-    d = 1.0 - qab * x / qap
-    d = 1.0 / (d if abs(d) > _TINY else _TINY)
-    h = d
-    # Needs O(sqrt(max(a, b))) terms near the switch point x = (a+1)/(a+b+2); the bound is generous.
-    max_iter = 200 + int(20 * math.sqrt(max(a, b)))
-    for m in range(1, max_iter + 1):
-        m2 = 2 * m
-        aa = m * (b - m) * x / ((qam + m2) * (a + m2))
-        d = 1.0 + aa * d
-        d = 1.0 / (d if abs(d) > _TINY else _TINY)
-        c = 1.0 + aa / c
-        c = c if abs(c) > _TINY else _TINY
-        h *= d * c
-        aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2))
-        d = 1.0 + aa * d
-        d = 1.0 / (d if abs(d) > _TINY else _TINY)
-        c = 1.0 + aa / c
-        c = c if abs(c) > _TINY else _TINY
-        delta = d * c
-        h *= delta
-        if abs(delta - 1.0) <= _EPS:
-            return h
-    raise SeamlessError(f"incomplete beta continued fraction did not converge for a={a}, b={b}, x={x}")
-
-
-def _log_ibeta(a: float, b: float, log_x: float, log_y: float) -> float:
-    """Return log I_x(a, b) given log(x) and log(1 - x), each computed without cancellation by the caller."""
-    if log_x == -math.inf:
-        return -math.inf
-    if log_y == -math.inf:
-        return 0.0
-    x = math.exp(log_x)
-    log_front = a * log_x + b * log_y - _log_beta(a, b)
-    if x < (a + 1.0) / (a + b + 2.0):
-        return log_front + math.log(_beta_continued_fraction(a, b, x)) - math.log(a)
-    # Symmetry I_x(a, b) = 1 - I_{1-x}(b, a) keeps the continued fraction in its fast-converging region.
-    rest = math.exp(log_front) * _beta_continued_fraction(b, a, math.exp(log_y)) / b
-    return math.log1p(-min(rest, 1.0)) if rest < 1.0 else -math.inf
-
-
-def _ibeta_scalar(a: float, b: float, x: float) -> float:
-    if x <= 0.0:
-        return 0.0
-    if x >= 1.0:
-        return 1.0
-    return math.exp(_log_ibeta(a, b, math.log(x), math.log1p(-x)))
-
-
-def _t_log_xy(t: float, df: float) -> tuple[float, float]:
-    """log(x) and log(1 - x) for x = df / (df + t^2), t != 0, without overflow or underflow."""
-    log_q = 2.0 * (math.log(abs(t)) - 0.5 * math.log(df))  # log(t^2 / df); +inf for t = +-inf
-    if log_q <= 0.0:
-        log1p_q = math.log1p(math.exp(log_q))
-        return -log1p_q, log_q - log1p_q
-    log1p_r = math.log1p(math.exp(-log_q))  # r = df / t^2 <= 1
-    return -log_q - log1p_r, -log1p_r
-
-
-def _t_log_two_sided(t: float, df: float) -> float:
-    """Return log P(|T| >= |t|) = log I_{df/(df+t^2)}(df/2, 1/2)."""
-    if t == 0.0:
-        return 0.0
-    return min(0.0, _log_ibeta(0.5 * df, 0.5, *_t_log_xy(t, df)))
-
-
-def _t_two_sided_scalar(t: float, df: float) -> float:
-    return math.exp(_t_log_two_sided(t, df))
-
-
-def _t_cdf_scalar(t: float, df: float) -> float:
-    if t == 0.0:
-        return 0.5
-    half_tail = 0.5 * _t_two_sided_scalar(t, df)
-    return half_tail if t < 0.0 else 1.0 - half_tail
-
-
-def _t_log_pdf_scalar(t: float, df: float) -> float:
-    if math.isinf(t):
-        return -math.inf
-    if t == 0.0:
-        log1p_q = 0.0
-    else:
-        log_q = 2.0 * (math.log(abs(t)) - 0.5 * math.log(df))
-        log1p_q = math.log1p(math.exp(log_q)) if log_q <= 0.0 else log_q + math.log1p(math.exp(-log_q))
-    return -_log_beta(0.5, 0.5 * df) - 0.5 * math.log(df) - 0.5 * (df + 1.0) * log1p_q
-
-
-def _t_ppf_scalar(q: float, df: float) -> float:
-    if q == 0.0:
-        return -math.inf
-    if q == 1.0:
-        return math.inf
-    if q == 0.5:
-        return 0.0
-    # Solve the upper tail P(T > t) = tail for t >= 0; the lower half follows by symmetry.
-    tail = min(q, 1.0 - q)
-    sign = 1.0 if q > 0.5 else -1.0
-    log_tail = math.log(tail)
-
-    def f(t: float) -> float:  # decreasing in t; root where it is 0
-        return _t_log_two_sided(t, df) - _LOG2 - log_tail
-
-    lo, hi = 0.0, 1.0
-    while f(hi) > 0.0:
-        if hi > _FLOAT_MAX / 2.0:  # the quantile lies beyond the float range
-            return sign * math.inf
-        lo, hi = hi, 2.0 * hi
-    t = 0.5 * (lo + hi)
-    for _ in range(200):
-        ft = f(t)
-        if ft == 0.0:
-            break
-        if ft > 0.0:
-            lo = t
-        else:
-            hi = t
-        if hi - lo <= 4.0 * _EPS * hi:
-            break
-        # Newton on log(tail): d/dt log(sf(t)) = -pdf(t) / sf(t); bisect when the step leaves the bracket.
-        slope = -math.exp(_t_log_pdf_scalar(t, df) - (_t_log_two_sided(t, df) - _LOG2))
-        step = t - ft / slope if slope < 0.0 else math.nan
-        t = step if lo < step < hi else 0.5 * (lo + hi)
-    return sign * t
+# The Student t distribution (scipy), with this package's argument checks
 
 
 def _check_positive(name: str, v: object) -> np.ndarray:
@@ -209,19 +53,15 @@ def _check_not_nan(name: str, v: np.ndarray) -> np.ndarray:
     return v
 
 
-def _apply(kernel, *args: np.ndarray) -> float | np.ndarray:
-    # The kernels run on Python floats (faster than numpy scalars, and math.* raises instead of warning).
-    out = np.vectorize(lambda *a: kernel(*map(float, a)), otypes=[float])(*args)
-    return float(out) if out.ndim == 0 else out
+def _out(v: np.ndarray) -> float | np.ndarray:
+    v = np.asarray(v, dtype=float)
+    return float(v) if v.ndim == 0 else v
 
 
 def regularized_incomplete_beta(
     a: float | np.ndarray, b: float | np.ndarray, x: float | np.ndarray
 ) -> float | np.ndarray:
-    """Regularized incomplete beta function I_x(a, b), by its continued fraction (no scipy).
-
-    Measured against ``scipy.special.betainc`` for a, b in [0.1, 500]: within 1e-11 relative (typically
-    1e-13). The t distribution uses b = 1/2 only.
+    """Regularized incomplete beta function I_x(a, b) (``scipy.special.betainc``).
 
     Args:
         a: First shape parameter, > 0; broadcast with ``b`` and ``x``.
@@ -239,14 +79,13 @@ def regularized_incomplete_beta(
     x = _check_not_nan("x", x)
     if np.any((x < 0.0) | (x > 1.0)):
         raise InvalidInputError(f"x must lie in [0, 1], got {x[(x < 0.0) | (x > 1.0)][0]}")
-    return _apply(_ibeta_scalar, a, b, x)
+    return _out(special.betainc(a, b, x))
 
 
 def t_cdf(t: float | np.ndarray, df: float | np.ndarray) -> float | np.ndarray:
     """Student t cumulative distribution P(T <= t).
 
-    Computed as I_{df/(df+t^2)}(df/2, 1/2) / 2 (or 1 minus that for t > 0). Measured against scipy and mpmath:
-    about 1e-13 relative for df up to 1e3, 1e-11 up to 1e6.
+    ``scipy.stats.t.cdf``.
 
     Args:
         t: Statistic (dimensionless), any shape; +-inf allowed.
@@ -258,7 +97,7 @@ def t_cdf(t: float | np.ndarray, df: float | np.ndarray) -> float | np.ndarray:
     Raises:
         InvalidInputError: ``t`` is NaN or ``df`` is not finite and > 0.
     """
-    return _apply(_t_cdf_scalar, _check_not_nan("t", t), _check_positive("df", df))
+    return _out(_sps.t.cdf(_check_not_nan("t", t), _check_positive("df", df)))
 
 
 def t_sf(t: float | np.ndarray, df: float | np.ndarray) -> float | np.ndarray:
@@ -274,11 +113,11 @@ def t_sf(t: float | np.ndarray, df: float | np.ndarray) -> float | np.ndarray:
     Raises:
         InvalidInputError: ``t`` is NaN or ``df`` is not finite and > 0.
     """
-    return _apply(_t_cdf_scalar, -_check_not_nan("t", t), _check_positive("df", df))
+    return _out(_sps.t.sf(_check_not_nan("t", t), _check_positive("df", df)))
 
 
 def t_two_sided_p(t: float | np.ndarray, df: float | np.ndarray) -> float | np.ndarray:
-    """Two-sided p-value P(|T| >= |t|) = I_{df/(df+t^2)}(df/2, 1/2).
+    """Two-sided p-value P(|T| >= |t|) = 2 P(T > |t|) (scipy's survival function: accurate in the far tails).
 
     Args:
         t: Statistic, any shape.
@@ -290,7 +129,8 @@ def t_two_sided_p(t: float | np.ndarray, df: float | np.ndarray) -> float | np.n
     Raises:
         InvalidInputError: ``t`` is NaN or ``df`` is not finite and > 0.
     """
-    return _apply(_t_two_sided_scalar, _check_not_nan("t", t), _check_positive("df", df))
+    t = _check_not_nan("t", t)
+    return _out(np.minimum(2.0 * _sps.t.sf(np.abs(t), _check_positive("df", df)), 1.0))
 
 
 def t_pdf(t: float | np.ndarray, df: float | np.ndarray) -> float | np.ndarray:
@@ -306,15 +146,13 @@ def t_pdf(t: float | np.ndarray, df: float | np.ndarray) -> float | np.ndarray:
     Raises:
         InvalidInputError: ``t`` is NaN or ``df`` is not finite and > 0.
     """
-    return _apply(
-        lambda t, df: math.exp(_t_log_pdf_scalar(t, df)), _check_not_nan("t", t), _check_positive("df", df)
-    )
+    return _out(_sps.t.pdf(_check_not_nan("t", t), _check_positive("df", df)))
 
 
 def t_ppf(q: float | np.ndarray, df: float | np.ndarray) -> float | np.ndarray:
     """Student t quantile: the t with P(T <= t) = q (q = 0.975 gives the two-tailed 5 % critical value).
 
-    Safeguarded Newton iteration on the log tail, to about 4 ulps.
+    ``scipy.stats.t.ppf``.
 
     Args:
         q: Cumulative probability in [0, 1] (0 and 1 give -inf and +inf).
@@ -329,7 +167,7 @@ def t_ppf(q: float | np.ndarray, df: float | np.ndarray) -> float | np.ndarray:
     q = _check_not_nan("q", q)
     if np.any((q < 0.0) | (q > 1.0)):
         raise InvalidInputError(f"q must lie in [0, 1], got {q[(q < 0.0) | (q > 1.0)][0]}")
-    return _apply(_t_ppf_scalar, q, _check_positive("df", df))
+    return _out(_sps.t.ppf(q, _check_positive("df", df)))
 
 
 # ---------------------------------------------------------------------------------------------------------
