@@ -300,7 +300,8 @@ class FaceDetector:
         min_neighbors: ``detectMultiScale`` minimum neighbour count; higher means fewer false positives.
         min_size: Smallest face side to look for, in [px] of the source frame.
         margin: Fraction of the box side added on every side before cropping (0 = the Haar box itself,
-            which is close to FER2013's framing).
+            the framing of the synthetic faces; the real-camera checkpoint records the margin that matches
+            FER2013's framing as ``meta["crop_margin"]``, which ``seamless-sim perceive`` applies).
 
     Raises:
         MalformedInputError: The cascade file is missing or cannot be loaded (for example OpenCV 5.x, which
@@ -344,18 +345,22 @@ class FaceDetector:
         self.min_size = int(min_size)
         self.margin = float(margin)
 
-    def detect(self, gray: np.ndarray) -> tuple[int, int, int, int] | None:
-        """Box ``(x, y, w, h)`` [px] of the largest face in a grey uint8 frame (H, W), or None."""
+    def detect_all(self, gray: np.ndarray) -> list[tuple[int, int, int, int]]:
+        """Every face box ``(x, y, w, h)`` [px] the cascade finds in a grey uint8 frame (H, W)."""
         found = self._classifier.detectMultiScale(
             gray,
             scaleFactor=self.scale_factor,
             minNeighbors=self.min_neighbors,
             minSize=(self.min_size, self.min_size),
         )
-        if len(found) == 0:
+        return [(int(b[0]), int(b[1]), int(b[2]), int(b[3])) for b in found]
+
+    def detect(self, gray: np.ndarray) -> tuple[int, int, int, int] | None:
+        """Box ``(x, y, w, h)`` [px] of the largest face in a grey uint8 frame (H, W), or None."""
+        found = self.detect_all(gray)
+        if not found:
             return None
-        x, y, w, h = max((tuple(int(v) for v in b) for b in found), key=lambda b: b[2] * b[3])
-        return x, y, w, h
+        return max(found, key=lambda b: b[2] * b[3])
 
     def crop(self, gray: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
         """The 48x48 uint8 crop of ``box`` (grown by ``margin``, clipped to the frame) from a grey frame."""

@@ -37,7 +37,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--duration", type=float, default=10.0, help="--synthetic: length [s] (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="--synthetic: random seed (default 0)")
-    parser.add_argument("--checkpoint", type=Path, help="face CNN checkpoint (default: the shipped one)")
+    parser.add_argument(
+        "--checkpoint",
+        help="face CNN: a checkpoint file or a shipped name (default: 'fer2013', the real-camera model, for "
+        "recordings; 'synthetic' for --synthetic, whose faces are cartoons)",
+    )
     parser.add_argument(
         "--window", type=int, default=10, help="face window of the transitions [steps of 100 ms]"
     )
@@ -173,14 +177,13 @@ def run(args: argparse.Namespace) -> int:
             prepare_output_file(target)
     try:
         from perception.estimator import MoodEstimator
+        from perception.face import FaceClassifier
         from perception.mood import MoodHMM
 
-        classifier = None
         truth = None
-        if args.checkpoint is not None:
-            from perception.face import FaceClassifier
-
-            classifier = FaceClassifier.load(args.checkpoint)
+        name = args.checkpoint or ("synthetic" if args.synthetic is not None else "fer2013")
+        wants_cnn = args.face is not None or args.synthetic is not None or args.checkpoint is not None
+        classifier = FaceClassifier.load(name) if wants_cnn else None
         estimator = MoodEstimator(MoodHMM(window=args.window), classifier)
         if args.synthetic is not None:
             from perception.streams.person import SyntheticPerson
@@ -202,7 +205,12 @@ def run(args: argparse.Namespace) -> int:
 
                 if not args.face.exists():
                     raise InvalidInputError(f"{args.face}: no such file or folder")
-                faces = read_faces(args.face, fps=args.face_fps)
+                from perception.streams.face import FaceDetector
+
+                # Crop as the checkpoint's training faces were framed (its crop_margin, chosen on FER2013).
+                assert classifier is not None
+                detector = FaceDetector(margin=float(classifier.meta.get("crop_margin", 0.0)))
+                faces = read_faces(args.face, fps=args.face_fps, detector=detector)
             title = str(args.file.name)
         if len(skeleton) == 0:
             raise InvalidInputError(f"{args.file}: the recording has no frames")
