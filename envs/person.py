@@ -42,7 +42,8 @@ class GamePersonTraits:
 
     Attributes:
         expressiveness: Face expressiveness in [0, 1].
-        noise_std: Kinect joint noise [m].
+        noise_std: Extra white Kinect joint noise [m], on top of the noise model fitted to real recordings
+            (``perception.streams.kinect_noise``; issue 12).
         drop_rate: Share of dropped skeleton frames.
         reaction_delay: Delay between the ball's position and the person's reaction [s].
         mood_inertia: Time constant of the mood's drift [s].
@@ -51,7 +52,7 @@ class GamePersonTraits:
     """
 
     expressiveness: float = 0.6
-    noise_std: float = 0.005
+    noise_std: float = 0.0
     drop_rate: float = 0.02
     reaction_delay: float = 0.5
     mood_inertia: float = 0.8
@@ -81,7 +82,7 @@ class PersonTraitRanges:
     """Uniform ranges a population of persons is drawn from (``sample_traits``); a pair (x, x) fixes a trait."""
 
     expressiveness: tuple[float, float] = (0.4, 1.0)
-    noise_std: tuple[float, float] = (0.003, 0.008)
+    noise_std: tuple[float, float] = (0.0, 0.0)  # extra white noise; the fitted Kinect model is always on
     drop_rate: tuple[float, float] = (0.0, 0.04)
     reaction_delay: tuple[float, float] = (0.3, 0.8)
     mood_inertia: tuple[float, float] = (0.4, 1.5)

@@ -1598,7 +1598,7 @@ def main(argv: list[str] | None = None) -> int:
     syn.add_argument("--calibration-clips", type=int, default=80,
                      help="separate clips that fix the judges' knowledge and calibration")  # fmt: skip
     syn.add_argument("--noise-levels", type=float, nargs="+", default=[0.0, 0.005, 0.01, 0.02, 0.04, 0.07, 0.1],
-                     metavar="M", help="Kinect joint noise SDs to sweep [m]")  # fmt: skip
+                     metavar="M", help="extra white Kinect joint noise SDs to sweep [m], on top of the fitted model")  # fmt: skip
     syn.add_argument("--drop-levels", type=float, nargs="+", default=[0.0, 0.02, 0.1, 0.2, 0.3, 0.5],
                      metavar="P", help="dropped-frame shares to sweep")  # fmt: skip
     args = parser.parse_args(argv)

@@ -8,18 +8,20 @@ point tracks (for example the robot's own head and hand sites, issue 5):
 feature             unit   definition (per 100 ms step ``n``; all windows centred on the step)
 =================== ====== ===================================================================================
 ``dx, dy, dz``      m      triangle centroid (head, left hand, right hand) minus the reference point
-                           (SpineBase), along the feature axes (below); mean over the step's frames
+                           (SpineMid by default, SPEC.md section 3), along the feature axes (below); mean
+                           over the step's frames
 ``l1, l2, l3``      m      side lengths: ``l1`` = head-left hand, ``l2`` = left hand-right hand,
                            ``l3`` = right hand-head; mean over the step's frames
 ``shoulder_width``  m      ShoulderLeft-ShoulderRight distance, median over the 1 s motion window
-``speed``           m/s    speed of both hands: mean over the two hands per frame, median over the 0.5 s
-                           speed window (the median ignores the brief peak of a posture change)
-``motion``          m/s    the same per-frame both-hand speed, median over the 1 s motion window
+``speed``           m/s    hand-motion speed (step 3 below): mean over the two hands per frame, median
+                           over the 0.5 s speed window (the median ignores the brief peak of a posture
+                           change); Eq. 3-3's 0.39 m/s applies to this signal
+``motion``          m/s    the same per-frame hand-motion speed, median over the 1 s motion window
                            (the "hands moving" gate of :mod:`perception.states`)
 ``direction_change`` rad   elbow-angle frequency magnitude over the 2 s window, see below
 =================== ====== ===================================================================================
 
-Axes and signs: ``dy`` is the vertical offset (positive = above SpineBase). With the default
+Axes and signs: ``dy`` is the vertical offset (positive = above the reference point). With the default
 :data:`AXES_KINECT` (a person facing the Kinect), ``dx`` is along camera +x (toward the person's right) and
 ``dz`` is along camera -z, i.e. **toward the camera = in front of the person** (positive = hands and head
 ahead of the pelvis, matching the positive dz of thesis Table 3-9). Other frames pass ``axes`` (rows: the
@@ -32,14 +34,24 @@ Signal path (every number here is a module constant):
    step ``n`` = frames ``3n .. 3n+2``, covering ``[t0 + 0.1 n, t0 + 0.1 (n+1))``). Each joint is linearly
    interpolated between its tracked samples across gaps (dropped frames or untracked joints) of at most
    :data:`MAX_GAP` = 0.5 s; longer gaps stay missing (NaN) and are never filled or held.
-2. **Smoothing**: a Gaussian of :data:`SMOOTH_SIGMA` = 50 ms (-1 dB at 1.5 Hz) on every coordinate used for
-   the triangle, the shoulder width and the hand speeds; it keeps 5 mm Kinect jitter from showing up as about
-   0.35 m/s of fake hand speed. The elbow angles use the unsmoothed positions (jitter spreads over all
-   spectral bins, about 0.01 rad each, and smoothing would damp the gesture band).
-3. **Per frame**: triangle, shoulder width, hand speeds (central differences), elbow angles (interior angle
-   at the elbow between the upper arm and the forearm, shoulder-elbow-wrist, in rad; pi = straight arm;
-   the hand stands in for a missing wrist).
-4. **Per step**: the windowed statistics of the table above. ``direction_change``: for each elbow, the
+2. **Smoothing** of the triangle and shoulder points: a running median of :data:`MEDIAN_TAPS` = 5 frames
+   (rejects the jumps of "inferred" Kinect joints, which last one to three frames), then a Gaussian of
+   :data:`SMOOTH_SIGMA` = 50 ms (-1 dB at 1.5 Hz). The elbow angles use the unsmoothed positions (jitter
+   spreads over all spectral bins, about 0.01 rad each, and smoothing would damp the gesture band).
+3. **Hand motion** (``speed`` and ``motion``): the point of each hand is its **wrist** (the Kinect tracks
+   it better than the hand joint: on the NTU samples the hand joints are "inferred" in 44-64 % of the
+   frames, the wrists less often, and hand-only motion such as rubbing the hands is not an arm gesture);
+   the hand joint stands in where the wrist is missing. Its positions go through the same 5-frame running
+   median, then a Savitzky-Golay first derivative (:data:`SG_TAPS` = 11 frames = 0.37 s, quadratic), whose
+   norm is the hand's speed. Against the 50 ms Gaussian and central differences used before, this cuts
+   the still-wrist speed on the real NTU recordings by about a factor of two (``experiments/ntu_real.py``);
+   it passes a sinusoidal gesture at 0.5 / 1 / 2 / 3 Hz with a gain of 0.97 / 0.88 / 0.57 / 0.22 (the
+   derivative filter's response), so fast oscillations read slower than they are. Central differences of
+   the median-filtered track stand in near gaps where the derivative window is incomplete.
+4. **Per frame**: triangle, shoulder width, elbow angles (interior angle at the elbow between the upper arm
+   and the forearm, shoulder-elbow-wrist, in rad; pi = straight arm; the hand stands in for a missing
+   wrist).
+5. **Per step**: the windowed statistics of the table above. ``direction_change``: for each elbow, the
    angle over the :data:`DC_WINDOW` = 2 s window (61 frames) centred on the step is weighted by a Hann
    window, its weighted linear trend is removed (a slow monotonic bend is not a change of direction), and
    its single-sided amplitude spectrum ``2 |sum_k w_k r_k exp(-2 pi i f t_k)| / sum_k w_k`` (in rad: a
@@ -49,7 +61,7 @@ Signal path (every number here is a module constant):
    counts for a window when at least half of the window's weight has data.
 
 Missing data: a step's shape features need the head, both hands, the reference point and both shoulders in
-at least one of its frames; speed/motion need one hand. Where a feature cannot be computed it is NaN and
+at least one of its frames; speed/motion need one hand (wrist or hand joint). Where a feature cannot be computed it is NaN and
 ``valid`` is False (the state classifier then flags the step, it never guesses).
 """
 
@@ -59,6 +71,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from perception.errors import PerceptionError
 from perception.streams.skeleton import JOINT_INDEX, SkeletonSequence
 from perception.thesis import KINECT_FPS, STATE_PERIOD
 
@@ -74,10 +87,14 @@ __all__ = [
     "MOTION_WINDOW",
     "SMOOTH_SIGMA",
     "SPEED_WINDOW",
+    "MEDIAN_TAPS",
+    "REFERENCE_JOINT",
+    "SG_TAPS",
     "LMAFeatures",
     "direction_change",
     "elbow_angle",
     "features_of_joints",
+    "hand_motion_speed",
     "kinect_feature_joints",
     "lma_features",
     "lma_features_from_points",
@@ -94,6 +111,10 @@ MOTION_WINDOW = 1.0  # [s] median hand speed window for the moving gate and shou
 DC_WINDOW = 2.0  # [s] elbow-angle spectrum window (61 frames)
 DC_FREQS = np.arange(0.5, 5.0 + 1e-9, 0.25)  # [Hz] spectrum evaluation grid
 DC_FREQS.setflags(write=False)
+MEDIAN_TAPS = 5  # running median before smoothing and before the hand-motion derivative [frames]
+SG_TAPS = 11  # Savitzky-Golay first-derivative window of the hand motion [frames] (quadratic)
+_SG_ORDER = 2
+REFERENCE_JOINT = "SpineMid"  # default centroid reference (SPEC.md section 3)
 _DC_MIN_WEIGHT = 0.5  # fraction of the window weight an elbow needs
 _GRID_TOL = 1e-6  # [s] a timestamp this close to a grid point sits on it
 _STEP_EPS = 1e-6  # fraction of a step: float slack when assigning times to steps
@@ -109,16 +130,19 @@ _SPEED_HALF = int(round(SPEED_WINDOW * FEATURE_FPS / 2))  # 7 -> 15 frames
 _MOTION_HALF = int(round(MOTION_WINDOW * FEATURE_FPS / 2))  # 15 -> 31 frames
 _DC_HALF = int(round(DC_WINDOW * FEATURE_FPS / 2))  # 30 -> 61 frames
 # Grid frames needed on each side of a step's frames (used by the online tracker as well).
-CONTEXT_FRAMES = max(_DC_HALF, _MOTION_HALF, _SPEED_HALF + 1) + _SMOOTH_RADIUS + 1
+_MEDIAN_HALF = MEDIAN_TAPS // 2
+_SG_HALF = SG_TAPS // 2
+CONTEXT_FRAMES = (
+    max(_DC_HALF, _MOTION_HALF + _SG_HALF, _SPEED_HALF + _SG_HALF) + _SMOOTH_RADIUS + _MEDIAN_HALF + 1
+)
 
 # Feature joints, in the order of the internal (T, 10, 3) array.
 _REF, _HEAD, _SH_L, _EL_L, _WR_L, _HA_L, _SH_R, _EL_R, _WR_R, _HA_R = range(10)
 _SMOOTHED = [_REF, _HEAD, _SH_L, _HA_L, _SH_R, _HA_R]
-_KINECT_FEATURE_JOINTS = np.array(
-    [JOINT_INDEX[n] for n in (
-        "SpineBase", "Head", "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
-        "ShoulderRight", "ElbowRight", "WristRight", "HandRight",
-    )]
+# The feature joints after the reference joint (index _REF = 0).
+_KINECT_FEATURE_JOINTS = (
+    "Head", "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
+    "ShoulderRight", "ElbowRight", "WristRight", "HandRight",
 )  # fmt: skip
 
 
@@ -190,7 +214,7 @@ def triangle_features(
         head: Head positions, shape (..., 3), [m].
         left_hand: Left hand positions, shape (..., 3), [m].
         right_hand: Right hand positions, shape (..., 3), [m].
-        reference: Reference point (SpineBase), shape (..., 3), [m].
+        reference: Reference point (SpineMid by default in :func:`lma_features`), shape (..., 3), [m].
         axes: Rows = unit vectors of dx, dy, dz in the input frame, shape (3, 3).
 
     Returns:
@@ -309,6 +333,7 @@ def lma_features(
     *,
     t0: float | None = None,
     steps: tuple[int, int] | None = None,
+    reference: str = REFERENCE_JOINT,
 ) -> LMAFeatures:
     """LMA features of a Kinect skeleton sequence, one row per 100 ms step.
 
@@ -317,22 +342,36 @@ def lma_features(
         t0: Start of step 0 [s]; see :func:`step_grid`.
         steps: ``(n_start, n_stop)`` to compute only those steps of the grid (the online tracker uses it);
             ``None`` = all steps.
+        reference: Kinect joint the centroid offsets are measured from (default SpineMid, SPEC.md
+            section 3; ``"SpineBase"`` gives the first version's features).
 
     Returns:
         The features; ``len == n_steps`` of :func:`step_grid` (or ``n_stop - n_start``).
     """
-    pos, valid = kinect_feature_joints(seq)
+    pos, valid = kinect_feature_joints(seq, reference=reference)
     return _features(seq.t, pos, valid, None, AXES_KINECT, t0, steps)
 
 
-def kinect_feature_joints(seq: SkeletonSequence) -> tuple[np.ndarray, np.ndarray]:
+def kinect_feature_joints(
+    seq: SkeletonSequence, *, reference: str = REFERENCE_JOINT
+) -> tuple[np.ndarray, np.ndarray]:
     """The ten joints the features use, in the order of :func:`features_of_joints`.
 
+    Args:
+        seq: The skeleton sequence.
+        reference: Kinect joint name of the centroid reference (default SpineMid).
+
     Returns:
-        ``(pos, valid)``: positions (T, 10, 3) [m] and tracked flags (T, 10) of SpineBase, Head, ShoulderLeft,
-        ElbowLeft, WristLeft, HandLeft, ShoulderRight, ElbowRight, WristRight, HandRight.
+        ``(pos, valid)``: positions (T, 10, 3) [m] and tracked flags (T, 10) of the reference joint, Head,
+        ShoulderLeft, ElbowLeft, WristLeft, HandLeft, ShoulderRight, ElbowRight, WristRight, HandRight.
+
+    Raises:
+        PerceptionError: ``reference`` is not a Kinect joint name (the message lists them).
     """
-    return seq.xyz[:, _KINECT_FEATURE_JOINTS], seq.tracked[:, _KINECT_FEATURE_JOINTS]
+    if reference not in JOINT_INDEX:
+        raise PerceptionError(f"reference joint {reference!r} unknown; valid: {', '.join(JOINT_INDEX)}")
+    idx = np.array([JOINT_INDEX[reference]] + [JOINT_INDEX[n] for n in _KINECT_FEATURE_JOINTS])
+    return seq.xyz[:, idx], seq.tracked[:, idx]
 
 
 def features_of_joints(
@@ -371,6 +410,7 @@ def lma_features_from_points(
     elbow_angles: np.ndarray | None = None,
     axes: np.ndarray = AXES_KINECT,
     t0: float | None = None,
+    hand_motion: str = "smooth",
 ) -> LMAFeatures:
     """LMA features from plain point tracks (e.g. a robot's head and hand sites), one row per 100 ms step.
 
@@ -381,8 +421,8 @@ def lma_features_from_points(
         right_hand: Right hand positions, shape (T, 3), [m].
         shoulder_left: Left shoulder positions, shape (T, 3), [m].
         shoulder_right: Right shoulder positions, shape (T, 3), [m].
-        reference: Reference point for the centroid offsets (SpineBase, or the robot's trunk base),
-            shape (T, 3), [m].
+        reference: Reference point for the centroid offsets (the Kinect SpineMid, or the robot's trunk
+            point), shape (T, 3), [m].
         left_elbow: Optional elbow positions, shape (T, 3), [m]; with the shoulders and wrists (or hands)
             they give the elbow angles.
         right_elbow: Optional, as ``left_elbow``.
@@ -394,13 +434,20 @@ def lma_features_from_points(
         axes: Rows = unit vectors of dx, dy, dz in the input frame, shape (3, 3); e.g.
             :data:`AXES_X_FORWARD_Z_UP` for a z-up frame with x pointing forward.
         t0: Start of step 0 [s]; see :func:`step_grid`.
+        hand_motion: How ``speed`` and ``motion`` are measured: ``"smooth"`` (default; for jitter-free tracks
+            such as a robot's sites: the hands, a 50 ms Gaussian and central differences, the first version's
+            estimate, which keeps the robot's gesture measurements of Experiment I unchanged) or
+            ``"robust"`` (what :func:`lma_features` does for Kinect skeletons: wrists, running median,
+            Savitzky-Golay derivative).
 
     Returns:
         The features.
 
     Raises:
-        ValueError: Shapes disagree or ``t`` is not strictly increasing.
+        ValueError: Shapes disagree, ``t`` is not strictly increasing, or ``hand_motion`` is unknown.
     """
+    if hand_motion not in ("smooth", "robust"):
+        raise ValueError(f"hand_motion: expected 'smooth' or 'robust', got {hand_motion!r}")
     t = np.asarray(t, dtype=np.float64)
     if t.ndim != 1:
         raise ValueError(f"t: expected shape (T,), got {t.shape}")
@@ -440,7 +487,48 @@ def lma_features_from_points(
     axes = np.asarray(axes, dtype=np.float64)
     if axes.shape != (3, 3):
         raise ValueError(f"axes: expected shape (3, 3), got {axes.shape}")
-    return _features(t, pos, np.isfinite(pos).all(axis=-1), angles, axes, t0, None)
+    return _features(t, pos, np.isfinite(pos).all(axis=-1), angles, axes, t0, None, robust=hand_motion == "robust")
+
+
+def hand_motion_speed(points: np.ndarray, *, fps: float = FEATURE_FPS) -> np.ndarray:
+    """Jitter-robust speed of point tracks: running median, then a Savitzky-Golay first derivative.
+
+    Args:
+        points: Uniformly sampled positions, shape (K, H, 3), [m]; NaN = missing sample.
+        fps: Sample rate [Hz].
+
+    Returns:
+        Speed per sample and track, shape (K, H), [m/s]; NaN where the sample is missing. Where the
+        derivative window is incomplete (gaps, ends), central differences of the median-filtered track
+        stand in.
+    """
+    p = _running_median(np.asarray(points, dtype=np.float64))
+    k = p.shape[0]
+    pad = np.full((_SG_HALF,) + p.shape[1:], np.nan)
+    win = np.lib.stride_tricks.sliding_window_view(np.concatenate([pad, p, pad]), SG_TAPS, axis=0)
+    vel = np.einsum("k...t,t->k...", win, _SG_DERIV)[:k]  # NaN where any window sample is missing
+    speed = np.linalg.norm(vel, axis=-1) * fps
+    return np.where(np.isfinite(speed), speed, _speed(p) * fps)
+
+
+def _sg_derivative_coefficients(taps: int, order: int) -> np.ndarray:
+    """Savitzky-Golay first-derivative taps [1/frame] (least-squares polynomial slope at the centre)."""
+    x = np.arange(taps) - taps // 2
+    return np.linalg.pinv(np.vander(x, order + 1, increasing=True))[1]
+
+
+_SG_DERIV = _sg_derivative_coefficients(SG_TAPS, _SG_ORDER)
+_SG_DERIV.setflags(write=False)
+
+
+def _running_median(x: np.ndarray) -> np.ndarray:
+    """Running median of MEDIAN_TAPS samples along axis 0, NaN-aware; missing samples stay missing."""
+    k = x.shape[0]
+    pad = np.full((_MEDIAN_HALF,) + x.shape[1:], np.nan)
+    win = np.lib.stride_tricks.sliding_window_view(np.concatenate([pad, x, pad]), MEDIAN_TAPS, axis=0)
+    win = win.reshape(k, -1, MEDIAN_TAPS)
+    med = _nanmedian_rows(win).reshape(x.shape)
+    return np.where(np.isfinite(x), med, np.nan)
 
 
 # ---------------------------------------------------------------------------------------------------- core
@@ -452,6 +540,8 @@ def _features(
     axes: np.ndarray,
     t0: float | None,
     steps: tuple[int, int] | None,
+    *,
+    robust: bool = True,
 ) -> LMAFeatures:
     t0, n_total = step_grid(t, t0)
     n_start, n_stop = (0, n_total) if steps is None else steps
@@ -467,12 +557,18 @@ def _features(
     grid = t0 + np.arange(k_lo, k_hi) / fps
     raw_g = _resample(t, pos, valid, grid)
     pos_g = np.full_like(raw_g, np.nan)
-    pos_g[:, _SMOOTHED] = _smooth(raw_g[:, _SMOOTHED])  # elbows and wrists only feed the (unsmoothed) angles
+    # Elbows and wrists only feed the (unsmoothed) angles and the hand motion.
+    pos_g[:, _SMOOTHED] = _smooth(_running_median(raw_g[:, _SMOOTHED]))
 
     tri = triangle_features(pos_g[:, _HEAD], pos_g[:, _HA_L], pos_g[:, _HA_R], pos_g[:, _REF], axes=axes)
     sw = np.linalg.norm(pos_g[:, _SH_L] - pos_g[:, _SH_R], axis=-1)
-    hand_speed = _speed(pos_g[:, [_HA_L, _HA_R]]) * fps  # (K, 2) [m/s]
-    both = _nanmean(hand_speed, axis=1)  # (K,)
+    if robust:
+        hands = raw_g[:, [_HA_L, _HA_R]]
+        wrists = raw_g[:, [_WR_L, _WR_R]]
+        motion_pts = np.where(np.isfinite(wrists).all(axis=-1, keepdims=True), wrists, hands)
+        both = _nanmean(hand_motion_speed(motion_pts, fps=fps), axis=1)  # (K,) [m/s]
+    else:  # the first version: smoothed hands, central differences
+        both = _nanmean(_speed(_smooth(raw_g[:, [_HA_L, _HA_R]])) * fps, axis=1)
     # Elbow angles from unsmoothed positions: the spectrum needs no smoothing (joint jitter spreads over all
     # bins, about 0.01 rad each) and smoothing would damp the gesture band (-1 dB at 1.5 Hz).
     if angles is None:
@@ -631,11 +727,15 @@ def _nanmean(a: np.ndarray, axis: int) -> np.ndarray:
 
 def _nanmedian(a: np.ndarray) -> np.ndarray:
     """Row-wise median of finite values of (N, K), NaN for rows without any."""
+    return _nanmedian_rows(a)
+
+
+def _nanmedian_rows(a: np.ndarray) -> np.ndarray:
+    """Median over the last axis of the finite values of (..., K), NaN where there are none."""
     m = np.isfinite(a)
-    cnt = m.sum(axis=1)
-    srt = np.sort(np.where(m, a, np.inf), axis=1)  # finite values first
-    lo = np.clip((cnt - 1) // 2, 0, a.shape[1] - 1)
-    hi = np.clip(cnt // 2, 0, a.shape[1] - 1)
-    rows = np.arange(a.shape[0])
-    med = 0.5 * (srt[rows, lo] + srt[rows, hi])
-    return np.where(cnt > 0, med, np.nan)
+    cnt = m.sum(axis=-1, keepdims=True)
+    srt = np.sort(np.where(m, a, np.inf), axis=-1)  # finite values first
+    lo = np.clip((cnt - 1) // 2, 0, a.shape[-1] - 1)
+    hi = np.clip(cnt // 2, 0, a.shape[-1] - 1)
+    med = 0.5 * (np.take_along_axis(srt, lo, axis=-1) + np.take_along_axis(srt, hi, axis=-1))[..., 0]
+    return np.where(cnt[..., 0] > 0, med, np.nan)

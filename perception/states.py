@@ -1,11 +1,15 @@
 """The ten body states of thesis Table 3-10 (A..J), one every 100 ms, from LMA features (Eq. 3-1..3-4).
 
 Each valid step is first split by the **hands-moving gate** (the thesis does not define it):
-the step is *mobile* when the median both-hand speed over the 1 s window centred on it
-(:attr:`perception.lma.LMAFeatures.motion`) is at least :data:`MOTION_SPEED_MIN` = 0.15 m/s. The median (not
-the mean) keeps a quick posture change (under half a second) from counting as a gesture, and keeps the
-turning points of a slow oscillation inside the gesture. 0.15 m/s lies between what a still person shows
-after smoothing 5 mm Kinect jitter (about 0.05 m/s) and the slowest gesturing of the low-speed states.
+the step is *mobile* when :attr:`perception.lma.LMAFeatures.motion` (the median over the 1 s window centred on
+the step of the jitter-robust wrist speed: 5-frame running median, 11-frame Savitzky-Golay derivative; see
+:mod:`perception.lma`) is at least :data:`MOTION_SPEED_MIN` = 0.18 m/s. The median (not the mean) keeps a
+quick posture change (under half a second) from counting as a gesture, and keeps the turning points of a slow
+oscillation inside the gesture. 0.18 m/s is calibrated on real Kinect V2 recordings
+(``experiments/ntu_real.py``: 1.25 x the 95th percentile, 0.145 m/s, of ``motion`` over the 23 steps of
+visibly still seconds in the five NTU RGB+D sample files; the slowest synthetic gestures (states A and C)
+move at 0.25-0.32 m/s). Eq. 3-3's 0.39 m/s applies to :attr:`~perception.lma.LMAFeatures.speed` (the same
+wrist speed, median over 0.5 s) and Eq. 3-4's 0.488 to the elbow-angle spectrum.
 
 =====  ==================================================  ======================================
 state  condition                                           Table 3-10
@@ -44,6 +48,7 @@ from perception.lma import (
     FEATURE_FPS,
     FRAMES_PER_STEP,
     MAX_GAP,
+    REFERENCE_JOINT,
     LMAFeatures,
     features_of_joints,
     kinect_feature_joints,
@@ -70,7 +75,8 @@ __all__ = [
     "classify",
 ]
 
-MOTION_SPEED_MIN = 0.15  # [m/s] hands moving (mobile) if the median both-hand speed reaches this
+# [m/s] hands moving (mobile) if the median hand-motion speed reaches this (calibrated on real recordings)
+MOTION_SPEED_MIN = 0.18
 INVALID = -1  # label of a step without usable data
 # Online delay: a step is final once data reaches its last window frame plus an interpolation gap.
 LATENCY = (CONTEXT_FRAMES - FRAMES_PER_STEP // 2) / FEATURE_FPS + MAX_GAP
@@ -126,11 +132,13 @@ class BodyStates:
         )
 
 
-def classify(features: LMAFeatures) -> tuple[np.ndarray, np.ndarray]:
+def classify(features: LMAFeatures, *, motion_min: float = MOTION_SPEED_MIN) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 3-1..3-4 and Table 3-10 on per-step features.
 
     Args:
         features: LMA features, N steps.
+        motion_min: Hands-moving gate on :attr:`LMAFeatures.motion` [m/s] (default
+            :data:`MOTION_SPEED_MIN`; other values are for calibration studies).
 
     Returns:
         ``(labels, mobile)``: labels (N,) int64 in -1..9 and the mobile flags (N,) bool.
@@ -138,7 +146,7 @@ def classify(features: LMAFeatures) -> tuple[np.ndarray, np.ndarray]:
     f = features
     ok = f.valid.copy()
     with np.errstate(invalid="ignore"):
-        mobile = ok & (f.motion >= MOTION_SPEED_MIN)
+        mobile = ok & (f.motion >= motion_min)
         high_dc = f.direction_change >= DIRECTION_CHANGE_HIGH
         high_v = f.speed >= HAND_SPEED_HIGH
         raised = f.dy >= RAISED_DY_MIN
@@ -158,22 +166,30 @@ def classify(features: LMAFeatures) -> tuple[np.ndarray, np.ndarray]:
     return labels, mobile
 
 
-def body_states(seq: SkeletonSequence, *, t0: float | None = None) -> BodyStates:
+def body_states(
+    seq: SkeletonSequence,
+    *,
+    t0: float | None = None,
+    reference: str = REFERENCE_JOINT,
+    motion_min: float = MOTION_SPEED_MIN,
+) -> BodyStates:
     """Body states A..J of a skeleton recording, one per 100 ms step.
 
     Args:
         seq: The recording (dropped frames and untracked joints allowed).
         t0: Start of step 0 [s]; ``None`` = the multiple of 100 ms at or before the first frame.
+        reference: Kinect joint the centroid offsets (dy) are measured from (default SpineMid).
+        motion_min: Hands-moving gate [m/s] (default :data:`MOTION_SPEED_MIN`).
 
     Returns:
         The states; ``t`` are step start times.
     """
-    feats = lma_features(seq, t0=t0)
-    return _states(feats)
+    feats = lma_features(seq, t0=t0, reference=reference)
+    return _states(feats, motion_min)
 
 
-def _states(feats: LMAFeatures) -> BodyStates:
-    labels, mobile = classify(feats)
+def _states(feats: LMAFeatures, motion_min: float = MOTION_SPEED_MIN) -> BodyStates:
+    labels, mobile = classify(feats, motion_min=motion_min)
     return BodyStates(t=feats.t, labels=labels, valid=labels >= 0, mobile=mobile, features=feats)
 
 
@@ -192,10 +208,12 @@ class BodyStateTracker:
 
     Args:
         t0: Start of step 0 [s]; ``None`` = the multiple of 100 ms at or before the first frame pushed.
+        reference: Kinect joint the centroid offsets are measured from (default SpineMid).
     """
 
-    def __init__(self, t0: float | None = None) -> None:
+    def __init__(self, t0: float | None = None, *, reference: str = REFERENCE_JOINT) -> None:
         self._t0 = t0
+        self._reference = reference
         self._t = np.zeros(0)
         self._pos = np.zeros((0, 10, 3))  # the feature joints only (lma.kinect_feature_joints)
         self._valid = np.zeros((0, 10), dtype=bool)
@@ -220,7 +238,7 @@ class BodyStateTracker:
                 )
             if self._t0 is None:
                 self._t0 = step_grid(chunk.t)[0]
-            pos, valid = kinect_feature_joints(chunk)
+            pos, valid = kinect_feature_joints(chunk, reference=self._reference)
             self._t = np.concatenate([self._t, chunk.t])
             self._pos = np.concatenate([self._pos, pos])
             self._valid = np.concatenate([self._valid, valid])

@@ -77,7 +77,7 @@ def test_exp2_synthetic_sweeps_share_the_narrators(synthetic_run):
     assert res["behaviour_identical_across_sensor_settings"] is True
     x = res["per_clip"]["x"]
     moods = np.array(res["per_clip"]["mood"])
-    for key, default_index in (("noise_std", 1), ("drop_rate", 0)):
+    for key, default_index in (("noise_std", 0), ("drop_rate", 0)):  # extra white noise: default 0 (issue 12)
         sw = res["sweeps"][key]
         assert sw["levels"][default_index] == sw["default"]
         for ch in ("both", "body_only", "face_only", "fusion"):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from perception import SkeletonSequence, lma_features, lma_features_from_points
+from perception import PerceptionError, SkeletonSequence, lma_features, lma_features_from_points
 from perception.lma import (
     AXES_KINECT,
     AXES_X_FORWARD_Z_UP,
@@ -71,8 +71,12 @@ def test_static_skeleton_features_are_exact() -> None:
     seq = skeleton(90)
     f = lma_features(seq)
     assert len(f) == 30 and f.valid.all()
-    # centroid y = (0.4 - 0.38 - 0.38) / 3 = -0.12; minus SpineBase y -0.2 -> 0.08
-    np.testing.assert_allclose(f.dy, 0.08, atol=1e-12)
+    # centroid y = (0.4 - 0.38 - 0.38) / 3 = -0.12; minus SpineMid y 0.05 -> -0.17 (the default reference)
+    np.testing.assert_allclose(f.dy, -0.17, atol=1e-12)
+    # the first version's reference, SpineBase y -0.2 -> 0.08
+    np.testing.assert_allclose(lma_features(seq, reference="SpineBase").dy, 0.08, atol=1e-12)
+    with pytest.raises(PerceptionError, match="valid: SpineBase, SpineMid"):
+        lma_features(seq, reference="Pelvis")
     np.testing.assert_allclose(f.dx, 0.0, atol=1e-12)
     np.testing.assert_allclose(f.dz, 0.0, atol=1e-12)
     np.testing.assert_allclose(f.l2, 0.4, atol=1e-12)
@@ -88,9 +92,9 @@ def test_constant_hand_velocity_reads_its_speed() -> None:
     n = 120
     t = np.arange(n) / 30.0
     v = 0.3  # m/s, both hands, toward the camera
-    lh = np.array(BASE["HandLeft"]) + np.outer(t, [0.0, 0.0, -v])
-    rh = np.array(BASE["HandRight"]) + np.outer(t, [0.0, 0.0, -v])
-    f = lma_features(skeleton(n, HandLeft=lh, HandRight=rh))
+    moves = {j: np.array(BASE[j]) + np.outer(t, [0.0, 0.0, -v]) for j in ("HandLeft", "HandRight")}
+    moves |= {j: np.array(BASE[j]) + np.outer(t, [0.0, 0.0, -v]) for j in ("WristLeft", "WristRight")}
+    f = lma_features(skeleton(n, **moves))
     inner = slice(3, -3)  # away from the recording's ends
     np.testing.assert_allclose(f.speed[inner], v, rtol=1e-9)
     np.testing.assert_allclose(f.motion[inner], v, rtol=1e-9)
@@ -208,12 +212,13 @@ def test_points_api_matches_skeleton_features_in_a_robot_frame() -> None:
         pts["HandRight"],
         pts["ShoulderLeft"],
         pts["ShoulderRight"],
-        pts["SpineBase"],
+        pts["SpineMid"],
         left_elbow=pts["ElbowLeft"],
         right_elbow=pts["ElbowRight"],
         left_wrist=pts["WristLeft"],
         right_wrist=pts["WristRight"],
         axes=AXES_X_FORWARD_Z_UP,
+        hand_motion="robust",
     )
     np.testing.assert_allclose(got.as_array(), ref.as_array(), atol=1e-9, equal_nan=True)
     # elbow angles straight from "encoders" instead of elbow positions
@@ -226,7 +231,7 @@ def test_points_api_matches_skeleton_features_in_a_robot_frame() -> None:
     )
     enc = lma_features_from_points(
         seq.t, pts["Head"], pts["HandLeft"], pts["HandRight"], pts["ShoulderLeft"], pts["ShoulderRight"],
-        pts["SpineBase"], elbow_angles=ang, axes=AXES_X_FORWARD_Z_UP,
+        pts["SpineMid"], elbow_angles=ang, axes=AXES_X_FORWARD_Z_UP,
     )  # fmt: skip
     # angles of noisy positions are smoothed after (not before) the angle: close, not identical
     np.testing.assert_allclose(enc.direction_change, ref.direction_change, atol=0.05)
@@ -234,7 +239,7 @@ def test_points_api_matches_skeleton_features_in_a_robot_frame() -> None:
     # no elbows at all: no direction change, but everything else
     bare = lma_features_from_points(
         seq.t, pts["Head"], pts["HandLeft"], pts["HandRight"], pts["ShoulderLeft"], pts["ShoulderRight"],
-        pts["SpineBase"], axes=AXES_X_FORWARD_Z_UP,
+        pts["SpineMid"], axes=AXES_X_FORWARD_Z_UP,
     )  # fmt: skip
     assert np.isnan(bare.direction_change).all() and bare.valid.all()
     with pytest.raises(ValueError, match="head: expected shape"):

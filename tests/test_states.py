@@ -28,7 +28,8 @@ SHOULDER_X = 0.17  # shoulder width 0.34 m
 def _base(n: int) -> np.ndarray:
     xyz = np.zeros((n, N_JOINTS, 3))
     xyz[:, :, 2] = 2.0
-    xyz[:, J["SpineBase"]] = (0.0, REF_Y, 2.0)
+    xyz[:, J["SpineBase"]] = (0.0, REF_Y - 0.25, 2.0)
+    xyz[:, J["SpineMid"]] = (0.0, REF_Y, 2.0)  # the centroid reference
     xyz[:, J["Head"]] = (0.0, HEAD_Y, 2.0)
     xyz[:, J["ShoulderLeft"]] = (-SHOULDER_X, 0.22, 2.0)
     xyz[:, J["ShoulderRight"]] = (SHOULDER_X, 0.22, 2.0)
@@ -110,8 +111,9 @@ def test_state_features_are_where_the_builders_put_them() -> None:
     np.testing.assert_allclose(f.direction_change[inner], 0.56, rtol=0.1)
     assert (f.speed[inner] < HAND_SPEED_HIGH).all() and (f.motion[inner] > MOTION_SPEED_MIN).all()
     g = body_states(circling(speed=0.7)).features
-    # the 50 ms Gaussian passes 0.8 Hz at 0.97, central differences at 0.995
-    np.testing.assert_allclose(g.speed[inner], 0.7 * 0.969 * 0.9953, rtol=0.002)
+    # the 11-frame Savitzky-Golay derivative passes 0.8 Hz at 0.919 (the 5-frame median flattens the
+    # turning points a little more)
+    np.testing.assert_allclose(g.speed[inner], 0.7 * 0.9191, rtol=0.005)
     assert (g.direction_change[inner] < 0.02).all()
     h = body_states(still(dy=0.05, l2=0.27)).features
     np.testing.assert_allclose(h.dy, 0.05, atol=1e-12)

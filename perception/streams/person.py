@@ -20,7 +20,8 @@ Traits (:class:`PersonTraits`):
   time or more, for seconds on end) are left out of the default because within a 3 s clip their face often
   shows nothing, and the body alone decides only about 73 % of such clips (the thesis' emission rows overlap);
   pass ``expressiveness=`` for them. The experiment reports the accuracy by expressiveness tercile.
-- ``noise_std`` [m] and ``drop_rate``: the Kinect's joint noise and dropped frames (body); the face
+- ``noise_std`` [m] and ``drop_rate``: extra white Kinect joint noise (on top of the noise model fitted to
+  real recordings, :mod:`perception.streams.kinect_noise`; default 0) and dropped frames (body); the face
   camera noise is part of the face traits.
 
 Speed: ``face_frame_stride=k`` renders only every k-th face camera frame (the expression process still runs
@@ -96,7 +97,7 @@ class PersonTraits:
 
     Attributes:
         expressiveness: Face expressiveness in [0, 1] (None in :meth:`SyntheticPerson` draws one).
-        noise_std: Kinect joint noise per axis [m], in [0, 0.1].
+        noise_std: Extra white Kinect joint noise per axis [m], in [0, 0.1], on top of the fitted model.
         drop_rate: Share of dropped skeleton frames, in [0, 0.5].
     """
 
@@ -152,7 +153,7 @@ class SyntheticPerson:
     Args:
         rng: Random source; traits (if drawn), body and face get independent child streams.
         traits: Person traits; None draws the expressiveness (uniform on :data:`DEFAULT_EXPRESSIVENESS`,
-            0.4..1) and keeps the default Kinect noise (5 mm, 2 % dropped frames).
+            0.4..1) and keeps the default Kinect noise (the fitted model, 2 % dropped frames).
         expressiveness: Overrides ``traits.expressiveness``.
         body_traits: Skeleton proportions; None draws them.
         face_traits: Face look; None draws it (with the person's expressiveness).

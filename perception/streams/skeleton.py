@@ -16,6 +16,7 @@ Readers (:func:`read_skeleton` dispatches on the file extension, then on the con
 
 - ``.skeleton``: the NTU RGB+D text format (Kinect V2; :func:`read_ntu_skeleton`), see below.
 - ``.npz`` and ``.csv``: the project's own format (:func:`write_skeleton` writes them), see below.
+- ``.bvh``: motion capture, mapped onto the Kinect joints (:mod:`perception.streams.bvh`).
 
 Malformed files (truncated, wrong counts, non-numbers, NaN/inf, bad tracking states, trailing data) raise
 :class:`perception.errors.MalformedInputError` with ``path:line:`` (text formats) or ``path: key`` (``.npz``).
@@ -75,6 +76,7 @@ import numpy as np
 
 from perception.errors import MalformedInputError, PerceptionError
 from perception.io import load_npz, parse_ascii_float, parse_ascii_int
+from perception.streams.bvh import read_bvh_arrays
 from perception.thesis import KINECT_FPS, KINECT_JOINTS
 
 __all__ = [
@@ -296,9 +298,9 @@ class SkeletonSequence:
 
 # ------------------------------------------------------------------------------------------------ dispatch
 def read_skeleton(
-    path: str | Path, *, min_tracking_state: int = 1, body: int | None = None
+    path: str | Path, *, min_tracking_state: int = 1, body: int | None = None, bvh: dict | None = None
 ) -> SkeletonSequence:
-    """Read a skeleton recording: NTU RGB+D ``.skeleton``, or the project's own ``.npz`` / ``.csv``.
+    """Read a skeleton recording: NTU RGB+D ``.skeleton``, BVH motion capture, or our own ``.npz`` / ``.csv``.
 
     The format is chosen by the extension; for any other extension, by the contents (zip magic -> ``.npz``,
     ``# seamless-skeleton`` first line -> ``.csv``, an integer first line -> NTU).
@@ -308,6 +310,9 @@ def read_skeleton(
         min_tracking_state: NTU only: lowest joint trackingState counted as tracked (1 = inferred or tracked,
             2 = tracked only).
         body: NTU only: bodyID to keep; ``None`` picks the best-tracked body (see the module docstring).
+        bvh: ``.bvh`` only: keyword arguments of :func:`perception.streams.bvh.read_bvh_arrays` (``units``,
+            ``sensor_distance``, ``sensor_height``); a BVH file is mapped onto the 25 Kinect joints as a
+            virtual sensor in front of the actor sees it.
 
     Returns:
         The sequence.
@@ -320,6 +325,8 @@ def read_skeleton(
     suffix = path.suffix.lower()
     if suffix == ".skeleton":
         return read_ntu_skeleton(path, min_tracking_state=min_tracking_state, body=body)
+    if suffix == ".bvh":
+        return SkeletonSequence(*read_bvh_arrays(path, **(bvh or {})))
     if suffix == ".npz":
         return _read_npz(path)
     if suffix == ".csv":

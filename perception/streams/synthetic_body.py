@@ -23,19 +23,23 @@ Model, per 100 ms step (moods: 0 = positive, 1 = negative):
    5-20 s; mean hold -> agreement): 4.0 s -> 0.94, 2.5 s -> 0.92, 2.4 s -> 0.92, 2.2 s -> 0.91,
    2.0 s -> 0.90, 1.6 s -> 0.86, 1.2 s -> 0.81, 1.0 s -> 0.77, 0.8 s -> 0.67. 2.4 s keeps the issue's
    >= 90 % with a margin and is within the 0.5-4 s of real gesture phrases and held postures.
-2. **Posture (states E..J)**: both hands are placed so that the thesis thresholds hold with a margin:
-   ``dy`` raised (>= 0.14 m + 0.03) or normal (<= 0.14 m - 0.025; arms hanging nearly straight), ``l2``
+2. **Posture (states E..J)**: both hands are placed so that the thesis thresholds hold with a margin, with
+   ``dy`` measured from SpineMid as perception measures it: raised (>= 0.14 m + 0.03) or normal
+   (<= 0.14 m - 0.025; arms hanging, the hands raised by 0..0.2 m), ``l2``
    closed (0.08..0.15 m), neutral (0.23 m .. shoulder width - 0.04) or opened (shoulder width + 0.06 and
    more), relative to this person's own shoulder width. Raised postures are higher in the positive mood, and
-   opened ones wider, around the Table 3-9 means.
+   opened ones wider, so that the mean features over all steps of a mood are near Table 3-9's.
 3. **Gesture (states A..D)**: around a mood-dependent base pose (Table 3-9: positive hands high and wide,
    negative low and close), A and B pump both elbows sinusoidally, moving the hands along the
-   shoulder-hand line (A: 0.40..0.46 rad per elbow at 0.90..1.05 Hz around an elbow angle of 122..132 deg,
-   where a radian of elbow moves the hand little: about 0.25 m/s; B: 0.40..0.48 rad at 1.4..1.9 Hz around
+   shoulder-hand line (A: 0.40..0.46 rad per elbow at 0.90..1.05 Hz around an elbow angle of 116..126 deg,
+   where a radian of elbow moves the hand little: about 0.3 m/s; B: 0.40..0.48 rad at 1.4..1.9 Hz around
    62..75 deg: about 0.7 m/s); C and D move the hands on ellipses at a fixed elbow angle (C: 0.4..0.6 Hz,
-   0.19..0.24 m/s; D: 0.8..1.2 Hz, 0.6..0.8 m/s). So A/B read ``direction_change`` about 0.8..0.9 (both
+   0.26..0.32 m/s; D: 0.8..1.2 Hz, 0.6..0.8 m/s). So A/B read ``direction_change`` about 0.8..0.9 (both
    elbows) and C/D about 0.03, on either side of the 0.488 threshold by a wide margin, and the speeds are
-   well away from 0.39 m/s and from the 0.15 m/s moving gate of :mod:`perception.states`. A and C (the
+   away from 0.39 m/s and from the 0.18 m/s moving gate of :mod:`perception.states` (issue 12 raised A and
+   C from 0.25 and 0.19..0.24 m/s when the gate moved from 0.15 m/s). Positive gestures are held high and
+   wide (centroid 0.36..0.46 m above SpineMid, hands 0.60..0.85 m apart), negative ones at the chest
+   (0.20..0.28 m, 0.34..0.50 m apart). A and C (the
    low-speed gestures) start where the hands are and drift at most 0.3 m to their base at 0.1 m/s.
 4. **Transitions**: each segment starts from the current pose and reaches its target with a minimum-jerk
    profile in 0.12..0.3 s (longer where the hand would exceed 3 m/s; hand direction around the shoulder,
@@ -47,7 +51,10 @@ Model, per 100 ms step (moods: 0 = positive, 1 = negative):
    per-person bone lengths (:class:`BodyTraits`, realistic proportions scaled by body size, feasibility of
    every state checked), analytic two-link arm IK with the elbow pointing down and out, slow postural sway
    and head motion, at 30 Hz.
-6. **Sensor**: Gaussian noise per joint and axis (default 5 mm), dropped frames (default 2 %, independent),
+6. **Sensor**: the Kinect joint-noise model fitted to real NTU RGB+D recordings
+   (:mod:`perception.streams.kinect_noise`: coloured jitter per joint group plus the glitch episodes of
+   "inferred" joints; the first version used 5 mm white noise, still available as
+   ``kinect_noise=None, noise_std=0.005``), optional extra white noise, dropped frames (default 2 %, independent),
    untracked episodes (each hand group Wrist/Hand/HandTip/Thumb: 0.1 per second, 0.1..0.4 s; other
    limb joints 0.02 per second; hand tips and thumbs also 3 % of single frames).
 
@@ -64,6 +71,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from perception.errors import PerceptionError
+from perception.streams.kinect_noise import KinectNoise, KinectNoiseProcess
 from perception.streams.skeleton import JOINT_INDEX, N_JOINTS, SkeletonSequence
 from perception.thesis import (
     EMISSIONS,
@@ -82,7 +90,7 @@ __all__ = [
     "synthesize_body",
 ]
 
-DEFAULT_NOISE_STD = 0.005  # [m] per joint and axis
+DEFAULT_NOISE_STD = 0.0  # [m] extra white noise per joint and axis, on top of the fitted Kinect model
 DEFAULT_DROP_RATE = 0.02  # fraction of frames dropped
 _FPS = KINECT_FPS
 _FPSTEP = int(round(_FPS * STATE_PERIOD))  # 3 frames per step
@@ -99,22 +107,24 @@ _L2_CLOSED = (0.08, 0.15)
 _L2_NEUTRAL_LO = 0.23
 _L2_NEUTRAL_MARGIN = 0.04
 _L2_OPENED_MARGIN = 0.06
-# Raised-posture centroid height by mood [m] and opened-posture width beyond the shoulders [m].
-_DY_RAISED = ((0.24, 0.40), (0.18, 0.24))
+# Raised-posture centroid height above SpineMid by mood [m], how far normal-height (hanging) hands are raised
+# [m], and opened-posture width beyond the shoulders [m].
+_DY_RAISED = ((0.28, 0.44), (0.18, 0.26))
+_NORMAL_RAISE = (0.0, 0.2)
 _L2_OPENED_EXTRA = ((0.12, 0.40), (0.06, 0.20))
 # Forward offset of the hands by still state E..J [m] (hands ahead of the pelvis).
 _FORWARD = {
     4: (0.18, 0.26), 5: (0.0, 0.06), 6: (0.12, 0.22), 7: (0.08, 0.12), 8: (0.05, 0.20), 9: (0.06, 0.12),
 }  # fmt: skip
-# Gesture base pose by mood: centroid height dy [m], hand distance l2 [m], hands forward [m].
+# Gesture base pose by mood: centroid height above SpineMid dy [m], hand distance l2 [m], hands forward [m].
 _GESTURE_BASE = (
-    {"dy": (0.40, 0.50), "l2": (0.40, 0.60), "fwd": (0.04, 0.12)},
-    {"dy": (0.05, 0.12), "l2": (0.34, 0.50), "fwd": (0.20, 0.30)},
+    {"dy": (0.36, 0.46), "l2": (0.60, 0.85), "fwd": (0.04, 0.12)},
+    {"dy": (0.20, 0.28), "l2": (0.34, 0.50), "fwd": (0.20, 0.30)},
 )
 # Gesture motion per mobile state: A, B elbow pumping; C, D ellipses.
-_PUMP = {0: {"f": (0.90, 1.05), "a": (0.40, 0.46), "theta": (122.0, 132.0)},
+_PUMP = {0: {"f": (0.90, 1.05), "a": (0.40, 0.46), "theta": (116.0, 126.0)},
          1: {"f": (1.40, 1.90), "a": (0.40, 0.48), "theta": (62.0, 75.0)}}  # fmt: skip
-_ELLIPSE = {2: {"f": (0.40, 0.60), "v": (0.19, 0.24)}, 3: {"f": (0.80, 1.20), "v": (0.60, 0.80)}}
+_ELLIPSE = {2: {"f": (0.40, 0.60), "v": (0.26, 0.32)}, 3: {"f": (0.80, 1.20), "v": (0.60, 0.80)}}
 _ELLIPSE_ASPECT = (0.75, 1.0)
 _ELLIPSE_MIN_REACH = 0.55  # fraction of the reach: circling hands stay well away from the shoulders
 _PUMP_REACH_SPEED = 0.15  # [m/s] A: change of reach to the pumping pose
@@ -123,7 +133,7 @@ _REACH_DRIFT_SPEED = 0.08  # [m/s] C/D change of reach
 _REACH_DRIFT_MIN = 2.5  # [s]
 _TRANSITION = (0.12, 0.30)  # [s] min/max posture transition time
 _TRANSITION_PER_M = 0.4  # [s/m] transition time per metre of hand travel
-_TRANSITION_PEAK_SPEED = 3.0  # [m/s] fastest hand in a transition
+_TRANSITION_PEAK_SPEED = 3.5  # [m/s] fastest hand in a transition
 _SLOW_TRAVEL_SPEED = 0.1  # [m/s] mean travel speed into the low-speed gestures A and C
 _SLOW_TRAVEL_MAX = 0.3  # [m] longest travel into A and C (they start where the hands are)
 _FADE = 0.15  # [s] old oscillation fade-out / new fade-in
@@ -269,14 +279,17 @@ class _Geometry:
         )  # (2, 3): left, right
         self.u = tr.upper_arm
         self.f = tr.forearm + tr.hand  # elbow to hand
-        self.d_min = abs(self.u - self.f) + 0.08
+        # Closest hand-shoulder distance a posture may use: the elbow bent to no less than 40 deg.
+        fold = float(np.sqrt(self.u**2 + self.f**2 - 2.0 * self.u * self.f * math.cos(math.radians(40.0))))
+        self.d_min = max(abs(self.u - self.f) + 0.08, fold)
         self.d_max = _MAX_EXT * (self.u + self.f)
 
     def dy(self, hands: np.ndarray) -> float:
-        return float((self.head[1] + hands[0, 1] + hands[1, 1]) / 3.0)
+        """Centroid height above SpineMid, the perception reference (SPEC.md section 3) [m]."""
+        return float((self.head[1] + hands[0, 1] + hands[1, 1]) / 3.0 - self.spine_mid[1])
 
     def hands_at(self, dy: float, l2: float, forward: float, dx: float = 0.0) -> np.ndarray:
-        y = (3.0 * dy - self.head[1]) / 2.0
+        y = (3.0 * (dy + self.spine_mid[1]) - self.head[1]) / 2.0
         return np.array([[dx - l2 / 2.0, y, forward], [dx + l2 / 2.0, y, forward]])
 
     def hanging_hands(self, l2: float, forward: float, raise_by: float) -> np.ndarray:
@@ -350,12 +363,15 @@ class SyntheticBody:
     Args:
         rng: Random generator; the body draws four independent child streams from it once.
         traits: The person; ``None`` draws one with :meth:`BodyTraits.sample`.
-        noise_std: Sensor noise per joint and axis [m].
+        noise_std: Extra white sensor noise per joint and axis [m], added to ``kinect_noise`` (default 0;
+            the first version's only noise, 5 mm).
         drop_rate: Fraction of frames dropped (independently).
         hand_dropout_rate: Untracked episodes per second of each hand group (Wrist, Hand, HandTip, Thumb).
         limb_dropout_rate: Untracked episodes per second of each elbow/knee/ankle/foot.
         flaky_rate: Extra single-frame untracked probability of hand tips and thumbs.
         t0: Time of the first frame [s].
+        kinect_noise: Joint-noise model (default :meth:`KinectNoise.fitted`, fitted to real NTU RGB+D
+            recordings); ``None`` = only the white ``noise_std``.
 
     Raises:
         PerceptionError: A rate or noise level is out of range.
@@ -372,6 +388,7 @@ class SyntheticBody:
         limb_dropout_rate: float = 0.02,
         flaky_rate: float = 0.03,
         t0: float = 0.0,
+        kinect_noise: KinectNoise | None | str = "fitted",
     ) -> None:
         for name, v, hi in (
             ("noise_std", noise_std, 0.1),
@@ -384,7 +401,13 @@ class SyntheticBody:
                 raise PerceptionError(f"SyntheticBody: {name} must be in [0, {hi}], got {v!r}")
         if not isinstance(rng, np.random.Generator):
             raise PerceptionError(f"SyntheticBody: rng must be a numpy Generator, got {type(rng).__name__}")
-        r_traits, self._r_seg, self._r_noise, self._r_track, self._r_drop = rng.spawn(5)
+        r_traits, self._r_seg, self._r_noise, self._r_track, self._r_drop, r_kinect = rng.spawn(6)
+        if isinstance(kinect_noise, str):
+            if kinect_noise != "fitted":
+                raise PerceptionError("SyntheticBody: kinect_noise must be a KinectNoise, None or 'fitted'")
+            kinect_noise = KinectNoise.fitted()
+        self.kinect_noise = kinect_noise
+        self._kinect = None if kinect_noise is None else KinectNoiseProcess(kinect_noise, r_kinect)
         self.traits = traits if traits is not None else BodyTraits.sample(r_traits)
         self._geo = _Geometry(self.traits)
         self.noise_std = float(noise_std)
@@ -557,7 +580,7 @@ class SyntheticBody:
             if raised:
                 hands = geo.hands_at(r.uniform(*_DY_RAISED[mood]), l2, fwd, dx)
             else:
-                hands = geo.hanging_hands(l2, fwd, raise_by=r.uniform(0.0, 0.015))
+                hands = geo.hanging_hands(l2, fwd, raise_by=r.uniform(*_NORMAL_RAISE))
                 hands[:, 0] += dx
             if geo.reach_ok(hands) and self._posture_ok(hands, state):
                 return hands
@@ -682,6 +705,8 @@ class SyntheticBody:
         xyz = self._skeleton(k_all, hands)
         tracked = self._tracking(k_all.size)
         xyz += self._r_noise.normal(0.0, 1.0, size=xyz.shape) * self.noise_std
+        if self._kinect is not None:
+            xyz += self._kinect.sample(k_all.size)
         keep = self._r_drop.random(k_all.size) >= self.drop_rate
         t = self.t0 + k_all / _FPS
         seq = SkeletonSequence(t[keep], xyz[keep], tracked[keep])
@@ -809,6 +834,7 @@ def synthesize_body(
     limb_dropout_rate: float = 0.02,
     flaky_rate: float = 0.03,
     t0: float = 0.0,
+    kinect_noise: KinectNoise | None | str = "fitted",
 ) -> tuple[SkeletonSequence, np.ndarray]:
     """Render a whole mood sequence (one mood per 100 ms step) with a :class:`SyntheticBody`.
 
@@ -816,12 +842,13 @@ def synthesize_body(
         moods: Mood per step, shape (N,), 0 = positive, 1 = negative.
         rng: Random generator.
         traits: The person (``None`` = drawn from ``rng``).
-        noise_std: Sensor noise per joint and axis [m].
+        noise_std: Extra white sensor noise per joint and axis [m] (on top of ``kinect_noise``).
         drop_rate: Fraction of dropped frames.
         hand_dropout_rate: Untracked episodes per second of each hand group.
         limb_dropout_rate: Untracked episodes per second of each other limb joint.
         flaky_rate: Single-frame untracked probability of hand tips and thumbs.
         t0: Time of the first frame [s].
+        kinect_noise: Joint-noise model; see :class:`SyntheticBody`.
 
     Returns:
         ``(skeleton, intended_states)``: 30 Hz frames over ``N * 0.1`` s, and the intended state per step,
@@ -836,6 +863,7 @@ def synthesize_body(
         limb_dropout_rate=limb_dropout_rate,
         flaky_rate=flaky_rate,
         t0=t0,
+        kinect_noise=kinect_noise,
     )
     moods = np.asarray(moods)
     if moods.size == 0:
