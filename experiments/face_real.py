@@ -45,6 +45,7 @@ import torch  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from perception.face import FaceClassifier, LabeledFaces, evaluate, plot_confusion, read_fer2013  # noqa: E402
+from perception.io import write_text  # noqa: E402
 from perception.streams.face import IMAGE_SUFFIXES, FaceDetector, to_gray  # noqa: E402
 from perception.thesis import FER_CLASSES  # noqa: E402
 from seamless_sim.provenance import source_state  # noqa: E402
@@ -55,9 +56,7 @@ _CANVAS = 2  # frame side / face side
 
 
 def _write_json(path: Path, doc: dict[str, Any]) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n")
-    tmp.replace(path)
+    write_text(path, json.dumps(doc, indent=2) + "\n")
 
 
 def _load(name: str, flip: bool | None = None) -> FaceClassifier:

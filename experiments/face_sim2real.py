@@ -43,6 +43,7 @@ from tqdm import tqdm  # noqa: E402
 
 from perception.estimator import MoodEstimator  # noqa: E402
 from perception.face import FaceClassifier  # noqa: E402
+from perception.io import write_text  # noqa: E402
 from perception.mood import MoodHMM  # noqa: E402
 from perception.states import body_states  # noqa: E402
 from perception.streams.person import SyntheticPerson  # noqa: E402
@@ -259,9 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.skip_game:
         doc["game"] = game_part(args, bank)
     doc["seconds"] = round(time.perf_counter() - t0, 1)
-    tmp = args.out / "sim2real.json.tmp"
-    tmp.write_text(json.dumps(doc, indent=2) + "\n")
-    tmp.replace(args.out / "sim2real.json")
+    write_text(args.out / "sim2real.json", json.dumps(doc, indent=2) + "\n")
     _plot(doc, args.out / "sim2real.png")
     print(f"done in {doc['seconds']:.0f} s; results in {args.out}")
     return 0

@@ -44,6 +44,7 @@ from torch import nn
 
 import seamless_assets
 from perception.errors import MalformedInputError, PerceptionError
+from perception.io import atomic_write, write_text
 from perception.streams.face import FACE_SIZE, N_CLASSES, FaceSequence
 from perception.streams.fer2013 import (
     FER_USAGES,
@@ -192,9 +193,8 @@ def save_checkpoint(
     }
     payload["meta"]["storage_dtype"] = "float16" if half else "float32"
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save(payload, tmp)
-    tmp.replace(path)  # never leave a half-written checkpoint behind
+    with atomic_write(path, "wb") as fh:  # never leave a half-written checkpoint behind
+        torch.save(payload, fh)
     return path
 
 
@@ -410,9 +410,8 @@ _STATE_FORMAT = "seamless-face-train-state"
 
 
 def _save_train_state(path: Path, payload: dict[str, Any]) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(payload, tmp)
-    tmp.replace(path)
+    with atomic_write(path, "wb") as fh:
+        torch.save(payload, fh)
 
 
 def _load_train_state(path: Path, config: TrainConfig, n_train: int) -> dict[str, Any]:
@@ -788,5 +787,5 @@ def save_report(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     json_path = out_dir / f"{name}.json"
-    json_path.write_text(json.dumps(report, indent=2) + "\n")
+    write_text(json_path, json.dumps(report, indent=2) + "\n")
     return json_path, plot_confusion(report, out_dir / f"{name}_confusion.png", title)

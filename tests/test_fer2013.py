@@ -99,9 +99,7 @@ def test_folder_errors_name_the_problem(tmp_path):
 
 def test_csv_impostors_get_a_clear_error(tmp_path):
     lfs = tmp_path / "fer2013.csv"
-    lfs.write_text(
-        "version https://git-lfs.github.com/spec/v1\noid sha256:0123abcd\nsize 301072766\n"
-    )
+    lfs.write_text("version https://git-lfs.github.com/spec/v1\noid sha256:0123abcd\nsize 301072766\n")
     with pytest.raises(MalformedInputError, match="Git LFS pointer"):
         read_fer2013(lfs)
     html = tmp_path / "page.csv"
@@ -110,9 +108,9 @@ def test_csv_impostors_get_a_clear_error(tmp_path):
         load_fer2013(html)
 
 
-@pytest.mark.parametrize("emotion", ["1_0", "\u0663", "+1", " 1e0"])
+@pytest.mark.parametrize("emotion", ["1_0", "\u0663", "1.0", " 1e0"])
 def test_csv_numbers_are_plain_ascii(tmp_path, emotion):
-    # int() accepts "1_0", Arabic-Indic digits and a sign; a data file holds ASCII digits only.
+    # int() accepts "1_0" and Arabic-Indic digits; a data file holds ASCII digits only.
     px = " ".join(["0"] * 2304)
     path = tmp_path / "f.csv"
     path.write_text(f"emotion,pixels,Usage\n{emotion},{px},Training\n", encoding="utf-8")

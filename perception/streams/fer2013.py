@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from perception.errors import MalformedInputError
+from perception.io import atomic_write, parse_ascii_int
 from perception.streams.face import FACE_SIZE, N_CLASSES
 from perception.thesis import FER_CLASSES
 
@@ -138,7 +139,7 @@ def load_fer2013(path: str | Path, *, progress: bool = False) -> dict[str, Label
                 raise MalformedInputError(f"{path}:{line}: expected {n_fields} fields, got {len(row)}{hint}")
             emo = row[i_emo].strip()
             try:
-                label = _ascii_int(emo)
+                label = parse_ascii_int(emo)  # int() would take '1_0' and non-ASCII digits
             except ValueError:
                 raise MalformedInputError(f"{path}:{line}: emotion {emo!r} is not an integer") from None
             if not 0 <= label < N_CLASSES:
@@ -285,13 +286,6 @@ def _sniff_csv(path: Path) -> None:
         )
 
 
-def _ascii_int(text: str) -> int:
-    # int() also takes "1_0", " +1" and non-ASCII digits; a data file holds plain ASCII digits only.
-    if not text.isascii() or not text.isdigit():
-        raise ValueError(text)
-    return int(text)
-
-
 def _parse_pixels(text: str, path: Path, line: int) -> np.ndarray:
     tokens = text.split()
     if len(tokens) != _N_PIXELS:
@@ -314,7 +308,7 @@ def write_fer2013(path: str | Path, splits: Mapping[str, LabeledFaces]) -> Path:
         if u not in FER_USAGES:
             raise ValueError(f"unknown Usage {u!r}; valid: {', '.join(FER_USAGES)}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as fh:
+    with atomic_write(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["emotion", "pixels", "Usage"])
         for usage, data in splits.items():

@@ -168,7 +168,9 @@ def run(args: argparse.Namespace) -> int:
     """Train, evaluate and write the checkpoint and report."""
     _check(args)
     out: Path = args.out
-    _check_out(out)
+    from perception.io import prepare_output_dir, write_text
+
+    prepare_output_dir(out)  # fail before loading data or training, not after
     import torch
 
     from perception.face import (
@@ -265,7 +267,7 @@ def run(args: argparse.Namespace) -> int:
         meta_final["test_group_accuracy"] = report["test"]["group_accuracy"]
         plot_confusion(report["test"], out / f"{args.name}_confusion.png", title=f"{args.name} test")
     save_checkpoint(ckpt, result.model, meta_final, half=args.half)
-    _write_text(out / f"{args.name}.json", json.dumps(report, indent=2) + "\n")
+    write_text(out / f"{args.name}.json", json.dumps(report, indent=2) + "\n")
     _plot_history(result.history, out / f"{args.name}_training.png")
     state.unlink(missing_ok=True)  # finished: the checkpoint and report hold everything
     acc = report.get("test", {}).get("accuracy")
@@ -274,22 +276,3 @@ def run(args: argparse.Namespace) -> int:
         f"{train_seconds:.0f} s training" + (f", test accuracy {acc:.4f}" if acc is not None else "")
     )
     return 0
-
-
-def _check_out(out: Path) -> None:
-    # Fail before loading data or training, not after.
-    from seamless_sim.errors import InvalidInputError
-
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".seamless-write-test"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise InvalidInputError(f"--out {out}: not a writable folder ({exc.strerror or exc})") from None
-
-
-def _write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
