@@ -44,7 +44,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from perception.face import FaceClassifier, LabeledFaces, evaluate, plot_confusion, read_fer2013  # noqa: E402
+from perception.face import FaceClassifier, FaceCNN, LabeledFaces, evaluate, plot_confusion, read_fer2013  # noqa: E402
 from perception.io import write_text  # noqa: E402
 from perception.streams.face import IMAGE_SUFFIXES, FaceDetector, to_gray  # noqa: E402
 from perception.thesis import FER_CLASSES  # noqa: E402
@@ -232,8 +232,12 @@ def speed_part(names: list[str], seconds: float, seed: int) -> dict[str, Any]:
     rng = np.random.default_rng(seed)
     images = rng.integers(0, 256, (64, 48, 48), dtype=np.uint8)
     res: dict[str, Any] = {"torch_threads": 1}
-    for name in names:
-        clf = _load(name)
+    # The cost of the next-larger network (two convs per block; untrained weights, same speed as trained).
+    flip = _load(names[0]).flip
+    variants = {n: (lambda n=n: _load(n)) for n in names}
+    variants["double_conv_variant"] = lambda: FaceClassifier(FaceCNN(convs_per_block=2), flip=flip)
+    for name, make in variants.items():
+        clf = make()
         entry = {"flip": clf.flip}
         for batch in (1, 64):
             x = images[:batch]

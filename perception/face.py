@@ -109,31 +109,49 @@ class FaceCNN(nn.Module):
         n_classes: Output classes (7 for FER2013).
         dropout_conv: Dropout probability after each conv block's batch norm.
         dropout_fc: Dropout probability after FC 1 and FC 2.
+        convs_per_block: 3x3 conv + batch norm + ReLU layers per block (1 = the thesis' network; 2 is the
+            VGG-style variant, about twice the compute).
+        width: Channel multiplier of the conv blocks (1 = 32, 64, 128 channels).
     """
 
     def __init__(
-        self, n_classes: int = N_CLASSES, dropout_conv: float = 0.1, dropout_fc: float = 0.3
+        self,
+        n_classes: int = N_CLASSES,
+        dropout_conv: float = 0.1,
+        dropout_fc: float = 0.3,
+        convs_per_block: int = 1,
+        width: float = 1.0,
     ) -> None:
         super().__init__()
+        if convs_per_block not in (1, 2, 3) or not 0.25 <= width <= 4:
+            raise ValueError(
+                f"convs_per_block must be 1..3 and width in [0.25, 4], got {convs_per_block}, {width}"
+            )
         self.config = {
             "n_classes": int(n_classes),
             "dropout_conv": float(dropout_conv),
             "dropout_fc": float(dropout_fc),
         }
+        if convs_per_block != 1 or width != 1.0:  # the thesis network's checkpoints keep their old form
+            self.config.update(convs_per_block=int(convs_per_block), width=float(width))
+        channels = [max(1, round(c * width)) for c in (32, 64, 128)]
 
         def block(c_in: int, c_out: int) -> nn.Sequential:
-            return nn.Sequential(
-                nn.Conv2d(c_in, c_out, kernel_size=3, padding=1),
-                nn.BatchNorm2d(c_out),
-                nn.ReLU(inplace=True),
-                nn.Dropout(dropout_conv),
-                nn.MaxPool2d(2),
-            )
+            layers: list[nn.Module] = []
+            for k in range(convs_per_block):
+                layers += [
+                    nn.Conv2d(c_in if k == 0 else c_out, c_out, kernel_size=3, padding=1),
+                    nn.BatchNorm2d(c_out),
+                    nn.ReLU(inplace=True),
+                ]
+            return nn.Sequential(*layers, nn.Dropout(dropout_conv), nn.MaxPool2d(2))
 
-        self.features = nn.Sequential(block(1, 32), block(32, 64), block(64, 128))
+        self.features = nn.Sequential(
+            block(1, channels[0]), block(channels[0], channels[1]), block(channels[1], channels[2])
+        )
         self.classifier = nn.Sequential(
             nn.Flatten(),
-            nn.Linear(6 * 6 * 128, 256),
+            nn.Linear(6 * 6 * channels[2], 256),
             nn.ReLU(inplace=True),
             nn.Dropout(dropout_fc),
             nn.Linear(256, 128),
@@ -259,6 +277,8 @@ class TrainConfig:
         label_smoothing: Cross-entropy label smoothing in [0, 1).
         max_rotation: Largest augmentation rotation [deg] (0: none).
         max_scale: Largest relative augmentation zoom, e.g. 0.1 for 0.9..1.1 (0: none).
+        convs_per_block: Network variant (:class:`FaceCNN`; 1 = the thesis' Table 3-11).
+        width: Channel multiplier of the network (:class:`FaceCNN`).
     """
 
     epochs: int = 10
@@ -275,6 +295,8 @@ class TrainConfig:
     label_smoothing: float = 0.0
     max_rotation: float = 0.0
     max_scale: float = 0.0
+    convs_per_block: int = 1
+    width: float = 1.0
 
     def __post_init__(self) -> None:
         if self.epochs < 1 or self.batch_size < 1 or self.max_shift < 0:
@@ -470,7 +492,12 @@ def train_face_cnn(
         raise ValueError("train: no images")
     state_path = Path(state) if state is not None else None
     with _seeded(config.seed):
-        model = FaceCNN(dropout_conv=config.dropout_conv, dropout_fc=config.dropout_fc)
+        model = FaceCNN(
+            dropout_conv=config.dropout_conv,
+            dropout_fc=config.dropout_fc,
+            convs_per_block=config.convs_per_block,
+            width=config.width,
+        )
         opt = _make_optimizer(model, config)
         loss_fn = nn.CrossEntropyLoss(label_smoothing=config.label_smoothing)
         g = torch.Generator().manual_seed(config.seed + 1)

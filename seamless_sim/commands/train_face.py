@@ -54,6 +54,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="learning rate (default: 1e-3 Adam for synthetic faces, 3e-3 AdamW one-cycle peak for FER2013)",
     )
     parser.add_argument(
+        "--arch",
+        choices=("thesis", "double"),
+        default="thesis",
+        help="network: thesis = Table 3-11 (default); double = two 3x3 convs per block (VGG-style)",
+    )
+    parser.add_argument("--width", type=float, default=1.0, help="channel multiplier of the conv blocks")
+    parser.add_argument(
         "--resume",
         action="store_true",
         help="continue an interrupted run from OUT/NAME.state.pt (written after every epoch)",
@@ -185,7 +192,12 @@ def run(args: argparse.Namespace) -> int:
     if args.threads is not None:
         torch.set_num_threads(args.threads)
     real = args.data is not None
-    overrides: dict[str, Any] = {"batch_size": args.batch_size, "seed": args.seed}
+    overrides: dict[str, Any] = {
+        "batch_size": args.batch_size,
+        "seed": args.seed,
+        "convs_per_block": 2 if args.arch == "double" else 1,
+        "width": args.width,
+    }
     if args.epochs is not None:
         overrides["epochs"] = args.epochs
     if args.lr is not None:
@@ -208,6 +220,8 @@ def run(args: argparse.Namespace) -> int:
         "seamless-sim train-face "
         + (f"--data {args.data}" if real else f"--synthetic {args.synthetic}")
         + f" --epochs {config.epochs} --batch-size {config.batch_size} --lr {config.lr} --seed {config.seed}"
+        + (f" --arch {args.arch}" if args.arch != "thesis" else "")
+        + (f" --width {args.width}" if args.width != 1.0 else "")
         + (" --half" if args.half else "")
     )
     meta: dict[str, Any] = {
