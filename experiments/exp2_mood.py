@@ -1401,7 +1401,7 @@ def markdown_synthetic(res: dict) -> str:
             cells.append(f"{c[0]} / {c[1]}")
         lines.append(f"| true {mood} | " + " | ".join(cells) + " |")
     for key, sw in res["sweeps"].items():
-        unit = (1000.0, "Kinect joint noise SD [mm]") if key == "noise_std" else (100.0, "dropped frames [%]")
+        unit = (1000.0, "extra white joint noise SD [mm]") if key == "noise_std" else (100.0, "dropped frames [%]")
         lines += [
             "",
             f"Sweep over {unit[1]} (default {sw['default'] * unit[0]:g}), model Viterbi accuracy [%], positive / "
@@ -1518,7 +1518,7 @@ def plot_synthetic_sweeps(res: dict, path: Path) -> None:
 
     fig, grid = plt.subplots(2, 2, figsize=(11, 7.6), sharex="col", gridspec_kw={"height_ratios": [3, 2]})
     axes = grid[0]
-    labels = {"noise_std": "Kinect joint noise SD [mm]", "drop_rate": "dropped skeleton frames [%]"}
+    labels = {"noise_std": "extra white joint noise SD [mm] (+ fitted Kinect model)", "drop_rate": "dropped skeleton frames [%]"}
     scale = {"noise_std": 1000.0, "drop_rate": 100.0}
     colors = {"both": "tab:blue", "body_only": "tab:red", "face_only": "tab:green", "fusion": "tab:purple"}
     for ax, (key, sw) in zip(axes, res["sweeps"].items(), strict=True):

@@ -9,7 +9,7 @@ robot takes to release it (decision time, mean with a 95 % t-interval) in groups
 * ``expressiveness``: the face's expressiveness fixed at each level, with the body channel (both channels)
   and without it (``use_body=False``: face only); the other traits are drawn from the default
   ``envs.person.PersonTraitRanges``.
-* ``noise``: the Kinect joint noise SD fixed at each level (body channel on). Without the body channel the
+* ``noise``: extra white Kinect joint noise (on top of the fitted model) fixed at each level (body channel on). Without the body channel the
   skeleton is not used at all, so the noise cannot matter: one face-only cell at the default ranges is the
   flat reference.
 * ``control``: persons with no preference (``PersonTraitRanges(preference=(0, 0))``): their mood ignores
@@ -191,7 +191,7 @@ def plot(cells: list[dict[str, Any]], path: Path) -> None:
         axes[0, col].set_ylim(0, 105)
         axes[0, col].set_ylabel("success rate [%] (95 % Wilson CI)")
         axes[1, col].set_ylabel("decision time [s] (mean, 95 % CI)")
-        axes[1, col].set_xlabel("face expressiveness" if sweep == "expressiveness" else "Kinect joint noise SD [mm]")
+        axes[1, col].set_xlabel("face expressiveness" if sweep == "expressiveness" else "extra white joint noise SD [mm] (+ fitted Kinect model)")
         for ax in axes[:, col]:
             ax.grid(alpha=0.3)
         axes[0, col].legend(fontsize=7, loc="lower right")
@@ -242,8 +242,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--control-episodes", type=int, default=20, help="persons without a preference (0: skip)")
     parser.add_argument("--cnn-episodes", type=int, default=8, help="persons with face images + CNN (0: skip)")
     parser.add_argument("--expressiveness", type=float, nargs="*", default=[0.1, 0.3, 0.6, 0.9], metavar="E")
-    parser.add_argument("--noise", type=float, nargs="*", default=[0.005, 0.02, 0.04, 0.08], metavar="M",
-                        help="Kinect joint noise SDs [m]")  # fmt: skip
+    parser.add_argument("--noise", type=float, nargs="*", default=[0.0, 0.02, 0.04, 0.08], metavar="M",
+                        help="extra white Kinect joint noise SDs [m], on top of the fitted noise model")  # fmt: skip
     parser.add_argument("--workers", type=int, default=0, help="vector-env workers (0: one per core)")
     parser.add_argument("--mode", choices=("async", "sync", "serial"), default="async")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)

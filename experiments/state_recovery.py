@@ -1,6 +1,6 @@
 """Skeleton -> body-state recovery on synthetic narrators at Kinect-like noise (issue 3).
 
-Synthetic persons (``perception.SyntheticBody``: 5 mm noise per joint and axis, 2 % dropped frames,
+Synthetic persons (``perception.SyntheticBody``: the Kinect noise model fitted to real recordings, 2 % dropped frames,
 untracked hands now and then) tell stories whose mood switches every 5-20 s. ``perception.body_states``
 decodes their skeletons; the script prints the agreement with the generator's intended states over all
 100 ms steps, the per-state recall and the confusion matrix (rows intended, columns decoded, last column
@@ -88,7 +88,8 @@ def main() -> int:
     p.add_argument("--seconds", type=float, default=300.0, help="story length per person [s] (default 300)")
     p.add_argument("--switch", type=float, nargs=2, default=(5.0, 20.0), metavar=("MIN", "MAX"),
                    help="mood switch interval [s] (default 5 20)")  # fmt: skip
-    p.add_argument("--noise", type=float, default=0.005, help="sensor noise per joint and axis [m]")
+    p.add_argument("--noise", type=float, default=0.0,
+                   help="extra white sensor noise per joint and axis [m], on top of the fitted Kinect model")
     p.add_argument("--drop", type=float, default=0.02, help="fraction of dropped frames")
     args = p.parse_args()
     if args.persons < 1 or args.seconds < 1.0 or args.switch[0] <= 0 or args.switch[1] < args.switch[0]:
@@ -139,7 +140,7 @@ def main() -> int:
 
     lo, hi = args.switch
     print(f"persons {args.persons} x {args.seconds:.0f} s, mood switches every {lo:g}-{hi:g} s, "
-          f"noise {1e3 * args.noise:g} mm, {100 * args.drop:g} % dropped frames")  # fmt: skip
+          f"fitted Kinect noise + {1e3 * args.noise:g} mm white, {100 * args.drop:g} % dropped frames")  # fmt: skip
     people = ", ".join(f"{100 * a:.1f}" for a in per_person)
     print(f"agreement with the intended states: {100 * agreement:.2f} % of {intended.size} steps "
           f"(per person {people}); flagged steps {100 * (decoded < 0).mean():.2f} %")  # fmt: skip
