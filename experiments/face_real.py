@@ -44,7 +44,15 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from perception.face import FaceClassifier, FaceCNN, LabeledFaces, evaluate, plot_confusion, read_fer2013  # noqa: E402
+from perception.face import (
+    FaceClassifier,
+    FaceCNN,
+    LabeledFaces,
+    evaluate,
+    plot_confusion,
+    read_fer2013,
+    set_checkpoint_meta,
+)  # noqa: E402
 from perception.io import write_text  # noqa: E402
 from perception.streams.face import IMAGE_SUFFIXES, FaceDetector, to_gray  # noqa: E402
 from perception.thesis import FER_CLASSES  # noqa: E402
@@ -265,6 +273,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--margins", default="0,0.05,0.1,0.15,0.2,0.3", help="crop margins to compare")
     parser.add_argument("--detect-n", type=int, default=1000, help="faces per split in the detection part")
     parser.add_argument("--portraits", type=Path, help="folder of real photographs (optional)")
+    parser.add_argument(
+        "--record-margin",
+        action="store_true",
+        help="write the margin chosen on PublicTest into the first checkpoint (meta crop_margin) and record",
+    )
     parser.add_argument("--speed-seconds", type=float, default=2.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
@@ -293,6 +306,12 @@ def main(argv: list[str] | None = None) -> int:
     if "detection" not in args.skip:
         det = detection_part(splits, names[0], margins, args.detect_n, args.seed, args.out)
         margin = det["crop_margin"]
+        if args.record_margin:
+            ckpt = Path(_load(names[0]).meta["path"])
+            set_checkpoint_meta(
+                ckpt, crop_margin=margin, crop_margin_chosen_by="experiments/face_real.py on PublicTest"
+            )
+            print(f"recorded crop_margin {margin} in {ckpt}")
         _write_json(
             args.out / "detection.json", {**{k: doc[k] for k in ("command", "config", "source")}, **det}
         )

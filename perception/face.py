@@ -77,6 +77,7 @@ __all__ = [
     "plot_confusion",
     "save_checkpoint",
     "save_report",
+    "set_checkpoint_meta",
     "train_face_cnn",
     "write_fer2013",
 ]
@@ -248,6 +249,28 @@ def load_checkpoint(path: str | Path) -> tuple[FaceCNN, dict[str, Any]]:
             raise MalformedInputError(f"{path}: tensor {name!r} holds NaN or inf")
     model.eval()
     return model, dict(payload.get("meta", {}))
+
+
+def set_checkpoint_meta(path: str | Path, **updates: Any) -> Path:
+    """Add or replace ``meta`` entries of a checkpoint file in place (atomically); weights stay bit-identical.
+
+    Also updates the JSON record next to it (``NAME.json``, as ``seamless-sim train-face`` writes), if any.
+
+    Raises:
+        MalformedInputError: Not a readable face-CNN checkpoint.
+    """
+    path = Path(path)
+    load_checkpoint(path)  # validates
+    payload = torch.load(path, map_location="cpu", weights_only=True)
+    payload["meta"].update(json.loads(json.dumps(updates)))
+    with atomic_write(path, "wb") as fh:
+        torch.save(payload, fh)
+    record = path.with_suffix(".json")
+    if record.is_file():
+        doc = json.loads(record.read_text())
+        doc.update(json.loads(json.dumps(updates)))
+        write_text(record, json.dumps(doc, indent=2) + "\n")
+    return path
 
 
 # ---------------------------------------------------------------------------------------------- training
