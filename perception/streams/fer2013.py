@@ -160,12 +160,7 @@ def load_fer2013(path: str | Path, *, progress: bool = False) -> dict[str, Label
     total = sum(len(v) for v in labels.values())
     if total == 0:
         raise MalformedInputError(f"{path}: no data rows")
-    out = {}
-    for u in FER_USAGES:
-        arr = np.stack(images[u]) if images[u] else np.zeros((0, FACE_SIZE, FACE_SIZE), np.uint8)
-        out[u] = LabeledFaces(arr, np.array(labels[u], dtype=np.int64))
-    _log.info("%s: %s", path, ", ".join(f"{u} {len(out[u])}" for u in FER_USAGES))
-    return out
+    return _splits(path, images, labels)
 
 
 _CLASS_ALIASES = {
@@ -262,11 +257,17 @@ def load_fer2013_folder(root: str | Path, *, progress: bool = False) -> dict[str
         labels[usage].append(label)
     if resized:
         _log.warning("%s: %d images were not 48x48 and were resized", root, resized)
+    return _splits(root, images, labels)
+
+
+def _splits(
+    source: Path, images: dict[str, list[np.ndarray]], labels: dict[str, list[int]]
+) -> dict[str, LabeledFaces]:
     out = {}
     for u in FER_USAGES:
         arr = np.stack(images[u]) if images[u] else np.zeros((0, FACE_SIZE, FACE_SIZE), np.uint8)
         out[u] = LabeledFaces(arr, np.array(labels[u], dtype=np.int64))
-    _log.info("%s: %s", root, ", ".join(f"{u} {len(out[u])}" for u in FER_USAGES))
+    _log.info("%s: %s", source, ", ".join(f"{u} {len(out[u])}" for u in FER_USAGES))
     return out
 
 
