@@ -108,7 +108,6 @@ def reference_signals(path: Path, step_t: np.ndarray) -> dict[str, np.ndarray]:
     smooth = _gauss(_medfilt(_fill(pts), STILL_MEDIAN), STILL_SIGMA * fps)
     speed = np.linalg.norm(np.gradient(smooth[:, :2], axis=0), axis=-1) * fps  # (F, 2)
     n = step_t.size
-    k0 = np.rint((step_t - step_t[0]) * fps).astype(int) + frame[0] - int(np.rint(frame[0] / 3.0)) * 0
     step_speed = np.full((n, 2), np.nan)
     hang = np.zeros(n, dtype=bool)
     for i in range(n):
@@ -119,7 +118,6 @@ def reference_signals(path: Path, step_t: np.ndarray) -> dict[str, np.ndarray]:
         step_speed[i] = speed[sl].mean(axis=0)
         wy = smooth[sl, :2, 1].mean(axis=0)
         hang[i] = bool((wy < smooth[sl, 2, 1].mean()).all())
-    del k0
     return {"wrist_speed": step_speed, "hanging": hang}
 
 
