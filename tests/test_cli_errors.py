@@ -83,3 +83,10 @@ def test_version_flag(flag, capsys):
     with pytest.raises(SystemExit) as exc:
         cli.main([flag])
     assert exc.value.code == 0 and capsys.readouterr().out.startswith("seamless-sim ")
+
+
+def test_talk_validates_fps_and_video_location(tmp_path, capsys):
+    _one_line_error(capsys, ["talk", "--fps", "0", "--say", "Hello"], "--fps must be >= 1, got 0")
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    _one_line_error(capsys, ["talk", "--say", "Hello", "--video", str(blocker / "x.mp4")], str(blocker))

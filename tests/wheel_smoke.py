@@ -24,8 +24,11 @@ for module in (envs, perception, seamless_assets, seamless_sim):
     assert where.is_relative_to(prefix), f"{module.__name__} imported from {where}, not from the venv {prefix}"
 print("packages from", prefix)
 
-for env_id, action in (("Seamless/GuessingGame-v0", 0), ("Seamless/GuessingGameJoint-v0", np.zeros(15, np.float32))):
-    env = gym.make(env_id, face_images=False)
+# GuessingGame-v0 with its defaults reads face images with the shipped CNN (weights from the package data).
+JOINT_ACTION = np.zeros(15, np.float32)
+for env_id, kwargs, action in (("Seamless/GuessingGame-v0", {}, 0),
+                               ("Seamless/GuessingGameJoint-v0", {"face_images": False}, JOINT_ACTION)):  # fmt: skip
+    env = gym.make(env_id, **kwargs)
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(action)
     assert np.isfinite(reward), reward
@@ -33,9 +36,11 @@ for env_id, action in (("Seamless/GuessingGame-v0", 0), ("Seamless/GuessingGameJ
     print("made and stepped", env_id)
 
 out = Path("out")
-assert cli.main(["rollout", "--episodes", "1", "--mode", "serial", "--face-scores", "--quiet", "--out", str(out / "rollout")]) == 0
+rollout = ["rollout", "--episodes", "1", "--mode", "serial", "--face-scores", "--quiet", "--out", str(out / "rollout")]
+assert cli.main(rollout) == 0
 assert json.loads((out / "rollout" / "summary.json").read_text())["episodes"] == 1
-assert cli.main(["perceive", "--synthetic", "positive", "--duration", "3", "--json", str(out / "perceive.json")]) == 0
+perceive = ["perceive", "--synthetic", "positive", "--duration", "3", "--json", str(out / "perceive.json")]
+assert cli.main(perceive) == 0
 assert cli.main(["evolve", "--mood", "positive", "--population", "4", "--generations", "1", "--panel", "1",
                  "--no-progress", "--out", str(out / "evolve")]) == 0  # fmt: skip
 assert (out / "evolve" / "gestures.json").is_file()

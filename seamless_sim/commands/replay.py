@@ -41,6 +41,7 @@ def _print_summary(summary: dict) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Dispatch on the file type."""
+    from perception.io import prepare_output_file
     from seamless_sim import replay
     from seamless_sim.errors import InvalidInputError, NotFoundError, SeamlessError
 
@@ -65,11 +66,14 @@ def run(args: argparse.Namespace) -> int:
         if not 1 <= args.rank <= len(lib):
             raise InvalidInputError(f"--rank {args.rank}: {path} holds {len(lib)} gestures")
         entry = lib[args.rank - 1]
+        mp4 = None if args.no_video else args.mp4 or path.with_name(f"{path.stem}_rank{args.rank}.mp4")
+        for target in (mp4, args.rrd):  # outputs checked before the simulation
+            if target is not None:
+                prepare_output_file(target)
         plan = G.plan_gesture(entry["genome"], mood)
         if args.no_video:
             result = G.perform_gesture(plan)
         else:
-            mp4 = args.mp4 or path.with_name(f"{path.stem}_rank{args.rank}.mp4")
             result = G.render_gesture(plan, mp4, camera=args.camera)
             print(f"wrote {mp4}")
         if args.rrd:

@@ -20,9 +20,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the conversation."""
+    from perception.io import prepare_output_file
+    from seamless_sim.errors import InvalidInputError
     from seamless_sim.twin import Twin, VideoWriter
     from seamless_sim.voice import VoiceInterface
 
+    if args.fps < 1:
+        raise InvalidInputError(f"--fps must be >= 1, got {args.fps}")
+    if args.video is not None:
+        prepare_output_file(args.video)
     twin = Twin()
     video = None if args.video is None else VideoWriter(args.video, fps=args.fps)
     every = max(1, round(twin.control_rate / args.fps))
