@@ -53,7 +53,8 @@ def test_perceive_huge_npz_header(tmp_path, capsys):
         buf = io.BytesIO()
         np.lib.format.write_array_header_1_0(buf, {"descr": "<f8", "fortran_order": False, "shape": (10**10, 25, 3)})
         zf.writestr("xyz.npy", buf.getvalue())
-    _one_line_error(capsys, ["perceive", str(path)], "header says shape (10000000000, 25, 3)")
+    # --checkpoint synthetic: the file is read after the face CNN loads; keep the test off the fer2013 weights
+    _one_line_error(capsys, ["perceive", str(path), "--checkpoint", "synthetic"], "header says shape (10000000000, 25, 3)")
 
 
 def test_perceive_checks_its_outputs_first(tmp_path, capsys):
@@ -63,7 +64,8 @@ def test_perceive_checks_its_outputs_first(tmp_path, capsys):
 
 
 def test_missing_input_file_names_it(tmp_path, capsys):
-    err = _one_line_error(capsys, ["perceive", str(tmp_path / "nope.skeleton")], "nope.skeleton")
+    err = _one_line_error(capsys, ["perceive", str(tmp_path / "nope.skeleton"), "--checkpoint", "synthetic"],
+                          "nope.skeleton")  # fmt: skip
     assert "[Errno" not in err
 
 

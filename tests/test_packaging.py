@@ -19,7 +19,10 @@ REPO = assets.REPO_ROOT
 PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())
 CODE = ("envs", "perception", "seamless_sim")
 # Import name -> distribution, where they differ.
-_DIST_OF = {"cv2": "opencv-python-headless", "rerun": "rerun-sdk", "imageio_ffmpeg": "imageio-ffmpeg"}
+_DIST_OF = {"cv2": "opencv-python-headless", "rerun": "rerun-sdk", "imageio_ffmpeg": "imageio-ffmpeg",
+            "stable_baselines3": "stable-baselines3"}  # fmt: skip
+# Imported only inside the function that needs them, and declared in the named extra.
+_OPTIONAL = {"stable_baselines3": "sb3"}
 
 
 def _requirement_names(reqs: list[str]) -> set[str]:
@@ -61,7 +64,10 @@ def test_dependency_floors_and_declared_imports():
                 elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
                     imported.add(node.module.split(".")[0])
     third_party = {m for m in imported - stdlib - ours if m != "__future__"}
-    missing = {m for m in third_party if _DIST_OF.get(m, m).lower() not in declared}
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    for module, extra in _OPTIONAL.items():
+        assert _DIST_OF.get(module, module) in _requirement_names(extras[extra]), (module, extra)
+    missing = {m for m in third_party - set(_OPTIONAL) if _DIST_OF.get(m, m).lower() not in declared}
     assert not missing, f"imported but not declared in [project].dependencies: {sorted(missing)}"
 
 

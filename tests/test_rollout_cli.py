@@ -40,10 +40,17 @@ def _summary(path: Path) -> dict:
     return {k: v for k, v in s.items() if k not in TIMING}
 
 
+def _run(out: Path, *extra: str) -> None:
+    proc = _start(out, *extra)
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+
+
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory):
+    # A subprocess, like the killed and resumed runs: all three import the same code from disk.
     out = tmp_path_factory.mktemp("whole") / "run"
-    assert cli.main([*ARGS, "--out", str(out)]) == 0
+    _run(out)
     return out
 
 
@@ -66,7 +73,7 @@ def test_kill_9_then_resume_gives_the_uninterrupted_results(uninterrupted, tmp_p
     for line in saved:  # every finished episode is on disk, exactly as the uninterrupted run has it
         assert line == whole[json.loads(line)["seed"]]
     assert not (out / "summary.json").exists() or len(saved) == 8
-    assert cli.main([*ARGS, "--out", str(out), "--resume"]) == 0
+    _run(out, "--resume")
     assert (out / "episodes.csv").read_text() == (uninterrupted / "episodes.csv").read_text()
     assert _summary(out / "summary.json") == _summary(uninterrupted / "summary.json")
 
