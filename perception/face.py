@@ -1,29 +1,9 @@
-"""Face emotion CNN of thesis Table 3-11: FER2013 loader, training, evaluation report and inference wrapper.
+"""Face emotion CNN of thesis Table 3-11 (:class:`FaceCNN`): training, checkpoints, evaluation, inference.
 
-Network (:class:`FaceCNN`), input 48x48x1 grey:
-
-======== ============ ============ ===============================================================
-layer    input        output       contents
-======== ============ ============ ===============================================================
-Conv. 1  48x48x1      24x24x32     conv 3x3 (pad 1), batch norm, ReLU, dropout, max-pool 2x2
-Conv. 2  24x24x32     12x12x64     same
-Conv. 3  12x12x64     6x6x128      same
-FC. 1    4608         256          linear, ReLU, dropout
-FC. 2    256          128          linear, ReLU, dropout
-FC. 3    128          7            linear (logits, FER2013 class order)
-======== ============ ============ ===============================================================
-
-Choices where the thesis is silent: ReLU after each batch norm, dropout 0.1 after the conv blocks and 0.3
-after FC 1 and FC 2, and each image standardised to zero mean and unit standard deviation inside the
-network (so faces of any brightness and contrast look alike, and the checkpoint carries its own
-preprocessing). Training: Adam (lr 1e-3), batch 128, cross-entropy (the thesis' "categorical
-cross-entropy"), random horizontal flips and shifts of up to 2 px.
-
-Checkpoints (:func:`save_checkpoint`) are a plain dict loaded with ``torch.load(..., weights_only=True)``:
-``{"format": "seamless-face-cnn", "version": 1, "model": {...constructor args}, "state_dict": {...},
-"meta": {...}}``; floating tensors may be stored as float16 (``half=True``) and are restored to float32.
-The shipped checkpoint, trained on synthetic faces by ``seamless-sim train-face --synthetic``, lives in
-``assets/weights/face_cnn_synthetic.pt`` next to its report; :meth:`FaceClassifier.load` finds it.
+Two checkpoints ship (:data:`CHECKPOINTS`): ``"fer2013"`` (:data:`DEFAULT_CHECKPOINT`), trained on real
+FER2013 faces for real cameras, and ``"synthetic"``, trained on the simulated person's cartoon faces, which
+the simulated person and the guessing game load by name. Network, preprocessing, training recipes,
+checkpoint format and measured accuracies: ``perception/README.md`` ("Face CNN").
 """
 
 from __future__ import annotations
@@ -89,7 +69,7 @@ SYNTHETIC_CHECKPOINT = WEIGHTS_DIR / "face_cnn_synthetic.pt"
 FER2013_CHECKPOINT = WEIGHTS_DIR / "face_cnn_fer2013.pt"
 # Shipped checkpoints by name: "fer2013" reads real camera faces, "synthetic" the simulated person's cartoons.
 CHECKPOINTS = {"fer2013": FER2013_CHECKPOINT, "synthetic": SYNTHETIC_CHECKPOINT}
-_DEFAULT_NAME = "synthetic"
+_DEFAULT_NAME = "fer2013"  # real cameras; the simulated person loads "synthetic" by name
 DEFAULT_CHECKPOINT = CHECKPOINTS[_DEFAULT_NAME]
 CHECKPOINT_FORMAT = "seamless-face-cnn"
 _CHECKPOINT_VERSION = 1

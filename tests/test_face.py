@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -352,18 +353,23 @@ def test_train_face_command(tmp_path, capsys):
 
 @pytest.fixture(scope="module")
 def shipped() -> FaceClassifier:
-    if not DEFAULT_CHECKPOINT.is_file():
-        pytest.fail(f"shipped checkpoint {DEFAULT_CHECKPOINT} is missing")
-    return FaceClassifier.load()
+    """The synthetic-face checkpoint (the simulated person's cartoons; loaded by name)."""
+    from perception.face import SYNTHETIC_CHECKPOINT
+
+    if not SYNTHETIC_CHECKPOINT.is_file():
+        pytest.fail(f"shipped checkpoint {SYNTHETIC_CHECKPOINT} is missing")
+    return FaceClassifier.load("synthetic")
 
 
 def test_shipped_checkpoint_is_small_and_documented(shipped):
-    assert DEFAULT_CHECKPOINT.stat().st_size < 4e6
-    report = json.loads(DEFAULT_CHECKPOINT.with_suffix(".json").read_text())
+    from perception.face import SYNTHETIC_CHECKPOINT
+
+    assert SYNTHETIC_CHECKPOINT.stat().st_size < 4e6
+    report = json.loads(SYNTHETIC_CHECKPOINT.with_suffix(".json").read_text())
     assert report["test"]["accuracy"] == pytest.approx(shipped.meta["test_accuracy"])
     assert shipped.meta["data"]["source"] == "synthetic"
     with pytest.raises(MalformedInputError, match="no such checkpoint"):
-        FaceClassifier.load(DEFAULT_CHECKPOINT.with_name("missing.pt"))
+        FaceClassifier.load(SYNTHETIC_CHECKPOINT.with_name("missing.pt"))
     assert issubclass(MalformedInputError, PerceptionError)
 
 
@@ -479,3 +485,84 @@ def test_shipped_checkpoints_load_by_name(monkeypatch, tmp_path):
     msg = "'fer2013' missing; rebuild it with `seamless-sim train-face --data"
     with pytest.raises(PerceptionError, match=msg):
         FaceClassifier.load("fer2013")
+
+
+# ---------------------------------------------------------------- the real-camera checkpoint
+
+
+@pytest.fixture(scope="module")
+def real_camera() -> FaceClassifier:
+    from perception.face import FER2013_CHECKPOINT
+
+    if not FER2013_CHECKPOINT.is_file():
+        pytest.fail(f"shipped checkpoint {FER2013_CHECKPOINT} is missing")
+    return FaceClassifier.load("fer2013")
+
+
+def test_real_camera_checkpoint_is_the_default_and_documented(real_camera):
+    from perception.face import FER2013_CHECKPOINT
+
+    assert DEFAULT_CHECKPOINT == FER2013_CHECKPOINT
+    assert FaceClassifier.load().meta["path"] == str(FER2013_CHECKPOINT)
+    assert FER2013_CHECKPOINT.stat().st_size < 4e6
+    record = json.loads(FER2013_CHECKPOINT.with_suffix(".json").read_text())
+    meta = real_camera.meta
+    assert record["data"]["source"] == meta["data"]["source"] == "fer2013"
+    assert (record["data"]["train"], record["data"]["val"], record["data"]["test"]) == (28709, 3589, 3589)
+    assert record["test"]["n"] == 3589 and record["test"]["accuracy"] == pytest.approx(meta["test_accuracy"])
+    assert record["tta_flip"] == meta["tta_flip"] == real_camera.flip
+    # The flip choice was made on PublicTest: it is the better of the two validation figures.
+    assert (record["val_accuracy_flip"] > record["val_accuracy_plain"]) == record["tta_flip"]
+    assert 0.0 <= meta["crop_margin"] <= 0.5 and record["crop_margin"] == meta["crop_margin"]
+    assert sum(record["test"]["per_class"][c]["support"] for c in record["test"]["per_class"]) == 3589
+
+
+def test_real_camera_checkpoint_reads_a_real_smile(real_camera):
+    # NASA portrait (public domain, tests/data/faces/README.md): a broad smile, found by the Haar cascade.
+    import cv2
+
+    from perception.face import SYNTHETIC_CHECKPOINT
+    from perception.thesis import FER_CLASSES
+
+    photo = cv2.imread(str(Path(__file__).parent / "data" / "faces" / "astronaut.png"), cv2.IMREAD_GRAYSCALE)
+    det = FaceDetector(margin=real_camera.meta["crop_margin"])
+    box = det.detect(photo)
+    assert box is not None and 60 <= box[2] <= 120
+    p = real_camera.predict_proba(det.crop(photo, box)[None])[0]
+    cartoon = FaceClassifier.load(SYNTHETIC_CHECKPOINT).predict_proba(det.crop(photo, box)[None])[0]
+    print(f"real-camera CNN: {dict(zip(FER_CLASSES, np.round(p, 3), strict=True))}")
+    print(f"cartoon CNN: {FER_CLASSES[int(cartoon.argmax())]}")
+    assert FER_CLASSES[int(p.argmax())] == "happy" and p[list(POSITIVE_EMOTIONS)].sum() > 0.5
+
+
+def test_network_variants_keep_the_thesis_checkpoint_format(tmp_path):
+    thesis = FaceCNN()
+    # The thesis network's parameter names and constructor record are those of the shipped checkpoints.
+    assert thesis.config == {"n_classes": 7, "dropout_conv": 0.1, "dropout_fc": 0.3}
+    assert "features.0.0.weight" in thesis.state_dict() and "features.2.1.running_mean" in thesis.state_dict()
+    assert sum(p.numel() for p in thesis.parameters()) == 1_306_823  # Table 3-11 with 3x3 kernels
+    double = FaceCNN(convs_per_block=2, width=0.5)
+    path = save_checkpoint(tmp_path / "d.pt", double)
+    loaded, _ = load_checkpoint(path)
+    assert loaded.config == double.config
+    assert len(loaded.features[0]) == 8  # 2 x (conv, bn, relu) + dropout + pool
+    x = torch.rand(3, 1, 48, 48) * 255
+    torch.testing.assert_close(loaded(x), double.eval()(x))
+    with pytest.raises(ValueError, match="convs_per_block"):
+        FaceCNN(convs_per_block=4)
+
+
+def test_set_checkpoint_meta_keeps_the_weights(tmp_path):
+    model = FaceCNN()
+    path = save_checkpoint(tmp_path / "m.pt", model, {"a": 1}, half=True)
+    (tmp_path / "m.json").write_text(json.dumps({"a": 1}))
+    before = torch.load(path, weights_only=True)["state_dict"]
+    from perception.face import set_checkpoint_meta
+
+    set_checkpoint_meta(path, crop_margin=0.1)
+    after = torch.load(path, weights_only=True)
+    assert after["meta"]["a"] == 1 and after["meta"]["crop_margin"] == 0.1
+    assert all(torch.equal(before[k], after["state_dict"][k]) for k in before)
+    assert json.loads((tmp_path / "m.json").read_text()) == {"a": 1, "crop_margin": 0.1}
+    with pytest.raises(MalformedInputError):
+        set_checkpoint_meta(tmp_path / "nope.pt", x=1)
