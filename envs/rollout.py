@@ -313,8 +313,9 @@ def summarize(results: Sequence[EpisodeResult]) -> dict[str, Any]:
 ENV_IDS = ("Seamless/GuessingGame-v0", "Seamless/GuessingGameJoint-v0")
 EPISODES_LOG = "episodes.jsonl"  # one finished episode per line, appended (and fsynced) as each one ends
 RUN_FILE = "run.json"  # the settings that determine the episodes, to check a --resume against
-# Arguments that change how a run executes or what it records, not which episodes it plays.
-_RUN_CONTROL = ("workers", "mode", "quiet", "out", "resume", "overwrite", "video", "rrd")
+# Arguments that change how a run executes or what it records, not which episodes it plays (``verbose`` and
+# ``command`` come from the ``seamless-sim`` parser). ``workers`` and ``mode`` are kept in the summary's ``run``.
+_RUN_CONTROL = ("workers", "mode", "quiet", "out", "resume", "overwrite", "video", "rrd", "verbose", "command")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -511,6 +512,7 @@ def run(args: argparse.Namespace) -> int:
     summary["wall_time_s"] = wall
     summary["real_time_factor"] = sum(r.game_time for r in new) / wall if new else None
     summary["config"] = settings
+    summary["run"] = {"workers": args.workers, "mode": args.mode}
     _write_results(out, results, summary)
     for seed in sorted(set(args.video) | set(args.rrd)):
         from envs.recording import record_episode
