@@ -419,3 +419,24 @@ def test_evolve_checks_its_folder_before_any_work(tmp_path, capsys):
     assert cli.main(["evolve", "--mood", "positive", "--out", str(blocker)]) == cli.EXIT_ERROR
     err = capsys.readouterr().err
     assert "not a folder" in err and str(blocker) in err
+
+
+def test_ctrl_c_during_evolve_says_what_is_saved(tmp_path, capsys, monkeypatch):
+    from seamless_sim import cli
+
+    real_step = E.Evolution.step
+    calls = []
+
+    def step_then_interrupt(self):
+        if calls:
+            raise KeyboardInterrupt
+        calls.append(1)
+        return real_step(self)
+
+    monkeypatch.setattr(E.Evolution, "step", step_then_interrupt)
+    code = cli.main(["evolve", "--mood", "positive", "--population", "5", "--panel", "1", "--no-progress",
+                     "--out", str(tmp_path)])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == cli.EXIT_INTERRUPTED
+    assert err == f"seamless-sim evolve: interrupted: generation 1 is saved in {tmp_path}; the same command resumes\n"
+    assert json.loads((tmp_path / "state.json").read_text())["generation"] == 1

@@ -108,6 +108,8 @@ def _run_locked(args: argparse.Namespace) -> int:
     try:
         evo.run(progress=not args.no_progress and args.rater == "simulated")
     except KeyboardInterrupt:
+        if evo.generation < 0:
+            raise Interrupted(f"before the first generation was rated; nothing saved in {out}") from None
         raise Interrupted(f"generation {evo.generation} is saved in {out}; the same command resumes") from None
     except E.StopEvolution as exc:
         print(
