@@ -146,7 +146,7 @@ def test_npz_round_trip(tmp_path):
 def test_npz_malformed(tmp_path):
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"PK\x03\x04 truncated")
-    with pytest.raises(MalformedInputError, match="bad.npz: not a readable .npz"):
+    with pytest.raises(MalformedInputError, match="bad.npz: not a readable seamless-faces .npz file"):
         read_faces(bad)
     other = tmp_path / "other.npz"
     np.savez(other, t=np.arange(3.0))
@@ -255,3 +255,24 @@ def test_detector_bad_cascade(tmp_path):
         FaceDetector(bad)
     with pytest.raises(MalformedInputError, match="frame 1: frame: expected dtype uint8"):
         faces_from_frames([np.zeros((60, 60), np.uint8), np.zeros((60, 60))], np.arange(2.0))
+
+
+def test_npz_header_is_checked_before_allocating(tmp_path):
+    # A tiny file whose images header claims 10^9 faces (2.3 TB): refused from the header, nothing allocated.
+    import io
+    import zipfile
+
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        buf, {"descr": "|u1", "fortran_order": False, "shape": (10**9, 48, 48)}
+    )
+    path = tmp_path / "huge.npz"
+    ok = tmp_path / "ok.npz"
+    np.savez(ok, format=np.array("seamless-faces"), version=np.array(1), t=np.arange(2.0),
+             detected=np.ones(2, bool), scores=np.tile(NEUTRAL_SCORES, (2, 1)))  # fmt: skip
+    with zipfile.ZipFile(ok) as src, zipfile.ZipFile(path, "w") as dst:
+        for info in src.infolist():
+            dst.writestr(info, src.read(info))
+        dst.writestr("images.npy", buf.getvalue())
+    with pytest.raises(MalformedInputError, match="huge.npz"):
+        read_faces(path)

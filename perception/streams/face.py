@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import logging
 import re
-import zipfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,6 +50,7 @@ from typing import Any
 import numpy as np
 
 from perception.errors import MalformedInputError
+from perception.io import atomic_write, load_npz
 from perception.thesis import FER_CLASSES
 
 __all__ = [
@@ -634,18 +634,16 @@ def write_faces(path: str | Path, seq: FaceSequence) -> Path:
         if value is not None:
             arrays[name] = value
     path.parent.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(path, **arrays)  # type: ignore[arg-type]
+    with atomic_write(path, "wb") as fh:  # a crash never leaves half a file behind
+        np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
     return path
 
 
 def _read_npz(path: Path) -> FaceSequence:
     if not path.is_file():
         raise MalformedInputError(f"{path}: no such file")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise MalformedInputError(f"{path}: not a readable .npz file ({exc})") from None
+    # Member headers are checked against their sizes (and a size cap) before anything is allocated.
+    data = load_npz(path, kind=FORMAT_NAME)
     fmt = data.get("format")
     if fmt is None or fmt.shape != () or str(fmt) != FORMAT_NAME:
         raise MalformedInputError(f"{path}: field 'format': expected {FORMAT_NAME!r}, got {fmt!r}")
