@@ -647,7 +647,10 @@ class SyntheticBody:
             if seg.state == 0:
                 # A: while the arm is still more bent than its pumping pose (longer lever), pump less so
                 # that the hands stay slow.
-                amp = amp * np.minimum(1.0, geo.lever(geo.theta_of_d(seg.target_d)) / geo.lever(theta_b))
+                lev_b = geo.lever(theta_b)
+                ratio = np.divide(geo.lever(geo.theta_of_d(seg.target_d)), lev_b, out=np.ones_like(lev_b),
+                                  where=lev_b > 1e-12)  # fmt: skip
+                amp = amp * np.minimum(1.0, ratio)
             theta = theta_b + env * amp * np.sin(2 * np.pi * seg.freq * t_abs + seg.phase)
             theta = np.clip(theta, np.deg2rad(35.0), np.deg2rad(172.0))
             return direction * (geo.d_of_theta(theta) - reach)[..., None]
