@@ -5,7 +5,8 @@ PYTHON ?= python3
 VENV ?= .venv
 # The CPU build of torch (a bare `torch` would pull a multi-GB CUDA build on machines without a local wheel).
 TORCH_SPEC ?= torch==2.13.0
-PYTEST_ARGS ?=
+# Two workers (pytest-xdist): the suite passes in about 10 min on 2 shared cores this way (585 tests).
+PYTEST_ARGS ?= -n 2
 OUT ?= out/demo
 
 BIN := $(VENV)/bin
