@@ -284,6 +284,14 @@ def _index(batched: Any, k: int) -> Any:
     return batched[k]
 
 
+def wilson_interval(k: int, n: int) -> list[float]:
+    """95 % Wilson score interval ``[low, high]`` of a proportion of ``k`` successes in ``n > 0`` trials."""
+    p, z = k / n, 1.959963984540054
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return [centre - half, centre + half]
+
+
 def summarize(results: Sequence[EpisodeResult]) -> dict[str, Any]:
     """Success rate (with a 95 % Wilson interval), decision times and outcome counts."""
     n = len(results)
@@ -291,14 +299,11 @@ def summarize(results: Sequence[EpisodeResult]) -> dict[str, Any]:
         raise ValueError("no results to summarize")
     k = sum(r.success for r in results)
     p = k / n
-    z = 1.959963984540054
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
     times = np.array([r.decision_time for r in results if r.decision_time is not None], dtype=float)
     return {
         "episodes": n,
         "success_rate": p,
-        "success_ci95": [centre - half, centre + half],
+        "success_ci95": wilson_interval(k, n),
         "outcomes": dict(Counter(str(r.outcome) for r in results)),
         "truncated": sum(r.truncated for r in results),
         "decision_time_mean_s": float(times.mean()) if times.size else None,

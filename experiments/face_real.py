@@ -68,7 +68,7 @@ def _write_json(path: Path, doc: dict[str, Any]) -> None:
 
 
 def _load(name: str, flip: bool | None = None) -> FaceClassifier:
-    return FaceClassifier.load(name if not Path(name).is_file() else Path(name), num_threads=1, flip=flip)
+    return FaceClassifier.load(name, num_threads=1, flip=flip)  # a shipped name or a checkpoint file
 
 
 def _label(name: str) -> str:

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import platform
 import sys
 import time
@@ -41,6 +40,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
+from envs.rollout import wilson_interval  # noqa: E402
 from perception.estimator import MoodEstimator  # noqa: E402
 from perception.face import FaceClassifier  # noqa: E402
 from perception.io import write_text  # noqa: E402
@@ -59,15 +59,6 @@ CONDITIONS = ("cartoon", "real")
 
 def _group(c: np.ndarray) -> np.ndarray:
     return np.where(np.isin(c, POSITIVE_EMOTIONS), 0, np.where(np.isin(c, NEGATIVE_EMOTIONS), 1, 2))
-
-
-def _wilson(k: int, n: int) -> list[float]:
-    if n == 0:
-        return [math.nan, math.nan]
-    p, z = k / n, 1.959963984540054
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return [centre - half, centre + half]
 
 
 def _record(seed: np.random.SeedSequence, moods: np.ndarray | None, n_steps: int, bank: RealFaceBank | None,
@@ -134,7 +125,7 @@ def mood_part(args: argparse.Namespace, banks: dict[str, RealFaceBank | None],
                     "switching_filtered": float(np.mean(switching[m]["filtered"])),
                     "switching_viterbi": float(np.mean(switching[m]["viterbi"])),
                     "clips_viterbi": clips[m] / args.clips,
-                    "clips_ci95": _wilson(clips[m], args.clips),
+                    "clips_ci95": wilson_interval(clips[m], args.clips),
                 }
                 for m in estimators
             },
@@ -155,7 +146,7 @@ def game_part(args: argparse.Namespace, bank: RealFaceBank) -> dict[str, Any]:
     import gymnasium as gym
 
     import envs  # noqa: F401  (registers the ids)
-    from envs.rollout import EpisodeSpec, run_episode
+    from envs.rollout import EpisodeSpec, run_episode, summarize
 
     res: dict[str, Any] = {}
     for channels, kw in (("both", {}), ("face_only", {"use_body": False})):
@@ -169,15 +160,14 @@ def game_part(args: argparse.Namespace, bank: RealFaceBank) -> dict[str, Any]:
                     results.append(run_episode(spec, env=env))
             finally:
                 env.close()
-            k = sum(r.success for r in results)
-            times = [r.decision_time for r in results if r.decision_time is not None]
+            summary = summarize(results)
             res[f"{channels}_{cond}"] = {
-                "episodes": len(results),
-                "success": k / len(results),
-                "success_ci95": _wilson(k, len(results)),
-                "truncated": sum(r.truncated for r in results),
-                "decision_time_mean_s": float(np.mean(times)) if times else None,
-                "decision_time_median_s": float(np.median(times)) if times else None,
+                "episodes": summary["episodes"],
+                "success": summary["success_rate"],
+                "success_ci95": summary["success_ci95"],
+                "truncated": summary["truncated"],
+                "decision_time_mean_s": summary["decision_time_mean_s"],
+                "decision_time_median_s": summary["decision_time_median_s"],
                 "successes_by_seed": [int(r.success) for r in results],
             }
             g = res[f"{channels}_{cond}"]
