@@ -15,7 +15,7 @@ STAMP := $(VENV)/.seamless-installed
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= $(MUJOCO_GL)
 
-.PHONY: demo test test-fast bench assets install clean
+.PHONY: demo test test-fast test-extras bench assets install clean
 
 install: $(STAMP)
 
@@ -34,6 +34,12 @@ test: $(STAMP)
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
+
+# The tests of the optional extras (Ray backend, Stable-Baselines3 policies); `make test` skips them when the
+# extras are absent.
+test-extras: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[test,ray,sb3]"
+	$(BIN)/python -m pytest -m extras
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[bench]"

@@ -156,7 +156,8 @@ def _public(info: dict[str, Any]) -> dict[str, Any]:
 
 
 def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = "async", progress: bool = True,
-                 on_result: Callable[[int, EpisodeResult], None] | None = None) -> list[EpisodeResult]:  # fmt: skip
+                 on_result: Callable[[int, EpisodeResult], None] | None = None,
+                 address: str | None = None) -> list[EpisodeResult]:  # fmt: skip
     """Run episodes on a Gymnasium vector env (one sub-env per worker) and return results in spec order.
 
     All specs must share ``env_id`` and ``env_kwargs`` (one vector env serves them). Each sub-env runs one spec
@@ -166,11 +167,13 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
     Args:
         specs: The episodes.
         workers: Sub-environments (0: one per CPU core).
-        mode: ``"async"`` (``AsyncVectorEnv``, one process each), ``"sync"`` (``SyncVectorEnv``) or
-            ``"serial"`` (a plain loop over ``run_episode`` with one reused env).
+        mode: ``"async"`` (``AsyncVectorEnv``, one process each), ``"sync"`` (``SyncVectorEnv``),
+            ``"serial"`` (a plain loop over ``run_episode`` with one reused env) or ``"ray"`` (Ray tasks on a
+            local or remote cluster, :func:`envs.distributed.run_episodes_ray`; any mix of env kwargs).
         progress: Show a tqdm progress bar.
         on_result: Called as ``on_result(i, result)`` as soon as episode ``specs[i]`` has finished (episodes
             finish out of order in vector modes), e.g. to save it before the others are done.
+        address: Ray cluster to join in ``mode="ray"`` (None: a local cluster).
     """
     import os
 
@@ -179,12 +182,18 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
     from envs.policies import make_policy
 
     specs = list(specs)
+    if mode == "ray":
+        from envs.distributed import run_episodes_ray
+
+        return run_episodes_ray(specs, address=address, workers=workers, progress=progress, on_result=on_result)
+    if address is not None:
+        raise ValueError("address is a Ray cluster address: it needs mode='ray'")
     if not specs:
         return []
     if len({(s.env_id, json.dumps(s.env_kwargs, sort_keys=True, default=repr)) for s in specs}) != 1:
         raise ValueError("run_episodes needs one env_id and env_kwargs for all specs (run groups separately)")
     if mode not in ("async", "sync", "serial"):
-        raise ValueError(f"mode must be 'async', 'sync' or 'serial', got {mode!r}")
+        raise ValueError(f"mode must be 'async', 'sync', 'serial' or 'ray', got {mode!r}")
     bar = tqdm(total=len(specs), desc="episodes", unit="ep", disable=not progress)
     results: list[EpisodeResult | None] = [None] * len(specs)
     if mode == "serial":
@@ -320,7 +329,7 @@ EPISODES_LOG = "episodes.jsonl"  # one finished episode per line, appended (and 
 RUN_FILE = "run.json"  # the settings that determine the episodes, to check a --resume against
 # Arguments that change how a run executes or what it records, not which episodes it plays (``verbose`` and
 # ``command`` come from the ``seamless-sim`` parser). ``workers`` and ``mode`` are kept in the summary's ``run``.
-_RUN_CONTROL = ("workers", "mode", "quiet", "out", "resume", "overwrite", "video", "rrd", "verbose", "command")
+_RUN_CONTROL = ("workers", "mode", "address", "quiet", "out", "resume", "overwrite", "video", "rrd", "verbose", "command")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -332,8 +341,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "or object is called as policy(obs, info) -> action), or sb3:ALGO:MODEL.zip "
                              "(a saved Stable-Baselines3 model, e.g. sb3:PPO:ppo_game.zip)")  # fmt: skip
     parser.add_argument("--env", default=ENV_IDS[0], help=f"environment id: {', '.join(ENV_IDS)}")
-    parser.add_argument("--workers", type=int, default=0, help="vector-env workers (0: one per core)")
-    parser.add_argument("--mode", choices=("async", "sync", "serial"), default="async")
+    parser.add_argument("--workers", type=int, default=0,
+                        help="vector-env workers, or Ray actors with --mode ray (0: one per core of the machine / cluster)")  # fmt: skip
+    parser.add_argument("--mode", choices=("async", "sync", "serial", "ray"), default="async",
+                        help="async: AsyncVectorEnv (one process per worker); sync: SyncVectorEnv; serial: one env; "
+                             "ray: Ray tasks (pip install 'seamless-sim[ray]'), see --address")  # fmt: skip
+    parser.add_argument("--address", default=None,
+                        help="with --mode ray: the cluster to join (auto, HOST:6379, ray://HOST:10001); "
+                             "default: start a local one")  # fmt: skip
     parser.add_argument("--preference", type=float, default=None,
                         help="fix the persons' preference weight (0 = no preference, 1 = full)")  # fmt: skip
     parser.add_argument("--expressiveness", type=float, nargs=2, default=None, metavar=("LO", "HI"))
@@ -483,6 +498,10 @@ def run(args: argparse.Namespace) -> int:
     from envs.policies import make_policy
     from seamless_sim.errors import Interrupted
 
+    if args.address is not None and args.mode != "ray":
+        from seamless_sim.errors import InvalidInputError
+
+        raise InvalidInputError(f"--address {args.address} joins a Ray cluster: it needs --mode ray")
     specs = specs_from_args(args)
     # A bad --policy fails now, not in the first episode.
     make_policy(args.policy, seed=args.seed, action_space=_action_space(args.env))
@@ -506,7 +525,8 @@ def run(args: argparse.Namespace) -> int:
             new.append(result)
 
         try:
-            run_episodes(todo, workers=args.workers, mode=args.mode, progress=not args.quiet, on_result=save)
+            run_episodes(todo, workers=args.workers, mode=args.mode, progress=not args.quiet, on_result=save,
+                         address=args.address)  # fmt: skip
         except KeyboardInterrupt:
             raise Interrupted(f"{len(done)} of {len(specs)} episodes saved in {out}; the same command with "
                               "--resume finishes the run") from None  # fmt: skip
@@ -517,7 +537,7 @@ def run(args: argparse.Namespace) -> int:
     summary["wall_time_s"] = wall
     summary["real_time_factor"] = sum(r.game_time for r in new) / wall if new else None
     summary["config"] = settings
-    summary["run"] = {"workers": args.workers, "mode": args.mode}
+    summary["run"] = {"workers": args.workers, "mode": args.mode, "address": args.address}
     _write_results(out, results, summary)
     for seed in sorted(set(args.video) | set(args.rrd)):
         from envs.recording import record_episode

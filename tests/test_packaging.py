@@ -22,7 +22,7 @@ CODE = ("envs", "perception", "seamless_sim")
 _DIST_OF = {"cv2": "opencv-python-headless", "rerun": "rerun-sdk", "imageio_ffmpeg": "imageio-ffmpeg",
             "stable_baselines3": "stable-baselines3"}  # fmt: skip
 # Imported only inside the function that needs them, and declared in the named extra.
-_OPTIONAL = {"stable_baselines3": "sb3"}
+_OPTIONAL = {"stable_baselines3": "sb3", "ray": "ray"}
 
 
 def _requirement_names(reqs: list[str]) -> set[str]:

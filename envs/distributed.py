@@ -1,0 +1,147 @@
+"""Ray backend of the episode runner: each ``EpisodeSpec`` plays as a task on an actor that reuses its env."""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections.abc import Callable, Sequence
+from dataclasses import asdict
+from typing import Any
+
+from envs.rollout import EpisodeResult, EpisodeSpec, run_episode
+from seamless_sim.errors import InvalidInputError, SeamlessError
+
+__all__ = ["RayEpisodeError", "import_ray", "run_episodes_ray"]
+
+_log = logging.getLogger(__name__)
+
+_INSTALL_HINT = "Ray is not installed; `pip install 'seamless-sim[ray]'` adds it"
+# Episodes queued per actor: one playing, one waiting, so that an actor never idles while the driver reacts.
+_QUEUE_PER_ACTOR = 2
+
+
+class RayEpisodeError(SeamlessError, RuntimeError):
+    """An episode failed on a Ray worker (the message names its seed and the worker's error)."""
+
+
+def import_ray() -> Any:
+    """The ``ray`` module, or an :class:`InvalidInputError` that says how to install it."""
+    try:
+        import ray
+    except ImportError:
+        raise InvalidInputError(_INSTALL_HINT) from None
+    return ray
+
+
+def _env_key(spec: EpisodeSpec) -> str:
+    return json.dumps([spec.env_id, spec.env_kwargs], sort_keys=True, default=repr)
+
+
+class _EpisodeWorker:
+    """Actor body: plays specs one after another on one env per (env_id, env_kwargs), made on first use.
+
+    Reusing the env is exact: ``run_episode`` resets it with the spec's seed, which fixes the episode.
+    """
+
+    def __init__(self) -> None:
+        self._envs: dict[str, Any] = {}
+
+    def play(self, index: int, spec: EpisodeSpec) -> tuple[int, dict[str, Any]]:
+        from envs.rollout import _make_env
+
+        key = _env_key(spec)
+        if key not in self._envs:
+            self._envs[key] = _make_env(spec)
+        return index, asdict(run_episode(spec, env=self._envs[key]))
+
+    def close(self) -> None:
+        for env in self._envs.values():
+            env.close()
+        self._envs.clear()
+
+
+def run_episodes_ray(
+    specs: Sequence[EpisodeSpec],
+    *,
+    address: str | None = None,
+    workers: int = 0,
+    progress: bool = True,
+    on_result: Callable[[int, EpisodeResult], None] | None = None,
+) -> list[EpisodeResult]:
+    """Run episodes on a Ray cluster and return their results in spec order (same results as ``run_episode``).
+
+    One actor per worker CPU holds a reused env; specs are queued on the actors as they free up and each
+    result is handed to ``on_result`` as soon as it arrives, so a caller can save it before the others finish.
+
+    Args:
+        specs: The episodes (any mix of env ids and kwargs).
+        address: Cluster to join (``"auto"``, ``"HOST:6379"``, ``"ray://HOST:10001"``); None starts a local
+            cluster for this call (or uses the one this process has already started with ``ray.init``).
+        workers: Actors (0: one per CPU of the cluster).
+        progress: Show a tqdm progress bar.
+        on_result: Called as ``on_result(i, result)`` when episode ``specs[i]`` has finished.
+
+    Returns:
+        One result per spec, in spec order.
+
+    Raises:
+        InvalidInputError: Ray is not installed, or ``workers`` is negative.
+        RayEpisodeError: An episode raised on a worker.
+    """
+    from tqdm import tqdm
+
+    ray = import_ray()
+    specs = list(specs)
+    if workers < 0:
+        raise InvalidInputError(f"workers must be >= 0, got {workers}")
+    if not specs:
+        return []
+    started = not ray.is_initialized()
+    if started:
+        init: dict[str, Any] = {
+            "include_dashboard": False,
+            "log_to_driver": False,
+            "logging_level": logging.WARNING,
+        }
+        if address is None:
+            init["num_cpus"] = workers or None
+        ray.init(address=address, **init)
+    actor_cls = ray.remote(num_cpus=1)(_EpisodeWorker)
+    results: list[EpisodeResult | None] = [None] * len(specs)
+    bar = tqdm(total=len(specs), desc="episodes (ray)", unit="ep", disable=not progress)
+    actors: list[Any] = []
+    try:
+        n_cpu = int(ray.cluster_resources().get("CPU", 1))
+        n_actors = max(1, min(len(specs), workers or n_cpu))
+        actors = [actor_cls.remote() for _ in range(n_actors)]
+        queue = iter(range(len(specs)))
+        pending: dict[Any, tuple[int, int]] = {}  # object ref -> (spec index, actor index)
+
+        def submit(k: int) -> None:
+            i = next(queue, None)
+            if i is not None:
+                pending[actors[k].play.remote(i, specs[i])] = (i, k)
+
+        for k in range(n_actors):
+            for _ in range(_QUEUE_PER_ACTOR):
+                submit(k)
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            i, k = pending.pop(ready[0])
+            try:
+                _, record = ray.get(ready[0])
+            except ray.exceptions.RayError as exc:
+                raise RayEpisodeError(f"episode seed {specs[i].seed} failed on a Ray worker: {exc}") from None
+            results[i] = EpisodeResult(**record)
+            if on_result is not None:
+                on_result(i, results[i])
+            bar.update(1)
+            submit(k)
+    finally:
+        bar.close()
+        for actor in actors:
+            ray.kill(actor)
+        if started:
+            ray.shutdown()
+    return results  # type: ignore[return-value]
+
