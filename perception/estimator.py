@@ -1,41 +1,6 @@
-"""Mood from a skeleton stream and a face stream: body states + face scores -> HMM, batch or online.
+"""Mood from a skeleton stream and a face stream, batch or online: body states + face scores -> a mood model.
 
-:class:`MoodEstimator` lines both streams up on the 100 ms step grid of the body states
-(:func:`perception.states.body_states`, step ``n`` covers ``[t0 + 0.1 n, t0 + 0.1 (n + 1))``):
-
-- Body: one body state per step (``-1`` where the skeleton gave no usable data: a missing observation).
-- Face: the face frames whose times fall in a step (any rate, gaps allowed; both streams share one
-  clock). Of the frames with a detected face, the last ``faces_per_step`` (default 1) are classified by the
-  CNN (:class:`perception.face.FaceClassifier`) and their score vectors averaged into the step's FER row;
-  a step without a detected face gets an all-zero row ("no face": 0.5/0.5 transitions). With
-  ``face_stride = k`` only every k-th step's face is classified (the 1 s face window of
-  :meth:`perception.mood.MoodHMM.transitions` still holds about 10 / k faces): this is how to cut the CNN
-  cost for live use. Face streams that already carry scores (an upstream classifier ran) are used as
-  they are unless ``use_given_scores=False``.
-- Mood: per step the filtered P(positive) (causal) and, over a clip, the Viterbi path, from one of two models
-  (``model=``): ``"thesis"`` (default), :class:`perception.mood.MoodHMM`: the body state is the observation and
-  the face sets the transition matrix (thesis Eq. 3-5..3-8); or ``"fusion"``,
-  :class:`perception.mood.MoodFusionHMM`: the face group is a second observation, both channels are tempered
-  for the seconds-long holds of postures and expressions, and a constant sticky chain carries the memory.
-  Both see exactly the same body states and face rows. On held-out synthetic persons
-  (``experiments/mood_accuracy.py``) the fusion model is right on 0.966 of the 3 s clips (issue 3 asks 0.97)
-  and the thesis model on 0.822: the thesis model's face can favour a mood by at most a factor of 2 per step,
-  against a body state counted every step (see :mod:`perception.mood` and perception/README.md for the figures).
-
-Batch: :meth:`MoodEstimator.estimate` on whole recordings. Online: :meth:`MoodEstimator.push` chunks of
-either stream as they arrive (for example every 100 ms) and get back the steps that became final; a step
-is final when its body state is (:data:`perception.states.LATENCY`, about 1.7 s after the step ends: the
-body features need 1 s of future data plus the gap allowance). Its filtered value then comes from
-:class:`perception.mood.MoodOnlineFilter` (O(1) per step) and equals the batch result on the same data.
-:meth:`MoodEstimator.history` returns everything so far with the Viterbi path over it.
-
-Ablations: ``use_body=False`` treats every body state as missing (face only); ``use_face=False`` ignores
-the face: the thesis model then uses ``fallback_transitions`` (default 0.5/0.5, the thesis' no-face value) at
-every step, the fusion model just has no face evidence.
-
-Cost (one core, ``experiments/bench_perception.py``): :meth:`MoodEstimator.push` of a 100 ms chunk is about
-1 ms (the online body-state tracker) plus one CNN call at batch 1 (about 1.5-2 ms) for each step whose face
-is classified; the mood filter itself is a few microseconds for either model.
+How the streams are lined up, the ablations and the costs: docs/mood.md ("The estimator").
 """
 
 from __future__ import annotations
@@ -48,21 +13,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from perception.errors import MalformedInputError
-from perception.mood import (
-    MISSING,
-    MoodFusionHMM,
-    MoodFusionOnlineFilter,
-    MoodHMM,
-    MoodOnlineFilter,
-    OnlineFilter,
-)
+from perception.hmm import MISSING, MoodFilter, MoodFusionHMM, MoodHMM, MoodModel
+from perception.states import BodyStates, BodyStateTracker, body_states
+from perception.streams.face import FaceSequence
+from perception.streams.skeleton import SkeletonSequence
 from perception.thesis import FER_CLASSES, STATE_PERIOD
 
 if TYPE_CHECKING:
-    from perception.face import FaceClassifier
-    from perception.states import BodyStates
-    from perception.streams.face import FaceSequence
-    from perception.streams.skeleton import SkeletonSequence
+    from perception.face import FaceClassifier  # torch: imported on first use only
 
 __all__ = ["MODELS", "MoodEstimate", "MoodEstimator", "face_rows"]
 
@@ -193,19 +151,20 @@ class MoodEstimator:
             raise MalformedInputError(f"model must be one of {MODELS}, got {model!r}")
         if hmm is None:
             hmm = MoodFusionHMM() if model == "fusion" else MoodHMM()
-        elif not isinstance(hmm, (MoodHMM, MoodFusionHMM)):
-            raise MalformedInputError(f"hmm must be a MoodHMM or a MoodFusionHMM, got {type(hmm).__name__}")
-        kind = "fusion" if isinstance(hmm, MoodFusionHMM) else "thesis"
-        if model is not None and model != kind:
+        elif not isinstance(hmm, MoodModel):
+            raise MalformedInputError(
+                f"hmm must be a MoodHMM or a MoodFusionHMM (a perception.hmm.MoodModel), got {type(hmm).__name__}"
+            )
+        if model is not None and model != hmm.name:
             raise MalformedInputError(f"model={model!r} but hmm is a {type(hmm).__name__}")
-        self.model = kind
-        self.hmm: MoodHMM | MoodFusionHMM = hmm
+        self.model = hmm.name
+        self.hmm: MoodModel = hmm
         self._classifier = classifier
         self.use_body = bool(use_body)
         self.use_face = bool(use_face)
         if fallback_transitions is None:
             fb = np.full((2, 2), 0.5)
-        elif self.model == "fusion":
+        elif self.model != MoodHMM.name:
             raise MalformedInputError("fallback_transitions applies to the thesis model only")
         else:
             fb = np.asarray(fallback_transitions, dtype=np.float64)
@@ -216,6 +175,9 @@ class MoodEstimator:
             if not np.allclose(fb.sum(axis=1), 1.0, atol=1e-6):
                 raise MalformedInputError(f"fallback_transitions rows must sum to 1, got {fb.sum(axis=1)}")
         self.fallback_transitions = fb
+        # Transitions given to the model at every step instead of its own: only a user's fallback without
+        # the face (the default 0.5/0.5 is the thesis model's own value with no face).
+        self._override = fb if (fallback_transitions is not None and not self.use_face) else None
         for name, v in (("faces_per_step", faces_per_step), ("face_stride", face_stride)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise MalformedInputError(f"{name} must be an int >= 1, got {v!r}")
@@ -260,23 +222,13 @@ class MoodEstimator:
     def _obs(self, states: NDArray[np.int64]) -> NDArray[np.int64]:
         return states if self.use_body else np.full_like(states, MISSING)
 
-    def _transitions(self, face: NDArray[np.float64]) -> NDArray[np.float64]:
-        assert isinstance(self.hmm, MoodHMM)
-        if self.use_face:
-            return self.hmm.transitions(face)
-        return self.fallback_transitions
-
     def _decode(
         self, obs: NDArray[np.int64], face: NDArray[np.float64], *, filtered: bool = True
     ) -> tuple[NDArray[np.float64] | None, NDArray[np.int8]]:
         """Filtered P(positive) (unless ``filtered`` is False) and the Viterbi path of one recording."""
-        if isinstance(self.hmm, MoodFusionHMM):
-            f = face if self.use_face else None
-            p = self.hmm.filter(obs, face=f) if filtered else None
-            return p, self.hmm.viterbi(obs, face=f)
-        trans = self._transitions(face)
-        p = self.hmm.filter(obs, transitions=trans) if filtered else None
-        return p, self.hmm.viterbi(obs, transitions=trans)
+        f = face if self.use_face else None
+        p = self.hmm.filter(obs, face=f, transitions=self._override) if filtered else None
+        return p, self.hmm.viterbi(obs, face=f, transitions=self._override)
 
     # ------------------------------------------------------------------------------------------ batch
 
@@ -301,8 +253,6 @@ class MoodEstimator:
         if states is None:
             if skeleton is None:
                 raise MalformedInputError("estimate needs a skeleton sequence or body states")
-            from perception.states import body_states
-
             states = body_states(skeleton, t0=self.t0)
         n = len(states)
         if n == 0:
@@ -318,15 +268,8 @@ class MoodEstimator:
 
     def reset(self) -> None:
         """Forget the streams (the next push starts a new recording)."""
-        from perception.states import BodyStateTracker
-
         self._tracker = BodyStateTracker(t0=self.t0)
-        self._filter: MoodOnlineFilter | MoodFusionOnlineFilter
-        if isinstance(self.hmm, MoodFusionHMM):
-            self._filter = self.hmm.online()
-        else:
-            self._filter = MoodOnlineFilter(self.hmm)
-            self._plain_filter = OnlineFilter(self.hmm)  # body only: fixed fallback transitions
+        self._filter: MoodFilter = self.hmm.online()
         self._t0: float | None = self.t0
         self._pending_faces: list[FaceSequence] = []
         self._done: list[MoodEstimate] = []
@@ -379,13 +322,8 @@ class MoodEstimator:
         obs = self._obs(np.asarray(new.labels))
         p = np.empty(n)
         for i in range(n):
-            if self.use_face:
-                row = face[i]
-                p[i] = self._filter.step(int(obs[i]), row if row.any() else None)
-            elif self.model == "fusion":
-                p[i] = self._filter.step(int(obs[i]), None)
-            else:
-                p[i] = float(self._plain_filter.step(int(obs[i]), self.fallback_transitions)[0])
+            row = face[i]  # all zero without a face (and always with use_face=False)
+            p[i] = self._filter.step(int(obs[i]), row if row.any() else None, self._override)
         self._n_steps += n
         labels = np.asarray(new.labels, dtype=np.int64)
         est = MoodEstimate(np.asarray(new.t, dtype=np.float64), labels, face, p, None)
@@ -396,8 +334,6 @@ class MoodEstimator:
         """Pending face frames of steps before ``stop_step``; later ones stay pending, earlier are dropped."""
         if not self._pending_faces:
             return None
-        from perception.streams.face import FaceSequence
-
         pending = self._pending_faces
         seq = pending[0] if len(pending) == 1 else FaceSequence.concat(pending)
         assert self._t0 is not None
@@ -407,8 +343,7 @@ class MoodEstimator:
         return seq.select(~later)
 
     def __repr__(self) -> str:
-        extra = f"window={self.hmm.window}" if isinstance(self.hmm, MoodHMM) else repr(self.hmm)
         return (
             f"MoodEstimator(model={self.model!r}, use_body={self.use_body}, use_face={self.use_face}, "
-            f"faces_per_step={self.faces_per_step}, face_stride={self.face_stride}, {extra})"
+            f"faces_per_step={self.faces_per_step}, face_stride={self.face_stride}, hmm={self.hmm!r})"
         )
