@@ -89,15 +89,27 @@ def decision_time_stats(times: list[float]) -> dict[str, Any]:
     return out
 
 
-def run_cell(cell: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
-    """Play one cell's episodes and summarise them."""
-    from envs.rollout import EpisodeSpec, run_episodes, summarize
+def cell_specs(cell: dict[str, Any], args: argparse.Namespace) -> list[Any]:
+    """The episode specs of one cell."""
+    from envs.rollout import EpisodeSpec
 
-    specs = [EpisodeSpec(seed=args.seed + i, policy="thesis", env_kwargs=cell["env_kwargs"])
-             for i in range(cell["episodes"])]  # fmt: skip
-    t0 = time.perf_counter()
-    results = run_episodes(specs, workers=args.workers, mode=args.mode, progress=not args.quiet)
-    wall = time.perf_counter() - t0
+    return [EpisodeSpec(seed=args.seed + i, policy="thesis", env_kwargs=cell["env_kwargs"])
+            for i in range(cell["episodes"])]  # fmt: skip
+
+
+def run_cell(
+    cell: dict[str, Any], args: argparse.Namespace, played: tuple[list[Any], float | None] | None = None
+) -> dict[str, Any]:
+    """Play one cell's episodes (or take ``played`` = (results, wall) from a run of the grid) and summarise."""
+    from envs.rollout import run_episodes, summarize
+
+    specs = cell_specs(cell, args)
+    if played is None:
+        t0 = time.perf_counter()
+        results = run_episodes(specs, workers=args.workers, mode=args.mode, progress=not args.quiet)
+        wall: float | None = time.perf_counter() - t0
+    else:
+        results, wall = played
     summary = summarize(results)
     times = [float(r.decision_time) for r in results if r.decision_time is not None]
     episodes = [
@@ -232,7 +244,8 @@ def _print_cell(c: dict[str, Any]) -> None:
     if d["ci95_s"] is not None:
         dt += f" [{d['ci95_s'][0]:5.1f}, {d['ci95_s'][1]:5.1f}]"
     print(f"{c['name']:<30} success {100 * c['success_rate']:5.1f} % [{100 * lo:5.1f}, {100 * hi:5.1f}]  "
-          f"decision {dt}  truncated {c['truncated']}/{c['episodes']}  ({c['wall_s']:.0f} s)")  # fmt: skip
+          f"decision {dt}  truncated {c['truncated']}/{c['episodes']}"
+          + ("" if c["wall_s"] is None else f"  ({c['wall_s']:.0f} s)"))  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -245,7 +258,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--noise", type=float, nargs="*", default=[0.0, 0.02, 0.04, 0.08], metavar="M",
                         help="extra white Kinect joint noise SDs [m], on top of the fitted noise model")  # fmt: skip
     parser.add_argument("--workers", type=int, default=0, help="vector-env workers (0: one per core)")
-    parser.add_argument("--mode", choices=("async", "sync", "serial"), default="async")
+    parser.add_argument("--mode", choices=("async", "sync", "serial", "ray"), default="async",
+                        help="ray: the whole grid as one batch of Ray tasks (per-cell wall times are then not kept)")  # fmt: skip
+    parser.add_argument("--address", default=None, help="with --mode ray: the Ray cluster to join (default: local)")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     args = parser.parse_args(argv)
@@ -261,7 +276,17 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     cells = build_cells(args)
     results = []
-    for k, cell in enumerate(cells):
+    if args.mode == "ray":
+        from envs.rollout import run_episodes
+
+        grid = [cell_specs(cell, args) for cell in cells]
+        flat = run_episodes([s for specs in grid for s in specs], workers=args.workers, mode="ray",
+                            progress=not args.quiet, address=args.address)  # fmt: skip
+        start = 0
+        for cell, specs in zip(cells, grid):
+            results.append(run_cell(cell, args, (flat[start : start + len(specs)], None)))
+            start += len(specs)
+    for k, cell in enumerate(cells if args.mode != "ray" else []):
         if not args.quiet:
             print(f"[{k + 1}/{len(cells)}] {cell['name']}: {cell['episodes']} episodes", flush=True)
         results.append(run_cell(cell, args))
