@@ -11,6 +11,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from envs.physics import CpuPhysics, control_start_times
 from envs.person import BOXES, GamePerson, GamePersonTraits, PersonTraitRanges, sample_traits
 from perception.streams.synthetic_face import RealFaceBank
 from perception.thesis import KINECT_JOINTS, STATE_PERIOD
@@ -88,6 +89,12 @@ class _Trajectory:
         s = 1.0 if self.duration <= 0 else min(max((t - self.t0) / self.duration, 0.0), 1.0)
         s = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
         return self.start + s * (self.goal - self.start)
+
+    def sample(self, times: list[float]) -> np.ndarray:
+        """Targets (len(times), 16) at the given times, each row equal to ``self(t)``."""
+        s = np.array([1.0 if self.duration <= 0 else min(max((t - self.t0) / self.duration, 0.0), 1.0) for t in times])
+        s = np.array([v**3 * (10.0 - 15.0 * v + 6.0 * v * v) for v in s.tolist()])
+        return self.start + s[:, None] * (self.goal - self.start)
 
     def done(self, t: float) -> bool:
         return t >= self.t0 + self.duration
@@ -209,6 +216,11 @@ class GuessingGameEnv(gym.Env):
         fps = 1.0 / self.dt
         self.metadata = {**type(self).metadata, "render_fps": round(fps) if math.isclose(fps, round(fps)) else fps}
         self._controls_per_tick = round(STATE_PERIOD * self.twin.control_rate)
+        # The physics of this one game; a vector env steps many games' physics together instead.
+        self.physics = CpuPhysics([(self.twin.model, self.twin.data)], self.twin.n_substeps)
+        self._target_lo, self._target_hi = self.twin.lower.copy(), self.twin.upper.copy()
+        self._target_res = self.twin.resolution.copy()
+        self._actuators = np.array([self.twin.model.actuator(n).id for n in self.twin.joint_names])
         m = self.twin.model
         self._ball_body = m.body("ball").id
         self._ball_qadr = m.jnt_qposadr[m.joint("ball").id]
@@ -295,6 +307,7 @@ class GuessingGameEnv(gym.Env):
         self._ended = False
         self._last_chunk = None
         self._pending: list = []  # person chunks not yet given to the estimator
+        self._moods: list[int] = []  # moods the person showed in ticks whose streams are not rendered yet
         return self._get_obs(), self._info()
 
     @property
@@ -303,16 +316,25 @@ class GuessingGameEnv(gym.Env):
         return self.config.decision_period
 
     def step(self, action):
+        self._check_step(action)
+        for _ in range(self._ticks_per_step):
+            self.physics.step(self._tick_controls()[None])
+            self._tick_react()
+            if self._outcome is not None:
+                break
+        self._perceive()
+        return self._finish_step()
+
+    def _check_step(self, action: Any) -> None:
+        """Raise unless a step may be taken now; then start the action."""
         if self.person is None:
             raise RuntimeError("call reset() before step()")
         if self._ended:
             raise RuntimeError("step() after the episode ended (terminated or truncated); call reset() first")
         self._apply_action(action)
-        for _ in range(self._ticks_per_step):
-            self._tick()
-            if self._outcome is not None:
-                break
-        self._perceive()
+
+    def _finish_step(self):
+        """The step's return value, once its ticks are simulated and perceived."""
         self._n_steps += 1
         reward, reward_info = self._get_rew()
         terminated = self._outcome is not None
@@ -373,12 +395,30 @@ class GuessingGameEnv(gym.Env):
     def _holding(self) -> bool:
         return self._released_at is None and self._ball_near_hand()
 
-    def _tick(self) -> None:
-        """100 ms: robot control and physics, the person's reaction, perception, scoring, ball outcome."""
+    def _tick_controls(self) -> np.ndarray:
+        """Actuator controls (n_controls, nu) of the next 100 ms tick: the trajectory at each control period.
+
+        Row k is what ``Twin.set_targets(traj(t_k + dt), clip=True)`` writes before control period k (clipped
+        into the joint limits, rounded to whole hall counts), computed for the whole tick at once.
+        """
         twin = self.twin
-        for _ in range(self._controls_per_tick):
-            twin.set_targets(self._traj(twin.time + twin.dt), clip=True)
-            twin.step()
+        d = twin.data
+        times = control_start_times(d.time, twin.model.opt.timestep, twin.n_substeps, self._controls_per_tick)
+        dt = twin.dt
+        q = self._traj.sample([t + dt for t in times])
+        if not np.isfinite(q).all():
+            raise ValueError("servo targets became non-finite")
+        lo, hi = self._target_lo, self._target_hi
+        q = np.clip(q, lo, hi)
+        if twin.quantize_targets:
+            q = np.clip(np.round(q / self._target_res) * self._target_res, lo, hi)
+        ctrl = np.repeat(d.ctrl[None], len(times), axis=0)
+        ctrl[:, self._actuators] = q
+        return ctrl
+
+    def _tick_react(self) -> None:
+        """After a tick's physics: settling over a box, the person's reaction, the ball's outcome."""
+        twin = self.twin
         # Settled over a box = the held ball is above the box's footprint and almost still.
         over = None
         if self._released_at is None:
@@ -389,26 +429,46 @@ class GuessingGameEnv(gym.Env):
             self._settled_over, self._settled_since = over, twin.time
         scored = over if over is not None and twin.time - self._settled_since >= self.config.settle_time else None
         self._over_log.append(scored)
-        chunk = self.person.step(self._ball_over() if self._released_at is None else None)
-        self._last_chunk = chunk
-        self._pending.append(chunk)
+        self._moods.append(self.person.react(self._ball_over() if self._released_at is None else None))
+        if self.tick_callback is not None:  # a recorder sees the person's streams tick by tick
+            self._render_person()
         self._check_ball()
         if self.tick_callback is not None:
             self.tick_callback(self)
 
-    def _perceive(self) -> None:
-        """Feed the person's streams since the last call to the mood estimator and score its decided steps.
+    def _render_person(self) -> None:
+        """Render the person's streams of the ticks since the last call (one call: the same frames as tick by tick)."""
+        if self._moods:
+            chunk = self.person.render(self._moods)
+            self._moods = []
+            self._last_chunk = chunk
+            self._pending.append(chunk)
 
-        Called once per env step: the estimator batches the skeleton frames and faces of the whole decision
-        period (one face-CNN call), and each decided 100 ms step is credited to the box the hand was over then.
-        """
+    def _take_chunk(self):
+        """The person's streams not yet given to the estimator (one ``PersonChunk``), or None."""
+        self._render_person()
         if not self._pending:
-            return
+            return None
         from perception.streams.person import PersonChunk
 
         chunk = self._pending[0] if len(self._pending) == 1 else PersonChunk.concatenate(self._pending)
         self._pending = []
-        est = self.estimator.push(chunk.skeleton, chunk.faces)
+        return chunk
+
+    def _perceive(self) -> None:
+        """Feed the person's streams since the last call to the mood estimator and score its decided steps.
+
+        Called once per env step: the person's streams of the decision period are rendered in one call, the
+        estimator batches their skeleton frames and faces (one face-CNN call), and each decided 100 ms step is
+        credited to the box the hand was over then.
+        """
+        chunk = self._take_chunk()
+        if chunk is not None:
+            self._absorb(chunk.skeleton, chunk.faces)
+
+    def _absorb(self, skeleton: Any, faces: Any) -> None:
+        """Push one chunk of both streams to the estimator and score the steps it decides."""
+        est = self.estimator.push(skeleton, faces)
         first = self.estimator.n_steps - len(est)
         for k in range(len(est)):
             p = float(est.p_positive[k])

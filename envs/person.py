@@ -160,8 +160,27 @@ class GamePerson:
     def step(self, ball_over: str | None) -> PersonChunk:
         """Advance 100 ms with the ball over ``"A"``, ``"B"`` or neither (None); returns both streams.
 
+        The same as ``render([react(ball_over)])``.
+
         Returns:
             The skeleton and face frames of the step and the truth (``mood`` as expressed).
+        """
+        return self.render([self.react(ball_over)])
+
+    def render(self, moods: list[int]) -> PersonChunk:
+        """Both streams of the steps whose shown moods ``react`` returned, in one call.
+
+        The stream generators draw their random numbers in time order, so one call for several steps gives
+        the same frames as one call per step (``SyntheticPerson.record``), only faster.
+        """
+        return self.streams.record(np.asarray(moods, dtype=np.int64))
+
+    def react(self, ball_over: str | None) -> int:
+        """Advance the mood 100 ms with the ball over ``"A"``, ``"B"`` or neither (None).
+
+        Returns:
+            The mood shown in this step (0 positive, 1 negative; ``mood_noise`` may flip it for the step),
+            for :meth:`render`.
         """
         if ball_over not in (None, *BOXES):
             raise ValueError(f"ball_over must be 'A', 'B' or None, got {ball_over!r}")
@@ -176,7 +195,7 @@ class GamePerson:
         if self._r_noise.random() < self.traits.mood_noise:
             shown = 1 - shown
         self.n_steps += 1
-        return self.streams.step(shown)
+        return shown
 
 
 def with_preference(traits: GamePersonTraits, preference: float) -> GamePersonTraits:
