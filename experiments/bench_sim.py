@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from seamless_sim import assets, model, servo
+from seamless_sim import assets, model, servo, tuning
 
 
 def _commands(m: mujoco.MjModel, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -43,8 +43,8 @@ def time_loop(m: mujoco.MjModel, ctrl: np.ndarray, substeps: int, python_pid: bo
     mujoco.mj_resetDataKeyframe(m, d, 0)
     n = ctrl.shape[0]
     if python_pid:  # the STM32 loop written in Python: what native stepping avoids
-        g = servo.tuned_gains()
-        cls = [servo._class_of(m.actuator(a).name) for a in range(m.nu)]
+        g = tuning.tuned_gains()
+        cls = [servo.servo_class(m.actuator(a).name) for a in range(m.nu)]
         kp = np.array([g[c].kp for c in cls])
         ki = np.array([g[c].ki for c in cls])
         kd = np.array([g[c].kd for c in cls])

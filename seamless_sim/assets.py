@@ -21,9 +21,9 @@ ROBOT_URDF = ASSET_DIR / "seamless.urdf"
 
 
 def _generators() -> dict[Path, Callable[[], str]]:
-    from seamless_sim import model
+    from seamless_sim import model, tuning  # MuJoCo: only when the files are (re)generated
 
-    return {ROBOT_XML: model.robot_mjcf, SCENE_XML: model.scene_mjcf, ROBOT_URDF: model.urdf}
+    return {ROBOT_XML: tuning.tuned_robot_mjcf, SCENE_XML: model.scene_mjcf, ROBOT_URDF: model.urdf}
 
 
 def generate() -> dict[Path, str]:

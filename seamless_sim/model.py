@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from seamless_sim import robot, servo
+from seamless_sim.errors import InvalidInputError
 from seamless_sim.kinematics import dh_transform
 
 __all__ = [
@@ -322,13 +324,12 @@ def _geom_el(parent: ET.Element, g: GeomSpec) -> None:
     _el(parent, "geom", **attrs)
 
 
-def _servo_defaults(default: ET.Element, servos: bool) -> None:
+def _servo_defaults(default: ET.Element, gains: Mapping[str, servo.ServoTuning] | None) -> None:
     """One default class per servo type, holding armature, damping, limits and the drive's PID (STYLE.md).
 
-    With ``servos=False`` the classes keep the same joints but drive them with plain torque motors (same torque
+    Without ``gains`` the classes keep the same joints but drive them with plain torque motors (same torque
     limit): the "no servo logic" reference model of the benchmark.
     """
-    gains = servo.tuned_gains() if servos else None
     for cls in (*servo.SERVO_CLASSES, "finger"):
         armature, damping, frictionloss, torque_limit = servo.passive_parameters(cls)
         d = _el(default, "default", class_=cls)
@@ -343,13 +344,25 @@ def _servo_defaults(default: ET.Element, servos: bool) -> None:
             controller=_vec((g.kp, g.ki, g.kd, g.slewmax, g.imax, g.nominal[0])))  # fmt: skip
 
 
-def robot_mjcf(servos: bool = True) -> str:
-    """The robot-only MJCF (``assets/seamless/seamless.xml``).
+def robot_mjcf(servos: bool = True, gains: Mapping[str, servo.ServoTuning] | None = None) -> str:
+    """The robot-only MJCF (``assets/seamless/seamless.xml`` with the tuned gains).
 
     Args:
         servos: Drive the joints with the PID servos (the twin). False gives the same model with plain torque
-            motors instead, for reference measurements.
+            motors instead, for reference measurements (and for computing the loads the gains are tuned on).
+        gains: Servo class -> gains, needed with ``servos``: ``seamless_sim.tuning.tuned_gains()``, or call
+            ``seamless_sim.tuning.tuned_robot_mjcf()``.
+
+    Raises:
+        InvalidInputError: ``servos`` without ``gains``.
     """
+    if servos and gains is None:
+        raise InvalidInputError(
+            "robot_mjcf(servos=True) needs gains=...: use seamless_sim.tuning.tuned_robot_mjcf() for the twin's "
+            "gains, or robot_mjcf(servos=False) for plain motors"
+        )
+    if not servos:
+        gains = None
     root = ET.Element("mujoco", model="seamless")
     _el(root, "compiler", angle="radian", autolimits="true")
     # Elliptic friction cones with impratio 10 hold the ball without slip; the fingers cage it below its equator,
@@ -363,7 +376,7 @@ def robot_mjcf(servos: bool = True) -> str:
     _el(vis, "geom", group="2", contype="0", conaffinity="0", density="0")
     col = _el(top, "default", class_="collision")
     _el(col, "geom", group="3", density="0", friction="1.0 0.02 0.001", condim="4")
-    _servo_defaults(top, servos)
+    _servo_defaults(top, gains)
     world = _el(root, "worldbody")
     elements: dict[str, ET.Element] = {}
     for b in robot_bodies():

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from seamless_sim import assets, model, robot, servo
+from seamless_sim import assets, model, robot, servo, tuning
 
 
 def test_hall_resolution_per_joint():
@@ -25,7 +25,7 @@ def test_speed_limits_are_no_load_speed_over_reduction():
 
 def test_mjcf_servo_classes_hold_the_tuned_gains():
     m = mujoco.MjModel.from_xml_path(str(assets.ROBOT_XML))
-    gains = servo.tuned_gains()
+    gains = tuning.tuned_gains()
     for j in robot.JOINTS:
         g = gains[servo._class_of(j.name)]
         a = m.actuator(j.name).id
@@ -34,9 +34,9 @@ def test_mjcf_servo_classes_hold_the_tuned_gains():
         assert m.actuator_gainprm[a, 4:7] == pytest.approx([g.kp, g.ki, g.kd], rel=1e-6)
 
 
-@pytest.mark.parametrize("joint", list(servo.STEP_TESTS))
+@pytest.mark.parametrize("joint", list(tuning.STEP_TESTS))
 def test_30_degree_step_settles_without_ringing(joint):
-    metrics, tr = servo.step_response(joint)
+    metrics, tr = tuning.step_response(joint)
     drive = robot.joint(joint).spec
     print(metrics)
     assert metrics.overshoot < 0.05

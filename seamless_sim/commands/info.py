@@ -57,14 +57,14 @@ def joint_markdown() -> str:
 
 def gains_markdown() -> str:
     """README table: servo gains per class."""
-    from seamless_sim import servo
+    from seamless_sim import tuning
 
     lines = [
         "| servo class | inertia [kg m^2] | omega [rad/s] | kp [Nm/rad] | ki [Nm/(rad s)] | kd [Nm s/rad] | "
         "slew [rad/s] | integral clamp [Nm] |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for cls, g in servo.tuned_gains().items():
+    for cls, g in tuning.tuned_gains().items():
         lines.append(
             f"| `{cls}` | {g.inertia:.4f} | {g.omega:g} | {g.kp:g} | {g.ki:g} | {g.kd:g} | {g.slewmax:g} | "
             f"{g.ki * g.imax:.3g} |"
@@ -74,15 +74,15 @@ def gains_markdown() -> str:
 
 def step_markdown() -> str:
     """README table: 30 deg step responses of every servo type (simulated now)."""
-    from seamless_sim import servo
+    from seamless_sim import tuning
 
     lines = [
         "| 30 deg step | rise 10-90 % [s] | overshoot [%] | settling 2 % [s] | steady-state error [deg] | "
         "peak speed [rad/s] | peak torque [Nm] |",
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
-    for joint in servo.STEP_TESTS:
-        m, _ = servo.step_response(joint)
+    for joint in tuning.STEP_TESTS:
+        m, _ = tuning.step_response(joint)
         lines.append(
             f"| `{joint}` | {m.rise_time:.3f} | {100 * m.overshoot:.2f} | {m.settling_time:.3f} | "
             f"{math.degrees(m.steady_state_error):.4f} | {m.peak_speed:.2f} | {m.peak_torque:.2f} |"
