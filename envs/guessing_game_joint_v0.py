@@ -76,6 +76,9 @@ class GuessingGameJointEnv(GuessingGameEnv):
         t = np.asarray(targets, dtype=float)[self._action_index]
         return (2.0 * (t - self._lo) / (self._hi - self._lo) - 1.0).astype(np.float32)
 
+    def _validate_action(self, action: Any) -> None:
+        self.action_to_targets(action)
+
     def _apply_action(self, action: Any) -> None:
         targets = self.action_to_targets(action)
         self._traj = _Trajectory(targets, targets, self.twin.time, self.twin.slew_limit, 0.0)

@@ -345,10 +345,14 @@ class GuessingGameEnv(gym.Env):
             self.render()
         return self._get_obs(), reward, terminated, truncated, {**self._info(), **reward_info}
 
-    def _apply_action(self, action: Any) -> None:
-        """High-level action: start the move to a box, or open the gripper."""
+    def _validate_action(self, action: Any) -> None:
+        """Raise ``ValueError`` for an action ``step`` would refuse (changes nothing)."""
         if not self.action_space.contains(action):
             raise ValueError(f"action must be 0 (box A), 1 (box B) or 2 (release), got {action!r}")
+
+    def _apply_action(self, action: Any) -> None:
+        """High-level action: start the move to a box, or open the gripper."""
+        self._validate_action(action)
         action = int(action)
         if self._released_at is not None:
             return

@@ -1,0 +1,233 @@
+"""The native vector env (envs.vector): Gymnasium's VectorEnv API, autoreset as SyncVectorEnv, bit-identical games."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+import envs
+from envs.physics import CpuPhysics, control_start_times
+from envs.vector import GuessingGameJointVectorEnv, GuessingGameVectorEnv
+
+_GAME = "Seamless/GuessingGame-v0"
+_JOINT = "Seamless/GuessingGameJoint-v0"
+_SHORT = envs.GameConfig(max_game_time=3.0)  # 6 steps of 0.5 s: several autoresets in a short test
+
+
+def same(x, y) -> bool:
+    """Exact equality of nested observations / infos (NaN equals NaN, dtypes must agree)."""
+    if isinstance(x, dict):
+        return isinstance(y, dict) and x.keys() == y.keys() and all(same(x[k], y[k]) for k in x)
+    if isinstance(x, (list, tuple)):
+        return type(x) is type(y) and len(x) == len(y) and all(same(a, b) for a, b in zip(x, y))
+    if isinstance(x, np.ndarray):
+        if not (isinstance(y, np.ndarray) and x.dtype == y.dtype and x.shape == y.shape):
+            return False
+        if x.dtype.kind == "f":
+            return bool(np.array_equal(x, y, equal_nan=True))
+        if x.dtype == object:
+            return all(same(a, b) for a, b in zip(x.ravel(), y.ravel()))
+        return bool(np.array_equal(x, y))
+    if isinstance(x, float) and np.isnan(x):
+        return isinstance(y, float) and np.isnan(y)
+    return type(x) is type(y) and x == y
+
+
+def same_as_sub_env(batched: dict, i: int, single: dict) -> bool:
+    """Sub-env ``i``'s entries of a batched observation equal a single env's observation exactly."""
+    return batched.keys() == single.keys() and all(
+        np.array_equal(np.asarray(batched[k][i]), np.asarray(single[k])) for k in single
+    )
+
+
+def _actions(rng: np.random.Generator, n: int, k: int) -> np.ndarray:
+    # Mostly hover moves; now and then a release, so that some games terminate and others truncate.
+    return rng.integers(0, 3, n) if k % 4 == 3 else rng.integers(0, 2, n)
+
+
+@pytest.mark.parametrize("env_id, cls", [(_GAME, GuessingGameVectorEnv), (_JOINT, GuessingGameJointVectorEnv)])
+def test_make_vec_builds_the_native_env(env_id, cls):
+    venv = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", face_images=False)
+    try:
+        assert type(venv) is cls
+        assert venv.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+        single = gym.make(env_id, face_images=False)
+        assert venv.single_observation_space == single.observation_space
+        assert venv.single_action_space == single.action_space
+        assert venv.observation_space == batch_space(single.observation_space, 2)
+        assert venv.action_space == batch_space(single.action_space, 2)
+        assert venv.max_episode_steps == single.spec.max_episode_steps
+        single.close()
+    finally:
+        venv.close()
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_matches_sync_vector_env(mode):
+    """Same seeds, same actions: the native env returns exactly what SyncVectorEnv of gym.make envs returns."""
+    kw = {"face_images": False, "config": _SHORT}
+    native = gym.make_vec(_GAME, num_envs=3, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kw)
+    sync = gym.make_vec(_GAME, num_envs=3, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode}, **kw)
+    try:
+        assert same(native.reset(seed=11), sync.reset(seed=11))
+        rng = np.random.default_rng(0)
+        ended = 0
+        for k in range(16):
+            a = _actions(rng, 3, k)
+            out_n, out_s = native.step(a), sync.step(a)
+            assert same(out_n, out_s), f"step {k}"
+            ended += int((out_n[2] | out_n[3]).sum())
+        assert ended >= 3  # autoresets happened
+    finally:
+        native.close()
+        sync.close()
+
+
+def test_joint_env_matches_sync_vector_env():
+    kw = {"face_images": False, "config": envs.GameConfig(decision_period=0.1, max_game_time=0.6)}
+    native = gym.make_vec(_JOINT, num_envs=2, vectorization_mode="vector_entry_point", **kw)
+    sync = gym.make_vec(_JOINT, num_envs=2, vectorization_mode="sync", **kw)
+    try:
+        assert same(native.reset(seed=3), sync.reset(seed=3))
+        rng = np.random.default_rng(1)
+        for k in range(9):
+            a = rng.uniform(-1, 1, (2, 15)).astype(np.float32)
+            assert same(native.step(a), sync.step(a)), f"step {k}"
+    finally:
+        native.close()
+        sync.close()
+
+
+def test_episode_i_equals_the_single_env_with_the_face_cnn():
+    """Sub-env i seeded with s + i plays gym.make's episode of seed s + i bit for bit (face images, CNN on)."""
+    cfg = envs.GameConfig(max_game_time=4.0)
+    native = gym.make_vec(_GAME, num_envs=2, vectorization_mode="vector_entry_point", config=cfg)
+    singles = [gym.make(_GAME, config=cfg) for _ in range(2)]
+    try:
+        out_n = native.reset(seed=20)
+        outs = [e.reset(seed=20 + i) for i, e in enumerate(singles)]
+        for i in range(2):
+            assert same_as_sub_env(out_n[0], i, outs[i][0])
+        for k in range(8):
+            a = np.array([k // 3 % 2, (k // 2 + 1) % 2])
+            obs, rew, term, trunc, _ = native.step(a)
+            for i, e in enumerate(singles):
+                o, r, te, tr, _ = e.step(int(a[i]))
+                assert same_as_sub_env(obs, i, o), f"step {k}, env {i}"
+                assert (rew[i], term[i], trunc[i]) == (r, te, tr)
+        assert trunc.all()  # the whole episode was compared
+        assert singles[0].unwrapped.estimator.n_steps > 10  # the face CNN was used for decided steps
+    finally:
+        native.close()
+        for e in singles:
+            e.close()
+
+
+def test_batched_face_cnn_stays_close_to_per_env_calls():
+    cfg = envs.GameConfig(max_game_time=4.0)
+    runs = {}
+    for batching in ("per_env", "batched"):
+        venv = gym.make_vec(_GAME, num_envs=2, vectorization_mode="vector_entry_point", config=cfg,
+                            face_batching=batching)  # fmt: skip
+        venv.reset(seed=5)
+        p = []
+        for k in range(8):
+            obs, *_ = venv.step(np.array([0, 1]))
+            assert venv.observation_space.contains(obs)
+            p.append(obs["p_positive"].copy())
+        venv.close()
+        runs[batching] = np.array(p)
+    np.testing.assert_allclose(runs["batched"], runs["per_env"], atol=1e-4)
+
+
+def test_disabled_autoreset_and_reset_mask():
+    venv = gym.make_vec(_GAME, num_envs=2, vectorization_mode="vector_entry_point", face_images=False,
+                        config=envs.GameConfig(max_game_time=1.0), autoreset_mode="Disabled")  # fmt: skip
+    try:
+        venv.reset(seed=0)
+        venv.step(np.array([0, 1]))
+        *_, trunc, _ = venv.step(np.array([0, 1]))
+        assert trunc.all()
+        with pytest.raises(RuntimeError, match="reset_mask"):
+            venv.step(np.array([0, 1]))
+        obs, info = venv.reset(seed=[7, None], options={"reset_mask": np.array([True, False])})
+        assert info["_preferred_box"].tolist() == [True, False]
+        single = gym.make(_GAME, face_images=False, config=envs.GameConfig(max_game_time=1.0))
+        o, _ = single.reset(seed=7)
+        assert same_as_sub_env(obs, 0, o)
+        single.close()
+        with pytest.raises(RuntimeError, match="reset_mask"):
+            venv.step(np.array([0, 1]))  # sub-env 1 still ended
+    finally:
+        venv.close()
+
+
+def test_seeding_spaces_and_returned_data_not_reused():
+    venv = gym.make_vec(_GAME, num_envs=2, vectorization_mode="vector_entry_point", face_images=False)
+    try:
+        obs1, _ = venv.reset(seed=9)
+        assert venv.observation_space.contains(obs1)
+        step1 = venv.step(np.array([0, 1]))
+        obs1_again, _ = venv.reset(seed=9)
+        assert same(obs1, obs1_again)
+        assert same(step1, venv.step(np.array([0, 1])))
+        obs2, *_ = venv.step(np.array([1, 0]))
+        before = {k: v.copy() for k, v in obs2.items()}
+        venv.step(np.array([0, 0]))
+        assert same(obs2, before)  # a later step does not overwrite what an earlier step returned
+    finally:
+        venv.close()
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"num_envs": 0}, "num_envs"),
+    ({"num_envs": 2, "face_batching": "all"}, "face_batching"),
+    ({"num_envs": 2, "autoreset_mode": "sometimes"}, "autoreset_mode"),
+    ({"num_envs": 2, "n_threads": 0}, "n_threads"),
+    ({"num_envs": 2, "render_mode": "human"}, "render_mode"),
+])  # fmt: skip
+def test_bad_arguments_raise_one_line(kwargs, match):
+    with pytest.raises(ValueError, match=match) as err:
+        GuessingGameVectorEnv(face_images=False, **kwargs)
+    assert "\n" not in str(err.value)
+
+
+def test_step_before_reset_and_wrong_action_count_raise():
+    venv = GuessingGameVectorEnv(2, face_images=False)
+    try:
+        with pytest.raises(RuntimeError, match="reset"):
+            venv.step(np.array([0, 0]))
+        venv.reset(seed=0)
+        with pytest.raises(ValueError, match="action"):
+            venv.step(np.array([0, 5]))
+    finally:
+        venv.close()
+
+
+def test_threads_do_not_change_results():
+    kw = {"face_images": False, "config": _SHORT}
+    runs = []
+    for n_threads in (1, 2):
+        venv = GuessingGameVectorEnv(3, n_threads=n_threads, **kw)
+        out = [venv.reset(seed=1)]
+        for k in range(4):
+            out.append(venv.step(np.array([k % 2, 1, 0])))
+        venv.close()
+        runs.append(out)
+    assert same(runs[0], runs[1])
+
+
+def test_control_start_times_follow_mujoco_time():
+    m = mujoco.MjModel.from_xml_string("<mujoco><option timestep='0.002'/><worldbody><body><freejoint/>"
+                                       "<geom size='0.1'/></body></worldbody></mujoco>")  # fmt: skip
+    d = mujoco.MjData(m)
+    d.time = 1.234
+    times = control_start_times(d.time, m.opt.timestep, 5, 7)
+    physics = CpuPhysics([(m, d)], 5)
+    for t in times:
+        assert t == d.time
+        physics.step(np.zeros((1, 1, m.nu)))
