@@ -11,7 +11,7 @@ from typing import Any
 from envs.rollout import EpisodeResult, EpisodeSpec, run_episode
 from seamless_sim.errors import InvalidInputError, SeamlessError
 
-__all__ = ["RayEpisodeError", "import_ray", "run_episodes_ray"]
+__all__ = ["RayEpisodeError", "import_ray", "run_episodes_ray", "shutdown_workers"]
 
 _log = logging.getLogger(__name__)
 
@@ -60,6 +60,30 @@ class _EpisodeWorker:
         self._envs.clear()
 
 
+# Actors kept between calls on a cluster this process joined (key: the Ray job id), so that later calls skip
+# the worker start, the imports and the env construction. A cluster started by a call goes down with it.
+_ACTORS: dict[str, list[Any]] = {}
+_ACTOR_CLASS: list[Any] = []
+
+
+def _actors(ray: Any, n: int) -> list[Any]:
+    if not _ACTOR_CLASS:
+        _ACTOR_CLASS.append(ray.remote(num_cpus=1)(_EpisodeWorker))
+    actors = _ACTORS.setdefault(ray.get_runtime_context().get_job_id(), [])
+    while len(actors) < n:
+        actors.append(_ACTOR_CLASS[0].remote())
+    return actors[:n]
+
+
+def shutdown_workers() -> None:
+    """Stop the actors kept by :func:`run_episodes_ray` on the cluster this process has joined."""
+    import ray
+
+    if ray.is_initialized():
+        for actor in _ACTORS.pop(ray.get_runtime_context().get_job_id(), []):
+            ray.kill(actor)
+
+
 def run_episodes_ray(
     specs: Sequence[EpisodeSpec],
     *,
@@ -72,6 +96,8 @@ def run_episodes_ray(
 
     One actor per worker CPU holds a reused env; specs are queued on the actors as they free up and each
     result is handed to ``on_result`` as soon as it arrives, so a caller can save it before the others finish.
+    On a cluster the caller has joined (``ray.init`` before the call) the actors and their envs stay up for
+    the next call (:func:`shutdown_workers` stops them); a cluster this call starts is shut down at its end.
 
     Args:
         specs: The episodes (any mix of env ids and kwargs).
@@ -106,14 +132,13 @@ def run_episodes_ray(
         if address is None:
             init["num_cpus"] = workers or None
         ray.init(address=address, **init)
-    actor_cls = ray.remote(num_cpus=1)(_EpisodeWorker)
     results: list[EpisodeResult | None] = [None] * len(specs)
     bar = tqdm(total=len(specs), desc="episodes (ray)", unit="ep", disable=not progress)
     actors: list[Any] = []
     try:
         n_cpu = int(ray.cluster_resources().get("CPU", 1))
         n_actors = max(1, min(len(specs), workers or n_cpu))
-        actors = [actor_cls.remote() for _ in range(n_actors)]
+        actors = _actors(ray, n_actors)
         queue = iter(range(len(specs)))
         pending: dict[Any, tuple[int, int]] = {}  # object ref -> (spec index, actor index)
 
@@ -137,11 +162,13 @@ def run_episodes_ray(
                 on_result(i, results[i])
             bar.update(1)
             submit(k)
+    except BaseException:
+        shutdown_workers()  # an actor may be mid-episode; fresh ones next time
+        raise
     finally:
         bar.close()
-        for actor in actors:
-            ray.kill(actor)
         if started:
+            shutdown_workers()
             ray.shutdown()
     return results  # type: ignore[return-value]
 
