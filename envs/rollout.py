@@ -29,6 +29,8 @@ import numpy as np
 
 __all__ = ["EpisodeResult", "EpisodeSpec", "run_episode", "run_episodes", "summarize"]
 
+_NATIVE_GAMES = 16  # games of the native vector env when workers is 0
+
 HELP = "run guessing-game episodes headless with a policy and a person population; write a JSON/CSV summary"
 
 
@@ -168,7 +170,9 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
         specs: The episodes.
         workers: Sub-environments (0: one per CPU core).
         mode: ``"async"`` (``AsyncVectorEnv``, one process each), ``"sync"`` (``SyncVectorEnv``),
-            ``"serial"`` (a plain loop over ``run_episode`` with one reused env) or ``"ray"`` (Ray tasks on a
+            ``"native"`` (the native vector env ``envs.vector``: ``workers`` games in this process, 0: up to
+            16; the same episodes, faster), ``"serial"`` (a plain loop over ``run_episode`` with one reused env) or
+            ``"ray"`` (Ray tasks on a
             local or remote cluster, :func:`envs.distributed.run_episodes_ray`; any mix of env kwargs).
         progress: Show a tqdm progress bar.
         on_result: Called as ``on_result(i, result)`` as soon as episode ``specs[i]`` has finished (episodes
@@ -192,8 +196,8 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
         return []
     if len({(s.env_id, json.dumps(s.env_kwargs, sort_keys=True, default=repr)) for s in specs}) != 1:
         raise ValueError("run_episodes needs one env_id and env_kwargs for all specs (run groups separately)")
-    if mode not in ("async", "sync", "serial"):
-        raise ValueError(f"mode must be 'async', 'sync', 'serial' or 'ray', got {mode!r}")
+    if mode not in ("async", "sync", "native", "serial"):
+        raise ValueError(f"mode must be 'async', 'sync', 'native', 'serial' or 'ray', got {mode!r}")
     bar = tqdm(total=len(specs), desc="episodes", unit="ep", disable=not progress)
     results: list[EpisodeResult | None] = [None] * len(specs)
     if mode == "serial":
@@ -213,10 +217,15 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
 
     import envs  # noqa: F401
 
-    n_env = min(len(specs), workers if workers > 0 else (os.cpu_count() or 1))
-    vec_cls = gym.vector.AsyncVectorEnv if mode == "async" else gym.vector.SyncVectorEnv
     spec0 = specs[0]
-    venv = vec_cls([lambda: _make_env(spec0) for _ in range(n_env)], autoreset_mode=AutoresetMode.DISABLED)
+    if mode == "native":
+        n_env = min(len(specs), workers if workers > 0 else _NATIVE_GAMES)
+        venv = gym.make_vec(spec0.env_id, num_envs=n_env, vectorization_mode="vector_entry_point",
+                            autoreset_mode=AutoresetMode.DISABLED, **spec0.env_kwargs)  # fmt: skip
+    else:
+        n_env = min(len(specs), workers if workers > 0 else (os.cpu_count() or 1))
+        vec_cls = gym.vector.AsyncVectorEnv if mode == "async" else gym.vector.SyncVectorEnv
+        venv = vec_cls([lambda: _make_env(spec0) for _ in range(n_env)], autoreset_mode=AutoresetMode.DISABLED)
     try:
         slot = list(range(n_env))  # spec index per sub-env, -1 idle
         next_spec = n_env
@@ -343,8 +352,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", default=ENV_IDS[0], help=f"environment id: {', '.join(ENV_IDS)}")
     parser.add_argument("--workers", type=int, default=0,
                         help="vector-env workers, or Ray actors with --mode ray (0: one per core of the machine / cluster)")  # fmt: skip
-    parser.add_argument("--mode", choices=("async", "sync", "serial", "ray"), default="async",
-                        help="async: AsyncVectorEnv (one process per worker); sync: SyncVectorEnv; serial: one env; "
+    parser.add_argument("--mode", choices=("async", "sync", "native", "serial", "ray"), default="async",
+                        help="async: AsyncVectorEnv (one process per worker); sync: SyncVectorEnv; native: the native "
+                             "vector env, --workers games in one process (0: up to 16; same episodes); serial: one env; "
                              "ray: Ray tasks (pip install 'seamless-sim[ray]'), see --address")  # fmt: skip
     parser.add_argument("--address", default=None,
                         help="with --mode ray: the cluster to join (auto, HOST:6379, ray://HOST:10001); "

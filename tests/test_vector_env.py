@@ -231,3 +231,12 @@ def test_control_start_times_follow_mujoco_time():
     for t in times:
         assert t == d.time
         physics.step(np.zeros((1, 1, m.nu)))
+
+
+def test_rollout_native_mode_gives_the_serial_episodes():
+    from envs.rollout import EpisodeSpec, run_episodes
+
+    specs = [EpisodeSpec(seed=s, env_kwargs={"face_images": False}) for s in (40, 41, 42)]
+    serial = run_episodes(specs, mode="serial", progress=False)
+    native = run_episodes(specs, mode="native", workers=2, progress=False)
+    assert native == serial
