@@ -38,7 +38,7 @@ test-fast: $(STAMP)
 # The tests of the optional extras (Ray backend, Stable-Baselines3 policies); `make test` skips them when the
 # extras are absent.
 test-extras: $(STAMP)
-	$(BIN)/python -m pip install --quiet -e ".[test,ray,sb3]"
+	$(BIN)/python -m pip install --quiet -e ".[test,ray,rl]"
 	$(BIN)/python -m pytest -m extras
 
 bench: $(STAMP)
