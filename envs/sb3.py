@@ -1,4 +1,4 @@
-"""Stable-Baselines3 on a Gymnasium ``VectorEnv``: the native vector game (or any vector env) as an SB3 ``VecEnv``."""
+"""Stable-Baselines3 on a Gymnasium ``VectorEnv``: the native vector game (or any) as an SB3 ``VecEnv``."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Stable-Baselines3 on the native vector env: the adapter's steps equal SB3's own DummyVecEnv, PPO runs on it."""
+"""SB3 on the native vector env: the adapter's steps equal SB3's own DummyVecEnv; PPO runs on it."""
 
 import gymnasium as gym
 import numpy as np
