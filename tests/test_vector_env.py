@@ -240,3 +240,17 @@ def test_rollout_native_mode_gives_the_serial_episodes():
     serial = run_episodes(specs, mode="serial", progress=False)
     native = run_episodes(specs, mode="native", workers=2, progress=False)
     assert native == serial
+
+
+def test_mj_forward_leaves_the_warm_start_alone():
+    """Why CpuPhysics may skip Twin.step's mj_forward between control periods: it changes no integrated state."""
+    from seamless_sim import motions
+    from seamless_sim.twin import Twin
+
+    twin = Twin(timestep=0.002)
+    twin.set_state(motions.gripped_state(0.09, 0.002))
+    m, d = twin.model, twin.data
+    mujoco.mj_step(m, d, nstep=50)
+    before = twin.get_state()
+    mujoco.mj_forward(m, d)
+    assert np.array_equal(twin.get_state(), before)  # mjSTATE_INTEGRATION includes qacc_warmstart
