@@ -79,3 +79,57 @@ def test_unbatch_infos_respects_masks():
 
     infos = {"a": np.array([1, 0]), "_a": np.array([True, False]), "d": {"x": np.array([5, 6])}}
     assert unbatch_infos(infos, 2) == [{"a": 1, "d": {"x": 5}}, {"d": {"x": 6}}]
+
+
+@pytest.mark.extras
+def test_train_ppo_writes_policy_log_and_resumes(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("stable_baselines3")
+    import csv
+
+    from envs import training
+    from envs.training import FINAL_MODEL, PPOConfig, train_ppo
+    from seamless_sim import cli
+    from seamless_sim.errors import InvalidInputError
+
+    config = PPOConfig(total_steps=96, n_envs=2, n_steps=16, batch_size=16, n_epochs=1, checkpoint_every=32)
+    out = tmp_path / "ppo"
+    record = train_ppo(config, out, progress=False)
+    assert record["timesteps"] == 96
+    assert (out / "ppo_curves.png").stat().st_size > 5_000
+    with pytest.raises(InvalidInputError, match="already holds"):
+        train_ppo(config, out, progress=False)
+    longer = PPOConfig(**{**config.__dict__, "total_steps": 128})
+    with pytest.raises(InvalidInputError, match="other settings"):
+        train_ppo(longer, out, resume=True, progress=False)
+    # Interrupted at 64 steps (after the resume point there), then resumed to the end.
+    part = tmp_path / "part"
+    real = training._callback
+
+    def interrupting(*args):
+        cb = real(*args)
+        step = cb._on_step
+
+        def on_step():
+            go_on = step()
+            if cb.num_timesteps >= 64:
+                raise KeyboardInterrupt
+            return go_on
+
+        cb._on_step = on_step
+        return cb
+
+    monkeypatch.setattr(training, "_callback", interrupting)
+    with pytest.raises(KeyboardInterrupt):
+        train_ppo(config, part, progress=False)
+    monkeypatch.setattr(training, "_callback", real)
+    assert not (part / FINAL_MODEL).exists()
+    assert train_ppo(config, part, resume=True, progress=False)["timesteps"] == 96
+    with open(part / "episodes.csv", newline="") as fh:
+        assert all(int(r["timesteps"]) <= 96 for r in csv.DictReader(fh))
+    with open(out / "episodes.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert all(r["success"] in ("0", "1") for r in rows)
+    # The trained policy plays through the rollout plug-in.
+    assert cli.main(["rollout", "--episodes", "1", "--face-scores", "--mode", "serial", "--quiet",
+                     "--policy", f"sb3:PPO:{out / FINAL_MODEL}", "--out", str(tmp_path / "roll")]) == 0  # fmt: skip
+    assert "1 episodes, policy sb3:PPO" in capsys.readouterr().out

@@ -1,0 +1,271 @@
+"""PPO on the guessing game (Stable-Baselines3, the ``[rl]`` extra): seeded, checkpointed, with curves."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["EPISODES_CSV", "FINAL_MODEL", "STATE_MODEL", "PPOConfig", "plot_curves", "train_ppo"]
+
+EPISODES_CSV = "episodes.csv"  # one finished training episode per row, appended as it ends
+STATE_MODEL = "ppo_state.zip"  # the latest checkpoint (resume point)
+FINAL_MODEL = "ppo_game.zip"  # the trained policy: `rollout --policy sb3:PPO:OUT/ppo_game.zip`
+_ENV_ID = "Seamless/GuessingGame-v0"
+_COLUMNS = ("timesteps", "episode", "success", "outcome", "return", "decision_time", "truncated")
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """Settings of a PPO run on ``Seamless/GuessingGame-v0`` (persons drawn as in the default population).
+
+    Attributes:
+        total_steps: Environment steps in all (summed over the sub-envs).
+        n_envs: Games in the native vector env.
+        seed: Seed of the policy initialisation, the sampling and the games (sub-env i starts at seed + i).
+        face_images: Faces as images through the face CNN (the full pipeline); False gives the CNN's output
+            distribution as scores (no images, same perception otherwise; about twice as fast).
+        n_steps: Steps per sub-env per rollout.
+        batch_size: Minibatch size.
+        n_epochs: Passes over each rollout.
+        learning_rate: Adam step size.
+        gamma: Discount per 0.5 s step.
+        gae_lambda: GAE parameter.
+        ent_coef: Entropy bonus.
+        net_arch: Hidden layers of the policy and value MLPs.
+        checkpoint_every: Save the resume point after about this many steps.
+    """
+
+    total_steps: int = 100_000
+    n_envs: int = 2
+    seed: int = 0
+    face_images: bool = False
+    n_steps: int = 256
+    batch_size: int = 128
+    n_epochs: int = 4
+    learning_rate: float = 3e-4
+    gamma: float = 0.995
+    gae_lambda: float = 0.95
+    ent_coef: float = 0.01
+    net_arch: tuple[int, ...] = (64, 64)
+    checkpoint_every: int = 10_000
+
+    def __post_init__(self) -> None:
+        for name in ("total_steps", "n_envs", "n_steps", "batch_size", "n_epochs", "checkpoint_every"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if (self.n_steps * self.n_envs) % self.batch_size:
+            raise ValueError(f"n_steps * n_envs ({self.n_steps * self.n_envs}) must be a multiple of batch_size "
+                             f"({self.batch_size})")  # fmt: skip
+        if not (0 < self.gamma <= 1 and 0 < self.gae_lambda <= 1):
+            raise ValueError(f"gamma and gae_lambda must be in (0, 1], got {self.gamma}, {self.gae_lambda}")
+        if not (self.learning_rate > 0 and self.ent_coef >= 0):
+            raise ValueError(f"learning_rate must be > 0, ent_coef >= 0, got {self.learning_rate}, {self.ent_coef}")
+
+
+def _vec_env(config: PPOConfig) -> Any:
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the ids)
+    from envs.sb3 import make_sb3_vec_env
+
+    venv = gym.make_vec(_ENV_ID, num_envs=config.n_envs, vectorization_mode="vector_entry_point",
+                        autoreset_mode="SameStep", face_images=config.face_images)  # fmt: skip
+    return make_sb3_vec_env(venv)
+
+
+def _save_model(model: Any, path: Path) -> None:
+    from perception.io import atomic_write
+
+    buf = io.BytesIO()
+    model.save(buf)
+    with atomic_write(path, "wb") as fh:
+        fh.write(buf.getvalue())
+
+
+def _callback(config: PPOConfig, out: Path, progress: bool, episodes_done: int) -> Any:
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm import tqdm
+
+    class _Log(BaseCallback):
+        """Episode rows to CSV as they end, a tqdm bar, the resume point every ``checkpoint_every`` steps."""
+
+        def _on_training_start(self) -> None:
+            self.returns = np.zeros(config.n_envs)
+            self.episode = episodes_done
+            self.last_save = self.num_timesteps
+            new = not (out / EPISODES_CSV).exists()
+            self.fh = open(out / EPISODES_CSV, "a", newline="", encoding="utf-8")
+            self.writer = csv.writer(self.fh)
+            if new:
+                self.writer.writerow(_COLUMNS)
+            self.bar = tqdm(total=config.total_steps, initial=self.num_timesteps, desc="PPO", unit="step",
+                            disable=not progress)  # fmt: skip
+
+        def _on_step(self) -> bool:
+            self.returns += self.locals["rewards"]
+            for i in np.flatnonzero(self.locals["dones"]):
+                info = self.locals["infos"][i]
+                self.episode += 1
+                dt = info.get("decision_time")
+                dt = None if dt is None or not np.isfinite(dt) else round(float(dt), 2)
+                self.writer.writerow([self.num_timesteps, self.episode, int(info["outcome"] == info["preferred_box"]),
+                                      info["outcome"], round(float(self.returns[i]), 4), dt,
+                                      int(info["TimeLimit.truncated"])])  # fmt: skip
+                self.returns[i] = 0.0
+            self.fh.flush()
+            self.bar.update(config.n_envs)
+            if self.num_timesteps - self.last_save >= config.checkpoint_every:
+                _save_model(self.model, out / STATE_MODEL)
+                self.last_save = self.num_timesteps
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+            self.fh.close()
+
+    return _Log()
+
+
+def train_ppo(
+    config: PPOConfig, out: str | Path, *, resume: bool = False, progress: bool = True
+) -> dict[str, Any]:
+    """Train PPO on the native vector game; write the policy, the episode log, the curves and a record.
+
+    The run is seeded. ``resume`` continues from ``OUT/ppo_state.zip`` (saved every ``checkpoint_every``
+    steps; the episode log is cut back to that point) with the same settings: the policy and optimiser
+    continue exactly, the games start new episodes, so a resumed run is not bit-identical to an unbroken one.
+
+    Args:
+        config: Settings.
+        out: Output folder: ``ppo_game.zip`` (the policy), ``ppo_state.zip``, ``episodes.csv``,
+            ``ppo_curves.png``, ``ppo_record.json``.
+        resume: Continue an interrupted run in ``out``.
+        progress: Show a tqdm bar.
+
+    Returns:
+        The record written to ``ppo_record.json``.
+
+    Raises:
+        InvalidInputError: ``out`` holds a run with other settings (resume) or any run (no resume).
+    """
+    import torch
+    from stable_baselines3 import PPO
+
+    from perception.io import prepare_output_dir, write_text
+    from seamless_sim.errors import InvalidInputError
+
+    out = prepare_output_dir(out)
+    record_path = out / "ppo_record.json"
+    settings = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(config).items()}
+    episodes_done = 0
+    if resume and (out / STATE_MODEL).is_file():
+        saved = json.loads(record_path.read_text())["config"] if record_path.is_file() else None
+        if saved != settings:
+            raise InvalidInputError(f"{out} holds a PPO run with other settings; resume with the same ones")
+    elif any((out / f).exists() for f in (STATE_MODEL, FINAL_MODEL, EPISODES_CSV)):
+        if not resume:
+            raise InvalidInputError(f"{out} already holds a PPO run; pass --resume to continue it, or another --out")
+    torch.set_num_threads(1)  # small MLPs: threads cost more than they give on shared cores
+    venv = _vec_env(config)
+    venv.seed(config.seed)
+    t0 = time.perf_counter()
+    if resume and (out / STATE_MODEL).is_file():
+        model = PPO.load(out / STATE_MODEL, env=venv, device="cpu")
+        episodes_done = _truncate_log(out / EPISODES_CSV, model.num_timesteps)
+    else:
+        write_text(record_path, json.dumps({"config": settings}, indent=2) + "\n")
+        model = PPO("MultiInputPolicy", venv, n_steps=config.n_steps, batch_size=config.batch_size,
+                    n_epochs=config.n_epochs, learning_rate=config.learning_rate, gamma=config.gamma,
+                    gae_lambda=config.gae_lambda, ent_coef=config.ent_coef, seed=config.seed, device="cpu",
+                    policy_kwargs={"net_arch": list(config.net_arch)}, verbose=0)  # fmt: skip
+    remaining = config.total_steps - model.num_timesteps
+    if remaining > 0:
+        model.learn(remaining, callback=_callback(config, out, progress, episodes_done), reset_num_timesteps=False)
+    wall = time.perf_counter() - t0
+    venv.close()
+    _save_model(model, out / STATE_MODEL)
+    _save_model(model, out / FINAL_MODEL)
+    rows = _read_log(out / EPISODES_CSV)
+    plot_curves(rows, out / "ppo_curves.png")
+    tail = rows[-200:]
+    record = {
+        "config": settings,
+        "timesteps": int(model.num_timesteps),
+        "episodes": len(rows),
+        "wall_s_this_call": wall,
+        "last_200_episodes": {
+            "success_rate": float(np.mean([r["success"] for r in tail])) if tail else None,
+            "decision_time_mean_s": _mean([r["decision_time"] for r in tail]),
+        },
+        "torch": torch.__version__,
+    }
+    write_text(record_path, json.dumps(record, indent=2) + "\n")
+    return record
+
+
+def _mean(values: list[float | None]) -> float | None:
+    kept = [v for v in values if v is not None]
+    return float(np.mean(kept)) if kept else None
+
+
+def _read_log(path: Path) -> list[dict[str, Any]]:
+    if not path.is_file():
+        return []
+    rows = []
+    with open(path, newline="", encoding="utf-8") as fh:
+        for row in csv.DictReader(fh):
+            rows.append({
+                "timesteps": int(row["timesteps"]),
+                "success": int(row["success"]),
+                "return": float(row["return"]),
+                "decision_time": float(row["decision_time"]) if row["decision_time"] else None,
+            })  # fmt: skip
+    return rows
+
+
+def _truncate_log(path: Path, timesteps: int) -> int:
+    """Drop the logged episodes after the checkpoint's step count; returns how many stay."""
+    from perception.io import write_text
+
+    if not path.is_file():
+        return 0
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    keep = [lines[0]] + [ln for ln in lines[1:] if ln.strip() and int(ln.split(",")[0]) <= timesteps]
+    write_text(path, "".join(keep))
+    return len(keep) - 1
+
+
+def plot_curves(rows: list[dict[str, Any]], path: str | Path, window: int = 100) -> Path:
+    """Rolling success rate, return and decision time of the training episodes against the steps (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from perception.io import atomic_write
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    if rows:
+        t = np.array([r["timesteps"] for r in rows])
+        for ax, key, label in zip(axes, ("success", "return", "decision_time"),
+                                  ("success rate", "episode return", "decision time [s]")):  # fmt: skip
+            v = np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
+            k = min(window, len(v))
+            roll = np.array([np.nanmean(v[max(0, i - k + 1) : i + 1]) for i in range(len(v))])
+            ax.plot(t, v, ".", ms=2, alpha=0.25, color="0.5")
+            ax.plot(t, roll, lw=2)
+            ax.set_xlabel("environment steps")
+            ax.set_title(f"{label} (rolling {k} episodes)")
+            ax.grid(alpha=0.3)
+    fig.tight_layout()
+    with atomic_write(path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=110)
+    plt.close(fig)
+    return Path(path)
