@@ -12,12 +12,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["EPISODES_CSV", "FINAL_MODEL", "STATE_MODEL", "PPOConfig", "plot_curves", "train_ppo"]
+__all__ = ["EPISODES_CSV", "FINAL_MODEL", "STATE_MODEL", "GameFeatures", "PPOConfig", "plot_curves", "train_ppo"]
 
 EPISODES_CSV = "episodes.csv"  # one finished training episode per row, appended as it ends
 STATE_MODEL = "ppo_state.zip"  # the latest checkpoint (resume point)
 FINAL_MODEL = "ppo_game.zip"  # the trained policy: `rollout --policy sb3:PPO:OUT/ppo_game.zip`
 _ENV_ID = "Seamless/GuessingGame-v0"
+# Fixed scales of the unbounded Box observations (the MLP sees values of order 1): scores in points (the drop
+# threshold is 80), times in s (an episode lasts up to 120 s, a dwell a few s).
+_OBS_SCALE = {"scores": 100.0, "time": 120.0, "dwell": 10.0}
 _COLUMNS = ("timesteps", "episode", "success", "outcome", "return", "decision_time", "truncated")
 
 
@@ -67,6 +70,30 @@ class PPOConfig:
             raise ValueError(f"gamma and gae_lambda must be in (0, 1], got {self.gamma}, {self.gae_lambda}")
         if not (self.learning_rate > 0 and self.ent_coef >= 0):
             raise ValueError(f"learning_rate must be > 0, ent_coef >= 0, got {self.learning_rate}, {self.ent_coef}")
+
+
+def _extractor_class() -> type:
+    from stable_baselines3.common.torch_layers import CombinedExtractor
+
+    class _GameFeatures(CombinedExtractor):
+        """SB3's Dict extractor (one-hot discrete entries, flattened boxes) with the boxes scaled to order 1."""
+
+        def forward(self, observations: Any) -> Any:
+            scaled = {k: v / _OBS_SCALE[k] if k in _OBS_SCALE else v for k, v in observations.items()}
+            return super().forward(scaled)
+
+    _GameFeatures.__qualname__ = _GameFeatures.__name__ = "GameFeatures"
+    return _GameFeatures
+
+
+def __getattr__(name: str) -> Any:
+    # GameFeatures needs SB3; built on first access so that importing this module does not import SB3 (a saved
+    # model names it as envs.training.GameFeatures and finds it here when loaded).
+    if name == "GameFeatures":
+        cls = _extractor_class()
+        globals()["GameFeatures"] = cls
+        return cls
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _vec_env(config: PPOConfig) -> Any:
@@ -158,6 +185,8 @@ def train_ppo(
     import torch
     from stable_baselines3 import PPO
 
+    from envs.training import GameFeatures
+
     from perception.io import prepare_output_dir, write_text
     from seamless_sim.errors import InvalidInputError
 
@@ -184,7 +213,8 @@ def train_ppo(
         model = PPO("MultiInputPolicy", venv, n_steps=config.n_steps, batch_size=config.batch_size,
                     n_epochs=config.n_epochs, learning_rate=config.learning_rate, gamma=config.gamma,
                     gae_lambda=config.gae_lambda, ent_coef=config.ent_coef, seed=config.seed, device="cpu",
-                    policy_kwargs={"net_arch": list(config.net_arch)}, verbose=0)  # fmt: skip
+                    policy_kwargs={"net_arch": list(config.net_arch), "features_extractor_class": GameFeatures},
+                    verbose=0)  # fmt: skip
     remaining = config.total_steps - model.num_timesteps
     if remaining > 0:
         model.learn(remaining, callback=_callback(config, out, progress, episodes_done), reset_num_timesteps=False)
