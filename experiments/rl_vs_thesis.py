@@ -1,0 +1,158 @@
+"""A learned policy against the thesis' rule on the same held-out persons, and the rule's threshold trade-off.
+
+Plays ``ThesisPolicy`` at drop thresholds ``--thresholds`` (the thesis: 80 points) and, with ``--policy``, a
+learned policy (``sb3:PPO:ppo_game.zip`` or any ``rollout --policy`` value) on the same seeded persons
+(``--episodes`` from ``--seed``, default population) and on a no-preference control (``--control-episodes`` from
+``--control-seed``). Reports success with 95 % Wilson intervals and decision time mean / median / 90th
+percentile per cell, and plots success against mean decision time (the rule's curve, the learned policy's
+point). JSON, Markdown and PNG go to --out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "rl_vs_thesis"
+
+
+def cells(args: argparse.Namespace) -> list[dict[str, Any]]:
+    """The (name, policy, kwargs, population) cells of the run."""
+    out = [{"name": f"thesis@{t:g}", "policy": "thesis", "policy_kwargs": {"threshold": t}, "control": False}
+           for t in args.thresholds]  # fmt: skip
+    if args.policy:
+        out.append({"name": "learned", "policy": args.policy, "policy_kwargs": {}, "control": False})
+    if args.control_episodes:
+        out.append({"name": "thesis@80,control", "policy": "thesis", "policy_kwargs": {"threshold": 80.0},
+                    "control": True})  # fmt: skip
+        if args.policy:
+            out.append({"name": "learned,control", "policy": args.policy, "policy_kwargs": {}, "control": True})
+    return out
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Play every cell; return the results document."""
+    from envs.person import PersonTraitRanges
+    from envs.rollout import EpisodeSpec, run_episodes, summarize
+
+    rows = []
+    for cell in cells(args):
+        ranges = PersonTraitRanges(preference=(0.0, 0.0)) if cell["control"] else PersonTraitRanges()
+        kwargs = {"person_ranges": ranges, "face_images": not args.face_scores}
+        n, seed = (args.control_episodes, args.control_seed) if cell["control"] else (args.episodes, args.seed)
+        specs = [EpisodeSpec(seed=seed + i, policy=cell["policy"], env_kwargs=kwargs,
+                             policy_kwargs=cell["policy_kwargs"]) for i in range(n)]  # fmt: skip
+        t0 = time.perf_counter()
+        results = run_episodes(specs, workers=args.workers, mode=args.mode, progress=not args.quiet,
+                               address=args.address)  # fmt: skip
+        summary = summarize(results)
+        summary["wall_s"] = time.perf_counter() - t0
+        rows.append({**cell, "seeds": [seed, seed + n - 1], **summary})
+        if not args.quiet:
+            print(_line(rows[-1]), flush=True)
+    return {"cells": rows}
+
+
+def _fmt(v: float | None, unit: str = " s") -> str:
+    return "-" if v is None else f"{v:.1f}{unit}"
+
+
+def _line(c: dict[str, Any]) -> str:
+    lo, hi = c["success_ci95"]
+    return (f"{c['name']:<20} success {100 * c['success_rate']:5.1f} % [{100 * lo:5.1f}, {100 * hi:5.1f}]  decision "
+            f"mean {_fmt(c['decision_time_mean_s'])}, median {_fmt(c['decision_time_median_s'])}, "
+            f"p90 {_fmt(c['decision_time_p90_s'])}, truncated {c['truncated']}/{c['episodes']}")  # fmt: skip
+
+
+def table(doc: dict[str, Any]) -> str:
+    """The Markdown table of the cells."""
+    lines = ["| cell | persons | success [%] (95 % Wilson CI) | decision time mean / median / p90 [s] | truncated |",
+             "| --- | ---: | ---: | ---: | ---: |"]  # fmt: skip
+    for c in doc["cells"]:
+        lo, hi = c["success_ci95"]
+        times = " / ".join(_fmt(c[k], "") for k in ("decision_time_mean_s", "decision_time_median_s",
+                                                     "decision_time_p90_s"))  # fmt: skip
+        lines.append(f"| `{c['name']}` | {c['episodes']} | {100 * c['success_rate']:.1f} [{100 * lo:.1f}, "
+                     f"{100 * hi:.1f}] | {times} | {c['truncated']} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def plot(doc: dict[str, Any], path: Path) -> None:
+    """Success against mean decision time: the rule's thresholds as a curve, the learned policy as a star."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from perception.io import atomic_write
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    rule = [c for c in doc["cells"] if c["policy"] == "thesis" and not c["control"]]
+    ax.plot([c["decision_time_mean_s"] for c in rule], [100 * c["success_rate"] for c in rule], "o-",
+            label="ThesisPolicy, drop threshold")  # fmt: skip
+    for c in rule:
+        ax.annotate(f"{c['policy_kwargs']['threshold']:g}", (c["decision_time_mean_s"], 100 * c["success_rate"]),
+                    textcoords="offset points", xytext=(4, 4), fontsize=8)  # fmt: skip
+    for c in doc["cells"]:
+        if c["name"] == "learned" and c["decision_time_mean_s"] is not None:
+            ax.plot(c["decision_time_mean_s"], 100 * c["success_rate"], "*", ms=14, label="learned policy")
+    ax.set_xlabel("mean decision time [s]")
+    ax.set_ylabel("success [%]")
+    ax.set_title("same held-out persons")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    with atomic_write(path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--policy", default=None, help="the learned policy (a rollout --policy value)")
+    parser.add_argument("--thresholds", type=float, nargs="+", default=[60.0, 70.0, 80.0, 90.0, 100.0])
+    parser.add_argument("--episodes", type=int, default=200, help="held-out persons")
+    parser.add_argument("--seed", type=int, default=1000, help="seed of the first held-out person")
+    parser.add_argument("--control-episodes", type=int, default=200, help="no-preference persons (0: skip)")
+    parser.add_argument("--control-seed", type=int, default=5000)
+    parser.add_argument("--face-scores", action="store_true", help="persons give FER scores (no images, no CNN)")
+    parser.add_argument("--workers", type=int, default=0)
+    parser.add_argument("--mode", choices=("async", "sync", "serial", "ray"), default="async")
+    parser.add_argument("--address", default=None, help="with --mode ray: the cluster to join")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    parser.add_argument("--quiet", action="store_true")
+    args = parser.parse_args(argv)
+    if args.episodes < 1 or args.control_episodes < 0:
+        parser.error("--episodes must be >= 1 and --control-episodes >= 0")
+    if any(not 0 < t <= 1000 for t in args.thresholds):
+        parser.error(f"--thresholds must be in (0, 1000] points, got {args.thresholds}")
+    from perception.io import prepare_output_dir, write_text
+    from seamless_sim.provenance import source_state
+
+    out = prepare_output_dir(args.out)
+    t0 = time.perf_counter()
+    doc = run(args)
+    doc["wall_s"] = time.perf_counter() - t0
+    doc = {
+        "config": {
+            "command": "experiments/rl_vs_thesis.py " + " ".join(sys.argv[1:] if argv is None else argv),
+            "args": {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()},
+            "python": platform.python_version(),
+            "source": source_state(),
+        },
+        "results": doc,
+    }
+    write_text(out / "rl_vs_thesis.json", json.dumps(doc, indent=2, default=str) + "\n")
+    write_text(out / "rl_vs_thesis.md", table(doc["results"]))
+    plot(doc["results"], out / "rl_vs_thesis.png")
+    print(table(doc["results"]))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
