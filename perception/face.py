@@ -623,6 +623,56 @@ def _predict_logits(
     return np.concatenate(out) if out else np.zeros((0, model.config["n_classes"]))
 
 
+def _max_pool_2x2(x: torch.Tensor) -> torch.Tensor:
+    # MaxPool2d(2) of an even-sized map as two elementwise maxima of strided views: the same values (a maximum
+    # is exact in any order) at a fraction of the cost of the pooling kernel on small CPU batches.
+    rows = torch.maximum(x[:, :, 0::2], x[:, :, 1::2])
+    return torch.maximum(rows[..., 0::2], rows[..., 1::2])
+
+
+def _is_plain_2x2_pool(layer: nn.MaxPool2d, x: torch.Tensor) -> bool:
+    two = (2, (2, 2))
+    return (layer.kernel_size in two and layer.stride in (*two, None) and layer.padding in (0, (0, 0))
+            and layer.dilation in (1, (1, 1)) and not layer.ceil_mode and not layer.return_indices
+            and x.shape[-1] % 2 == 0 and x.shape[-2] % 2 == 0)  # fmt: skip
+
+
+def _eval_forward(model: FaceCNN, x: torch.Tensor) -> torch.Tensor:
+    """``model(x)`` in eval mode, bit for bit, with less overhead: dropout skipped, 2x2 pooling by maxima.
+
+    Runs the same convolution, batch-norm and linear kernels on the same tensors as :meth:`FaceCNN.forward`
+    (the CPU kernels' results depend on the batch size, so the batch is kept as given).
+    """
+    mean = x.mean(dim=(1, 2, 3), keepdim=True)
+    std = x.std(dim=(1, 2, 3), keepdim=True).clamp_min(1.0)
+    x = (x - mean) / std
+    for block in model.features:
+        for layer in block:
+            if isinstance(layer, nn.Dropout):
+                continue
+            if isinstance(layer, nn.MaxPool2d) and _is_plain_2x2_pool(layer, x):
+                x = _max_pool_2x2(x)
+            else:
+                x = layer(x)
+    for layer in model.classifier:
+        if isinstance(layer, nn.Dropout):
+            continue
+        x = x.flatten(1) if isinstance(layer, nn.Flatten) else layer(x)
+    return x
+
+
+def _eval_logits(model: FaceCNN, images: np.ndarray, batch_size: int, *, flip: bool = False) -> np.ndarray:
+    # As _predict_logits(model.eval()), through _eval_forward.
+    if model.training:
+        return _predict_logits(model, images, batch_size, flip=flip)
+    out = []
+    with torch.inference_mode():
+        for start in range(0, len(images), batch_size):
+            x = _to_tensor(images[start : start + batch_size])
+            out.append(_eval_forward(model, x.flip(-1) if flip else x).double().numpy())
+    return np.concatenate(out) if out else np.zeros((0, model.config["n_classes"]))
+
+
 def _softmax(logits: np.ndarray) -> np.ndarray:
     p = np.exp(logits - logits.max(axis=1, keepdims=True))
     return p / p.sum(axis=1, keepdims=True)
@@ -704,9 +754,9 @@ class FaceClassifier:
         if len(images) == 0:
             return np.zeros((0, N_CLASSES))
         with self._threads():
-            p = _softmax(_predict_logits(self.model, images, self.batch_size))
+            p = _softmax(_eval_logits(self.model, images, self.batch_size))
             if self.flip:
-                p = (p + _softmax(_predict_logits(self.model, images, self.batch_size, flip=True))) / 2
+                p = (p + _softmax(_eval_logits(self.model, images, self.batch_size, flip=True))) / 2
         return p
 
     def predict(self, images: np.ndarray) -> np.ndarray:
