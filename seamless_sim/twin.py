@@ -12,6 +12,7 @@ import numpy as np
 
 from seamless_sim import assets, gl, robot
 from seamless_sim.errors import InvalidInputError, NotFoundError, SeamlessError
+from seamless_sim.profiles import min_jerk
 
 gl.select_backend()
 import mujoco  # noqa: E402  (after the GL backend is chosen)
@@ -24,12 +25,6 @@ _LIMIT_TOL = 1e-9  # [rad] targets this close outside a limit count as on it
 
 class SimulationError(SeamlessError):
     """The physics became unstable (non-finite state or MuJoCo's instability warning)."""
-
-
-def min_jerk(s: np.ndarray) -> np.ndarray:
-    """Minimum-jerk time scaling ``10 s^3 - 15 s^4 + 6 s^5`` of a phase ``s`` in [0, 1]."""
-    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
-    return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
 
 
 class Twin:

@@ -1,0 +1,13 @@
+"""Time-scaling profiles of point-to-point moves."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["min_jerk"]
+
+
+def min_jerk(s: np.ndarray) -> np.ndarray:
+    """Minimum-jerk time scaling ``10 s^3 - 15 s^4 + 6 s^5`` of a phase ``s`` in [0, 1] (clipped)."""
+    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+    return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
