@@ -6,7 +6,7 @@ BLAS and torch to one thread before importing them, unless ``--threads`` says ot
 * ``pipeline``: a synthetic recording (``perception.streams.person.SyntheticPerson``, skeleton only) through
   ``body_states`` (LMA features + Table 3-10) and the mood HMM (filter + Viterbi); frames/s and the factor
   over real time (30 frames/s). Also the online path: 100 ms chunks through ``BodyStateTracker`` and
-  ``MoodOnlineFilter``. Target (issue 3): >= 1000x real time, i.e. >= 30,000 frames/s.
+  ``MoodOnlineFilter``. Target: >= 1000x real time, i.e. >= 30,000 frames/s.
 * ``viterbi``: ``MoodHMM.decode`` against hmmlearn's ``CategoricalHMM.decode`` on the same model (thesis
   emissions, a constant sticky transition matrix), a batch of 10,000 sequences of 100 steps and one sequence
   of 1,000,000 steps; symbols/s and ratios; states and log-probabilities compared. Targets: >= 3x on the

@@ -1,4 +1,4 @@
-"""Body-only mood on real motion capture of acted emotions: the Bandai Namco Research Motiondataset (issue 12).
+"""Body-only mood on real motion capture of acted emotions: the Bandai Namco Research Motiondataset.
 
 Usage::
 

@@ -1,4 +1,4 @@
-"""Mood accuracy on held-out synthetic persons (issue 3): the thesis HMM and the evidence-fusion option.
+"""Mood accuracy on held-out synthetic persons: the thesis HMM and the evidence-fusion option.
 
 Held-out persons (``perception.streams.person.SyntheticPerson``, fresh random bodies and faces drawn from
 ``--seed``, expressiveness from the person's default distribution; the shipped face CNN was trained on other

@@ -1,4 +1,4 @@
-"""Body states on real NTU RGB+D Kinect V2 recordings, before and after the real-bodies changes (issue 12).
+"""Body states on real NTU RGB+D Kinect V2 recordings, before and after the real-bodies changes.
 
 Usage::
 
@@ -47,7 +47,7 @@ from perception.states import MOTION_SPEED_MIN, classify  # noqa: E402
 from perception.streams.skeleton import JOINT_INDEX as J  # noqa: E402
 from perception.thesis import BODY_STATES, STATE_PERIOD  # noqa: E402
 
-STILL_SPEED = 0.05  # [m/s] visibly still wrists (issue 12)
+STILL_SPEED = 0.05  # [m/s] visibly still wrists
 STILL_MEDIAN = 15  # [frames]
 STILL_SIGMA = 0.25  # [s]
 IMMOBILE_MIN = 0.9

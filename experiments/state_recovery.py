@@ -1,4 +1,4 @@
-"""Skeleton -> body-state recovery on synthetic narrators at Kinect-like noise (issue 3).
+"""Skeleton -> body-state recovery on synthetic narrators at Kinect-like noise.
 
 Synthetic persons (``perception.SyntheticBody``: the Kinect noise model fitted to real recordings, 2 % dropped frames,
 untracked hands now and then) tell stories whose mood switches every 5-20 s. ``perception.body_states``

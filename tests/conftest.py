@@ -14,3 +14,28 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 from seamless_sim import gl  # noqa: E402
 
 gl.select_backend()
+
+
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+
+_REPO = Path(__file__).resolve().parents[1]
+
+
+def _run_script(name: str, *argv: str, timeout: float = 1800) -> subprocess.CompletedProcess:
+    """Run ``experiments/<name>.py`` with ``argv`` in a fresh interpreter (tests never import a script)."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(_REPO), env.get("PYTHONPATH", "")) if p)
+    return subprocess.run(
+        [sys.executable, str(_REPO / "experiments" / f"{name}.py"), *map(str, argv)],
+        capture_output=True, text=True, env=env, cwd=_REPO, timeout=timeout, check=False,
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def run_script():
+    """``run_script(name, *argv) -> CompletedProcess`` (``returncode``, ``stdout``, ``stderr``)."""
+    return _run_script

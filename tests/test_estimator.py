@@ -260,7 +260,7 @@ def test_mood_accuracy_fast():
     """3 persons x 60 s and 30 clips of 3 s, both models.
 
     At scale (experiments/mood_accuracy.py: 40 persons, 1000 clips) the thesis model reaches about 0.90
-    filtered and 0.81 on clips, the fusion model about 0.96 and 0.97 (issue 3's targets: 0.90 / 0.97); these
+    filtered and 0.81 on clips, the fusion model about 0.96 and 0.97 (targets: 0.90 / 0.97); these
     thresholds guard against regressions, with room for the small N.
     """
     res = _run_accuracy(3, 60.0, 30, SEED)

@@ -1,25 +1,14 @@
-"""Smoke tests of the experiment scripts (issue 7): tiny sizes, outputs exist and are sane (not the science)."""
+"""Smoke tests of the experiment scripts: tiny sizes, outputs exist and are sane (not the science)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-def _load(name: str):
-    path = REPO / "experiments" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"_exp_{name}", path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 _TINY_SYNTHETIC = [
@@ -30,11 +19,11 @@ _TINY_SYNTHETIC = [
 
 
 @pytest.fixture(scope="module")
-def synthetic_run(tmp_path_factory):
-    mod = _load("exp2_mood")
+def synthetic_run(tmp_path_factory, run_script):
     out = tmp_path_factory.mktemp("exp2")
-    assert mod.main([*_TINY_SYNTHETIC, "--out", str(out)]) == 0
-    return mod, out, json.loads((out / "synthetic.json").read_text())
+    proc = run_script("exp2_mood", *_TINY_SYNTHETIC, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    return run_script, out, json.loads((out / "synthetic.json").read_text())
 
 
 def test_exp2_synthetic_writes_json_and_plots(synthetic_run):
@@ -77,7 +66,7 @@ def test_exp2_synthetic_sweeps_share_the_narrators(synthetic_run):
     assert res["behaviour_identical_across_sensor_settings"] is True
     x = res["per_clip"]["x"]
     moods = np.array(res["per_clip"]["mood"])
-    for key, default_index in (("noise_std", 0), ("drop_rate", 0)):  # extra white noise: default 0 (issue 12)
+    for key, default_index in (("noise_std", 0), ("drop_rate", 0)):  # extra white noise: default 0
         sw = res["sweeps"][key]
         assert sw["levels"][default_index] == sw["default"]
         for ch in ("both", "body_only", "face_only", "fusion"):
@@ -104,9 +93,10 @@ def test_exp2_synthetic_fusion_row_is_the_fusion_model(synthetic_run):
     """The fusion channel scores clip 0 exactly as MoodEstimator(model="fusion") decodes it."""
     from perception.estimator import MoodEstimator
     from perception.face import FaceClassifier
+    from perception.judges import record_clip
     from perception.states import body_states
 
-    mod, out, doc = synthetic_run
+    _, out, doc = synthetic_run
     res = doc["results"]
     assert "fusion" in res["protocol"]["channels"] and "positive" in res["pooled_fusion"]["thesis_calibrated"]
     x = np.array(res["per_clip"]["x"]["fusion"])
@@ -114,7 +104,7 @@ def test_exp2_synthetic_fusion_row_is_the_fusion_model(synthetic_run):
     assert "| model, fusion, both |" in (out / "synthetic_tables.md").read_text()
     # clip 0 (positive) again, from the script's seed tree (root seed 3 -> calibration, clips, judges)
     _, s_clips, _ = np.random.SeedSequence(3).spawn(3)
-    rec, _ = mod._record_clip(s_clips.spawn(len(x))[0], 0, 80, 0.005, 0.02, images=True)
+    rec, _ = record_clip(s_clips.spawn(len(x))[0], 0, 80, 0.005, 0.02, images=True)
     faces = FaceClassifier.load("synthetic", num_threads=1).classify(rec.faces)
     fusion = MoodEstimator(model="fusion")
     est = fusion.estimate(states=body_states(rec.skeleton), faces=faces)
@@ -124,8 +114,8 @@ def test_exp2_synthetic_fusion_row_is_the_fusion_model(synthetic_run):
 
 
 def test_exp2_synthetic_is_deterministic(synthetic_run, tmp_path):
-    mod, _, doc = synthetic_run
-    assert mod.main([*_TINY_SYNTHETIC, "--out", str(tmp_path)]) == 0
+    run_script, _, doc = synthetic_run
+    assert run_script("exp2_mood", *_TINY_SYNTHETIC, "--out", tmp_path).returncode == 0
     again = json.loads((tmp_path / "synthetic.json").read_text())["results"]
     first = dict(doc["results"])
     for d in (first, again):
@@ -133,47 +123,21 @@ def test_exp2_synthetic_is_deterministic(synthetic_run, tmp_path):
     assert again == first
 
 
-def test_exp2_judge_simulation_matches_its_calibration():
-    """Judges drawn one by one score what the calibration's expected-value formula says."""
-    mod = _load("exp2_mood")
-    rng = np.random.default_rng(7)
-    n_steps, n_clips = 50, 40
-    moods = np.arange(n_clips) % 2
-    # Evidence per step: a noisy signal of the mood, as the LLR of a face group / body state would be.
-    llr = [rng.normal(0.8 * (1 - 2 * m), 1.0, n_steps) for m in moods]
-    base = mod.JudgeModel(np.zeros(4), np.zeros(10), glimpses=4)
-    glimpses = np.stack([base.glimpse_llr(v, rng, 200) for v in llr])
-    z = mod._stratified_normal(rng, moods)
-    targets = {"positive": {"human_mean": 60.0, "human_sd": 15.0}, "negative": {"human_mean": 45.0, "human_sd": 15.0}}
-    judge, achieved = mod.calibrate_judge(base, glimpses, moods, z, targets, n_judges=175)
-    assert achieved["positive_mean"] == pytest.approx(60.0, abs=0.5)
-    assert achieved["negative_mean"] == pytest.approx(45.0, abs=0.5)
-    assert judge.bias > 0  # more "positive" answers than the evidence supports: the thesis' pattern
-    # Simulate whole panels on the same clips: the mean share right matches the calibrated means.
-    scores = np.array([[judge.score(v, int(m), rng, 175) for v, m in zip(llr, moods, strict=True)]
-                       for _ in range(30)])  # fmt: skip
-    assert scores[:, moods == 0].mean() == pytest.approx(60.0, abs=3.0)
-    assert scores[:, moods == 1].mean() == pytest.approx(45.0, abs=3.0)
-    # Without noise and bias, judges who see the same evidence are right far more often.
-    sharp = mod.JudgeModel(np.zeros(4), np.zeros(10), glimpses=4)
-    right = np.mean([sharp.score(v, int(m), rng, 175) for v, m in zip(llr, moods, strict=True)])
-    assert right > 80.0
-
-
-def test_exp2_synthetic_bad_arguments_fail_in_one_line(tmp_path, capsys):
-    mod = _load("exp2_mood")
-    assert mod.main(["--part", "synthetic", "--clip-seconds", "5.05", "--out", str(tmp_path)]) == 2
-    err = capsys.readouterr().err.strip()
+def test_exp2_synthetic_bad_arguments_fail_in_one_line(tmp_path, run_script):
+    proc = run_script("exp2_mood", "--part", "synthetic", "--clip-seconds", "5.05", "--out", tmp_path)
+    assert proc.returncode == 2
+    err = proc.stderr.strip()
     assert err.startswith("exp2_mood.py: error: ValueError") and "--clip-seconds" in err and "\n" not in err
-    assert mod.main(["--part", "synthetic", "--noise-levels", "0.5", "--out", str(tmp_path)]) == 2
-    assert "--noise-levels" in capsys.readouterr().err
+    proc = run_script("exp2_mood", "--part", "synthetic", "--noise-levels", "0.5", "--out", tmp_path)
+    assert proc.returncode == 2
+    assert "--noise-levels" in proc.stderr
 
 
-def test_exp3_game_writes_json_and_plot(tmp_path):
-    mod = _load("exp3_game")
+def test_exp3_game_writes_json_and_plot(tmp_path, run_script):
     argv = ["--seed", "5", "--episodes", "2", "--expressiveness", "0.8", "--noise", "0.03",
             "--control-episodes", "1", "--cnn-episodes", "0", "--mode", "serial", "--quiet", "--out", str(tmp_path)]  # fmt: skip
-    assert mod.main(argv) == 0
+    proc = run_script("exp3_game", *argv)
+    assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "exp3_game.png").stat().st_size > 10_000
     assert "| `control,no_preference` | yes | FER scores | 1 |" in (tmp_path / "exp3_tables.md").read_text()
     doc = json.loads((tmp_path / "exp3_game.json").read_text())
@@ -203,11 +167,8 @@ def test_exp3_game_writes_json_and_plot(tmp_path):
     assert len(boxes) == 1
 
 
-def test_exp3_game_rejects_bad_levels(tmp_path):
-    mod = _load("exp3_game")
-    with pytest.raises(SystemExit) as exc:
-        mod.main(["--expressiveness", "1.5", "--out", str(tmp_path)])
-    assert exc.value.code == 2
+def test_exp3_game_rejects_bad_levels(tmp_path, run_script):
+    assert run_script("exp3_game", "--expressiveness", "1.5", "--out", tmp_path).returncode == 2
 
 
 def test_source_state_names_the_commit_or_says_there_is_no_checkout(tmp_path, monkeypatch):

@@ -1,5 +1,4 @@
 import dataclasses
-import importlib.util
 import json
 import math
 import os
@@ -356,18 +355,10 @@ def test_thesis_tables_copy_errors_are_where_the_report_says():
     assert off.tolist() == [3]
 
 
-def _load_script():
-    path = REPO / "experiments" / "exp2_mood.py"
-    spec = importlib.util.spec_from_file_location("exp2_mood", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_exp2_thesis_part_writes_json_and_plot(tmp_path, capsys):
-    mod = _load_script()
-    assert mod.main(["--part", "thesis", "--out", str(tmp_path)]) == 0
-    out = capsys.readouterr().out
+def test_exp2_thesis_part_writes_json_and_plot(tmp_path, run_script):
+    proc = run_script("exp2_mood", "--part", "thesis", "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout
     assert "copy error y 47.714 -> 41.714" in out and "copy error x 96.310 -> 96.130" in out
     res = json.loads((tmp_path / "thesis.json").read_text())["results"]
     t44, t45 = res["tables"]["4-4"], res["tables"]["4-5"]
@@ -435,8 +426,8 @@ def test_typed_tables_match_the_thesis_text():
     assert [[k] + v for k, v in b["rows"].items()] == rows
 
 
-def test_exp2_missing_data_file_exits_nonzero_with_one_line(tmp_path, capsys):
-    mod = _load_script()
-    assert mod.main(["--data", str(tmp_path / "missing.json"), "--out", str(tmp_path)]) == 2
-    err = capsys.readouterr().err.strip()
+def test_exp2_missing_data_file_exits_nonzero_with_one_line(tmp_path, run_script):
+    proc = run_script("exp2_mood", "--data", tmp_path / "missing.json", "--out", tmp_path)
+    assert proc.returncode == 2
+    err = proc.stderr.strip()
     assert err.startswith("exp2_mood.py: error: FileNotFoundError") and "\n" not in err

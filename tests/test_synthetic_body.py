@@ -168,9 +168,9 @@ def test_intended_states_are_recovered_at_kinect_noise(seed: int) -> None:
     assert len(res) == intended.size
     agree = (res.labels == intended).mean()
     print(f"seed {seed}: agreement {agree:.3f}")
-    # Issue 12 (real bodies): 0.86-0.87 on these seeds, against 0.92 before it (5 mm white noise, SpineBase,
+    # With the real-body fit: 0.86-0.87 on these seeds, against 0.92 before it (5 mm white noise, SpineBase,
     # 50 ms Gaussian + 0.15 m/s gate); the loss is at posture onsets after a gesture (the 1 s gate window and
-    # the 0.37 s derivative), with white noise as well. Issue 3's 0.90 is no longer met here.
+    # the 0.37 s derivative), with white noise as well. The earlier 0.90 target is no longer met here.
     assert agree >= 0.85
     for s in range(10):  # every state that occurs is mostly recognised
         m = intended == s

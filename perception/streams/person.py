@@ -14,7 +14,7 @@ Traits (:class:`PersonTraits`):
   neutral face (:mod:`~perception.streams.synthetic_face`: neutral in 60 % of the expression episodes at 0,
   20 % at 1, neutral stretches 1.55 s vs 0.8 s); the body generator has no such knob (its states follow the
   emission rows). **Default population: uniform on 0.4..1** (:data:`DEFAULT_EXPRESSIVENESS`), the same range
-  as the guessing game's persons (``envs.person.PersonTraitRanges``) and the persons of issue 3's evaluation
+  as the guessing game's persons (``envs.person.PersonTraitRanges``) and the persons of the mood-accuracy evaluation
   (``experiments/mood_accuracy.py``): narrators recalling an emotional experience for the robot, as in the
   thesis' data collection (3.2.3), show their mood. More impassive persons (below 0.4: neutral half of the
   time or more, for seconds on end) are left out of the default because within a 3 s clip their face often
@@ -28,7 +28,7 @@ Speed: ``face_frame_stride=k`` renders only every k-th face camera frame (the ex
 at ``face_fps``): give it the frames the consumer classifies, e.g. ``face_fps=30, face_frame_stride=6`` for one
 face every 200 ms, the guessing game's rate.
 
-Mood timelines (:func:`mood_timeline`): the mood switches after a uniform 5..20 s (issue 3's evaluation
+Mood timelines (:func:`mood_timeline`): the mood switches after a uniform 5..20 s (the mood-accuracy evaluation's
 setting), or stays fixed (``np.full(n, mood)``, e.g. the 3 s clips).
 """
 
