@@ -31,7 +31,6 @@ import argparse
 import hashlib
 import json
 import math
-import platform
 import sys
 import time
 from collections.abc import Callable
@@ -52,7 +51,8 @@ from perception.judges import stratified_normal as _stratified_normal
 from perception.thesis import BODY_STATES, STATE_PERIOD
 from seamless_sim import stats
 from seamless_sim.errors import InvalidInputError
-from seamless_sim.provenance import relative_to_repo, source_state
+from seamless_sim.provenance import relative_to_repo
+from seamless_sim.scripting import fail, run_config, write_results
 from seamless_sim.thesis_tables import N_JUDGES as _N_JUDGES
 from seamless_sim.thesis_tables import analyse_table, appendix_b_p, audit_appendix_b, thesis_human_scores
 from seamless_sim.thesis_tables import parse_number as _num
@@ -993,17 +993,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         results = PARTS[args.part](args, out_dir)
     except (OSError, ValueError, KeyError) as exc:  # a missing or malformed data file: one line, no traceback
-        print(f"exp2_mood.py: error: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return 2
-    config = {
-        "command": "experiments/exp2_mood.py " + " ".join(sys.argv[1:] if argv is None else argv),
-        "args": {**vars(args), "data": relative_to_repo(args.data), "out": relative_to_repo(args.out)},
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "source": source_state(),
-    }
-    path = out_dir / f"{args.part}.json"
-    path.write_text(json.dumps(_jsonable({"config": config, "results": results}), indent=1) + "\n")
+        return fail("exp2_mood.py", exc)
+    config = run_config("exp2_mood.py", args, argv, paths=("data", "out"))
+    path = write_results(out_dir / f"{args.part}.json", _jsonable({"config": config, "results": results}))
     print(f"wrote {path}")
     return 0
 

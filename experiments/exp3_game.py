@@ -30,9 +30,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import platform
 import sys
 import time
 from pathlib import Path
@@ -40,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from seamless_sim.provenance import relative_to_repo, source_state
+from seamless_sim.scripting import markdown_table, run_config, write_results
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE / "results" / "exp3"
@@ -216,11 +214,7 @@ def plot(cells: list[dict[str, Any]], path: Path) -> None:
 
 def markdown(cells: list[dict[str, Any]]) -> str:
     """The README table, from the results (so that the report cannot drift from the JSON)."""
-    lines = [
-        "| cell | body channel | face | persons | success [%] (95 % Wilson CI) | decision time mean [s] (95 % CI) "
-        "| median [s] | truncated |",
-        "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: |",
-    ]
+    rows = []
     for c in cells:
         lo, hi = c["success_ci95"]
         d = c["decision_time"]
@@ -229,12 +223,12 @@ def markdown(cells: list[dict[str, Any]]) -> str:
             mean += f" [{d['ci95_s'][0]:.1f}, {d['ci95_s'][1]:.1f}]"
         med = "-" if d["median_s"] is None else f"{d['median_s']:.1f}"
         face = "images + CNN" if c["face_images"] else "FER scores"
-        lines.append(
-            f"| `{c['name']}` | {'yes' if c['use_body'] else 'no'} | {face} | {c['episodes']} | "
-            f"{100 * c['success_rate']:.1f} [{100 * lo:.1f}, {100 * hi:.1f}] | {mean} | {med} | "
-            f"{c['truncated']} |"
-        )
-    return "\n".join(lines) + "\n"
+        success = f"{100 * c['success_rate']:.1f} [{100 * lo:.1f}, {100 * hi:.1f}]"
+        rows.append([f"`{c['name']}`", "yes" if c["use_body"] else "no", face, c["episodes"], success, mean, med,
+                     c["truncated"]])  # fmt: skip
+    header = ["cell", "body channel", "face", "persons", "success [%] (95 % Wilson CI)",
+              "decision time mean [s] (95 % CI)", "median [s]", "truncated"]  # fmt: skip
+    return markdown_table(header, rows, align="lllrrrrr")
 
 
 def _print_cell(c: dict[str, Any]) -> None:
@@ -294,18 +288,11 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     png = args.out / "exp3_game.png"
     plot(results, png)
-    cmd = "experiments/exp3_game.py " + " ".join(sys.argv[1:] if argv is None else argv)
-    config = {k: (relative_to_repo(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
-    out = {
-        "config": {"command": cmd.strip(), "args": config, "python": platform.python_version(),
-                   "numpy": np.__version__, "face_images": "False in every cell except 'cnn'",
-                   "source": source_state()},  # fmt: skip
-        "results": {"cells": results, "wall_s": wall, "plots": [png.name]},
-    }
+    config = run_config("exp3_game.py", args, argv, extra={"face_images": "False in every cell except 'cnn'"})
+    out = {"config": config, "results": {"cells": results, "wall_s": wall, "plots": [png.name]}}
     (args.out / "exp3_tables.md").write_text(markdown(results))
     out["results"]["tables"] = "exp3_tables.md"
-    path = args.out / "exp3_game.json"
-    path.write_text(json.dumps(out, indent=1) + "\n")
+    path = write_results(args.out / "exp3_game.json", out)
     print()
     for c in results:
         _print_cell(c)

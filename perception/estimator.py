@@ -113,7 +113,7 @@ def face_rows(
 
 
 class MoodEstimator:
-    """Mood from a skeleton stream and a face stream (see the module docstring).
+    """Mood from a skeleton stream and a face stream (how the streams are lined up: docs/mood.md, "The estimator").
 
     Args:
         hmm: The mood model, a :class:`~perception.mood.MoodHMM` or a

@@ -1,43 +1,7 @@
 """Interactive evolution of emotional gestures (thesis 3.4.2.2): the GA, human and simulated raters, resume.
 
-The loop follows the thesis' pseudo code:
-
-1. **Initial population** of :attr:`EvolutionConfig.population` random feasible genomes
-   (:func:`seamless_sim.gestures.random_genome`), each performed on the twin and rated 0-100 (generation 0).
-2. **Each generation**: every member is performed and rated again (``rerate``; a member's fitness is the
-   mean of all its ratings, so the noise of single ratings averages out), then two parents are picked by
-   tournament selection (:func:`tournament_select`, size :attr:`EvolutionConfig.tournament`, the second
-   tournament without the first winner), uniform crossover (:func:`crossover`) gives two children, Gaussian
-   mutation (:func:`mutate`) perturbs them, both are planned (repaired or redrawn when infeasible: see
-   ``seamless_sim.gestures``), performed and rated. The better child replaces the weakest member **only if**
-   its rating is higher than the weakest member's fitness **and** it is not too similar to any member that
-   stays: :func:`genome_distance` (RMS over the ten genes of the difference divided by each gene's range,
-   0 = identical, 1 = opposite corners of the box) must be at least :attr:`EvolutionConfig.min_distance`.
-   (The thesis checks "the similarity between new candidate offspring and the weakest individual"; a
-   near-copy of the weakest member replacing it changes nothing about diversity, so the check here is
-   against the members that remain, which is what keeps the population diverse.)
-3. **Stop** when the population's average fitness reaches :attr:`EvolutionConfig.stop_fitness`, or after
-   :attr:`EvolutionConfig.max_generations`; the final population, best first, is the mood's gesture library.
-
-Every generation is saved (``state.json`` with the random generators' states, and a snapshot
-``generations/gen_NNNN.json``), so a run stopped at any point resumes from its last complete generation and
-gives exactly the result of an uninterrupted run.
-
-Raters implement :class:`Rater`. :class:`HumanRater` shows each gesture (an ``.mp4`` clip and/or a rerun
-replay) and reads a score from the terminal. :class:`SimulatedRater` scores the *measured* LMA features
-(``seamless_sim.gestures.GestureFeatures``) against the thesis' mood profiles:
-
-* **posture impression** ``p_posture``: the posterior probability of the intended mood from the triangle
-  features ``dx, dy, dz, l2`` under Gaussian class models centred on Table 3-9 (equal prior, equal
-  spreads per feature :data:`SHAPE_SIGMA`, a choice: the thesis gives means only), so the log-likelihood
-  ratio is linear in each feature (raised, opened hands read positive; low, closed hands negative);
-* **movement impression** ``p_effort``: the posterior probability of the intended mood from the LMA-effort
-  features (thesis 3.2.3: positive narrators move their hands faster and change direction more, Figures
-  3-16/3-17, states B vs C), a logistic in the distance of the measured hand speed and direction change
-  from the Eq. 3-3 and Eq. 3-4 thresholds (0.39 m/s, 0.488), in units of :data:`EFFORT_SCALE` (choice);
-* score = ``100 [w p_posture + (1 - w) p_effort] + bias + noise``, clipped to 0..100 and rounded to a whole
-  number, with a per-rater posture weight ``w``, cue sensitivities, bias and rating noise
-  (:class:`RaterProfile`, drawn by :func:`make_panel`). A :class:`RaterPanel` averages several raters.
+The loop, its choices where the thesis is silent, the saved state and the raters: docs/gestures.md
+("The interactive GA").
 """
 
 from __future__ import annotations
@@ -54,7 +18,9 @@ from typing import Any, Protocol, TextIO
 import numpy as np
 
 from perception import io as safe_io
+from perception.thesis import DIRECTION_CHANGE_HIGH, HAND_SPEED_HIGH, TRIANGLE_BY_MOOD
 from seamless_sim import gestures as G
+from seamless_sim import replay
 from seamless_sim.errors import InvalidInputError, NotFoundError, SeamlessError
 
 __all__ = [
@@ -204,8 +170,6 @@ def mood_evidence(features: G.GestureFeatures | Mapping[str, Any]) -> dict[str, 
         ``effort``: ``(speed - 0.39) / 0.10 + (direction_change - 0.488) / 0.15`` (Eq. 3-3, 3-4 thresholds,
         :data:`EFFORT_SCALE`).
     """
-    from perception.thesis import DIRECTION_CHANGE_HIGH, HAND_SPEED_HIGH, TRIANGLE_BY_MOOD
-
     f = features if isinstance(features, G.GestureFeatures) else G.GestureFeatures.from_dict(features)
     pos, neg = TRIANGLE_BY_MOOD["positive"], TRIANGLE_BY_MOOD["negative"]
     shape = 0.0
@@ -253,7 +217,7 @@ class RaterProfile:
 def expected_score(
     features: G.GestureFeatures | Mapping[str, Any], mood: str, profile: RaterProfile
 ) -> float:
-    """Noise-free score (0-100) a rater gives a gesture for ``mood`` (module docstring)."""
+    """Noise-free score (0-100) a rater gives a gesture for ``mood`` (docs/gestures.md, "Raters")."""
     G._check_mood(mood)
     ev = mood_evidence(features)
     sign = 1.0 if mood == "positive" else -1.0
@@ -442,13 +406,9 @@ class HumanRater:
                     plan = item.evaluator.plan(ind.genome)
                     G.render_gesture(plan, path, camera=self.camera, width=self.width, height=self.height)
                 else:
-                    from seamless_sim import replay
-
                     replay.write_gesture_replay(item.evaluator.evaluate(ind.genome), path)
             paths.append(path)
             if fmt == "rrd" and self.viewer:
-                from seamless_sim import replay
-
                 replay.open_viewer(path)
         return paths
 
@@ -579,7 +539,7 @@ def mutate(genome: np.ndarray, rng: np.random.Generator, rate: float = 0.2, scal
 # ------------------------------------------------------------------------------------------------- the GA
 @dataclass(frozen=True)
 class EvolutionConfig:
-    """Settings of the interactive GA (module docstring).
+    """Settings of the interactive GA (docs/gestures.md, "The interactive GA").
 
     Attributes:
         population: Members (the thesis' 10 gestures per mood).

@@ -13,7 +13,7 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from seamless_sim import kinematics, model, robot
+from seamless_sim import ik, kinematics, model, robot
 from seamless_sim.twin import Twin
 
 __all__ = [
@@ -79,8 +79,6 @@ def hover_poses(hover_clearance: float = HOVER_CLEARANCE) -> dict[str, np.ndarra
 
 @functools.cache
 def _hover_poses(hover_clearance: float) -> dict[str, np.ndarray]:
-    from seamless_sim import ik
-
     base = np.linalg.inv(robot.transform_base_to_robot("left"))
     names = robot.JOINT_NAMES
     centres = {b: np.array(model.BOXES[f"box_{b.lower()}"]) for b in ("A", "B")}

@@ -1,35 +1,6 @@
-"""A seeded synthetic person for evaluation and the guessing game: skeleton and face streams of one mood.
+"""A seeded synthetic person: skeleton and face streams of a mood given step by step.
 
-:class:`SyntheticPerson` couples p1's :class:`~perception.streams.synthetic_body.SyntheticBody` (30 Hz Kinect
-skeleton whose body states follow the thesis' emission rows) and p3's
-:class:`~perception.streams.synthetic_face.SyntheticFace` (48x48 face crops and/or FER scores whose
-expressions follow the mood) on one clock. It is step-able: :meth:`SyntheticPerson.step` renders the next
-``duration`` seconds (a whole number of 100 ms steps) for the mood given from outside, so the guessing-game
-environment can drive the mood step by step; :meth:`SyntheticPerson.record` renders a whole mood timeline
-at once (bit-identical to stepping, since both generators consume their random streams in time order).
-
-Traits (:class:`PersonTraits`):
-
-- ``expressiveness`` in [0, 1]: how often, how long and how strongly the face shows emotion instead of a
-  neutral face (:mod:`~perception.streams.synthetic_face`: neutral in 60 % of the expression episodes at 0,
-  20 % at 1, neutral stretches 1.55 s vs 0.8 s); the body generator has no such knob (its states follow the
-  emission rows). **Default population: uniform on 0.4..1** (:data:`DEFAULT_EXPRESSIVENESS`), the same range
-  as the guessing game's persons (``envs.person.PersonTraitRanges``) and the persons of the mood-accuracy evaluation
-  (``experiments/mood_accuracy.py``): narrators recalling an emotional experience for the robot, as in the
-  thesis' data collection (3.2.3), show their mood. More impassive persons (below 0.4: neutral half of the
-  time or more, for seconds on end) are left out of the default because within a 3 s clip their face often
-  shows nothing, and the body alone decides only about 73 % of such clips (the thesis' emission rows overlap);
-  pass ``expressiveness=`` for them. The experiment reports the accuracy by expressiveness tercile.
-- ``noise_std`` [m] and ``drop_rate``: extra white Kinect joint noise (on top of the noise model fitted to
-  real recordings, :mod:`perception.streams.kinect_noise`; default 0) and dropped frames (body); the face
-  camera noise is part of the face traits.
-
-Speed: ``face_frame_stride=k`` renders only every k-th face camera frame (the expression process still runs
-at ``face_fps``): give it the frames the consumer classifies, e.g. ``face_fps=30, face_frame_stride=6`` for one
-face every 200 ms, the guessing game's rate.
-
-Mood timelines (:func:`mood_timeline`): the mood switches after a uniform 5..20 s (the mood-accuracy evaluation's
-setting), or stays fixed (``np.full(n, mood)``, e.g. the 3 s clips).
+Design, traits and defaults: docs/synthetic_person.md.
 """
 
 from __future__ import annotations
@@ -49,7 +20,7 @@ from perception.thesis import KINECT_FPS, STATE_PERIOD
 
 __all__ = ["DEFAULT_EXPRESSIVENESS", "PersonChunk", "PersonTraits", "SyntheticPerson", "mood_timeline"]
 
-# Default expressiveness of a person: uniform on this range (see the module docstring).
+# Default expressiveness of a person: uniform on this range (why: docs/synthetic_person.md).
 DEFAULT_EXPRESSIVENESS = (0.4, 1.0)
 
 

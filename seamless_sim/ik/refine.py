@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from seamless_sim import robot
+from seamless_sim.errors import InvalidInputError
 
 __all__ = [
     "RefineConfig",
@@ -54,8 +55,6 @@ class RefineConfig:
 
     def __post_init__(self) -> None:
         if self.max_iter < 0 or min(self.rot_scale, self.damping, self.damping_min, self.pos_eps) <= 0:
-            from seamless_sim.errors import InvalidInputError
-
             raise InvalidInputError(f"refinement settings must be positive: {self}")
 
 

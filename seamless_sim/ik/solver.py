@@ -12,6 +12,7 @@ import numpy as np
 
 from seamless_sim import kinematics, robot
 from seamless_sim.errors import InvalidInputError, NotFoundError
+from seamless_sim.ik.model import default_weights_path, load_network  # torch: on the first load only
 from seamless_sim.ik.refine import RefineConfig, pose_and_jacobian, refine, safe_norm
 
 __all__ = [
@@ -120,8 +121,6 @@ class Solver:
 
     def __init__(self, network=None, refine_config: RefineConfig = RefineConfig(), n_pool: int = 16) -> None:
         if network is None or isinstance(network, (str, Path)):
-            from seamless_sim.ik.model import load_network  # imports torch (for torch.load) on first use
-
             network = load_network(network)
         self.network = network or None
         self.refine_config = refine_config
@@ -304,8 +303,6 @@ _lock = threading.Lock()
 
 def default_solver(weights: str | Path | None = None) -> Solver:
     """The cached ``Solver`` for a checkpoint (None: the shipped ``assets/weights/ik_left.pt``)."""
-    from seamless_sim.ik.model import default_weights_path
-
     key = str(Path(weights).resolve() if weights is not None else default_weights_path("left"))
     with _lock:
         if key not in _solvers:

@@ -12,6 +12,7 @@ from seamless_sim import robot
 from seamless_sim.errors import InvalidInputError
 from seamless_sim.ik import data as ikdata
 from seamless_sim.ik.model import IKNetwork, NetConfig, build_module, encode_pose
+from seamless_sim.ik.solver import rank_hypotheses
 
 __all__ = ["TrainConfig", "evaluate_network", "train_network"]
 
@@ -66,8 +67,6 @@ def evaluate_network(network: IKNetwork, data: ikdata.IKDataset) -> dict[str, fl
         Median / 95th percentile position error in [mm] and orientation error in [deg], full-pose input,
         and median position error in [mm] with the orientation hidden.
     """
-    from seamless_sim.ik.solver import rank_hypotheses
-
     out: dict[str, float] = {}
     for name, rot in (("pose", data.rot), ("position", None)):
         cand = network.predict(data.pos, rot)
