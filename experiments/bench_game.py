@@ -1,9 +1,22 @@
-"""Speed of the guessing game: real-time factor of one env on one core, and of vector envs on all cores.
+"""Speed of the guessing game: single env, AsyncVectorEnv and the native vector env against bare physics, one run.
 
-Prints game seconds simulated per wall second (the real-time factor) for ``Seamless/GuessingGame-v0``
-with the full perception pipeline (face images through the CNN) and with FER scores given directly, a
-breakdown of one 100 ms tick (physics, person, perception), and episodes/second of ``envs.rollout.run_episodes``
-with 1 worker and with one per core (the ratio is the vector-env scaling). Results go to --out as JSON.
+Measures, in one process run (so the ratios share the machine's load), env-steps per second and the real-time
+factor (game seconds per wall second) of ``Seamless/GuessingGame-v0``:
+
+* bare physics: the scene alone at the game's 2 ms timestep, the servos holding the ball (the reference);
+* the single env (``gym.make``), face images + CNN and FER scores given, with a breakdown of one 100 ms tick;
+* ``AsyncVectorEnv`` with 2 workers (one process each);
+* the native vector env (``gym.make_vec(..., vectorization_mode="vector_entry_point")``) at N = 1, 4, 16, 64,
+  with face images (per-game CNN calls, bit-identical to the single env, and one batched CNN call) and with
+  FER scores given.
+
+Every env runs the same fixed action pattern (6 s over box A, 6 s over box B, no release), so no episode ends
+inside a measurement. Per core = divided by the processes or threads the configuration uses. On a shared
+machine the load drifts within minutes, so the measurements are interleaved in ``--rounds`` rounds and every
+ratio compares neighbours in time: a single env against bare physics measured right before and after it, the
+native vector env against ``AsyncVectorEnv(2)`` measured right before and after the native runs; the summary
+gives medians over rounds. Results go to ``--out`` as JSON (every round, the config, the machine's load and
+busiest processes before and after) and a PNG of throughput vs N.
 """
 
 from __future__ import annotations
@@ -11,23 +24,50 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import subprocess
 import time
 from pathlib import Path
 
+from perception.io import atomic_write
 
-def time_env(face_images: bool, game_seconds: float, seed: int) -> dict[str, float]:
-    """Real-time factor of one env under a fixed action pattern (hover A/B alternately, no release)."""
+_ROOT = Path(__file__).resolve().parent
+_ENV_ID = "Seamless/GuessingGame-v0"
+
+
+def _action(i: int) -> int:
+    return (i // 12) % 2  # 6 s over each box at the default 0.5 s step
+
+
+def time_bare_physics(game_seconds: float) -> dict[str, float]:
+    """The scene at the game's timestep from the game's start state (ball gripped), targets held."""
+    import mujoco
+
+    from envs import GameConfig
+    from seamless_sim import motions
+    from seamless_sim.twin import Twin
+
+    cfg = GameConfig()
+    twin = Twin(control_rate=100.0, timestep=cfg.physics_timestep)
+    twin.set_state(motions.gripped_state(cfg.hover_clearance, cfg.physics_timestep))
+    m, d = twin.model, twin.data
+    n = round(game_seconds / m.opt.timestep)
+    t0 = time.perf_counter()
+    mujoco.mj_step(m, d, nstep=n)
+    wall = time.perf_counter() - t0
+    return {"real_time_factor": game_seconds / wall, "wall_s": wall, "steps_per_s": n / wall}
+
+
+def time_single_env(face_images: bool, n_steps: int, seed: int) -> dict[str, float]:
+    """One env (``gym.make``), with the wall time split into physics, person, perception and the rest."""
     import gymnasium as gym
 
     import envs  # noqa: F401
 
-    env = gym.make("Seamless/GuessingGame-v0", face_images=face_images)
+    env = gym.make(_ENV_ID, face_images=face_images)
     env.reset(seed=seed)
     env.step(0)  # warm up (torch, caches)
     u = env.unwrapped
-    n_steps = int(game_seconds / u.config.decision_period)
     parts = {"physics": 0.0, "person": 0.0, "perception": 0.0}
-    twin_step, person_step, push = u.twin.step, u.person.step, u.estimator.push
 
     def timed(key, fn):
         def wrapper(*a, **k):
@@ -38,63 +78,230 @@ def time_env(face_images: bool, game_seconds: float, seed: int) -> dict[str, flo
 
         return wrapper
 
-    u.twin.step, u.person.step, u.estimator.push = timed("physics", twin_step), timed("person", person_step), \
-        timed("perception", push)  # fmt: skip
+    u.physics.step = timed("physics", u.physics.step)
+    u.person.react, u.person.render = timed("person", u.person.react), timed("person", u.person.render)
+    u.estimator.push = timed("perception", u.estimator.push)
     t0 = time.perf_counter()
     for i in range(n_steps):
-        env.step((i // 12) % 2)  # 6 s over each box
+        env.step(_action(i + 1))
     wall = time.perf_counter() - t0
     env.close()
-    ticks = n_steps * round(u.config.decision_period / 0.1)
-    out = {"real_time_factor": n_steps * u.config.decision_period / wall, "wall_s": wall}
+    ticks = n_steps * u._ticks_per_step
+    out = {"env_steps_per_s": n_steps / wall, "real_time_factor": n_steps * u.dt / wall, "wall_s": wall,
+           "cores": 1}  # fmt: skip
     for k, v in parts.items():
         out[f"{k}_ms_per_tick"] = 1e3 * v / ticks
     out["other_ms_per_tick"] = 1e3 * wall / ticks - sum(out[f"{k}_ms_per_tick"] for k in parts)
     return out
 
 
-def time_rollouts(n_episodes: int, workers: int, face_images: bool, seed: int) -> dict[str, float]:
-    from envs.rollout import EpisodeSpec, run_episodes
+def _time_vector(venv, n_steps: int, seed: int, dt: float, cores: int) -> dict[str, float]:
+    import numpy as np
 
-    specs = [EpisodeSpec(seed=seed + i, env_kwargs={"face_images": face_images}) for i in range(n_episodes)]
-    mode = "serial" if workers == 1 else "async"
+    n = venv.num_envs
+    venv.reset(seed=seed)
+    venv.step(np.zeros(n, dtype=np.int64))  # warm up
     t0 = time.perf_counter()
-    res = run_episodes(specs, workers=workers, mode=mode, progress=False)
+    for i in range(n_steps):
+        venv.step(np.full(n, _action(i + 1), dtype=np.int64))
     wall = time.perf_counter() - t0
-    game = sum(r.game_time for r in res)
-    return {"episodes_per_s": n_episodes / wall, "real_time_factor": game / wall, "wall_s": wall}
+    venv.close()
+    steps = n * n_steps
+    return {"num_envs": n, "env_steps_per_s": steps / wall, "real_time_factor": steps * dt / wall,
+            "real_time_factor_per_core": steps * dt / wall / cores, "wall_s": wall, "cores": cores}  # fmt: skip
+
+
+def time_async(face_images: bool, workers: int, n_steps: int, seed: int) -> dict[str, float]:
+    """``AsyncVectorEnv`` of ``workers`` single envs, one process each."""
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+
+    venv = gym.make_vec(_ENV_ID, num_envs=workers, vectorization_mode="async", face_images=face_images)
+    return _time_vector(venv, n_steps, seed, 0.5, workers)
+
+
+def time_native(face_images: bool, n_envs: int, n_steps: int, seed: int, face_batching: str,
+                n_threads: int) -> dict[str, float]:  # fmt: skip
+    """The native vector env with ``n_envs`` games in this process."""
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+
+    venv = gym.make_vec(_ENV_ID, num_envs=n_envs, vectorization_mode="vector_entry_point", face_images=face_images,
+                        face_batching=face_batching, n_threads=n_threads)  # fmt: skip
+    return _time_vector(venv, n_steps, seed, 0.5, n_threads)
+
+
+def _machine_load() -> dict[str, object]:
+    """Load average and the busiest other processes, so that readers know what shared the cores."""
+    out: dict[str, object] = {"loadavg": list(os.getloadavg()), "cpu_count": os.cpu_count()}
+    try:
+        ps = subprocess.run(["ps", "-eo", "pcpu,args", "--sort=-pcpu"], capture_output=True, text=True, timeout=10)
+        out["top_processes"] = [line.strip()[:160] for line in ps.stdout.splitlines()[1:6]]
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return out
+
+
+def _median(values: list[float]) -> float:
+    import statistics
+
+    return float(statistics.median(values))
+
+
+def plot(summary: dict[str, object], path: Path) -> None:
+    """Env-steps/s vs N of the native vector env (medians over rounds), single env and AsyncVectorEnv as lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.8, 4.4))
+    for key, label, style in (("native_cnn_per_env", "native, face CNN per game (bit-identical)", "o-"),
+                              ("native_cnn_batched", "native, one face-CNN call per step", "s-"),
+                              ("native_scores", "native, FER scores given", "^-")):  # fmt: skip
+        rows = summary.get(key) or {}
+        if rows:
+            ns = sorted(rows, key=int)
+            ax.plot([int(n) for n in ns], [rows[n] for n in ns], style, label=label)
+    colors = {"cnn": "C0", "scores": "C2"}
+    for kind in ("cnn", "scores"):
+        if f"single_{kind}" in summary:
+            ax.axhline(summary[f"single_{kind}"], color=colors[kind], ls=":", lw=1, label=f"single env ({kind})")
+        if f"async2_{kind}" in summary:
+            ax.axhline(summary[f"async2_{kind}"], color=colors[kind], ls="--", lw=1,
+                       label=f"AsyncVectorEnv(2) ({kind})")  # fmt: skip
+    if "bare_physics_env_steps_per_s" in summary:
+        ax.axhline(summary["bare_physics_env_steps_per_s"], color="k", lw=1, label="bare physics (0.5 s steps)")
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("games in the native vector env (N)")
+    ax.set_ylabel("env steps / s (0.5 s of game each)")
+    ax.set_title("Seamless/GuessingGame-v0 throughput (medians of interleaved rounds)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_write(path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=120)
+    plt.close(fig)
+
+
+def run_round(args: argparse.Namespace, kinds: list[bool], k: int) -> dict[str, object]:
+    """One round of interleaved measurements: every ratio compares neighbours in time (the load drifts)."""
+    r: dict[str, object] = {}
+    bare = [time_bare_physics(args.bare_seconds)]
+    for face_images in kinds:
+        key = "cnn" if face_images else "scores"
+        s = time_single_env(face_images, args.steps, args.seed)
+        bare.append(time_bare_physics(args.bare_seconds))
+        s["bare_physics_rtf"] = (bare[-2]["real_time_factor"] + bare[-1]["real_time_factor"]) / 2
+        s["fraction_of_bare_physics"] = s["real_time_factor"] / s["bare_physics_rtf"]
+        r[f"single_{key}"] = s
+        print(f"[{k}] single env, {key:6s}: {s['env_steps_per_s']:6.1f} env-steps/s, x{s['real_time_factor']:.1f} "
+              f"real time = {s['fraction_of_bare_physics']:.2f} of bare physics x{s['bare_physics_rtf']:.1f} (per tick: "
+              f"physics {s['physics_ms_per_tick']:.2f} ms, person {s['person_ms_per_tick']:.2f}, perception "
+              f"{s['perception_ms_per_tick']:.2f}, other {s['other_ms_per_tick']:.2f})")  # fmt: skip
+    r["bare_physics"] = bare
+    for face_images in kinds:
+        key = "cnn" if face_images else "scores"
+        modes = [("per_env", True)] if face_images else [("per_env", False)]
+        if face_images and "batched" not in args.skip:
+            modes.append(("batched", True))
+        runs = []
+        if "async" not in args.skip:
+            runs.append(time_async(face_images, 2, max(2, args.vector_env_steps // 2), args.seed))
+        native: dict[str, list[dict[str, float]]] = {}
+        for batching, _ in modes:
+            name = f"native_{key}_{batching}" if face_images else "native_scores"
+            native[name] = [time_native(face_images, n, max(2, args.vector_env_steps // n), args.seed, batching,
+                                        args.threads) for n in args.sizes]  # fmt: skip
+        if "async" not in args.skip:
+            runs.append(time_async(face_images, 2, max(2, args.vector_env_steps // 2), args.seed))
+            a = (runs[0]["env_steps_per_s"] + runs[1]["env_steps_per_s"]) / 2
+            r[f"async2_{key}"] = {"runs": runs, "env_steps_per_s": a}
+            print(f"[{k}] AsyncVectorEnv(2), {key:6s}: {a:6.1f} env-steps/s (before / after the native runs: "
+                  f"{runs[0]['env_steps_per_s']:.1f} / {runs[1]['env_steps_per_s']:.1f})")  # fmt: skip
+        for name, rows in native.items():
+            r[name] = rows
+            for row in rows:
+                if "async" not in args.skip:
+                    row["over_async2"] = row["env_steps_per_s"] / a
+                extra = f", {row['over_async2']:.2f}x AsyncVectorEnv(2)" if "over_async2" in row else ""
+                print(f"[{k}] {name} N={row['num_envs']:3d}: {row['env_steps_per_s']:6.1f} env-steps/s, "
+                      f"x{row['real_time_factor_per_core']:.1f} real time per core{extra}")  # fmt: skip
+    return r
+
+
+def summarize(rounds: list[dict[str, object]]) -> dict[str, object]:
+    """Medians over rounds of the throughputs and of the per-round ratios."""
+    out: dict[str, object] = {}
+    first = rounds[0]
+    bare = [b["real_time_factor"] for r in rounds for b in r["bare_physics"]]  # type: ignore[index]
+    out["bare_physics_rtf"] = _median(bare)
+    out["bare_physics_env_steps_per_s"] = out["bare_physics_rtf"] / 0.5
+    for kind in ("cnn", "scores"):
+        if f"single_{kind}" in first:
+            out[f"single_{kind}"] = _median([r[f"single_{kind}"]["env_steps_per_s"] for r in rounds])  # type: ignore[index]
+            out[f"single_{kind}_fraction_of_bare_physics"] = _median(
+                [r[f"single_{kind}"]["fraction_of_bare_physics"] for r in rounds]  # type: ignore[index]
+            )
+        if f"async2_{kind}" in first:
+            out[f"async2_{kind}"] = _median([r[f"async2_{kind}"]["env_steps_per_s"] for r in rounds])  # type: ignore[index]
+    for name in ("native_cnn_per_env", "native_cnn_batched", "native_scores"):
+        if name not in first:
+            continue
+        sizes = [row["num_envs"] for row in first[name]]  # type: ignore[index]
+        out[name] = {str(n): _median([r[name][i]["env_steps_per_s"] for r in rounds]) for i, n in enumerate(sizes)}  # type: ignore[index]
+        if "over_async2" in first[name][0]:  # type: ignore[index]
+            out[f"{name}_over_async2"] = {
+                str(n): _median([r[name][i]["over_async2"] for r in rounds]) for i, n in enumerate(sizes)  # type: ignore[index]
+            }
+    return out
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--game-seconds", type=float, default=60.0, help="game time per single-env measurement")
-    parser.add_argument("--episodes", type=int, default=8, help="episodes per rollout measurement")
+    parser.add_argument("--steps", type=int, default=60, help="env steps (0.5 s each) per single-env measurement")
+    parser.add_argument("--vector-env-steps", type=int, default=128,
+                        help="env steps per vector measurement (at least 2 vector steps)")  # fmt: skip
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 4, 16, 64], help="native vector env sizes N")
+    parser.add_argument("--threads", type=int, default=1, help="physics threads of the native vector env")
+    parser.add_argument("--rounds", type=int, default=2, help="interleaved rounds (the summary takes medians)")
+    parser.add_argument("--bare-seconds", type=float, default=10.0, help="game seconds per bare-physics figure")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "bench_game.json")
+    parser.add_argument("--skip", nargs="*", default=[], choices=["async", "batched", "scores"],
+                        help="leave measurements out (quick runs)")  # fmt: skip
+    parser.add_argument("--out", type=Path, default=_ROOT / "results" / "bench_game" / "bench_game.json")
     args = parser.parse_args()
+    if args.steps < 2 or args.vector_env_steps < 2 or min(args.sizes) < 1 or args.threads < 1 or args.rounds < 1:
+        parser.error("--steps and --vector-env-steps must be >= 2; --sizes, --threads and --rounds >= 1")
     import torch
 
     torch.set_num_threads(1)
-    cores = os.cpu_count() or 1
-    res: dict[str, object] = {"cores": cores}
-    for face_images in (True, False):
-        key = "cnn" if face_images else "scores"
-        r = time_env(face_images, args.game_seconds, args.seed)
-        res[f"single_env_{key}"] = r
-        print(f"one env, one core, {'face images + CNN' if face_images else 'FER scores given   '}: "
-              f"x{r['real_time_factor']:.1f} real time  (per 100 ms tick: physics {r['physics_ms_per_tick']:.2f} ms, "
-              f"person {r['person_ms_per_tick']:.2f} ms, perception {r['perception_ms_per_tick']:.2f} ms, "
-              f"other {r['other_ms_per_tick']:.2f} ms)")  # fmt: skip
-    one = time_rollouts(args.episodes, 1, True, args.seed)
-    many = time_rollouts(args.episodes, cores, True, args.seed)
-    res["rollouts_1_worker"], res[f"rollouts_{cores}_workers"] = one, many
-    res["vector_scaling"] = many["episodes_per_s"] / one["episodes_per_s"]
-    print(f"rollouts of {args.episodes} episodes: 1 worker {one['episodes_per_s']:.3f} ep/s "
-          f"(x{one['real_time_factor']:.1f}), {cores} workers {many['episodes_per_s']:.3f} ep/s "
-          f"(x{many['real_time_factor']:.1f}); scaling {res['vector_scaling']:.2f}")  # fmt: skip
+    kinds = [True] + ([] if "scores" in args.skip else [False])
+    res: dict[str, object] = {"config": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+                              "machine_before": _machine_load()}  # fmt: skip
+    rounds = [run_round(args, kinds, k) for k in range(args.rounds)]
+    res["rounds"] = rounds
+    res["summary"] = summary = summarize(rounds)
+    res["machine_after"] = _machine_load()
+    print("summary (medians over rounds):")
+    for kind in ("cnn", "scores"):
+        if f"single_{kind}" in summary:
+            print(f"  single env {kind}: {summary[f'single_{kind}']:.1f} env-steps/s, "
+                  f"{summary[f'single_{kind}_fraction_of_bare_physics']:.2f} of bare physics")  # fmt: skip
+    for name in ("native_cnn_per_env", "native_cnn_batched", "native_scores"):
+        if f"{name}_over_async2" in summary:
+            ratios = ", ".join(f"N={n}: {v:.2f}" for n, v in summary[f"{name}_over_async2"].items())  # type: ignore[union-attr]
+            print(f"  {name} / AsyncVectorEnv(2): {ratios}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(res, indent=2) + "\n")
-    print(f"wrote {args.out}")
+    with atomic_write(args.out) as fh:
+        fh.write(json.dumps(res, indent=2) + "\n")
+    png = args.out.with_suffix(".png")
+    plot(summary, png)
+    print(f"wrote {args.out} and {png}")
     return 0
 
 
