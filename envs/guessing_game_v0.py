@@ -176,11 +176,19 @@ class GuessingGameEnv(gym.Env):
     ``real_faces=RealFaceBank.from_fer2013(DIR)`` shows real FER2013 photographs of the same expressions instead,
     read by the real-camera CNN (``"fer2013"``): the sim-to-real experiment ``experiments/face_sim2real.py``.
 
+    ## Vector env
+
+    ``gym.make_vec("Seamless/GuessingGame-v0", num_envs=N, vectorization_mode="vector_entry_point")`` gives
+    :class:`envs.vector.GuessingGameVectorEnv`: N games in one process with Gymnasium's ``VectorEnv`` API and
+    autoreset modes, each sub-env's episode bit-identical to this env's with the same seed.
+
     ## Version History
 
     * v0: initial version. December 2026, Gymnasium conventions only (every seeded episode is unchanged):
       ``step()`` after the end raises, ``dt`` and ``metadata["render_fps"] = 1 / dt`` (was 10),
-      ``options["preferred_box"]`` other than "A", "B" or None raises.
+      ``options["preferred_box"]`` other than "A", "B" or None raises. December 2026 (issue 16), speed only
+      (every seeded episode is unchanged): a tick's physics through ``envs.physics`` (one ``mj_forward`` per
+      tick), the person's streams rendered once per step, a leaner face-CNN forward; the native vector env.
     """
 
     # One rendered frame per step: 2 fps for the default 0.5 s step (an instance with another

@@ -178,7 +178,7 @@ def plot(summary: dict[str, object], path: Path) -> None:
     ax.set_yscale("log")
     ax.set_xlabel("games in the native vector env (N)")
     ax.set_ylabel("env steps / s (0.5 s of game each)")
-    ax.set_title("Seamless/GuessingGame-v0 throughput (medians of interleaved rounds)")
+    ax.set_title("GuessingGame-v0 throughput, one run (medians of rounds)", fontsize=10)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
