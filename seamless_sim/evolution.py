@@ -137,7 +137,7 @@ class RatingItem:
     generation: int
     position: int
     total: int
-    evaluator: Any = None
+    evaluator: G.GestureEvaluator | None = None
 
 
 class Rater(Protocol):
@@ -604,7 +604,7 @@ class Evolution:
         self,
         mood: str,
         rater: Rater,
-        evaluator: Any,
+        evaluator: G.GestureEvaluator,
         config: EvolutionConfig | None = None,
         *,
         rng: np.random.Generator,
@@ -864,7 +864,12 @@ class Evolution:
 
     @classmethod
     def load(
-        cls, out_dir: str | Path, rater: Rater, evaluator: Any, *, config: EvolutionConfig | None = None
+        cls,
+        out_dir: str | Path,
+        rater: Rater,
+        evaluator: G.GestureEvaluator,
+        *,
+        config: EvolutionConfig | None = None,
     ) -> Evolution:
         """Resume a saved run.
 
@@ -900,7 +905,12 @@ class Evolution:
 
     @classmethod
     def _from_state(
-        cls, st: dict[str, Any], path: Path, rater: Rater, evaluator: Any, config: EvolutionConfig | None
+        cls,
+        st: dict[str, Any],
+        path: Path,
+        rater: Rater,
+        evaluator: G.GestureEvaluator,
+        config: EvolutionConfig | None,
     ) -> Evolution:
         saved_cfg = EvolutionConfig(**st["config"])
         if config is not None:
@@ -968,7 +978,7 @@ def _write_json(path: Path, obj: Any) -> None:
 def run_evolution(
     mood: str,
     rater: Rater,
-    evaluator: Any,
+    evaluator: G.GestureEvaluator,
     config: EvolutionConfig,
     *,
     rng: np.random.Generator,

@@ -27,12 +27,17 @@ import subprocess
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from seamless_sim import robot
 from seamless_sim.errors import InvalidInputError, NotFoundError, SeamlessError
+
+if TYPE_CHECKING:  # MuJoCo and the GL backend load with the first replay written, not on import
+    import mujoco
+
+    from seamless_sim.twin import Twin
 
 __all__ = [
     "APP_ID",
@@ -115,17 +120,17 @@ def _quat_xyzw(q_wxyz: np.ndarray) -> Any:
     return rr.Quaternion(xyzw=[x, y, z, w])
 
 
-def _body_name(model: Any, b: int) -> str:
+def _body_name(model: mujoco.MjModel, b: int) -> str:
     return model.body(b).name or f"body{b}"
 
 
-def _robot_bodies(model: Any) -> np.ndarray:
+def _robot_bodies(model: mujoco.MjModel) -> np.ndarray:
     trunk = model.body("trunk").id
     return model.body_rootid == trunk
 
 
 def log_model_geometry(
-    rec: Any, model: Any, *, root: str = "world", robot_visual_only: bool = True, skip_planes: bool = True
+    rec: Any, model: mujoco.MjModel, *, root: str = "world", robot_visual_only: bool = True, skip_planes: bool = True
 ) -> list[str]:
     """Log every geom of a MuJoCo model as a static shape in its body's frame.
 
@@ -184,7 +189,7 @@ def log_model_geometry(
     return paths
 
 
-def body_poses(model: Any, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def body_poses(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """World poses of every body for each recorded ``qpos`` (MuJoCo forward kinematics).
 
     Args:
@@ -428,14 +433,14 @@ class TwinRecorder:
             raise InvalidInputError("every must be >= 1")
         self.every = int(every)
         self._n = 0
-        self.model: Any = None
+        self.model: mujoco.MjModel | None = None
         self.t: list[float] = []
         self.qpos: list[np.ndarray] = []
         self.q: list[np.ndarray] = []
         self.targets: list[np.ndarray] = []
         self.sites: dict[str, list[np.ndarray]] = {"head": [], "left_hand": [], "right_hand": []}
 
-    def __call__(self, twin: Any) -> None:
+    def __call__(self, twin: Twin) -> None:
         """Record one sample (every ``every``-th call)."""
         k = self._n
         self._n += 1

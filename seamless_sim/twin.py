@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -258,7 +258,7 @@ class Twin:
             raise SimulationError(f"physics became unstable at t = {self.time:.3f} s")
 
     def move_to(self, targets: Mapping[str, float] | Sequence[float] | np.ndarray | None = None, /, *,
-                duration: float, callback: Any = None, **named: float) -> None:  # fmt: skip
+                duration: float, callback: Callable[[Twin], None] | None = None, **named: float) -> None:  # fmt: skip
         """Move to targets along a minimum-jerk path sent at the control rate, then return.
 
         Args:
@@ -340,7 +340,7 @@ class Twin:
 
     # -------------------------------------------------------------- rendering
     def render(self, camera: str = "front", *, width: int = 320, height: int = 240, shadows: bool = False,
-               scene_callback: Any = None) -> np.ndarray:  # fmt: skip
+               scene_callback: Callable[[mujoco.MjvScene], None] | None = None) -> np.ndarray:  # fmt: skip
         """Render an RGB frame offscreen (``MUJOCO_GL=egl``, or ``osmesa``).
 
         Args:

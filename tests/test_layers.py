@@ -45,7 +45,9 @@ def import_graph(include_type_checking: bool = False) -> dict[str, set[str]]:
         out = graph.setdefault(mod, set())
         package = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
 
-        def visit(node: ast.AST, type_checking: bool) -> None:
+        stack: list[tuple[ast.AST, bool]] = [(ast.parse(path.read_text()), False)]
+        while stack:  # (node, inside an "if TYPE_CHECKING:" block)
+            node, type_checking = stack.pop()
             for child in ast.iter_child_nodes(node):
                 tc = type_checking or (isinstance(child, ast.If) and "TYPE_CHECKING" in ast.unparse(child.test))
                 names: list[str] = []
@@ -64,9 +66,7 @@ def import_graph(include_type_checking: bool = False) -> dict[str, set[str]]:
                     target = resolve(name)
                     if target and target != mod and (include_type_checking or not tc):
                         out.add(target)
-                visit(child, tc)
-
-        visit(ast.parse(path.read_text()), False)
+                stack.append((child, tc))
     return graph
 
 

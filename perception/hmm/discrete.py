@@ -141,7 +141,7 @@ class BaseHMM:
 
     # ---------------------------------------------------------------- Viterbi
 
-    def log_joint(self, obs: ArrayLike, states: ArrayLike, transitions: ArrayLike | None = None) -> Any:
+    def log_joint(self, obs: ArrayLike, states: ArrayLike, transitions: ArrayLike | None = None) -> float | NDArray[np.float64]:
         """Log joint probability log P(states, obs) of given state paths (with the same floors as decoding).
 
         Args:
@@ -449,7 +449,7 @@ class BaseHMM:
     def _best_path(self, obs: ArrayLike, transitions: ArrayLike | None) -> NDArray[np.int8]:
         return self._viterbi(self._prepare(obs, transitions))[0].reshape(np.shape(obs))
 
-    def _decode(self, obs: ArrayLike, transitions: ArrayLike | None) -> tuple[Any, NDArray[np.int8]]:
+    def _decode(self, obs: ArrayLike, transitions: ArrayLike | None) -> tuple[float | NDArray[np.float64], NDArray[np.int8]]:
         prep = self._prepare(obs, transitions)
         path, logp = self._viterbi(prep, with_score=True)
         states = path.reshape(np.shape(obs))
@@ -465,7 +465,7 @@ class BaseHMM:
         post /= post.sum(axis=-1, keepdims=True)
         return post.reshape(*np.shape(obs), self.n_components)
 
-    def _loglik(self, obs: ArrayLike, transitions: ArrayLike | None) -> Any:
+    def _loglik(self, obs: ArrayLike, transitions: ArrayLike | None) -> float | NDArray[np.float64]:
         prep = self._prepare(obs, transitions)
         _, loglik = self._forward(prep)
         return float(loglik[0]) if prep.batch_shape == () else loglik.reshape(prep.batch_shape)
@@ -489,7 +489,7 @@ class DiscreteHMM(BaseHMM):
         """
         return self._best_path(obs, transitions)
 
-    def decode(self, obs: ArrayLike, transitions: ArrayLike | None = None) -> tuple[Any, NDArray[np.int8]]:
+    def decode(self, obs: ArrayLike, transitions: ArrayLike | None = None) -> tuple[float | NDArray[np.float64], NDArray[np.int8]]:
         """hmmlearn-shaped Viterbi: ``(log_prob, states)``.
 
         Args:
@@ -514,7 +514,7 @@ class DiscreteHMM(BaseHMM):
         """
         return self._smoothed(obs, transitions)
 
-    def score(self, obs: ArrayLike, transitions: ArrayLike | None = None) -> Any:
+    def score(self, obs: ArrayLike, transitions: ArrayLike | None = None) -> float | NDArray[np.float64]:
         """Log-likelihood log P(obs) (forward algorithm).
 
         Args:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -59,7 +60,7 @@ def check_confidence_bins(edges: Any) -> tuple[float, ...]:
     return e
 
 
-def face_symbols(face: ArrayLike, confidence_bins: Any = None) -> NDArray[np.intp]:
+def face_symbols(face: ArrayLike, confidence_bins: Sequence[float] | None = None) -> NDArray[np.intp]:
     """Face symbol per step from FER scores: the group of the top class (and its confidence bin).
 
     Args:
@@ -101,7 +102,7 @@ _CALIB_XTOL = 1e-3  # line-search tolerance in log-parameter (relative 0.1 %)
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 
 
-def _golden_max(f: Any, lo: float, hi: float, xtol: float) -> tuple[float, float]:
+def _golden_max(f: Callable[[float], float], lo: float, hi: float, xtol: float) -> tuple[float, float]:
     """Golden-section search for the maximum of ``f`` on ``[lo, hi]``; returns ``(x, f(x))``.
 
     Finds the maximum of a unimodal function; for other functions a local one. The ends are compared too,
@@ -201,7 +202,7 @@ class MoodFusionHMM:
         switch_prob: float = FUSION_SWITCH_PROB,
         start: ArrayLike | None = None,
         tie_tol: float = TIE_TOL,
-        confidence_bins: Any = None,
+        confidence_bins: Sequence[float] | None = None,
     ) -> None:
         self.confidence_bins = check_confidence_bins(confidence_bins)
         nf = N_FACE_SYMBOLS * (len(self.confidence_bins) + 1)
@@ -259,7 +260,7 @@ class MoodFusionHMM:
         smoothing: float = 1.0,
         calibrate: bool = False,
         calibrate_switch: bool = False,
-        confidence_bins: Any = None,
+        confidence_bins: Sequence[float] | None = None,
         **kwargs: Any,
     ) -> MoodFusionHMM:
         """Estimate the parameters from labelled recordings (counting; optionally calibrated weights).
@@ -468,7 +469,7 @@ class MoodFusionHMM:
 
     def decode(
         self, obs: ArrayLike, face: ArrayLike | None = None, transitions: ArrayLike | None = None
-    ) -> tuple[Any, NDArray[np.int8]]:
+    ) -> tuple[float | NDArray[np.float64], NDArray[np.int8]]:
         """``(log_prob, states)`` of the Viterbi path; ``log_prob`` up to a constant per step."""
         return self._hmm.decode(self.symbols(obs, face), transitions)
 
@@ -486,7 +487,7 @@ class MoodFusionHMM:
 
     def score(
         self, obs: ArrayLike, face: ArrayLike | None = None, transitions: ArrayLike | None = None
-    ) -> Any:
+    ) -> float | NDArray[np.float64]:
         """Log-likelihood of the observations, up to a constant per step (the common table scale)."""
         return self._hmm.score(self.symbols(obs, face), transitions)
 

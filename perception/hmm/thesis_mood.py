@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -178,7 +176,7 @@ class MoodHMM(BaseHMM):
 
     def decode(
         self, obs: ArrayLike, face: ArrayLike | None = None, transitions: ArrayLike | None = None
-    ) -> tuple[Any, NDArray[np.int8]]:
+    ) -> tuple[float | NDArray[np.float64], NDArray[np.int8]]:
         """``(log_prob, states)`` of the Viterbi path (hmmlearn-shaped); see :meth:`viterbi`."""
         return self._decode(obs, self._resolve(obs, face, transitions))
 
@@ -190,7 +188,7 @@ class MoodHMM(BaseHMM):
 
     def score(
         self, obs: ArrayLike, face: ArrayLike | None = None, transitions: ArrayLike | None = None
-    ) -> Any:
+    ) -> float | NDArray[np.float64]:
         """Log-likelihood log P(obs) given the face-driven transitions."""
         return self._loglik(obs, self._resolve(obs, face, transitions))
 
