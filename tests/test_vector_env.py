@@ -254,3 +254,14 @@ def test_mj_forward_leaves_the_warm_start_alone():
     before = twin.get_state()
     mujoco.mj_forward(m, d)
     assert np.array_equal(twin.get_state(), before)  # mjSTATE_INTEGRATION includes qacc_warmstart
+
+
+def test_render_gives_one_frame_per_game():
+    venv = gym.make_vec(_GAME, num_envs=2, vectorization_mode="vector_entry_point", face_images=False,
+                        render_mode="rgb_array", width=32, height=24)  # fmt: skip
+    try:
+        venv.reset(seed=0)
+        frames = venv.render()
+        assert len(frames) == 2 and all(f.shape == (24, 32, 3) and f.dtype == np.uint8 for f in frames)
+    finally:
+        venv.close()
