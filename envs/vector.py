@@ -137,7 +137,10 @@ class GuessingGameVectorEnv(VectorEnv):
         acts = list(iterate(self.action_space, actions))
         if len(acts) != self.num_envs:
             raise ValueError(f"actions must hold num_envs={self.num_envs} actions, got {len(acts)}")
-        for i, (env, a) in enumerate(zip(self.envs, acts)):
+        pending = self._autoreset_envs & (self.autoreset_mode == AutoresetMode.NEXT_STEP)
+        for i, (env, a) in enumerate(zip(self.envs, acts, strict=True)):
+            if pending[i]:
+                continue  # this step resets the sub-env and ignores its action, as SyncVectorEnv does
             try:  # every action checked before any game moves
                 env._validate_action(a)
             except ValueError as exc:
@@ -209,7 +212,7 @@ class GuessingGameVectorEnv(VectorEnv):
             return
         chunks = [self.envs[i]._take_chunk() for i in idx]
         picks, images = [], []
-        for i, chunk in zip(idx, chunks):
+        for i, chunk in zip(idx, chunks, strict=True):
             if chunk is None:
                 picks.append(None)
                 continue
@@ -221,7 +224,7 @@ class GuessingGameVectorEnv(VectorEnv):
         # One CNN call for every game's faces (the games share the process-wide classifier).
         scores = self.envs[0].estimator.classifier.predict_proba(all_images)
         start = 0
-        for i, chunk, pick in zip(idx, chunks, picks):
+        for i, chunk, pick in zip(idx, chunks, picks, strict=True):
             if chunk is None:
                 continue
             faces = chunk.faces
@@ -249,8 +252,10 @@ class GuessingGameVectorEnv(VectorEnv):
 
 
 class GuessingGameJointVectorEnv(GuessingGameVectorEnv):
-    """``gym.make_vec("Seamless/GuessingGameJoint-v0", ...)``: :class:`GuessingGameVectorEnv` of the joint-target
-    game :class:`~envs.guessing_game_joint_v0.GuessingGameJointEnv` (same arguments)."""
+    """``gym.make_vec("Seamless/GuessingGameJoint-v0", ...)``: the native vector env of the joint-target game.
+
+    :class:`GuessingGameVectorEnv` of :class:`~envs.guessing_game_joint_v0.GuessingGameJointEnv` (same arguments).
+    """
 
     env_class = GuessingGameJointEnv
 

@@ -200,7 +200,8 @@ def run_round(args: argparse.Namespace, kinds: list[bool], k: int) -> dict[str, 
         s["fraction_of_bare_physics"] = s["real_time_factor"] / s["bare_physics_rtf"]
         r[f"single_{key}"] = s
         print(f"[{k}] single env, {key:6s}: {s['env_steps_per_s']:6.1f} env-steps/s, x{s['real_time_factor']:.1f} "
-              f"real time = {s['fraction_of_bare_physics']:.2f} of bare physics x{s['bare_physics_rtf']:.1f} (per tick: "
+              f"real time = {s['fraction_of_bare_physics']:.2f} of bare physics x{s['bare_physics_rtf']:.1f} "
+              f"(per tick: "
               f"physics {s['physics_ms_per_tick']:.2f} ms, person {s['person_ms_per_tick']:.2f}, perception "
               f"{s['perception_ms_per_tick']:.2f}, other {s['other_ms_per_tick']:.2f})")  # fmt: skip
     r["bare_physics"] = bare

@@ -61,7 +61,8 @@ def profile(steps: int, seed: int) -> tuple[str, float]:
         + cum("envs/guessing_game_v0.py", "_tick_controls"),
     }
     game = steps * env.unwrapped.dt
-    lines = [f"code: {root}", f"wall {wall:.2f} s for {game:.0f} s of game under cProfile (x{game / wall:.1f} real time)",
+    lines = [f"code: {root}",
+             f"wall {wall:.2f} s for {game:.0f} s of game under cProfile (x{game / wall:.1f} real time)",
              "", "| part | s | share |", "| --- | --- | --- |"]  # fmt: skip
     lines += [f"| {k} | {v:.2f} | {v / wall:.0%} |" for k, v in parts.items()]
     buf = io.StringIO()

@@ -23,14 +23,14 @@ def same(x, y) -> bool:
     if isinstance(x, dict):
         return isinstance(y, dict) and x.keys() == y.keys() and all(same(x[k], y[k]) for k in x)
     if isinstance(x, (list, tuple)):
-        return type(x) is type(y) and len(x) == len(y) and all(same(a, b) for a, b in zip(x, y))
+        return type(x) is type(y) and len(x) == len(y) and all(same(a, b) for a, b in zip(x, y, strict=True))
     if isinstance(x, np.ndarray):
         if not (isinstance(y, np.ndarray) and x.dtype == y.dtype and x.shape == y.shape):
             return False
         if x.dtype.kind == "f":
             return bool(np.array_equal(x, y, equal_nan=True))
         if x.dtype == object:
-            return all(same(a, b) for a, b in zip(x.ravel(), y.ravel()))
+            return all(same(a, b) for a, b in zip(x.ravel(), y.ravel(), strict=True))
         return bool(np.array_equal(x, y))
     if isinstance(x, float) and np.isnan(x):
         return isinstance(y, float) and np.isnan(y)
@@ -135,7 +135,7 @@ def test_batched_face_cnn_stays_close_to_per_env_calls():
                             face_batching=batching)  # fmt: skip
         venv.reset(seed=5)
         p = []
-        for k in range(8):
+        for _ in range(8):
             obs, *_ = venv.step(np.array([0, 1]))
             assert venv.observation_space.contains(obs)
             p.append(obs["p_positive"].copy())
@@ -204,6 +204,20 @@ def test_step_before_reset_and_wrong_action_count_raise():
         venv.reset(seed=0)
         with pytest.raises(ValueError, match="action"):
             venv.step(np.array([0, 5]))
+    finally:
+        venv.close()
+
+
+def test_next_step_autoreset_ignores_the_action():
+    venv = GuessingGameVectorEnv(2, face_images=False, config=envs.GameConfig(max_game_time=0.5))
+    try:
+        venv.reset(seed=0)
+        *_, trunc, _ = venv.step(np.array([0, 1]))
+        assert trunc.all()
+        obs, rew, term, trunc, info = venv.step(np.array([7, 7]))  # ignored: both sub-envs reset now
+        assert not (term | trunc).any() and (rew == 0).all() and (obs["time"] == 0).all()
+        with pytest.raises(ValueError, match="sub-env 0"):
+            venv.step(np.array([7, 0]))
     finally:
         venv.close()
 
