@@ -267,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--data", type=Path, required=True, help="FER2013 csv or image-folder tree")
     parser.add_argument(
-        "--checkpoint", action="append", help="file or shipped name (default: fer2013, synthetic)"
+        "--checkpoint", action="append", help="file or shipped name (default: fer2013, fer2013_thesis, synthetic)"
     )
     parser.add_argument("--split", default="PrivateTest", choices=("Training", "PublicTest", "PrivateTest"))
     parser.add_argument("--margins", default="0,0.05,0.1,0.15,0.2,0.3", help="crop margins to compare")
@@ -285,7 +285,7 @@ def main(argv: list[str] | None = None) -> int:
         "--skip", action="append", default=[], choices=("accuracy", "detection", "portraits", "speed")
     )
     args = parser.parse_args(argv)
-    names = args.checkpoint or ["fer2013", "synthetic"]
+    names = args.checkpoint or ["fer2013", "fer2013_thesis", "synthetic"]
     margins = [float(m) for m in args.margins.split(",")]
     args.out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)

@@ -517,6 +517,23 @@ def test_real_camera_checkpoint_is_the_default_and_documented(real_camera):
     assert sum(record["test"]["per_class"][c]["support"] for c in record["test"]["per_class"]) == 3589
 
 
+@pytest.mark.parametrize("name", ["fer2013", "fer2013_thesis"])
+def test_real_camera_checkpoints_match_their_records(name):
+    from perception.face import CHECKPOINTS
+
+    clf = FaceClassifier.load(name)
+    record = json.loads(CHECKPOINTS[name].with_suffix(".json").read_text())
+    assert record["checkpoint"] == CHECKPOINTS[name].name
+    assert record["test"]["accuracy"] == pytest.approx(clf.meta["test_accuracy"])
+    assert record["tta_flip"] == clf.meta["tta_flip"] == clf.flip
+    assert (record["val_accuracy_flip"] > record["val_accuracy_plain"]) == record["tta_flip"]
+    assert 0.0 <= clf.meta["crop_margin"] <= 0.5 and record["crop_margin"] == clf.meta["crop_margin"]
+    # The default is the double-conv variant; the thesis' Table 3-11 network ships beside it.
+    arch = (clf.model.config.get("convs_per_block", 1), clf.model.config.get("width", 1.0))
+    assert arch == ((2, 0.75) if name == "fer2013" else (1, 1.0))
+    assert record["train_config"].get("convs_per_block", 1) == arch[0]
+
+
 def test_real_camera_checkpoint_reads_a_real_smile(real_camera):
     # NASA portrait (public domain, tests/data/faces/README.md): a broad smile, found by the Haar cascade.
     import cv2
