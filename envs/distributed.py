@@ -8,7 +8,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict
 from typing import Any
 
-from envs.rollout import EpisodeResult, EpisodeSpec, run_episode
+from envs.rollout import EpisodeResult, EpisodeSpec, _make_env, run_episode
 from seamless_sim.errors import InvalidInputError, SeamlessError
 
 __all__ = ["RayEpisodeError", "import_ray", "run_episodes_ray", "shutdown_workers"]
@@ -47,8 +47,6 @@ class _EpisodeWorker:
         self._envs: dict[str, Any] = {}
 
     def play(self, index: int, spec: EpisodeSpec) -> tuple[int, dict[str, Any]]:
-        from envs.rollout import _make_env
-
         key = _env_key(spec)
         if key not in self._envs:
             self._envs[key] = _make_env(spec)

@@ -280,10 +280,11 @@ def main(argv: list[str] | None = None) -> int:
         for cell, specs in zip(cells, grid):
             results.append(run_cell(cell, args, (flat[start : start + len(specs)], None)))
             start += len(specs)
-    for k, cell in enumerate(cells if args.mode != "ray" else []):
-        if not args.quiet:
-            print(f"[{k + 1}/{len(cells)}] {cell['name']}: {cell['episodes']} episodes", flush=True)
-        results.append(run_cell(cell, args))
+    else:
+        for k, cell in enumerate(cells):
+            if not args.quiet:
+                print(f"[{k + 1}/{len(cells)}] {cell['name']}: {cell['episodes']} episodes", flush=True)
+            results.append(run_cell(cell, args))
     wall = time.perf_counter() - t0
     args.out.mkdir(parents=True, exist_ok=True)
     png = args.out / "exp3_game.png"
