@@ -9,6 +9,7 @@ checkpoint format and measured accuracies: ``perception/README.md`` ("Face CNN")
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 import math
@@ -464,6 +465,15 @@ def _load_train_state(path: Path, config: TrainConfig, n_train: int) -> dict[str
     return payload
 
 
+def _state_digest(model: FaceCNN) -> str:
+    # SHA-256 of the weights in state_dict order: names a warm restart's starting point.
+    h = hashlib.sha256()
+    for name, tensor in model.state_dict().items():
+        h.update(name.encode())
+        h.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+    return h.hexdigest()
+
+
 def train_face_cnn(
     train: LabeledFaces,
     val: LabeledFaces | None = None,
@@ -475,6 +485,7 @@ def train_face_cnn(
     half: bool = False,
     on_epoch: Callable[[dict[str, Any]], None] | None = None,
     state: str | Path | None = None,
+    init: FaceCNN | None = None,
 ) -> TrainResult:
     """Train a :class:`FaceCNN` (Adam/AdamW, cross-entropy with optional label smoothing); seeded, CPU.
 
@@ -490,19 +501,30 @@ def train_face_cnn(
         state: Training-state file, written atomically after every epoch (weights, optimiser, random
             generators, history, best weights). If it exists, training resumes after its last epoch and
             ends bit-identical to an uninterrupted run.
+        init: Start from these weights instead of a random initialisation (a warm restart: a second
+            schedule over a trained network). Its ``convs_per_block`` and ``width`` must be the config's.
 
     Returns:
         The trained model (eval mode), history and best epoch. Bit-identical for the same seed and torch
         thread count.
 
     Raises:
-        PerceptionError: ``state`` was written by a run with other settings or another training set.
+        PerceptionError: ``state`` was written by a run with other settings, another training set or
+            other ``init`` weights; ``init`` has another architecture than ``config``.
     """
     from tqdm import tqdm
 
     config = config or TrainConfig()
     if len(train) == 0:
         raise ValueError("train: no images")
+    init_digest = _state_digest(init) if init is not None else None
+    if init is not None:
+        arch = (init.config.get("convs_per_block", 1), init.config.get("width", 1.0))
+        if arch != (config.convs_per_block, config.width):
+            raise PerceptionError(
+                f"init: a network with {arch[0]} conv(s) per block and width {arch[1]}, "
+                f"but the config asks for {config.convs_per_block} and {config.width}"
+            )
     state_path = Path(state) if state is not None else None
     with _seeded(config.seed):
         model = FaceCNN(
@@ -511,6 +533,8 @@ def train_face_cnn(
             convs_per_block=config.convs_per_block,
             width=config.width,
         )
+        if init is not None:
+            model.load_state_dict(init.state_dict())
         opt = _make_optimizer(model, config)
         loss_fn = nn.CrossEntropyLoss(label_smoothing=config.label_smoothing)
         g = torch.Generator().manual_seed(config.seed + 1)
@@ -524,6 +548,8 @@ def train_face_cnn(
         first_epoch = 1
         if state_path is not None and state_path.is_file():
             saved = _load_train_state(state_path, config, n)
+            if saved.get("init") != init_digest:
+                raise PerceptionError(f"{state_path}: saved by a run started from other init weights")
             model.load_state_dict(saved["model"])
             opt.load_state_dict(saved["optimizer"])
             g.set_state(saved["generator"])
@@ -600,6 +626,7 @@ def train_face_cnn(
                         "format": _STATE_FORMAT,
                         "config": asdict(config),
                         "n_train": n,
+                        "init": init_digest,
                         "model": model.state_dict(),
                         "optimizer": opt.state_dict(),
                         "generator": g.get_state(),

@@ -440,6 +440,37 @@ def test_interrupted_training_resumes_bit_identical(tmp_path):
         train_face_cnn(train, val, TrainConfig.fer2013(epochs=4, batch_size=16, seed=5), state=state)
 
 
+def test_warm_restart_starts_from_the_given_weights(tmp_path):
+    train, val = _tiny_faces(42, 1), _tiny_faces(14, 2)
+    first = train_face_cnn(train, val, TrainConfig(epochs=2, batch_size=16, seed=6), progress=False).model
+    # A restart with a tiny learning rate stays next to its starting weights; a fresh run does not.
+    config = TrainConfig(epochs=1, batch_size=16, seed=5, lr=1e-9)
+    restarted = train_face_cnn(train, val, config, progress=False, init=first).model
+    fresh = train_face_cnn(train, val, config, progress=False).model
+    w0 = first.state_dict()["classifier.7.weight"]
+    assert torch.allclose(restarted.state_dict()["classifier.7.weight"], w0, atol=1e-5)
+    assert not torch.allclose(fresh.state_dict()["classifier.7.weight"], w0, atol=1e-2)
+    # Architecture must match; a state file remembers its starting weights.
+    with pytest.raises(PerceptionError, match="asks for 2 and 1.0"):
+        train_face_cnn(train, val, TrainConfig(epochs=1, convs_per_block=2), progress=False, init=first)
+    state = tmp_path / "r.state.pt"
+    train_face_cnn(train, val, config, progress=False, init=first, state=state)
+    with pytest.raises(PerceptionError, match="other init weights"):
+        train_face_cnn(train, val, config, progress=False, init=fresh, state=state)
+
+
+def test_train_face_init_names_the_architecture_to_pass(tmp_path, capsys):
+    from seamless_sim import cli
+
+    args = ["train-face", "--synthetic", "14", "--epochs", "1", "--val", "7", "--test", "7", "--no-progress"]
+    assert cli.main([*args, "--init", "fer2013", "--out", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--arch double --width 0.75" in err[0]
+    assert cli.main([*args, "--init", "synthetic", "--out", str(tmp_path / "b")]) == 0
+    report = json.loads((tmp_path / "b" / "face_cnn.json").read_text())
+    assert report["init"]["file"] == "face_cnn_synthetic.pt" and "--init synthetic" in report["command"]
+
+
 def test_affine_augmentation_stays_within_the_image_range():
     from perception.face import _augment
 

@@ -61,6 +61,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--width", type=float, default=1.0, help="channel multiplier of the conv blocks")
     parser.add_argument(
+        "--init",
+        metavar="CHECKPOINT",
+        default=None,
+        help="start from a trained checkpoint (file or shipped name) instead of random weights: a warm "
+        "restart, a second learning-rate cycle; --arch/--width must match it",
+    )
+    parser.add_argument(
         "--resume",
         action="store_true",
         help="continue an interrupted run from OUT/NAME.state.pt (written after every epoch)",
@@ -215,6 +222,25 @@ def run(args: argparse.Namespace) -> int:
             f"{state}: an earlier run's training state is there; pass --resume to continue it, "
             "or delete it to start again"
         )
+    init = None
+    if args.init is not None:
+        clf0 = FaceClassifier.load(args.init)  # validates the file or name; fails before loading the data
+        init = clf0.model
+        arch = (init.config.get("convs_per_block", 1), init.config.get("width", 1.0))
+        if arch != (overrides["convs_per_block"], args.width):
+            from seamless_sim.errors import InvalidInputError
+
+            raise InvalidInputError(
+                f"--init {args.init}: a network with {arch[0]} conv(s) per block and width {arch[1]}; "
+                f"pass --arch {'double' if arch[0] == 2 else 'thesis'} --width {arch[1]} to restart it"
+            )
+        init_info = {
+            "checkpoint": args.init,
+            "file": Path(clf0.meta["path"]).name,
+            "command": clf0.meta.get("command"),
+            "best_epoch": clf0.meta.get("best_epoch"),
+            "train_seconds": clf0.meta.get("train_seconds"),
+        }
     train, val, test, data_info = _data(args)
     command = (
         "seamless-sim train-face "
@@ -222,6 +248,7 @@ def run(args: argparse.Namespace) -> int:
         + f" --epochs {config.epochs} --batch-size {config.batch_size} --lr {config.lr} --seed {config.seed}"
         + (f" --arch {args.arch}" if args.arch != "thesis" else "")
         + (f" --width {args.width}" if args.width != 1.0 else "")
+        + (f" --init {args.init}" if args.init is not None else "")
         + (" --half" if args.half else "")
     )
     meta: dict[str, Any] = {
@@ -230,6 +257,8 @@ def run(args: argparse.Namespace) -> int:
         "torch": torch.__version__,
         "threads": torch.get_num_threads(),
     }
+    if init is not None:
+        meta["init"] = init_info
     result = train_face_cnn(
         train,
         val,
@@ -239,6 +268,7 @@ def run(args: argparse.Namespace) -> int:
         meta=meta,
         half=args.half,
         state=state,
+        init=init,
     )
     # The epochs' own times, so a resumed run reports the whole training.
     train_seconds = round(sum(h["seconds"] for h in result.history), 1)
