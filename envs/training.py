@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -43,6 +44,14 @@ class PPOConfig:
         ent_coef: Entropy bonus.
         net_arch: Hidden layers of the policy and value MLPs.
         checkpoint_every: Save the resume point after about this many steps.
+        teacher_threshold: Start from imitation: before PPO, the policy is fitted (cross-entropy) to the
+            actions of ``ThesisPolicy(threshold=teacher_threshold, dwell=teacher_dwell)`` and the value head
+            to its discounted returns, on ``imitation_steps`` steps of the teacher's own games. None: PPO from
+            a random initialisation. The imitation steps come on top of PPO's ``total_steps`` (the record
+            reports both).
+        teacher_dwell: The teacher's dwell over a box before it switches [s].
+        imitation_steps: Teacher environment steps recorded (summed over the sub-envs).
+        imitation_epochs: Passes over the teacher's steps.
     """
 
     total_steps: int = 100_000
@@ -58,9 +67,14 @@ class PPOConfig:
     ent_coef: float = 0.01
     net_arch: tuple[int, ...] = (64, 64)
     checkpoint_every: int = 10_000
+    teacher_threshold: float | None = None
+    teacher_dwell: float = 6.0
+    imitation_steps: int = 20_000
+    imitation_epochs: int = 10
 
     def __post_init__(self) -> None:
-        for name in ("total_steps", "n_envs", "n_steps", "batch_size", "n_epochs", "checkpoint_every"):
+        for name in ("total_steps", "n_envs", "n_steps", "batch_size", "n_epochs", "checkpoint_every",
+                     "imitation_steps", "imitation_epochs"):  # fmt: skip
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if (self.n_steps * self.n_envs) % self.batch_size:
@@ -70,6 +84,9 @@ class PPOConfig:
             raise ValueError(f"gamma and gae_lambda must be in (0, 1], got {self.gamma}, {self.gae_lambda}")
         if not (self.learning_rate > 0 and self.ent_coef >= 0):
             raise ValueError(f"learning_rate must be > 0, ent_coef >= 0, got {self.learning_rate}, {self.ent_coef}")
+        if self.teacher_threshold is not None and not (self.teacher_threshold > 0 and self.teacher_dwell > 0):
+            raise ValueError(f"teacher_threshold and teacher_dwell must be > 0, got {self.teacher_threshold}, "
+                             f"{self.teacher_dwell}")  # fmt: skip
 
 
 def _extractor_class() -> type:
@@ -105,6 +122,87 @@ def _vec_env(config: PPOConfig) -> Any:
     venv = gym.make_vec(_ENV_ID, num_envs=config.n_envs, vectorization_mode="vector_entry_point",
                         autoreset_mode="SameStep", face_images=config.face_images)  # fmt: skip
     return make_sb3_vec_env(venv)
+
+
+def _teacher_steps(config: PPOConfig, venv: Any, progress: bool) -> dict[str, Any]:
+    """Play the teacher in ``venv`` for ``imitation_steps`` steps: observations, actions, returns-to-go."""
+    from tqdm import tqdm
+
+    from envs.policies import ThesisPolicy
+
+    n = config.n_envs
+    teachers = [ThesisPolicy(threshold=config.teacher_threshold, dwell=config.teacher_dwell) for _ in range(n)]
+    obs = venv.reset()
+    infos: list[dict[str, Any]] = [{} for _ in range(n)]
+    seen: dict[str, list[np.ndarray]] = {k: [] for k in obs}
+    actions, rewards, dones, ends = [], [], [], []
+    for _ in tqdm(range(math.ceil(config.imitation_steps / n)), desc="teacher", unit="step", disable=not progress):
+        act = np.array([t({k: v[i] for k, v in obs.items()}, infos[i]) for i, t in enumerate(teachers)])
+        for k, v in obs.items():
+            seen[k].append(np.array(v, copy=True))
+        actions.append(act)
+        obs, rew, done, infos = venv.step(act)
+        rewards.append(rew)
+        dones.append(done)
+        ends += [info for info, d in zip(infos, done) if d]
+    rew, done = np.array(rewards), np.array(dones, dtype=bool)  # (T, n)
+    # Discounted returns-to-go within each episode; the steps of episodes still running at the end have no
+    # return and train the policy only.
+    ret, known = np.zeros_like(rew), np.zeros(rew.shape, dtype=bool)
+    acc, finished = np.zeros(n), np.zeros(n, dtype=bool)
+    for t in range(len(rew) - 1, -1, -1):
+        acc = np.where(done[t], 0.0, acc)
+        finished |= done[t]
+        acc = rew[t] + config.gamma * acc
+        ret[t], known[t] = acc, finished
+    flat = {k: np.concatenate(v).reshape(-1, *v[0].shape[1:]) for k, v in seen.items()}
+    success = [int(e["outcome"] == e["preferred_box"]) for e in ends]
+    times = [float(e["decision_time"]) for e in ends if e.get("decision_time") is not None
+             and np.isfinite(e["decision_time"])]  # fmt: skip
+    return {
+        "obs": flat,
+        "actions": np.concatenate(actions),
+        "returns": ret.reshape(-1),
+        "known": known.reshape(-1),
+        "episodes": len(ends),
+        "success_rate": float(np.mean(success)) if success else None,
+        "decision_time_mean_s": float(np.mean(times)) if times else None,
+    }
+
+
+def _imitate(model: Any, data: dict[str, Any], config: PPOConfig, progress: bool) -> dict[str, Any]:
+    """Fit the policy to the teacher's actions (cross-entropy) and the value head to its returns (MSE)."""
+    import torch
+    from tqdm import tqdm
+
+    policy = model.policy
+    policy.set_training_mode(True)
+    obs, _ = policy.obs_to_tensor(data["obs"])
+    actions = torch.as_tensor(data["actions"], dtype=torch.long)
+    returns = torch.as_tensor(data["returns"], dtype=torch.float32)
+    known = torch.as_tensor(data["known"], dtype=torch.float32)
+    opt = torch.optim.Adam(policy.parameters(), lr=1e-3)
+    g = torch.Generator().manual_seed(config.seed)
+    n, bs = len(actions), config.batch_size
+    for _ in tqdm(range(config.imitation_epochs), desc="imitation", unit="epoch", disable=not progress):
+        for idx in torch.randperm(n, generator=g).split(bs):
+            batch = {k: v[idx] for k, v in obs.items()}
+            values, log_prob, _ = policy.evaluate_actions(batch, actions[idx])
+            w = known[idx]
+            value_loss = ((values.flatten() - returns[idx]) ** 2 * w).sum() / w.sum().clamp_min(1.0)
+            loss = -log_prob.mean() + 0.5 * value_loss
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+    policy.set_training_mode(False)
+    with torch.no_grad():
+        dist = policy.get_distribution(obs)
+        agree = float((dist.distribution.probs.argmax(1) == actions).float().mean())
+        nll = float(-dist.log_prob(actions).mean())
+    return {"teacher": {"policy": "thesis", "threshold": config.teacher_threshold, "dwell": config.teacher_dwell},
+            "steps": int(n), "teacher_episodes": data["episodes"], "teacher_success_rate": data["success_rate"],
+            "teacher_decision_time_mean_s": data["decision_time_mean_s"], "agreement": agree,
+            "nll": nll}  # fmt: skip
 
 
 def _save_model(model: Any, path: Path) -> None:
@@ -205,9 +303,11 @@ def train_ppo(
     venv = _vec_env(config)
     venv.seed(config.seed)
     t0 = time.perf_counter()
+    imitation = None
     if resume and (out / STATE_MODEL).is_file():
         model = PPO.load(out / STATE_MODEL, env=venv, device="cpu")
         episodes_done = _truncate_log(out / EPISODES_CSV, model.num_timesteps)
+        imitation = json.loads(record_path.read_text()).get("imitation")
     else:
         write_text(record_path, json.dumps({"config": settings}, indent=2) + "\n")
         model = PPO("MultiInputPolicy", venv, n_steps=config.n_steps, batch_size=config.batch_size,
@@ -215,6 +315,11 @@ def train_ppo(
                     gae_lambda=config.gae_lambda, ent_coef=config.ent_coef, seed=config.seed, device="cpu",
                     policy_kwargs={"net_arch": list(config.net_arch), "features_extractor_class": GameFeatures},
                     verbose=0)  # fmt: skip
+        if config.teacher_threshold is not None:
+            imitation = _imitate(model, _teacher_steps(config, venv, progress), config, progress)
+            imitation["wall_s"] = time.perf_counter() - t0
+            _save_model(model, out / STATE_MODEL)  # a resume starts after the imitation
+            write_text(record_path, json.dumps({"config": settings, "imitation": imitation}, indent=2) + "\n")
     remaining = config.total_steps - model.num_timesteps
     if remaining > 0:
         model.learn(remaining, callback=_callback(config, out, progress, episodes_done), reset_num_timesteps=False)
@@ -230,6 +335,7 @@ def train_ppo(
         "timesteps": int(model.num_timesteps),
         "episodes": len(rows),
         "wall_s_this_call": wall,
+        "imitation": imitation,
         "last_200_episodes": {
             "success_rate": float(np.mean([r["success"] for r in tail])) if tail else None,
             "decision_time_mean_s": _mean([r["decision_time"] for r in tail]),

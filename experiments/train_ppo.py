@@ -30,6 +30,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lr", type=float, default=d.learning_rate)
     parser.add_argument("--ent-coef", type=float, default=d.ent_coef)
     parser.add_argument("--checkpoint-every", type=int, default=d.checkpoint_every, help="steps between resume points")
+    parser.add_argument("--teacher-threshold", type=float, default=None, metavar="POINTS",
+                        help="first imitate ThesisPolicy at this drop threshold (default: PPO from scratch)")  # fmt: skip
+    parser.add_argument("--teacher-dwell", type=float, default=d.teacher_dwell, help="the teacher's dwell [s]")
+    parser.add_argument("--imitation-steps", type=int, default=d.imitation_steps, help="teacher steps recorded")
+    parser.add_argument("--imitation-epochs", type=int, default=d.imitation_epochs)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     parser.add_argument("--resume", action="store_true", help="continue the run in --out from its resume point")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -38,7 +43,9 @@ def main(argv: list[str] | None = None) -> int:
         config = PPOConfig(total_steps=args.steps, n_envs=args.envs, seed=args.seed, face_images=args.face_images,
                            n_steps=args.n_steps, batch_size=args.batch_size, n_epochs=args.epochs,
                            learning_rate=args.lr, ent_coef=args.ent_coef,
-                           checkpoint_every=args.checkpoint_every)  # fmt: skip
+                           checkpoint_every=args.checkpoint_every, teacher_threshold=args.teacher_threshold,
+                           teacher_dwell=args.teacher_dwell, imitation_steps=args.imitation_steps,
+                           imitation_epochs=args.imitation_epochs)  # fmt: skip
     except ValueError as exc:
         parser.error(str(exc))
     from envs.training import train_ppo
@@ -49,6 +56,10 @@ def main(argv: list[str] | None = None) -> int:
     except SeamlessError as exc:
         print(f"train_ppo.py: error: {exc}", file=sys.stderr)
         return 2
+    if record.get("imitation"):
+        im = record["imitation"]
+        print(f"imitation: {im['steps']} teacher steps ({im['teacher_episodes']} episodes, success "
+              f"{im['teacher_success_rate']}), agreement {im['agreement']:.3f}")  # fmt: skip
     last = record["last_200_episodes"]
     print(f"{record['timesteps']} steps, {record['episodes']} episodes; last 200: success {last['success_rate']}, "
           f"decision time {last['decision_time_mean_s']} s; wrote {args.out / 'ppo_game.zip'}")  # fmt: skip

@@ -133,3 +133,48 @@ def test_train_ppo_writes_policy_log_and_resumes(tmp_path, capsys, monkeypatch):
     assert cli.main(["rollout", "--episodes", "1", "--face-scores", "--mode", "serial", "--quiet",
                      "--policy", f"sb3:PPO:{out / FINAL_MODEL}", "--out", str(tmp_path / "roll")]) == 0  # fmt: skip
     assert "1 episodes, policy sb3:PPO" in capsys.readouterr().out
+
+
+def test_teacher_returns_to_go_on_a_hand_built_game():
+    from envs.training import PPOConfig, _teacher_steps
+
+    class Venv:  # two games: game 0 ends at its 2nd step (reward 1), game 1 runs on (0.1 per step)
+        t = 0
+
+        def _obs(self):
+            z = np.zeros((2, 1))
+            return {"time": z + self.t, "scores": np.zeros((2, 2)), "hover": np.array([2, 2]), "dwell": z}
+
+        def reset(self):
+            return self._obs()
+
+        def step(self, act):
+            self.t += 1
+            done = np.array([self.t == 2, False])
+            rew = np.array([1.0 if self.t == 2 else 0.0, 0.1])
+            infos = [{"outcome": "A", "preferred_box": "A", "decision_time": 1.0} if d else {} for d in done]
+            return self._obs(), rew, done, infos
+
+    cfg = PPOConfig(n_envs=2, teacher_threshold=80.0, imitation_steps=6, gamma=0.5, n_steps=64, batch_size=64)
+    data = _teacher_steps(cfg, Venv(), progress=False)
+    ret = data["returns"].reshape(3, 2)
+    np.testing.assert_allclose(ret[:, 0], [0.5, 1.0, 0.0])  # game 0: 0 + 0.5 * 1, then 1, then a new game
+    assert data["known"].reshape(3, 2)[:, 0].tolist() == [True, True, False]  # the new game has not ended
+    assert not data["known"].reshape(3, 2)[:, 1].any()  # game 1 never ends: no return targets
+    assert data["episodes"] == 1 and data["success_rate"] == 1.0
+    assert data["actions"].tolist() == [0, 0, 0, 0, 0, 0]  # the thesis rule's first box, A
+
+
+@pytest.mark.extras
+def test_imitation_copies_the_teacher_and_ppo_resumes_after_it(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from envs.training import PPOConfig, train_ppo
+
+    config = PPOConfig(total_steps=32, n_envs=2, n_steps=16, batch_size=32, n_epochs=1, checkpoint_every=32,
+                       teacher_threshold=40.0, imitation_steps=240, imitation_epochs=15)  # fmt: skip
+    record = train_ppo(config, tmp_path / "bc", progress=False)
+    im = record["imitation"]
+    assert im["steps"] == 240 and im["teacher_episodes"] >= 2
+    # Most teacher actions are "stay" / "switch": chance agreement is about 0.5; imitation must do far better.
+    assert im["agreement"] > 0.8, im
+    assert record["timesteps"] == 32
