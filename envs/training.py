@@ -70,7 +70,7 @@ class PPOConfig:
     teacher_threshold: float | None = None
     teacher_dwell: float = 6.0
     imitation_steps: int = 20_000
-    imitation_epochs: int = 10
+    imitation_epochs: int = 30
 
     def __post_init__(self) -> None:
         for name in ("total_steps", "n_envs", "n_steps", "batch_size", "n_epochs", "checkpoint_every",
@@ -92,12 +92,30 @@ class PPOConfig:
 def _extractor_class() -> type:
     from stable_baselines3.common.torch_layers import CombinedExtractor
 
+    import torch
+
     class _GameFeatures(CombinedExtractor):
-        """SB3's Dict extractor (one-hot discrete entries, flattened boxes) with the boxes scaled to order 1."""
+        """SB3's Dict extractor (one-hot discrete entries, flattened boxes) with the boxes scaled to order 1,
+        plus the score of the box the hand is over and of the other box (0 over no box): the thesis' rule
+        reads exactly these, and an MLP would otherwise have to learn the product of hover and scores."""
+
+        def __init__(self, observation_space: Any, **kwargs: Any) -> None:
+            super().__init__(observation_space, **kwargs)
+            self._hovered = {"hover", "scores"} <= set(observation_space.spaces)
+            if self._hovered:
+                self._features_dim += 2
 
         def forward(self, observations: Any) -> Any:
             scaled = {k: v / _OBS_SCALE[k] if k in _OBS_SCALE else v for k, v in observations.items()}
-            return super().forward(scaled)
+            out = super().forward(scaled)
+            if not self._hovered:
+                return out
+            n = out.shape[0]  # rollout buffers add a unit axis to discrete entries: flatten both
+            over = scaled["hover"].reshape(n, -1)[:, :2]  # one-hot of box A, box B (the third: over no box)
+            scores = scaled["scores"].reshape(n, -1)
+            here = (over * scores).sum(1, keepdim=True)
+            there = (over.flip(1) * scores).sum(1, keepdim=True)
+            return torch.cat([out, here, there], dim=1)
 
     _GameFeatures.__qualname__ = _GameFeatures.__name__ = "GameFeatures"
     return _GameFeatures
@@ -173,6 +191,8 @@ def _teacher_steps(config: PPOConfig, venv: Any, progress: bool) -> dict[str, An
 def _imitate(model: Any, data: dict[str, Any], config: PPOConfig, progress: bool) -> dict[str, Any]:
     """Fit the policy to the teacher's actions (cross-entropy) and the value head to its returns (MSE)."""
     import torch
+
+    from envs.guessing_game_v0 import ACTION_RELEASE
     from tqdm import tqdm
 
     policy = model.policy
@@ -197,11 +217,15 @@ def _imitate(model: Any, data: dict[str, Any], config: PPOConfig, progress: bool
     policy.set_training_mode(False)
     with torch.no_grad():
         dist = policy.get_distribution(obs)
-        agree = float((dist.distribution.probs.argmax(1) == actions).float().mean())
+        predicted = dist.distribution.probs.argmax(1)
+        agree = float((predicted == actions).float().mean())
+        released = actions == ACTION_RELEASE
+        release_recall = float((predicted[released] == ACTION_RELEASE).float().mean()) if released.any() else None
         nll = float(-dist.log_prob(actions).mean())
     return {"teacher": {"policy": "thesis", "threshold": config.teacher_threshold, "dwell": config.teacher_dwell},
             "steps": int(n), "teacher_episodes": data["episodes"], "teacher_success_rate": data["success_rate"],
             "teacher_decision_time_mean_s": data["decision_time_mean_s"], "agreement": agree,
+            "release_recall": release_recall,
             "nll": nll}  # fmt: skip
 
 

@@ -178,3 +178,23 @@ def test_imitation_copies_the_teacher_and_ppo_resumes_after_it(tmp_path):
     # Most teacher actions are "stay" / "switch": chance agreement is about 0.5; imitation must do far better.
     assert im["agreement"] > 0.8, im
     assert record["timesteps"] == 32
+
+
+@pytest.mark.extras
+def test_game_features_add_the_hovered_and_the_other_score():
+    pytest.importorskip("stable_baselines3")
+    import torch
+    from stable_baselines3.common.preprocessing import preprocess_obs
+
+    from envs.training import GameFeatures
+
+    env = gym.make(_ID, **_KW)
+    space = env.observation_space
+    extractor = GameFeatures(space)
+    obs = {k: torch.as_tensor(np.stack([space[k].sample()] * 3)) for k in space}
+    obs["hover"] = torch.tensor([[0], [1], [2]])  # over A, over B, over no box (the buffer's unit axis)
+    obs["scores"] = torch.tensor([[30.0, -30.0], [30.0, -30.0], [30.0, -30.0]])
+    feats = extractor(preprocess_obs(obs, space))
+    assert feats.shape == (3, extractor.features_dim)
+    np.testing.assert_allclose(feats[:, -2:].numpy(), [[0.3, -0.3], [-0.3, 0.3], [0.0, 0.0]], atol=1e-6)
+    env.close()
