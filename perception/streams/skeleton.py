@@ -17,6 +17,8 @@ Readers (:func:`read_skeleton` dispatches on the file extension, then on the con
 - ``.skeleton``: the NTU RGB+D text format (Kinect V2; :func:`read_ntu_skeleton`), see below.
 - ``.npz`` and ``.csv``: the project's own format (:func:`write_skeleton` writes them), see below.
 - ``.bvh``: motion capture, mapped onto the Kinect joints (:mod:`perception.streams.bvh`).
+- Kinect V2 body data CSV (Microsoft KinectReader; first line ``<digits>,``), any extension
+  (:mod:`perception.streams.kinect_csv`).
 
 Malformed files (truncated, wrong counts, non-numbers, NaN/inf, bad tracking states, trailing data) raise
 :class:`perception.errors.MalformedInputError` with ``path:line:`` (text formats) or ``path: key`` (``.npz``).
@@ -77,6 +79,7 @@ import numpy as np
 from perception.errors import MalformedInputError, PerceptionError
 from perception.io import load_npz, parse_ascii_float, parse_ascii_int
 from perception.streams.bvh import read_bvh_arrays
+from perception.streams.kinect_csv import is_kinect_csv, read_kinect_csv_arrays
 from perception.thesis import KINECT_FPS, KINECT_JOINTS
 
 __all__ = [
@@ -300,15 +303,17 @@ class SkeletonSequence:
 def read_skeleton(
     path: str | Path, *, min_tracking_state: int = 1, body: int | None = None, bvh: dict | None = None
 ) -> SkeletonSequence:
-    """Read a skeleton recording: NTU RGB+D ``.skeleton``, BVH motion capture, or our own ``.npz`` / ``.csv``.
+    """Read a skeleton recording: NTU RGB+D ``.skeleton``, Kinect V2 CSV, BVH, or our own ``.npz`` / ``.csv``.
 
-    The format is chosen by the extension; for any other extension, by the contents (zip magic -> ``.npz``,
-    ``# seamless-skeleton`` first line -> ``.csv``, an integer first line -> NTU).
+    The format is chosen by the extension; a file whose first line starts with ``<digits>,`` is a Kinect V2
+    body data CSV (:mod:`perception.streams.kinect_csv`) whatever its extension; for any other extension, by
+    the contents (zip magic -> ``.npz``, ``# seamless-skeleton`` first line -> ``.csv``, an integer first line
+    -> NTU).
 
     Args:
         path: File to read.
-        min_tracking_state: NTU only: lowest joint trackingState counted as tracked (1 = inferred or tracked,
-            2 = tracked only).
+        min_tracking_state: NTU and Kinect V2 CSV: lowest joint tracking state counted as tracked
+            (1 = inferred or tracked, 2 = tracked only).
         body: NTU only: bodyID to keep; ``None`` picks the best-tracked body (see the module docstring).
         bvh: ``.bvh`` only: keyword arguments of :func:`perception.streams.bvh.read_bvh_arrays` (``units``,
             ``sensor_distance``, ``sensor_height``); a BVH file is mapped onto the 25 Kinect joints as a
@@ -329,10 +334,13 @@ def read_skeleton(
         return SkeletonSequence(*read_bvh_arrays(path, **(bvh or {})))
     if suffix == ".npz":
         return _read_npz(path)
-    if suffix == ".csv":
-        return _read_csv(path)
     with open(path, "rb") as f:
         head = f.read(64)
+    if is_kinect_csv(head):  # Kinect V2 body data CSV (KinectReader): the first line starts with "<digits>,"
+        rec = read_kinect_csv_arrays(path)
+        return SkeletonSequence(rec.t, rec.xyz, rec.tracked(min_tracking_state))
+    if suffix == ".csv":
+        return _read_csv(path)
     if head.startswith(b"PK\x03\x04"):
         return _read_npz(path)
     if head.startswith(_CSV_MAGIC.encode()):

@@ -1,0 +1,137 @@
+"""The Kinect V2 body data CSV reader (KinectReader format): hand-written files and one real capture."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from perception import MalformedInputError, PerceptionError, read_skeleton
+from perception.streams.kinect_csv import (
+    KINECT_CSV_FIELDS,
+    TICKS_PER_SECOND,
+    is_kinect_csv,
+    read_kinect_csv_arrays,
+)
+from perception.streams.skeleton import JOINT_INDEX as J
+from perception.thesis import KINECT_JOINTS
+
+REAL = Path(__file__).parent / "data" / "kinect_csv" / "Ges01_wavehand.csv"
+
+
+def _line(tick: int, joint_xyz: dict[int, tuple[float, float, float]] | None = None,
+          states: dict[int, int] | None = None, trailing: str = ",") -> str:  # fmt: skip
+    """One frame: joint j at (j/100, -j/100, 2 + j/1000) unless overridden, state 2 unless overridden."""
+    cells = [str(tick)]
+    for j in range(25):
+        x, y, z = (joint_xyz or {}).get(j, (j / 100, -j / 100, 2 + j / 1000))
+        cells += [repr(x), repr(y), repr(z), str((states or {}).get(j, 2))]
+    return ",".join(cells) + trailing
+
+
+def _write(tmp_path: Path, lines: list[str], name: str = "joints.csv", eol: str = "\n") -> Path:
+    p = tmp_path / name
+    p.write_bytes(eol.join(lines).encode() + eol.encode())
+    return p
+
+
+def test_hand_written_file_known_answers(tmp_path: Path) -> None:
+    t0 = 89810293609
+    lines = [
+        _line(t0),
+        _line(t0 + 333_333, {J["HandLeft"]: (0.25, -0.5, 2.5)}, {J["HandLeft"]: 1}),
+        "",  # blank lines are skipped
+        _line(t0 + 1_000_000, {J["HandRight"]: (0.0, 0.0, 0.0)}, {J["HandRight"]: 0}),  # frame dropped
+    ]
+    p = _write(tmp_path, lines, eol="\r\n")
+    rec = read_kinect_csv_arrays(p)
+    np.testing.assert_allclose(rec.t, [0.0, 0.0333333, 0.1], atol=1e-12)
+    assert rec.ticks.tolist() == [t0, t0 + 333_333, t0 + 1_000_000]
+    assert rec.xyz.shape == (3, 25, 3) and rec.state.shape == (3, 25)
+    j = J["ElbowRight"]  # index 9
+    np.testing.assert_array_equal(rec.xyz[0, j], [0.09, -0.09, 2.009])
+    np.testing.assert_array_equal(rec.xyz[1, J["HandLeft"]], [0.25, -0.5, 2.5])
+    assert rec.state[1, J["HandLeft"]] == 1 and rec.state[2, J["HandRight"]] == 0
+    assert np.isnan(rec.xyz[2, J["HandRight"]]).all()  # state 0: no position
+    assert int((rec.state == 2).sum()) == 3 * 25 - 2
+    # min_tracking_state 1 (default, as for NTU): inferred counts; 2: tracked only.
+    seq = read_skeleton(p)
+    assert seq.tracked[1, J["HandLeft"]] and not seq.tracked[2, J["HandRight"]]
+    np.testing.assert_array_equal(seq.xyz, rec.xyz)
+    np.testing.assert_array_equal(seq.t, rec.t)
+    seq2 = read_skeleton(p, min_tracking_state=2)
+    assert not seq2.tracked[1, J["HandLeft"]] and np.isnan(seq2.xyz[1, J["HandLeft"]]).all()
+    assert int(seq2.tracked.sum()) == 3 * 25 - 2
+    with pytest.raises(PerceptionError, match="min_tracking_state"):
+        rec.tracked(0)
+
+
+def test_dispatch_without_trailing_comma_and_other_extension(tmp_path: Path) -> None:
+    lines = [_line(10, trailing=""), _line(20, trailing="")]
+    for name in ("take.csv", "take.txt", "take"):
+        seq = read_skeleton(_write(tmp_path, lines, name=name))
+        assert len(seq) == 2 and seq.t[1] == pytest.approx(10 / TICKS_PER_SECOND)
+    assert is_kinect_csv(b"123,0.1,") and is_kinect_csv(b"\xef\xbb\xbf123,0.1")
+    assert not is_kinect_csv(b"# seamless-skeleton v1\n") and not is_kinect_csv(b"12\n1\n")
+
+
+def test_own_csv_still_reads(tmp_path: Path) -> None:
+    from perception import SkeletonSequence, write_skeleton
+
+    seq = SkeletonSequence(np.array([0.0, 0.1]), np.ones((2, 25, 3)))
+    back = read_skeleton(write_skeleton(tmp_path / "own.csv", seq))
+    np.testing.assert_array_equal(back.xyz, seq.xyz)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "message"),
+    [
+        (lambda ls: ls[:1] + [ls[1].rsplit(",", 3)[0]], r":2: expected 101 fields .*got 99"),
+        (lambda ls: ls[:1] + [ls[1] + "0.5,"], r":2: expected 101 fields .*got 102"),
+        (lambda ls: ls[:1] + ["12.5" + ls[1][ls[1].index(",") :]], r":2: timestamp: not an integer"),
+        (lambda ls: [ls[0].replace("0.05,", "0.o5,", 1)] + ls[1:], r":1: ElbowLeft\.x: not a number"),
+        (lambda ls: [ls[0].replace("0.05,", "nan,", 1)] + ls[1:], r":1: ElbowLeft\.x: not finite"),
+        (lambda ls: [ls[0].replace(",2,", ",3,", 1)] + ls[1:], r":1: SpineBase\.state: expected"),
+        (lambda ls: [ls[0].replace(",2,", ",,", 1)] + ls[1:], r":1: SpineBase\.state: .* got ''"),
+        (lambda ls: [ls[1], ls[0]], r":2: timestamp 10 not after the previous frame's 20 \(line 1\)"),
+        (lambda ls: [ls[0], ls[0]], r":2: timestamp 10 not after"),
+        (lambda ls: ["", " "], r":1: no frames"),
+    ],
+)
+def test_malformed_rows_name_file_and_line(tmp_path: Path, mutate, message: str) -> None:
+    lines = mutate([_line(10), _line(20)])
+    p = _write(tmp_path, lines)
+    with pytest.raises(MalformedInputError, match=re.escape(str(p)) + message):
+        read_kinect_csv_arrays(p)
+
+
+def test_not_text(tmp_path: Path) -> None:
+    p = tmp_path / "bad.csv"
+    p.write_bytes(b"123,\xff\xfe")
+    with pytest.raises(MalformedInputError, match="not a text file"):
+        read_skeleton(p)
+
+
+def test_real_capture() -> None:
+    """A real KinectReader capture (microsoft/LabanotationSuite, MIT; tests/data/kinect_csv/README.md)."""
+    rec = read_kinect_csv_arrays(REAL)
+    assert KINECT_CSV_FIELDS == 101 and len(KINECT_JOINTS) == 25
+    assert rec.xyz.shape == (154, 25, 3)
+    assert rec.ticks[0] == 89810293609
+    np.testing.assert_array_equal(rec.xyz[0, J["SpineBase"]], [0.0111604, -0.367822, 2.69467])
+    assert rec.t[-1] == pytest.approx(5.1669343)
+    assert {int(s): int((rec.state == s).sum()) for s in (0, 1, 2)} == {0: 0, 1: 13, 2: 3837}
+    dt = np.diff(rec.t)
+    assert 0.032 < float(np.median(dt)) < 0.034 and dt.max() < 0.07  # ~30 Hz, at most one dropped frame
+    # A plausible standing person facing the sensor: head above neck above SpineMid above SpineBase,
+    # shoulders 0.3-0.45 m apart, about 2.7 m away.
+    y = rec.xyz[:, :, 1]
+    assert (y[:, J["Head"]] > y[:, J["Neck"]]).all() and (y[:, J["Neck"]] > y[:, J["SpineMid"]]).all()
+    assert (y[:, J["SpineMid"]] > y[:, J["SpineBase"]]).all()
+    width = np.linalg.norm(rec.xyz[:, J["ShoulderLeft"]] - rec.xyz[:, J["ShoulderRight"]], axis=-1)
+    assert 0.3 < float(np.median(width)) < 0.45
+    assert 2.5 < float(np.median(rec.xyz[:, J["SpineMid"], 2])) < 2.9
+    seq = read_skeleton(REAL)
+    assert len(seq) == 154 and seq.tracked.all()
