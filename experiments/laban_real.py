@@ -212,16 +212,17 @@ def analyse_truth(path: Path, dataset: str) -> dict:
     still, moving = truth_windows(ref["wrist_speed"])
     seq = read_skeleton(path)
     seq2 = read_skeleton(path, min_tracking_state=2)
+    still_wrist = still_wrist_windows(ref["wrist_speed"])
     t0 = float(ref["step_t"][0]) if n else 0.0
     wr = seq2.tracked[:, [J["WristLeft"], J["WristRight"]]]
 
-    def coverage(starts: list[int]) -> list[float]:
+    def coverage(starts: list[int], cols: tuple[int, ...] = (0, 1)) -> list[float]:
         out = []
         for i in starts:
             sel = (seq2.t >= t0 + i * STATE_PERIOD - 1e-9) & (
                 seq2.t < t0 + (i + STEPS_PER_SECOND) * STATE_PERIOD - 1e-9
             )
-            out.append(float(wr[sel].mean(axis=0).min()) if sel.any() else 0.0)
+            out.append(float(wr[sel][:, list(cols)].mean(axis=0).min()) if sel.any() else 0.0)
         return out
 
     return {
@@ -235,7 +236,10 @@ def analyse_truth(path: Path, dataset: str) -> dict:
         "moving_second_starts": moving,
         "still_second_coverage": coverage(still),
         "moving_second_coverage": coverage(moving),
-        "still_wrist_second_starts": still_wrist_windows(ref["wrist_speed"]),
+        "still_wrist_second_starts": still_wrist,
+        "still_wrist_second_coverage": {
+            s: coverage(still_wrist[s], (w,)) for w, s in enumerate(("left", "right"))
+        },
         "moving_second_starts_by_level": {
             str(v): truth_windows(ref["wrist_speed"], v)[1] for v in MOVE_LEVELS
         },
@@ -314,6 +318,8 @@ def analyse_gate(f: dict, min_tracking_state: int = 1) -> dict:
     motion = np.asarray(st.features.motion)
     dy = np.asarray(st.features.dy)
     still_m, move_m = f["_still_mask"], f["_move_mask"]
+    cov = np.asarray(f["still_second_coverage"]) >= COVERAGE_MIN
+    covered_still = _mask([i for i, c in zip(f["still_second_starts"], cov, strict=True) if c], f["steps"])
     fin = np.isfinite(dy)
     res = {
         "labels": st.labels.tolist(),
@@ -325,6 +331,8 @@ def analyse_gate(f: dict, min_tracking_state: int = 1) -> dict:
         "dy_range": [float(dy[fin].min()), float(dy[fin].max())] if fin.any() else None,
         "raised_share": float((dy[fin] >= RAISED_DY_MIN).mean()) if fin.any() else None,
         "motion_still_steps": motion[still_m & np.isfinite(motion)].tolist(),
+        "motion_still_steps_covered": motion[covered_still & np.isfinite(motion)].tolist(),
+        "motion_still_steps_not_covered": motion[still_m & ~covered_still & np.isfinite(motion)].tolist(),
         "motion_moving_steps": motion[move_m & np.isfinite(motion)].tolist(),
         "checks": score(st.labels, f),
         "post_hoc_step_level": step_level(st.labels, f),
@@ -337,7 +345,12 @@ def analyse_gate(f: dict, min_tracking_state: int = 1) -> dict:
             mask = _mask(f["still_wrist_second_starts"][side], f["steps"]) & np.isfinite(m)
             per = [float((m[i : i + STEPS_PER_SECOND] < MOTION_SPEED_MIN).mean())
                    for i in f["still_wrist_second_starts"][side]]  # fmt: skip
+            cov = np.asarray(f["still_wrist_second_coverage"][side]) >= COVERAGE_MIN
             sw[side] = {
+                "seconds_covered": int(cov.sum()),
+                "seconds_covered_below_gate_0.9": int((np.asarray(per) >= SHARE_MIN)[cov].sum())
+                if per
+                else 0,
                 "steps": int(mask.sum()),
                 "motion": m[mask].tolist(),
                 "seconds": len(per),
@@ -404,6 +417,8 @@ def pooled(files: list[dict], key: str = "gate") -> dict:
     out["hanging_immobile_steps"] = hi
     out["normal_share_of_hanging_immobile"] = hn / hi if hi else None
     out["motion_still_steps"] = _pct([v for f in files for v in f[key]["motion_still_steps"]])
+    for k in ("covered", "not_covered"):
+        out[f"motion_still_steps_{k}"] = _pct([v for f in files for v in f[key][f"motion_still_steps_{k}"]])
     out["motion_moving_steps"] = _pct([v for f in files for v in f[key]["motion_moving_steps"]])
     out["post_hoc_step_level"] = {
         k: {c: sum(f[key]["post_hoc_step_level"][k][c] for f in files) for c in ("steps", "agree")}
@@ -417,6 +432,10 @@ def pooled(files: list[dict], key: str = "gate") -> dict:
         out["still_wrist_seconds"] = sum(
             f[key]["still_wrist"][s]["seconds"] for f in files for s in ("left", "right")
         )
+        for k in ("seconds_covered", "seconds_covered_below_gate_0.9"):
+            out[f"still_wrist_{k}"] = sum(
+                f[key]["still_wrist"][s][k] for f in files for s in ("left", "right")
+            )
         out["still_wrist_seconds_below_gate_0.9"] = sum(
             f[key]["still_wrist"][s]["seconds_below_gate_0.9"] for f in files for s in ("left", "right")
         )
@@ -448,6 +467,33 @@ def sweep(files: list[dict]) -> dict:
             }
         )
     return {"moving_level": MOVE_SPEED, "rows": rows}
+
+
+def lofo(files: list[dict]) -> dict:
+    """Post-hoc: the calibration rule leave-one-file-out over all files.
+
+    Each file with still seconds is read with the threshold the rule gives on the other files' still steps.
+    """
+    out = {}
+    for f in files:
+        if not f["still_second_starts"]:
+            continue
+        others = [v for o in files if o is not f for v in o["gate"]["motion_still_steps"]]
+        if not others:
+            continue
+        thr = float(CAL_MARGIN * np.percentile(others, CAL_QUANTILE))
+        lab, _ = classify(f["gate"]["_features"], motion_min=thr)
+        sc = score(lab, f)
+        mv = sc["moving"][str(MOVE_SPEED)]
+        out[f["name"]] = {
+            "threshold": thr,
+            "still_seconds": sc["still_seconds"],
+            "still_read_still": sc["still_read_still"],
+            "still_immobile_share": sc["still_immobile_share"],
+            "moving_seconds": mv["seconds"],
+            "moving_read_mobile_0.5": mv["read_mobile_0.5"],
+        }
+    return out
 
 
 def needs(files: list[dict], sw: dict) -> dict:
@@ -482,7 +528,12 @@ def _frac(k: int, n: int) -> str:
     return f"{k}/{n} ({k / n:.0%})" if n else "-"
 
 
-def tables(files: list[dict], summary: dict, summary2: dict, need: dict, command: str) -> str:
+def _maxes(sm: dict) -> str:
+    c, n = sm["motion_still_steps_covered"], sm["motion_still_steps_not_covered"]
+    return f"{c['p100'] if c else float('nan'):.3f} / {n['p100'] if n else float('nan'):.3f}"
+
+
+def tables(files: list[dict], summary: dict, summary2: dict, need: dict, command: str, lofo: dict) -> str:
     """The results as markdown tables (per file, pooled, sensitivity, what the files alone would need)."""
     lvl = str(MOVE_SPEED)
     head = [
@@ -530,6 +581,7 @@ def tables(files: list[dict], summary: dict, summary2: dict, need: dict, command
         "covered moving >=90%",
         ">=50%",
         "still-step motion p50/p95/max [m/s]",
+        "max still-step motion, windows with both wrists state-2 / not [m/s]",
         "hanging normal",
         "dy range [m]",
     ]
@@ -549,6 +601,7 @@ def tables(files: list[dict], summary: dict, summary2: dict, need: dict, command
                     _frac(cv["moving_read_mobile_0.9"], cv["moving_seconds"]),
                     _frac(cv["moving_read_mobile_0.5"], cv["moving_seconds"]),
                     f"{ms['p50']:.3f}/{ms['p95']:.3f}/{ms['p100']:.3f}" if ms else "-",
+                    _maxes(sm),
                     f"{sm['normal_share_of_hanging_immobile']:.2f}"
                     if sm["normal_share_of_hanging_immobile"] is not None
                     else "-",
@@ -576,6 +629,7 @@ def tables(files: list[dict], summary: dict, summary2: dict, need: dict, command
             [
                 name,
                 _frac(sm["still_wrist_seconds_below_gate_0.9"], sm["still_wrist_seconds"]),
+                _frac(sm["still_wrist_seconds_covered_below_gate_0.9"], sm["still_wrist_seconds_covered"]),
                 f"{sw['p50']:.3f}/{sw['p95']:.3f}/{sw['p100']:.3f}" if sw else "-",
                 *(
                     _frac(ph[k]["agree"], ph[k]["steps"])
@@ -587,6 +641,7 @@ def tables(files: list[dict], summary: dict, summary2: dict, need: dict, command
         [
             "group",
             "still-wrist s below gate (>=90% of steps)",
+            "of them with the wrist state-2 in >=80% of frames",
             "still-wrist motion p50/p95/max",
             "still steps immobile",
             "guarded",
@@ -616,6 +671,28 @@ def tables(files: list[dict], summary: dict, summary2: dict, need: dict, command
         ],
         rows,
     )
+    if lofo:
+        text += "\n## Post-hoc: the calibration rule leave-one-file-out over all files\n\n"
+        rows = [
+            [
+                name,
+                f"{v['threshold']:.3f}",
+                _frac(v["still_read_still"], v["still_seconds"]),
+                " ".join(f"{x:.1f}" for x in v["still_immobile_share"]),
+                _frac(v["moving_read_mobile_0.5"], v["moving_seconds"]),
+            ]
+            for name, v in lofo.items()
+        ]
+        text += markdown_table(
+            [
+                "held-out file",
+                "rule threshold from the others [m/s]",
+                "still s read still",
+                "immobile shares",
+                "moving s mobile by majority",
+            ],
+            rows,
+        )
     return text
 
 
@@ -758,6 +835,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = {k: pooled(v) for k, v in groups.items()}
     summary_state2 = {k: pooled(v, "gate_state2") for k, v in groups.items()}
     need = {k: needs(v, sweeps[k]) for k, v in groups.items()}
+    lofo_all = lofo(files)
     plot_gate(groups["laban"], args.out / "laban_gate.png")
     plot_sweep(sweeps, args.out / "laban_sweep.png")
     for f in files:
@@ -767,13 +845,15 @@ def main(argv: list[str] | None = None) -> int:
     doc["summary"] = summary
     doc["summary_min_tracking_state_2"] = summary_state2
     doc["gate_these_files_would_need"] = need
+    doc["post_hoc_leave_one_file_out"] = lofo_all
     doc["sweep"] = sweeps
     doc["seconds"] = time.time() - t_start
     write_results(args.out / "laban_real.json", doc)
     write_text(
-        args.out / "laban_real.md", tables(files, summary, summary_state2, need, doc["config"]["command"])
+        args.out / "laban_real.md",
+        tables(files, summary, summary_state2, need, doc["config"]["command"], lofo_all),
     )
-    print(json.dumps({"summary": summary, "needs": need}, indent=1))
+    print(json.dumps({"summary": summary, "needs": need, "lofo": lofo_all}, indent=1))
     for f in files:
         c = f["gate"]["checks"]
         mv = c["moving"][str(MOVE_SPEED)]
