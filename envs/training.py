@@ -13,11 +13,12 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["EPISODES_CSV", "FINAL_MODEL", "STATE_MODEL", "GameFeatures", "PPOConfig", "plot_curves", "train_ppo"]
+__all__ = ["EPISODES_CSV", "FINAL_MODEL", "IMITATION_MODEL", "STATE_MODEL", "GameFeatures", "PPOConfig", "plot_curves", "train_ppo"]
 
 EPISODES_CSV = "episodes.csv"  # one finished training episode per row, appended as it ends
 STATE_MODEL = "ppo_state.zip"  # the latest checkpoint (resume point)
 FINAL_MODEL = "ppo_game.zip"  # the trained policy: `rollout --policy sb3:PPO:OUT/ppo_game.zip`
+IMITATION_MODEL = "imitation.zip"  # the policy after imitation, before PPO (with a teacher only)
 _ENV_ID = "Seamless/GuessingGame-v0"
 # Fixed scales of the unbounded Box observations (the MLP sees values of order 1): scores in points (the drop
 # threshold is 80), times in s (an episode lasts up to 120 s, a dwell a few s).
@@ -294,7 +295,8 @@ def train_ppo(
     Args:
         config: Settings.
         out: Output folder: ``ppo_game.zip`` (the policy), ``ppo_state.zip``, ``episodes.csv``,
-            ``ppo_curves.png``, ``ppo_record.json``.
+            ``ppo_curves.png``, ``ppo_record.json``, and with a teacher ``imitation.zip`` (the policy before
+            PPO).
         resume: Continue an interrupted run in ``out``.
         progress: Show a tqdm bar.
 
@@ -342,6 +344,7 @@ def train_ppo(
         if config.teacher_threshold is not None:
             imitation = _imitate(model, _teacher_steps(config, venv, progress), config, progress)
             imitation["wall_s"] = time.perf_counter() - t0
+            _save_model(model, out / IMITATION_MODEL)
             _save_model(model, out / STATE_MODEL)  # a resume starts after the imitation
             write_text(record_path, json.dumps({"config": settings, "imitation": imitation}, indent=2) + "\n")
     remaining = config.total_steps - model.num_timesteps

@@ -177,7 +177,7 @@ def test_imitation_copies_the_teacher_and_ppo_resumes_after_it(tmp_path):
     assert im["steps"] == 240 and im["teacher_episodes"] >= 2
     # Most teacher actions are "stay" / "switch": chance agreement is about 0.5; imitation must do far better.
     assert im["agreement"] > 0.8, im
-    assert record["timesteps"] == 32
+    assert record["timesteps"] == 32 and (tmp_path / "bc" / "imitation.zip").is_file()
 
 
 @pytest.mark.extras
