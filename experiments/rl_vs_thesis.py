@@ -1,7 +1,7 @@
 """A learned policy against the thesis' rule on the same held-out persons, and the rule's threshold trade-off.
 
-Plays ``ThesisPolicy`` at drop thresholds ``--thresholds`` (the thesis: 80 points) and, with ``--policy``, a
-learned policy (``sb3:PPO:ppo_game.zip`` or any ``rollout --policy`` value) on the same seeded persons
+Plays ``ThesisPolicy`` at drop thresholds ``--thresholds`` (the thesis: 80 points) and, with ``--policy``, learned
+policies (``sb3:PPO:ppo_game.zip`` or any ``rollout --policy`` value, ``LABEL=`` to name one) on the same seeded persons
 (``--episodes`` from ``--seed``, default population) and on a no-preference control (``--control-episodes`` from
 ``--control-seed``). Reports success with 95 % Wilson intervals and decision time mean / median / 90th
 percentile per cell, and plots success against mean decision time (the rule's curve, the learned policy's
@@ -25,13 +25,24 @@ def cells(args: argparse.Namespace) -> list[dict[str, Any]]:
     """The (name, policy, kwargs, population) cells of the run."""
     out = [{"name": f"thesis@{t:g}", "policy": "thesis", "policy_kwargs": {"threshold": t}, "control": False}
            for t in args.thresholds]  # fmt: skip
-    if args.policy:
-        out.append({"name": "learned", "policy": args.policy, "policy_kwargs": {}, "control": False})
+    learned = policies(args.policy)
+    out += [{"name": label, "policy": spec, "policy_kwargs": {}, "control": False} for label, spec in learned]
     if args.control_episodes:
         out.append({"name": "thesis@80,control", "policy": "thesis", "policy_kwargs": {"threshold": 80.0},
                     "control": True})  # fmt: skip
-        if args.policy:
-            out.append({"name": "learned,control", "policy": args.policy, "policy_kwargs": {}, "control": True})
+        out += [{"name": f"{label},control", "policy": spec, "policy_kwargs": {}, "control": True}
+                for label, spec in learned]  # fmt: skip
+    return out
+
+
+def policies(values: list[str] | None) -> list[tuple[str, str]]:
+    """(label, rollout --policy value) of each ``--policy [LABEL=]SPEC``; one unlabelled policy is "learned"."""
+    out = []
+    for i, value in enumerate(values or []):
+        label, sep, spec = value.partition("=")
+        if not sep:
+            label, spec = ("learned" if i == 0 else f"learned{i + 1}"), value
+        out.append((label, spec))
     return out
 
 
@@ -99,8 +110,8 @@ def plot(doc: dict[str, Any], path: Path) -> None:
         ax.annotate(f"{c['policy_kwargs']['threshold']:g}", (c["decision_time_mean_s"], 100 * c["success_rate"]),
                     textcoords="offset points", xytext=(4, 4), fontsize=8)  # fmt: skip
     for c in doc["cells"]:
-        if c["name"] == "learned" and c["decision_time_mean_s"] is not None:
-            ax.plot(c["decision_time_mean_s"], 100 * c["success_rate"], "*", ms=14, label="learned policy")
+        if c["policy"] != "thesis" and not c["control"] and c["decision_time_mean_s"] is not None:
+            ax.plot(c["decision_time_mean_s"], 100 * c["success_rate"], "*", ms=14, label=c["name"])
     ax.set_xlabel("mean decision time [s]")
     ax.set_ylabel("success [%]")
     ax.set_title("same held-out persons")
@@ -114,7 +125,9 @@ def plot(doc: dict[str, Any], path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--policy", default=None, help="the learned policy (a rollout --policy value)")
+    parser.add_argument("--policy", action="append", default=None, metavar="[LABEL=]SPEC",
+                        help="a learned policy (a rollout --policy value, e.g. sb3:PPO:ppo_game.zip), labelled "
+                        "LABEL in the tables (default: learned); repeatable")  # fmt: skip
     parser.add_argument("--thresholds", type=float, nargs="+", default=[60.0, 70.0, 80.0, 90.0, 100.0])
     parser.add_argument("--episodes", type=int, default=200, help="held-out persons")
     parser.add_argument("--seed", type=int, default=1000, help="seed of the first held-out person")
