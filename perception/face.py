@@ -1,9 +1,9 @@
 """Face emotion CNN of thesis Table 3-11 (:class:`FaceCNN`): training, checkpoints, evaluation, inference.
 
-Three checkpoints ship (:data:`CHECKPOINTS`): ``"fer2013"`` (:data:`DEFAULT_CHECKPOINT`), the double-conv
-variant trained on real FER2013 faces for real cameras; ``"fer2013_thesis"``, the thesis' network trained the
-same way; and ``"synthetic"``, trained on the simulated person's cartoon faces, which the simulated person and
-the guessing game load by name. Network, preprocessing, training recipes,
+Four checkpoints ship (:data:`CHECKPOINTS`): ``"fer2013"`` (:data:`DEFAULT_CHECKPOINT`), the double-conv
+variant trained on real FER2013 faces for real cameras (two learning-rate cycles; ``"fer2013_stage1"`` is it
+after the first); ``"fer2013_thesis"``, the thesis' network trained the same way; and ``"synthetic"``, trained on
+the simulated person's cartoon faces, which the simulated person and the guessing game load by name. Network, preprocessing, training recipes,
 checkpoint format and measured accuracies: ``perception/README.md`` ("Face CNN").
 """
 
@@ -69,12 +69,15 @@ _log = logging.getLogger(__name__)
 
 WEIGHTS_DIR = seamless_assets.path("weights")  # package data (the repository's assets/weights)
 SYNTHETIC_CHECKPOINT = WEIGHTS_DIR / "face_cnn_synthetic.pt"
-FER2013_CHECKPOINT = WEIGHTS_DIR / "face_cnn_fer2013.pt"  # two 3x3 convs per block, 0.75 width
+FER2013_CHECKPOINT = WEIGHTS_DIR / "face_cnn_fer2013.pt"  # two 3x3 convs per block, 0.75 width, two cycles
+FER2013_STAGE1_CHECKPOINT = WEIGHTS_DIR / "face_cnn_fer2013_stage1.pt"  # the same network after its first cycle
 FER2013_THESIS_CHECKPOINT = WEIGHTS_DIR / "face_cnn_fer2013_thesis.pt"  # the Table 3-11 network
-# Shipped checkpoints by name: "fer2013" reads real camera faces ("fer2013_thesis": the thesis' network, same
-# data and protocol), "synthetic" the simulated person's cartoons.
+# Shipped checkpoints by name: "fer2013" reads real camera faces ("fer2013_stage1": its first learning-rate
+# cycle, the start of its second; "fer2013_thesis": the thesis' network, same data and protocol), "synthetic"
+# the simulated person's cartoons.
 CHECKPOINTS = {
     "fer2013": FER2013_CHECKPOINT,
+    "fer2013_stage1": FER2013_STAGE1_CHECKPOINT,
     "fer2013_thesis": FER2013_THESIS_CHECKPOINT,
     "synthetic": SYNTHETIC_CHECKPOINT,
 }
@@ -359,10 +362,14 @@ _OPTIMIZERS = ("adam", "adamw")
 _REBUILD = {
     "synthetic": "rebuild it with `seamless-sim train-face --synthetic 14000 --epochs 5 --seed 0 --half "
     "--out assets/weights --name face_cnn_synthetic`",
-    "fer2013": "rebuild it with `seamless-sim train-face --data DIR/fer2013 --arch double --width 0.75 "
-    "--epochs 24 --seed 0 --half --threads 1 --out assets/weights --name face_cnn_fer2013` (see README, FER2013)",
-    "fer2013_thesis": "rebuild it with `seamless-sim train-face --data DIR/fer2013 --epochs 20 --seed 0 --half "
-    "--threads 1 --out assets/weights --name face_cnn_fer2013_thesis` (see README, FER2013)",
+    "fer2013": "rebuild it from 'fer2013_stage1' with `seamless-sim train-face --data DIR/fer2013 --arch double "
+    "--width 0.75 --init fer2013_stage1 --epochs 12 --lr 0.001 --seed 0 --half --threads 1 --out assets/weights "
+    "--name face_cnn_fer2013` (see README, FER2013)",
+    "fer2013_stage1": "rebuild it with `seamless-sim train-face --data DIR/fer2013 --arch double --width 0.75 "
+    "--epochs 24 --seed 0 --half --threads 1 --out assets/weights --name face_cnn_fer2013_stage1` "
+    "(see README, FER2013)",
+    "fer2013_thesis": "rebuild it with `seamless-sim train-face --data DIR/fer2013 --epochs 20 --seed 0 "
+    "--half --threads 1 --out assets/weights --name face_cnn_fer2013_thesis` (see README, FER2013)",
 }
 _SCHEDULES = ("constant", "onecycle")
 
@@ -752,7 +759,7 @@ class FaceClassifier:
 
     @classmethod
     def load(cls, path: str | Path | None = None, **kwargs: Any) -> FaceClassifier:
-        """Load a checkpoint file, a shipped one by name (:data:`CHECKPOINTS`), or the default (``"fer2013"``).
+        """Load a checkpoint file, a shipped one by name (:data:`CHECKPOINTS`), or the default ("fer2013").
 
         :data:`CHECKPOINTS` maps the names to files; None loads :data:`DEFAULT_CHECKPOINT`.
 

@@ -513,7 +513,7 @@ def test_shipped_checkpoints_load_by_name(monkeypatch, tmp_path):
     syn = FaceClassifier.load("synthetic")
     assert syn.meta["path"] == str(face.SYNTHETIC_CHECKPOINT) and not syn.flip
     monkeypatch.setitem(face.CHECKPOINTS, "fer2013", tmp_path / "gone.pt")
-    msg = "'fer2013' missing; rebuild it with `seamless-sim train-face --data"
+    msg = "'fer2013' missing; rebuild it from 'fer2013_stage1' with `seamless-sim train-face --data"
     with pytest.raises(PerceptionError, match=msg):
         FaceClassifier.load("fer2013")
 
@@ -548,7 +548,7 @@ def test_real_camera_checkpoint_is_the_default_and_documented(real_camera):
     assert sum(record["test"]["per_class"][c]["support"] for c in record["test"]["per_class"]) == 3589
 
 
-@pytest.mark.parametrize("name", ["fer2013", "fer2013_thesis"])
+@pytest.mark.parametrize("name", ["fer2013", "fer2013_stage1", "fer2013_thesis"])
 def test_real_camera_checkpoints_match_their_records(name):
     from perception.face import CHECKPOINTS
 
@@ -559,10 +559,22 @@ def test_real_camera_checkpoints_match_their_records(name):
     assert record["tta_flip"] == clf.meta["tta_flip"] == clf.flip
     assert (record["val_accuracy_flip"] > record["val_accuracy_plain"]) == record["tta_flip"]
     assert 0.0 <= clf.meta["crop_margin"] <= 0.5 and record["crop_margin"] == clf.meta["crop_margin"]
-    # The default is the double-conv variant; the thesis' Table 3-11 network ships beside it.
+    # The default is the double-conv variant (after its second cycle); the thesis' Table 3-11 network ships beside it.
     arch = (clf.model.config.get("convs_per_block", 1), clf.model.config.get("width", 1.0))
-    assert arch == ((2, 0.75) if name == "fer2013" else (1, 1.0))
+    assert arch == ((1, 1.0) if name == "fer2013_thesis" else (2, 0.75))
     assert record["train_config"].get("convs_per_block", 1) == arch[0]
+
+
+def test_default_checkpoint_is_a_warm_restart_of_stage1():
+    from perception.face import CHECKPOINTS
+
+    record = json.loads(CHECKPOINTS["fer2013"].with_suffix(".json").read_text())
+    stage1 = json.loads(CHECKPOINTS["fer2013_stage1"].with_suffix(".json").read_text())
+    assert record["init"]["now_shipped_as"] == "fer2013_stage1" and record["init"]["command"] == stage1["command"]
+    assert "--init fer2013_stage1" in record["rebuild"][1] and "--name face_cnn_fer2013_stage1" in record["rebuild"][0]
+    # Chosen on PublicTest: the second cycle's best epoch beats the first cycle's there.
+    best = max(h["val_accuracy"] for h in record["history"])
+    assert best == pytest.approx(record["val_accuracy_plain"], abs=2e-3) and best > stage1["val_accuracy_plain"]
 
 
 def test_real_camera_checkpoint_reads_a_real_smile(real_camera):
