@@ -11,13 +11,14 @@ vectorization_mode="vector_entry_point")`` runs N games in one process.
 
 from gymnasium.envs.registration import register, registry
 
+from envs.errors import EnvError
 from envs.guessing_game_joint_v0 import GuessingGameJointEnv
-from envs.guessing_game_v0 import GameConfig, GuessingGameEnv
+from envs.guessing_game_v0 import GameConfig, GameSnapshot, GuessingGameEnv
 from envs.person import GamePersonTraits, PersonTraitRanges
 from envs.vector import GuessingGameJointVectorEnv, GuessingGameVectorEnv
 
-__all__ = ["GameConfig", "GamePersonTraits", "GuessingGameEnv", "GuessingGameJointEnv", "GuessingGameJointVectorEnv",
-           "GuessingGameVectorEnv", "PersonTraitRanges"]
+__all__ = ["EnvError", "GameConfig", "GamePersonTraits", "GameSnapshot", "GuessingGameEnv", "GuessingGameJointEnv",
+           "GuessingGameJointVectorEnv", "GuessingGameVectorEnv", "PersonTraitRanges"]
 
 _MAX_STEPS = round(GameConfig().max_game_time / GameConfig().decision_period)
 

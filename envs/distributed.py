@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import logging
 from collections.abc import Callable, Sequence
 from dataclasses import asdict
 from typing import Any
 
-from envs.rollout import EpisodeResult, EpisodeSpec, _make_env, run_episode
+from envs.episode import EpisodeResult, EpisodeSpec, env_key, make_env, run_episode
 from seamless_sim.errors import InvalidInputError, SeamlessError
 
 __all__ = ["RayEpisodeError", "import_ray", "run_episodes_ray", "shutdown_workers"]
@@ -33,10 +32,6 @@ def import_ray() -> Any:
     return ray
 
 
-def _env_key(spec: EpisodeSpec) -> str:
-    return json.dumps([spec.env_id, spec.env_kwargs], sort_keys=True, default=repr)
-
-
 class _EpisodeWorker:
     """Actor body: plays specs one after another on one env per (env_id, env_kwargs), made on first use.
 
@@ -47,9 +42,9 @@ class _EpisodeWorker:
         self._envs: dict[str, Any] = {}
 
     def play(self, index: int, spec: EpisodeSpec) -> tuple[int, dict[str, Any]]:
-        key = _env_key(spec)
+        key = env_key(spec)
         if key not in self._envs:
-            self._envs[key] = _make_env(spec)
+            self._envs[key] = make_env(spec)
         return index, asdict(run_episode(spec, env=self._envs[key]))
 
     def close(self) -> None:

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from envs.errors import EnvError
 from envs.guessing_game_v0 import GameConfig, GuessingGameEnv, _Trajectory
 from seamless_sim import robot
 
@@ -24,7 +25,7 @@ class GuessingGameJointEnv(GuessingGameEnv):
 
     ## Action Space
 
-    ``Box(-1, 1, (15,))``: targets of ``ACTION_JOINTS`` (neck_roll, neck_yaw, left_q1..6, right_q1..6, left_grip),
+    ``Box(-1, 1, (15,), float32)``: targets of ``ACTION_JOINTS`` (neck_roll, neck_yaw, left_q1..6, right_q1..6, left_grip),
     each mapped linearly from [-1, 1] onto the joint's range (``Twin.lower`` .. ``Twin.upper``). The servos
     rate-limit and track them. ``left_grip`` at -1 opens the hand (the ball falls), at +1 closes it. Actions
     outside [-1, 1] are clipped to it (as Gymnasium's MuJoCo envs do); a wrong shape, a non-numeric dtype
@@ -61,12 +62,12 @@ class GuessingGameJointEnv(GuessingGameEnv):
         """Joint targets (16,) in ``Twin.joint_names`` order for an action (15,) in [-1, 1]."""
         raw = np.asarray(action)
         if raw.dtype.kind not in "fiu":
-            raise ValueError(f"action must be a float array, got dtype {raw.dtype}")
+            raise EnvError(f"action must be a float array, got dtype {raw.dtype}")
         a = raw.astype(float)
         if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+            raise EnvError(f"action must have shape {self.action_space.shape}, got {a.shape}")
         if not np.isfinite(a).all():
-            raise ValueError(f"action has a non-finite entry at index {int(np.argmax(~np.isfinite(a)))}")
+            raise EnvError(f"action has a non-finite entry at index {int(np.argmax(~np.isfinite(a)))}")
         targets = self.twin.targets.copy()
         targets[self._action_index] = self._lo + (np.clip(a, -1.0, 1.0) + 1.0) / 2.0 * (self._hi - self._lo)
         return targets

@@ -11,14 +11,16 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from envs.errors import EnvError
 from envs.physics import CpuPhysics, control_start_times
 from envs.person import BOXES, GamePerson, GamePersonTraits, PersonTraitRanges, sample_traits
 from perception.streams.synthetic_face import RealFaceBank
 from perception.thesis import KINECT_JOINTS, STATE_PERIOD
 from seamless_sim import model, motions, robot
+from seamless_sim.profiles import MIN_JERK_PEAK_SPEED, min_jerk
 from seamless_sim.twin import Twin
 
-__all__ = ["GameConfig", "GuessingGameEnv"]
+__all__ = ["GameConfig", "GameSnapshot", "GuessingGameEnv"]
 
 _MAX_TIME = 1.0e4  # [s] observation bound of game times (episodes end after at most a few minutes)
 _MAX_SCORE = 1.0e5  # [points] observation bound of the scores (2 points per 100 ms for 10^4 s)
@@ -64,18 +66,46 @@ class GameConfig:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.physics_timestep) and 0.0 < self.physics_timestep <= 0.005):
-            raise ValueError(f"GameConfig.physics_timestep must be in (0, 0.005] s, got {self.physics_timestep}")
+            raise EnvError(f"GameConfig.physics_timestep must be in (0, 0.005] s, got {self.physics_timestep}")
         if self.scoring not in ("hovered", "zero_sum"):
-            raise ValueError(f"GameConfig.scoring must be 'hovered' or 'zero_sum', got {self.scoring!r}")
+            raise EnvError(f"GameConfig.scoring must be 'hovered' or 'zero_sum', got {self.scoring!r}")
         n = self.decision_period / STATE_PERIOD
         if not (n >= 1 and abs(n - round(n)) < 1e-9):
-            raise ValueError(f"decision_period must be a positive multiple of {STATE_PERIOD} s")
+            raise EnvError(f"GameConfig.decision_period must be a positive multiple of {STATE_PERIOD} s, "
+                             f"got {self.decision_period}")
         for name in ("points_per_step", "threshold", "hover_clearance", "max_game_time", "settle_ball_time"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"GameConfig.{name} must be positive, got {v}")
-        if not (math.isfinite(self.time_cost) and self.time_cost >= 0 and self.settle_time >= 0):
-            raise ValueError("time_cost and settle_time must be non-negative")
+                raise EnvError(f"GameConfig.{name} must be positive, got {v}")
+        for name in ("time_cost", "settle_time"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise EnvError(f"GameConfig.{name} must be >= 0, got {v}")
+
+
+@dataclass(frozen=True)
+class GameSnapshot:
+    """What a running game shows now, truth included (``GuessingGameEnv.snapshot()``; recorders read this).
+
+    Attributes:
+        game_time: Game time since the reset [s].
+        p_positive: Latest filtered P(positive mood) from the HMM (0.5 before the first decided step).
+        body_state: Latest body state 0..9 = A..J (Table 3-10), ``NO_STATE`` (10) before the first.
+        scores: The points of box A and box B (a copy).
+        decision_time: Game time of the release [s]; None before it.
+        outcome: ``"A"``, ``"B"``, ``"missed"`` once the ball has come to rest, else None.
+        preferred_box: The person's hidden preference.
+        true_mood: The person's hidden mood now (0 positive, 1 negative).
+    """
+
+    game_time: float
+    p_positive: float
+    body_state: int
+    scores: dict[str, float]
+    decision_time: float | None
+    outcome: str | None
+    preferred_box: str
+    true_mood: int
 
 
 class _Trajectory:
@@ -83,17 +113,18 @@ class _Trajectory:
 
     def __init__(self, start: np.ndarray, goal: np.ndarray, t0: float, slew: np.ndarray, min_duration: float):
         self.start, self.goal, self.t0 = start.copy(), goal.copy(), t0
-        self.duration = max(min_duration, float((1.875 * np.abs(goal - start) / slew).max(initial=0.0)))
+        peak = MIN_JERK_PEAK_SPEED * np.abs(goal - start) / slew  # no joint's peak speed above its slew limit
+        self.duration = max(min_duration, float(peak.max(initial=0.0)))
 
     def __call__(self, t: float) -> np.ndarray:
-        s = 1.0 if self.duration <= 0 else min(max((t - self.t0) / self.duration, 0.0), 1.0)
-        s = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
-        return self.start + s * (self.goal - self.start)
+        return self.sample([t])[0]
 
     def sample(self, times: list[float]) -> np.ndarray:
-        """Targets (len(times), 16) at the given times, each row equal to ``self(t)``."""
-        s = np.array([1.0 if self.duration <= 0 else min(max((t - self.t0) / self.duration, 0.0), 1.0) for t in times])
-        s = np.array([v**3 * (10.0 - 15.0 * v + 6.0 * v * v) for v in s.tolist()])
+        """Targets (len(times), 16) at the given times [s]."""
+        if self.duration <= 0:
+            s = np.ones(len(times))
+        else:
+            s = min_jerk((np.asarray(times, dtype=float) - self.t0) / self.duration)
         return self.start + s[:, None] * (self.goal - self.start)
 
     def done(self, t: float) -> bool:
@@ -127,17 +158,21 @@ class GuessingGameEnv(gym.Env):
 
     | key | space | meaning | unit |
     | --- | --- | --- | --- |
-    | ``p_positive`` | Box(0, 1, (1,)) | latest filtered P(positive mood) from the HMM (0.5 before the first) | - |
+    | ``p_positive`` | Box(0, 1, (1,), float64) | latest filtered P(positive mood) from the HMM (0.5 before) | - |
     | ``mood`` | Discrete(3) | decoded mood: 0 positive, 1 negative, 2 none yet | - |
     | ``body_state`` | Discrete(11) | latest body state 0..9 = A..J (Table 3-10), 10 = none/undecided | - |
     | ``hover`` | Discrete(3) | hand settled over box A (0), box B (1), or elsewhere/moving (2) | - |
-    | ``dwell`` | Box(0, inf, (1,)) | time the hand has been settled over the current box | s |
-    | ``scores`` | Box(-inf, inf, (2,)) | the thesis' points of box A and box B | points |
-    | ``hand_pos`` | Box(-inf, inf, (3,)) | left hand site (``left_hand``) in the robot frame | m |
+    | ``dwell`` | Box(0, 1e4, (1,), float64) | time the hand has been settled over the current box | s |
+    | ``scores`` | Box(-1e5, 1e5, (2,), float64) | the thesis' points of box A and box B | points |
+    | ``hand_pos`` | Box(-3, 3, (3,), float64) | left hand site (``left_hand``) in the robot frame | m |
     | ``holding`` | Discrete(2) | 1 while the gripper holds the ball | - |
-    | ``time`` | Box(0, inf, (1,)) | game time | s |
-    | ``qpos``, ``qvel`` | Box(16,) | ``obs_mode="full"`` only: joint angles (within limits) and speeds (within
-      twice the no-load speed), ``Twin.joint_names`` order | rad, rad/s |
+    | ``time`` | Box(0, 1e4, (1,), float64) | game time | s |
+    | ``qpos`` | Box(lower, upper, (16,), float64) | ``obs_mode="full"`` only: joint angles | rad |
+    | ``qvel`` | Box(-vmax, vmax, (16,), float64) | ``obs_mode="full"`` only: joint speeds | rad/s |
+
+    The bounds 1e4 s and 1e5 points are never reached (an episode lasts minutes). ``qpos`` lies within the
+    joint limits (``Twin.lower``, ``Twin.upper``), ``qvel`` within twice each drive's no-load speed (``vmax``),
+    both in ``Twin.joint_names`` order. ``tests/test_env_docs.py`` checks this table against the spaces.
 
     Scores follow thesis 4.2.2: each 100 ms step whose decoded mood is positive while the hand was settled
     over a box adds ``points_per_step`` to that box, a negative step subtracts it. The perception pipeline
@@ -186,7 +221,7 @@ class GuessingGameEnv(gym.Env):
 
     * v0: initial version. December 2026, Gymnasium conventions only (every seeded episode is unchanged):
       ``step()`` after the end raises, ``dt`` and ``metadata["render_fps"] = 1 / dt`` (was 10),
-      ``options["preferred_box"]`` other than "A", "B" or None raises. December 2026 (issue 16), speed only
+      ``options["preferred_box"]`` other than "A", "B" or None raises. December 2026, speed only
       (every seeded episode is unchanged): a tick's physics through ``envs.physics`` (one ``mj_forward`` per
       tick), the person's streams rendered once per step, a leaner face-CNN forward; the native vector env.
     """
@@ -201,9 +236,9 @@ class GuessingGameEnv(gym.Env):
                  use_face: bool = True, face_stride: int = 2, show_person: bool = True,
                  real_faces: RealFaceBank | None = None) -> None:  # fmt: skip
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+            raise EnvError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         if obs_mode not in ("default", "full"):
-            raise ValueError(f"obs_mode must be 'default' or 'full', got {obs_mode!r}")
+            raise EnvError(f"obs_mode must be 'default' or 'full', got {obs_mode!r}")
         self.render_mode = render_mode
         self.obs_mode = obs_mode
         self.camera = camera
@@ -215,11 +250,12 @@ class GuessingGameEnv(gym.Env):
         self.face_stride = int(face_stride)
         self.show_person = show_person
         if real_faces is not None and not isinstance(real_faces, RealFaceBank):
-            raise ValueError("real_faces must be a perception.streams.synthetic_face.RealFaceBank or None")
+            raise EnvError("real_faces must be a perception.streams.synthetic_face.RealFaceBank or None")
         self.real_faces = real_faces
         self.twin = Twin(control_rate=100.0, timestep=self.config.physics_timestep)
-        if camera not in [self.twin.model.camera(i).name for i in range(self.twin.model.ncam)]:
-            raise ValueError(f"unknown camera {camera!r}")
+        cameras = [self.twin.model.camera(i).name for i in range(self.twin.model.ncam)]
+        if camera not in cameras:
+            raise EnvError(f"unknown camera {camera!r}; valid: {', '.join(cameras)}")
         self._ticks_per_step = round(self.config.decision_period / STATE_PERIOD)
         fps = 1.0 / self.dt
         self.metadata = {**type(self).metadata, "render_fps": round(fps) if math.isclose(fps, round(fps)) else fps}
@@ -264,21 +300,21 @@ class GuessingGameEnv(gym.Env):
         options = dict(options or {})
         unknown = set(options) - {"preferred_box", "traits", "start"}
         if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; valid: preferred_box, traits, start")
+            raise EnvError(f"unknown reset options {sorted(unknown)}; valid: preferred_box, traits, start")
         start = options.get("start", "gripped")
         if start not in ("gripped", "take_this"):
-            raise ValueError(f"options['start'] must be 'gripped' or 'take_this', got {start!r}")
+            raise EnvError(f"options['start'] must be 'gripped' or 'take_this', got {start!r}")
         rng = self.np_random
         preferred = options.get("preferred_box")
         if preferred is None:
             preferred = BOXES[int(rng.integers(2))]
         elif preferred not in BOXES:  # "" or "a" is a mistake, not "pick one at random"
-            raise ValueError(f"options['preferred_box'] must be 'A', 'B' or None (random), got {preferred!r}")
+            raise EnvError(f"options['preferred_box'] must be 'A', 'B' or None (random), got {preferred!r}")
         traits = options.get("traits")
         if traits is None:
             traits = sample_traits(rng, self.person_ranges)
         if not isinstance(traits, GamePersonTraits):
-            raise ValueError("options['traits'] must be an envs.person.GamePersonTraits")
+            raise EnvError("options['traits'] must be an envs.person.GamePersonTraits")
         self.person = GamePerson(rng.spawn(1)[0], preferred, traits, face_images=self.face_images,
                                  real_faces=self.real_faces)  # fmt: skip
         from perception.estimator import MoodEstimator
@@ -356,7 +392,7 @@ class GuessingGameEnv(gym.Env):
     def _validate_action(self, action: Any) -> None:
         """Raise ``ValueError`` for an action ``step`` would refuse (changes nothing)."""
         if not self.action_space.contains(action):
-            raise ValueError(f"action must be 0 (box A), 1 (box B) or 2 (release), got {action!r}")
+            raise EnvError(f"action must be 0 (box A), 1 (box B) or 2 (release), got {action!r}")
 
     def _apply_action(self, action: Any) -> None:
         """High-level action: start the move to a box, or open the gripper."""
@@ -557,6 +593,21 @@ class GuessingGameEnv(gym.Env):
             if self.person
             else {},
         }
+
+    def snapshot(self) -> GameSnapshot:
+        """The game's state now, for recorders and viewers (read-only: changing it changes nothing)."""
+        if self.person is None:
+            raise RuntimeError("call reset() before snapshot()")
+        return GameSnapshot(
+            game_time=self.twin.time - self._game_t0,
+            p_positive=self._p_positive,
+            body_state=self._body_state,
+            scores=dict(self.scores),
+            decision_time=None if self._released_at is None else self._released_at - self._game_t0,
+            outcome=self._outcome,
+            preferred_box=self.person.preferred_box,
+            true_mood=self.person.mood,
+        )
 
     def command(self, utterance: str):
         """A voice command (thesis Appendix A) as an env-level event; returns the robot's ``Reply``.

@@ -24,6 +24,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from envs.errors import EnvError
 from perception.streams.person import PersonChunk, SyntheticPerson, mood_timeline
 from perception.streams.person import PersonTraits as StreamTraits
 from perception.streams.synthetic_face import RealFaceBank
@@ -43,7 +44,7 @@ class GamePersonTraits:
     Attributes:
         expressiveness: Face expressiveness in [0, 1].
         noise_std: Extra white Kinect joint noise [m], on top of the noise model fitted to real recordings
-            (``perception.streams.kinect_noise``; issue 12).
+            (``perception.streams.kinect_noise``).
         drop_rate: Share of dropped skeleton frames.
         reaction_delay: Delay between the ball's position and the person's reaction [s].
         mood_inertia: Time constant of the mood's drift [s].
@@ -63,13 +64,13 @@ class GamePersonTraits:
         for f in fields(self):
             v = getattr(self, f.name)
             if not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise ValueError(f"GamePersonTraits.{f.name} must be a finite number, got {v!r}")
+                raise EnvError(f"GamePersonTraits.{f.name} must be a finite number, got {v!r}")
         for name in ("expressiveness", "preference", "mood_noise"):
             if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"GamePersonTraits.{name} must be in [0, 1], got {getattr(self, name)}")
+                raise EnvError(f"GamePersonTraits.{name} must be in [0, 1], got {getattr(self, name)}")
         for name in ("reaction_delay", "mood_inertia"):
             if not 0.0 <= getattr(self, name) <= 10.0:
-                raise ValueError(f"GamePersonTraits.{name} must be in [0, 10] s, got {getattr(self, name)}")
+                raise EnvError(f"GamePersonTraits.{name} must be in [0, 10] s, got {getattr(self, name)}")
         self.stream_traits()  # validates the stream traits
 
     def stream_traits(self) -> StreamTraits:
@@ -97,7 +98,7 @@ def sample_traits(rng: np.random.Generator, ranges: PersonTraitRanges | None = N
     for f in fields(ranges):
         lo, hi = getattr(ranges, f.name)
         if hi < lo:
-            raise ValueError(f"PersonTraitRanges.{f.name}: {hi} < {lo}")
+            raise EnvError(f"PersonTraitRanges.{f.name} must be (low, high) with low <= high, got ({lo}, {hi})")
         values[f.name] = float(lo if lo == hi else rng.uniform(lo, hi))
     return GamePersonTraits(**values)
 
@@ -117,7 +118,7 @@ class GamePerson:
     def __init__(self, rng: np.random.Generator, preferred_box: str, traits: GamePersonTraits | None = None,
                  *, face_images: bool = True, real_faces: RealFaceBank | None = None) -> None:  # fmt: skip
         if preferred_box not in BOXES:
-            raise ValueError(f"preferred_box must be one of {BOXES}, got {preferred_box!r}")
+            raise EnvError(f"preferred_box must be one of {BOXES}, got {preferred_box!r}")
         self.preferred_box = preferred_box
         self.traits = traits or GamePersonTraits()
         r_streams, r_own, self._r_noise = rng.spawn(3)
@@ -183,7 +184,7 @@ class GamePerson:
             for :meth:`render`.
         """
         if ball_over not in (None, *BOXES):
-            raise ValueError(f"ball_over must be 'A', 'B' or None, got {ball_over!r}")
+            raise EnvError(f"ball_over must be 'A', 'B' or None, got {ball_over!r}")
         pull = self._pull(ball_over)
         if pull is not None:
             self.valence += self._alpha * (pull - self.valence)

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from envs.errors import EnvError
 from envs.guessing_game_v0 import ACTION_A, ACTION_B, ACTION_RELEASE, HOVER_NONE
 from seamless_sim.errors import InvalidInputError
 
@@ -38,8 +39,11 @@ class ThesisPolicy:
     """
 
     def __init__(self, threshold: float = 80.0, dwell: float = 6.0, first_box: int = ACTION_A) -> None:
-        if not threshold > 0 or not dwell > 0 or first_box not in (ACTION_A, ACTION_B):
-            raise ValueError("threshold and dwell must be positive, first_box 0 (A) or 1 (B)")
+        for name, value in (("threshold", threshold), ("dwell", dwell)):
+            if not value > 0:
+                raise EnvError(f"ThesisPolicy.{name} must be > 0, got {value}")
+        if first_box not in (ACTION_A, ACTION_B):
+            raise EnvError(f"ThesisPolicy.first_box must be 0 (A) or 1 (B), got {first_box!r}")
         self.threshold, self.dwell, self.first_box = float(threshold), float(dwell), int(first_box)
         self.reset()
 
@@ -77,7 +81,7 @@ class RandomPolicy:
     def __init__(self, rng: np.random.Generator | None = None, p_release: float = 0.05,
                  action_space: Any = None) -> None:  # fmt: skip
         if not 0.0 <= p_release <= 1.0:
-            raise ValueError(f"p_release must be in [0, 1], got {p_release}")
+            raise EnvError(f"RandomPolicy.p_release must be in [0, 1], got {p_release}")
         self.rng = rng if rng is not None else np.random.default_rng()
         self.p_release = float(p_release)
         # A Box action space (GuessingGameJoint-v0): uniform joint targets instead of box choices.

@@ -13,9 +13,14 @@ The replay (rerun-sdk 0.41, written offline; ``rerun FILE`` opens it) holds, on 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
+import gymnasium as gym
 import numpy as np
+
+from envs.episode import EpisodeResult, EpisodeSpec, make_env, run_episode
+from envs.guessing_game_v0 import GuessingGameEnv
+from seamless_sim import replay
+from seamless_sim.twin import VideoWriter
 
 __all__ = ["record_episode"]
 
@@ -24,36 +29,38 @@ class _EpisodeRecorder:
     """Called after every 100 ms tick of a GuessingGameEnv: samples the episode for the replay, renders video.
 
     The replay is written at the end (``close``) with ``seamless_sim.replay``'s column logging: the scene's
-    geometry and body poses (``log_twin_trajectory``), joint angles and targets, and the game's series.
+    geometry and body poses (``log_twin_trajectory``), joint angles and targets, and the game's series. It
+    reads the env through its public surface only: ``twin``, ``snapshot()``, ``person_world_points()``,
+    ``render()``.
     """
 
-    def __init__(self, env: Any, rrd_path: Path | None, video_path: Path | None, fps: float = 10.0) -> None:
+    def __init__(self, env: GuessingGameEnv, rrd_path: Path | None, video_path: Path | None,
+                 fps: float = 10.0) -> None:  # fmt: skip
         self.env = env
         self.rrd_path = rrd_path
-        self.video = None
+        self.video: VideoWriter | None = None
         self.samples: dict[str, list] = {k: [] for k in ("t", "qpos", "q", "targets", "p_positive", "true_mood",
                                                          "score_A", "score_B", "body_state", "person")}  # fmt: skip
         self.events: list[tuple[float, str]] = []
         if video_path is not None:
-            from seamless_sim.twin import VideoWriter
-
             self.video = VideoWriter(video_path, fps=fps)
 
     def now(self) -> float:
-        return float(self.env.twin.time - self.env._game_t0)
+        return float(self.env.snapshot().game_time)
 
-    def __call__(self, env: Any) -> None:
+    def __call__(self, env: GuessingGameEnv) -> None:
         if self.rrd_path is not None:
             s = self.samples
-            s["t"].append(self.now())
+            snap = env.snapshot()
+            s["t"].append(float(snap.game_time))
             s["qpos"].append(env.twin.data.qpos.copy())
             s["q"].append(env.twin.joint_positions())
             s["targets"].append(env.twin.targets)
-            s["p_positive"].append(env._p_positive)
-            s["true_mood"].append(1.0 - env.person.mood)  # 1 = positive, like p_positive
-            s["score_A"].append(env.scores["A"])
-            s["score_B"].append(env.scores["B"])
-            s["body_state"].append(env._body_state)
+            s["p_positive"].append(snap.p_positive)
+            s["true_mood"].append(1.0 - snap.true_mood)  # 1 = positive, like p_positive
+            s["score_A"].append(snap.scores["A"])
+            s["score_B"].append(snap.scores["B"])
+            s["body_state"].append(snap.body_state)
             s["person"].append(env.person_world_points())
         if self.video is not None:
             self.video.write(env.render())
@@ -66,9 +73,7 @@ class _EpisodeRecorder:
             self.video.close()
         if self.rrd_path is None or not self.samples["t"]:
             return
-        import rerun as rr
-
-        from seamless_sim import replay
+        import rerun as rr  # optional: only when a replay is written
 
         s = self.samples
         t = np.asarray(s["t"])
@@ -94,22 +99,17 @@ class _EpisodeRecorder:
             replay.close_recording(rec)
 
 
-def record_episode(spec: Any, out_dir: Path, *, video: bool = True, rrd: bool = True, camera: str = "overview",
-                   width: int = 480, height: int = 360) -> tuple[Any, list[Path]]:  # fmt: skip
-    """Play one episode (``envs.rollout.EpisodeSpec``) and record it.
+def record_episode(spec: EpisodeSpec, out_dir: Path, *, video: bool = True, rrd: bool = True,
+                   camera: str = "overview", width: int = 480,
+                   height: int = 360) -> tuple[EpisodeResult, list[Path]]:  # fmt: skip
+    """Play one episode and record it.
 
     Returns:
         The ``EpisodeResult`` (identical to ``run_episode(spec)``) and the files written:
         ``episode_<seed>.mp4`` and/or ``episode_<seed>.rrd`` in ``out_dir``.
     """
-    import gymnasium as gym
-
-    import envs  # noqa: F401
-    from envs.rollout import run_episode
-
     out_dir = Path(out_dir)
-    env = gym.make(spec.env_id, render_mode="rgb_array", camera=camera, width=width, height=height,
-                   **spec.env_kwargs)  # fmt: skip
+    env = make_env(spec, render_mode="rgb_array", camera=camera, width=width, height=height)
     u = env.unwrapped
     mp4 = out_dir / f"episode_{spec.seed}.mp4" if video else None
     rrd_path = out_dir / f"episode_{spec.seed}.rrd" if rrd else None
@@ -117,13 +117,13 @@ def record_episode(spec: Any, out_dir: Path, *, video: bool = True, rrd: bool = 
     u.tick_callback = recorder
     last = {"hover": None}
 
-    def on_step(e: Any) -> None:
-        info = u._info()
-        if u._released_at is not None and last["hover"] != "released":
-            recorder.event(f"released at {u._released_at - u._game_t0:.1f} s; scores {info['scores']}")
+    def on_step(e: gym.Env) -> None:
+        snap = u.snapshot()
+        if snap.decision_time is not None and last["hover"] != "released":
+            recorder.event(f"released at {snap.decision_time:.1f} s; scores {snap.scores}")
             last["hover"] = "released"
-        if info["outcome"] is not None:
-            recorder.event(f"outcome {info['outcome']} (preferred {info['preferred_box']})")
+        if snap.outcome is not None:
+            recorder.event(f"outcome {snap.outcome} (preferred {snap.preferred_box})")
 
     try:
         result = run_episode(spec, env=env, frame_callback=on_step)

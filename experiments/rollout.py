@@ -1,9 +1,9 @@
 """Headless guessing-game rollouts: N seeded episodes with a policy and a person population.
 
-Thin entry point of ``envs.rollout`` (the same as ``seamless-sim rollout``); see ``--help``.
+Thin entry point of ``seamless_sim.commands.rollout`` (the same as ``seamless-sim rollout``); see ``--help``.
 """
 
-from envs.rollout import main
+from seamless_sim.commands.rollout import main
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -18,9 +18,9 @@ EXIT_ERROR = 2  # bad input, unreadable or unwritable files (argparse's own code
 EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT, as shells report it)
 
 # Subcommand -> (module with ``HELP: str``, ``add_arguments(parser)``, ``run(args) -> int``; one-line summary).
-# The summary lives here so that ``seamless-sim --help`` imports no command module: the rollout and demo
-# modules live in ``envs``, whose import pulls in Gymnasium and MuJoCo. Only the chosen command's module is
-# imported, and command modules import their heavy dependencies inside ``run``.
+# The summary lives here so that ``seamless-sim --help`` imports no command module (the rollout and demo
+# commands import ``envs``, which pulls in Gymnasium and MuJoCo). Only the chosen command's module is
+# imported, and command modules import their heavy dependencies inside ``run`` where they can.
 COMMANDS: dict[str, tuple[str, str]] = {  # fmt: skip
     "info": ("seamless_sim.commands.info",
              "print the robot model summary: joints, limits, drives, servo figures"),
@@ -39,10 +39,10 @@ COMMANDS: dict[str, tuple[str, str]] = {  # fmt: skip
                "evolve emotional gestures with the interactive GA (resumable)"),
     "replay": ("seamless_sim.commands.replay",
                "open an .rrd replay, or re-simulate a gesture of a library into .mp4/.rrd"),
-    # Commands whose code lives in envs (which builds on seamless_sim, never the reverse): looked up by name.
-    "rollout": ("envs.rollout",
+    "rollout": ("seamless_sim.commands.rollout",
                 "run guessing-game episodes headless with a policy; write results as they finish"),
-    "demo": ("envs.demo", "play one headless guessing-game episode (thesis policy); write .mp4 and .rrd"),
+    "demo": ("seamless_sim.commands.game_demo",
+             "play one headless guessing-game episode (thesis policy); write .mp4 and .rrd"),
 }
 
 

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["min_jerk"]
+__all__ = ["MIN_JERK_PEAK_SPEED", "min_jerk"]
+
+# Peak speed of a minimum-jerk move over its mean speed: d/ds of the profile at s = 1/2 (15/8).
+MIN_JERK_PEAK_SPEED = 1.875
 
 
 def min_jerk(s: np.ndarray) -> np.ndarray:

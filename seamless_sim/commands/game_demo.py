@@ -12,6 +12,10 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+from envs.episode import EpisodeSpec
+from envs.recording import record_episode
+from perception.io import prepare_output_dir, write_text
+
 HELP = "play one headless guessing-game episode (thesis policy); print the outcome, write .mp4 and .rrd"
 
 
@@ -25,10 +29,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Play, record, report."""
-    from envs.recording import record_episode
-    from envs.rollout import EpisodeSpec
-    from perception.io import prepare_output_dir, write_text
-
     prepare_output_dir(args.out)
     spec = EpisodeSpec(seed=args.seed, env_kwargs={"face_images": not args.face_scores})
     print(f"Guessing game, seed {args.seed}: the robot holds the ball and reads the person's mood "
