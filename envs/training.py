@@ -230,13 +230,15 @@ def _imitate(model: Any, data: dict[str, Any], config: PPOConfig, progress: bool
             "nll": nll}  # fmt: skip
 
 
-def _save_model(model: Any, path: Path) -> None:
+def _save_model(model: Any, *paths: Path) -> None:
+    """Serialise the model once and write the same bytes to every path (each atomically)."""
     from perception.io import atomic_write
 
     buf = io.BytesIO()
     model.save(buf)
-    with atomic_write(path, "wb") as fh:
-        fh.write(buf.getvalue())
+    for path in paths:
+        with atomic_write(path, "wb") as fh:
+            fh.write(buf.getvalue())
 
 
 def _callback(config: PPOConfig, out: Path, progress: bool, episodes_done: int) -> Any:
@@ -352,8 +354,7 @@ def train_ppo(
         model.learn(remaining, callback=_callback(config, out, progress, episodes_done), reset_num_timesteps=False)
     wall = time.perf_counter() - t0
     venv.close()
-    _save_model(model, out / STATE_MODEL)
-    _save_model(model, out / FINAL_MODEL)
+    _save_model(model, out / STATE_MODEL, out / FINAL_MODEL)  # the final policy is also the resume point
     rows = _read_log(out / EPISODES_CSV)
     plot_curves(rows, out / "ppo_curves.png")
     tail = rows[-200:]

@@ -10,7 +10,6 @@ JSON and Markdown.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import pickle
 import platform
@@ -18,6 +17,8 @@ import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
+
+from seamless_sim.scripting import write_results
 
 DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "bench_distributed"
 
@@ -106,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     ]
     print("\n".join(lines))
     args.out.mkdir(parents=True, exist_ok=True)
-    write_text(args.out / "bench_distributed.json", json.dumps(doc, indent=2) + "\n")
+    write_results(args.out / "bench_distributed.json", doc, indent=2)
     write_text(args.out / "bench_distributed.md", "\n".join(lines) + "\n")
     return 0 if same else 1
 

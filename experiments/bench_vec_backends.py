@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import functools
-import json
 import os
 import platform
 import sys
@@ -20,6 +19,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from seamless_sim.scripting import write_results
 
 DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "bench_vec_backends"
 _ID = "Seamless/GuessingGame-v0"
@@ -121,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
         "results": rows,
     }
     args.out.mkdir(parents=True, exist_ok=True)
-    write_text(args.out / "bench_vec_backends.json", json.dumps(doc, indent=2) + "\n")
+    write_results(args.out / "bench_vec_backends.json", doc, indent=2)
     write_text(args.out / "bench_vec_backends.md", "\n".join(lines) + "\n")
     return 0
 

@@ -101,8 +101,8 @@ def run_cell(
     """Play one cell's episodes (or take ``played`` = (results, wall) from a run of the grid) and summarise."""
     from envs.rollout import run_episodes, summarize
 
-    specs = cell_specs(cell, args)
     if played is None:
+        specs = cell_specs(cell, args)
         t0 = time.perf_counter()
         results = run_episodes(specs, workers=args.workers, mode=args.mode, progress=not args.quiet)
         wall: float | None = time.perf_counter() - t0

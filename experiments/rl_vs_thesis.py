@@ -11,12 +11,13 @@ point). JSON, Markdown and PNG go to --out.
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import sys
 import time
 from pathlib import Path
 from typing import Any
+
+from seamless_sim.scripting import markdown_table, write_results
 
 DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "rl_vs_thesis"
 
@@ -82,15 +83,16 @@ def _line(c: dict[str, Any]) -> str:
 
 def table(doc: dict[str, Any]) -> str:
     """The Markdown table of the cells."""
-    lines = ["| cell | persons | success [%] (95 % Wilson CI) | decision time mean / median / p90 [s] | truncated |",
-             "| --- | ---: | ---: | ---: | ---: |"]  # fmt: skip
+    header = ["cell", "persons", "success [%] (95 % Wilson CI)", "decision time mean / median / p90 [s]",
+              "truncated"]  # fmt: skip
+    rows = []
     for c in doc["cells"]:
         lo, hi = c["success_ci95"]
         times = " / ".join(_fmt(c[k], "") for k in ("decision_time_mean_s", "decision_time_median_s",
                                                      "decision_time_p90_s"))  # fmt: skip
-        lines.append(f"| `{c['name']}` | {c['episodes']} | {100 * c['success_rate']:.1f} [{100 * lo:.1f}, "
-                     f"{100 * hi:.1f}] | {times} | {c['truncated']} |")  # fmt: skip
-    return "\n".join(lines) + "\n"
+        success = f"{100 * c['success_rate']:.1f} [{100 * lo:.1f}, {100 * hi:.1f}]"
+        rows.append([f"`{c['name']}`", c["episodes"], success, times, c["truncated"]])
+    return markdown_table(header, rows, align="lrrrr")
 
 
 def plot(doc: dict[str, Any], path: Path) -> None:
@@ -160,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
         },
         "results": doc,
     }
-    write_text(out / "rl_vs_thesis.json", json.dumps(doc, indent=2, default=str) + "\n")
+    write_results(out / "rl_vs_thesis.json", doc, indent=2)
     write_text(out / "rl_vs_thesis.md", table(doc["results"]))
     plot(doc["results"], out / "rl_vs_thesis.png")
     print(table(doc["results"]))

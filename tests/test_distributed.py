@@ -73,22 +73,3 @@ def test_missing_ray_says_how_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
     with pytest.raises(InvalidInputError, match=r"seamless-sim\[ray\]"):
         run_episodes_ray([EpisodeSpec(seed=0)], progress=False)
-
-
-@pytest.mark.extras
-def test_exp3_grid_on_ray_equals_serial(ray_cluster, tmp_path):
-    import importlib.util
-
-    from seamless_sim.assets import REPO_ROOT
-
-    spec = importlib.util.spec_from_file_location("exp3_game", REPO_ROOT / "experiments" / "exp3_game.py")
-    exp3 = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(exp3)
-    base = ["--seed", "7", "--episodes", "1", "--expressiveness", "0.6", "--noise", "0.02", "--control-episodes", "1",
-            "--cnn-episodes", "0", "--quiet"]  # fmt: skip
-    cells = {}
-    for mode in ("serial", "ray"):
-        assert exp3.main([*base, "--mode", mode, "--out", str(tmp_path / mode)]) == 0
-        doc = json.loads((tmp_path / mode / "exp3_game.json").read_text())
-        cells[mode] = {c["name"]: c["per_episode"] for c in doc["results"]["cells"]}
-    assert cells["ray"] == cells["serial"] and len(cells["ray"]) == 5

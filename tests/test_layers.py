@@ -7,11 +7,9 @@ REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("perception", "seamless_sim", "envs", "experiments")
 # perception -> nothing of ours; seamless_sim -> perception; envs -> both; the CLI and the scripts -> all.
 _CLI = ("seamless_sim.cli", "seamless_sim.__main__", "seamless_sim.commands")
-# Known exceptions in envs/, left to its owner (named in docs/architecture.md); nothing may be added here.
-_KNOWN_CYCLES = [{"envs.distributed", "envs.recording", "envs.rollout"}]
-_KNOWN_UPWARD = {("envs.rollout", "seamless_sim.cli")}
-# Tests that still load a script in-process (their owners move them to the run_script fixture of conftest.py).
-_KNOWN_SCRIPT_LOADERS = {"test_distributed.py", "test_rl_vs_thesis.py"}
+# Known exceptions (named in docs/architecture.md); nothing may be added here.
+_KNOWN_CYCLES: list[set[str]] = []
+_KNOWN_UPWARD: set[tuple[str, str]] = set()
 
 
 def layer(module: str) -> int:
@@ -124,7 +122,7 @@ def test_nothing_imports_a_script_or_a_test():
     assert all(a.startswith("experiments") for a, _ in offenders), sorted(offenders)
     for path in (REPO / "tests").glob("*.py"):
         text = path.read_text()
-        if path.name not in {Path(__file__).name, *_KNOWN_SCRIPT_LOADERS}:  # scripts run in conftest.run_script
+        if path.name != Path(__file__).name:  # scripts run in conftest.run_script
             assert "spec_from_file_location" not in text and "runpy" not in text, f"{path.name} loads a script"
         for node in ast.walk(ast.parse(text)):
             if isinstance(node, (ast.Import, ast.ImportFrom)):

@@ -1,23 +1,14 @@
 """experiments/rl_vs_thesis.py: the thesis rule's threshold sweep on shared persons, tables and plot."""
 
-import importlib.util
 import json
 
-from seamless_sim.assets import REPO_ROOT
 
-
-def _script():
-    spec = importlib.util.spec_from_file_location("rl_vs_thesis", REPO_ROOT / "experiments" / "rl_vs_thesis.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_threshold_sweep_on_the_same_persons(tmp_path):
+def test_threshold_sweep_on_the_same_persons(tmp_path, run_script):
     out = tmp_path / "r"
     argv = ["--thresholds", "60", "80", "--episodes", "2", "--seed", "31", "--control-episodes", "1",
             "--face-scores", "--mode", "serial", "--quiet", "--out", str(out), "--policy", "rnd=random"]  # fmt: skip
-    assert _script().main(argv) == 0
+    res = run_script("rl_vs_thesis", *argv)
+    assert res.returncode == 0, res.stderr
     doc = json.loads((out / "rl_vs_thesis.json").read_text())
     cells = {c["name"]: c for c in doc["results"]["cells"]}
     assert set(cells) == {"thesis@60", "thesis@80", "thesis@80,control", "rnd", "rnd,control"}
