@@ -130,7 +130,7 @@ def run_cell(
         "use_body": cell["use_body"],
         "face_images": cell["face_images"],
         "person_ranges": {k: list(v) for k, v in vars(cell["env_kwargs"]["person_ranges"]).items()},
-        "seeds": [specs[0].seed, specs[-1].seed],
+        "seeds": [results[0].seed, results[-1].seed],  # results come in spec order
         "episodes": summary["episodes"],
         "success_rate": summary["success_rate"],
         "success_ci95": summary["success_ci95"],
