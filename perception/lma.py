@@ -1,68 +1,10 @@
 """Laban Movement Analysis (LMA) features of the head-hands triangle and the elbows, one row every 100 ms.
 
-The features of thesis section 3.2.3 (SPEC.md section 3), computed by :func:`lma_features` from a Kinect
-:class:`~perception.streams.skeleton.SkeletonSequence`, or by :func:`lma_features_from_points` from plain
-point tracks (for example the robot's own head and hand sites, issue 5):
-
-=================== ====== ===================================================================================
-feature             unit   definition (per 100 ms step ``n``; all windows centred on the step)
-=================== ====== ===================================================================================
-``dx, dy, dz``      m      triangle centroid (head, left hand, right hand) minus the reference point
-                           (SpineMid by default, SPEC.md section 3), along the feature axes (below); mean
-                           over the step's frames
-``l1, l2, l3``      m      side lengths: ``l1`` = head-left hand, ``l2`` = left hand-right hand,
-                           ``l3`` = right hand-head; mean over the step's frames
-``shoulder_width``  m      ShoulderLeft-ShoulderRight distance, median over the 1 s motion window
-``speed``           m/s    hand-motion speed (step 3 below): mean over the two hands per frame, median
-                           over the 0.5 s speed window (the median ignores the brief peak of a posture
-                           change); Eq. 3-3's 0.39 m/s applies to this signal
-``motion``          m/s    the same per-frame hand-motion speed, median over the 1 s motion window
-                           (the "hands moving" gate of :mod:`perception.states`)
-``direction_change`` rad   elbow-angle frequency magnitude over the 2 s window, see below
-=================== ====== ===================================================================================
-
-Axes and signs: ``dy`` is the vertical offset (positive = above the reference point). With the default
-:data:`AXES_KINECT` (a person facing the Kinect), ``dx`` is along camera +x (toward the person's right) and
-``dz`` is along camera -z, i.e. **toward the camera = in front of the person** (positive = hands and head
-ahead of the pelvis, matching the positive dz of thesis Table 3-9). Other frames pass ``axes`` (rows: the
-unit vectors of dx, dy, dz in the input frame), e.g. :data:`AXES_X_FORWARD_Z_UP` for a z-up, x-forward frame
-(the robot's). All features are unchanged by translating the input.
-
-Signal path (every number here is a module constant):
-
-1. **Resampling** onto a uniform 30 Hz grid aligned with the 100 ms steps (frame ``k`` at ``t0 + k/30``;
-   step ``n`` = frames ``3n .. 3n+2``, covering ``[t0 + 0.1 n, t0 + 0.1 (n+1))``). Each joint is linearly
-   interpolated between its tracked samples across gaps (dropped frames or untracked joints) of at most
-   :data:`MAX_GAP` = 0.5 s; longer gaps stay missing (NaN) and are never filled or held.
-2. **Smoothing** of the triangle and shoulder points: a running median of :data:`MEDIAN_TAPS` = 5 frames
-   (rejects the jumps of "inferred" Kinect joints, which last one to three frames), then a Gaussian of
-   :data:`SMOOTH_SIGMA` = 50 ms (-1 dB at 1.5 Hz). The elbow angles use the unsmoothed positions (jitter
-   spreads over all spectral bins, about 0.01 rad each, and smoothing would damp the gesture band).
-3. **Hand motion** (``speed`` and ``motion``): the point of each hand is its **wrist** (the Kinect tracks
-   it better than the hand joint: on the NTU samples the hand joints are "inferred" in 44-64 % of the
-   frames, the wrists less often, and hand-only motion such as rubbing the hands is not an arm gesture);
-   the hand joint stands in where the wrist is missing. Its positions go through the same 5-frame running
-   median, then a Savitzky-Golay first derivative (:data:`SG_TAPS` = 11 frames = 0.37 s, quadratic), whose
-   norm is the hand's speed. Against the 50 ms Gaussian and central differences used before, this cuts
-   the still-wrist speed on the real NTU recordings by about a factor of two (``experiments/ntu_real.py``);
-   it passes a sinusoidal gesture at 0.5 / 1 / 2 / 3 Hz with a gain of 0.97 / 0.88 / 0.57 / 0.22 (the
-   derivative filter's response), so fast oscillations read slower than they are. Central differences of
-   the median-filtered track stand in near gaps where the derivative window is incomplete.
-4. **Per frame**: triangle, shoulder width, elbow angles (interior angle at the elbow between the upper arm
-   and the forearm, shoulder-elbow-wrist, in rad; pi = straight arm; the hand stands in for a missing
-   wrist).
-5. **Per step**: the windowed statistics of the table above. ``direction_change``: for each elbow, the
-   angle over the :data:`DC_WINDOW` = 2 s window (61 frames) centred on the step is weighted by a Hann
-   window, its weighted linear trend is removed (a slow monotonic bend is not a change of direction), and
-   its single-sided amplitude spectrum ``2 |sum_k w_k r_k exp(-2 pi i f t_k)| / sum_k w_k`` (in rad: a
-   sinusoid of amplitude ``a`` reads ``a``) is evaluated on the 2x zero-padded bin grid ``f = 0.5, 0.75,
-   ..., 5 Hz`` (``k >= 1`` of the 2 s window; 5 Hz bounds human gesture). The feature is the maximum over
-   ``f`` of the **sum of both elbows' amplitudes** (one elbow available: twice its amplitude). An elbow
-   counts for a window when at least half of the window's weight has data.
-
-Missing data: a step's shape features need the head, both hands, the reference point and both shoulders in
-at least one of its frames; speed/motion need one hand (wrist or hand joint). Where a feature cannot be computed it is NaN and
-``valid`` is False (the state classifier then flags the step, it never guesses).
+:func:`lma_features` computes the features of thesis section 3.2.3 (centroid offsets ``dx, dy, dz`` from
+SpineMid, side lengths ``l1, l2, l3``, shoulder width, hand ``speed`` and ``motion``, elbow
+``direction_change``) from a Kinect skeleton, :func:`lma_features_from_points` from plain point tracks (the
+robot's own sites). The feature table, axes, the resampling / smoothing / derivative signal path and the
+handling of missing data are in ``docs/perception.md``; every number there is a constant of this module.
 """
 
 from __future__ import annotations

@@ -1,40 +1,10 @@
 """The ten body states of thesis Table 3-10 (A..J), one every 100 ms, from LMA features (Eq. 3-1..3-4).
 
-Each valid step is first split by the **hands-moving gate** (the thesis does not define it):
-the step is *mobile* when :attr:`perception.lma.LMAFeatures.motion` (the median over the 1 s window centred on
-the step of the jitter-robust wrist speed: 5-frame running median, 11-frame Savitzky-Golay derivative; see
-:mod:`perception.lma`) is at least :data:`MOTION_SPEED_MIN` = 0.18 m/s. The median (not the mean) keeps a
-quick posture change (under half a second) from counting as a gesture, and keeps the turning points of a slow
-oscillation inside the gesture. 0.18 m/s is calibrated on real Kinect V2 recordings
-(``experiments/ntu_real.py``: 1.25 x the 95th percentile, 0.145 m/s, of ``motion`` over the 23 steps of
-visibly still seconds in the five NTU RGB+D sample files; the slowest synthetic gestures (states A and C)
-move at 0.25-0.32 m/s). Eq. 3-3's 0.39 m/s applies to :attr:`~perception.lma.LMAFeatures.speed` (the same
-wrist speed, median over 0.5 s) and Eq. 3-4's 0.488 to the elbow-angle spectrum.
-
-=====  ==================================================  ======================================
-state  condition                                           Table 3-10
-=====  ==================================================  ======================================
-A      mobile, direction_change >= 0.488, speed < 0.39     high direction change, low speed
-B      mobile, direction_change >= 0.488, speed >= 0.39    high direction change, high speed
-C      mobile, direction_change < 0.488, speed < 0.39      low direction change, low speed
-D      mobile, direction_change < 0.488, speed >= 0.39     low direction change, high speed
-E      still, l2 <= 0.19, dy >= 0.14                       closed, raised
-F      still, l2 >= shoulder width, dy < 0.14              opened, normal
-G      still, 0.19 < l2 < shoulder width, dy >= 0.14       neutral, raised
-H      still, l2 <= 0.19, dy < 0.14                        closed, normal
-I      still, l2 >= shoulder width, dy >= 0.14             opened, raised
-J      still, 0.19 < l2 < shoulder width, dy < 0.14        neutral, normal
-=====  ==================================================  ======================================
-
-Eq. 3-2 overlaps at its boundaries; here ``l2 <= 0.19`` is closed first, then ``l2 >= shoulder width`` is
-opened, and anything between is neutral.
-
-Steps without usable data (see :mod:`perception.lma`: a long tracking gap, or no frame at all) get label
-``-1`` and ``valid == False``; so do mobile steps where no elbow angle could be measured. Consumers such as
-the HMM must treat them as missing observations (no emission), never as a state.
-
-:func:`body_states` works on a whole recording; :class:`BodyStateTracker` gives the same labels online,
-chunk by chunk, each step :data:`LATENCY` seconds after its end (its features need that much future data).
+A valid step is *mobile* when its hand ``motion`` reaches :data:`MOTION_SPEED_MIN` (a gate the thesis leaves
+open, calibrated on real Kinect V2 recordings), then split by direction change and speed (A..D), else by hand
+distance and height (E..J); steps without usable data get label ``-1``. :func:`body_states` labels a whole
+recording, :class:`BodyStateTracker` the same labels online. The state table, the gate's calibration and the
+boundary rules are in ``docs/perception.md``.
 """
 
 from __future__ import annotations
