@@ -346,8 +346,7 @@ def train_ppo(
         if config.teacher_threshold is not None:
             imitation = _imitate(model, _teacher_steps(config, venv, progress), config, progress)
             imitation["wall_s"] = time.perf_counter() - t0
-            _save_model(model, out / IMITATION_MODEL)
-            _save_model(model, out / STATE_MODEL)  # a resume starts after the imitation
+            _save_model(model, out / IMITATION_MODEL, out / STATE_MODEL)  # a resume starts after imitation
             write_text(record_path, json.dumps({"config": settings, "imitation": imitation}, indent=2) + "\n")
     remaining = config.total_steps - model.num_timesteps
     if remaining > 0:
