@@ -27,6 +27,12 @@ NO_STATE = 10
 NO_MOOD = 2
 HOVER_A, HOVER_B, HOVER_NONE = 0, 1, 2
 ACTION_A, ACTION_B, ACTION_RELEASE = 0, 1, 2
+_clip = np._core.umath.clip  # the ufunc np.clip calls (its Python wrapper costs more than a small call)
+
+
+def _norm3(v: np.ndarray) -> float:
+    """``float(np.linalg.norm(v))`` of a contiguous 1-D float64 array, bit for bit (norm = sqrt(v.dot(v)))."""
+    return math.sqrt(v.dot(v))
 
 
 @dataclass(frozen=True)
@@ -421,10 +427,11 @@ class GuessingGameEnv(gym.Env):
         if not np.isfinite(q).all():
             raise ValueError("servo targets became non-finite")
         lo, hi = self._target_lo, self._target_hi
-        q = np.clip(q, lo, hi)
+        q = _clip(q, lo, hi)  # np.clip's ufunc without its Python wrapper: the same values
         if twin.quantize_targets:
-            q = np.clip(np.round(q / self._target_res) * self._target_res, lo, hi)
-        ctrl = np.repeat(d.ctrl[None], len(times), axis=0)
+            q = _clip(np.round(q / self._target_res) * self._target_res, lo, hi)
+        ctrl = np.empty((len(times), d.ctrl.shape[0]))
+        ctrl[:] = d.ctrl
         ctrl[:, self._actuators] = q
         return ctrl
 
@@ -434,7 +441,7 @@ class GuessingGameEnv(gym.Env):
         # Settled over a box = the held ball is above the box's footprint and almost still.
         over = None
         if self._released_at is None:
-            speed = float(np.linalg.norm(twin.data.qvel[self._ball_dadr : self._ball_dadr + 3]))
+            speed = _norm3(twin.data.qvel[self._ball_dadr : self._ball_dadr + 3])
             if speed < 0.05:
                 over = self._ball_over()
         if over != self._settled_over:
@@ -496,8 +503,8 @@ class GuessingGameEnv(gym.Env):
             self._body_state = s if s >= 0 else NO_STATE
 
     def _ball_near_hand(self) -> bool:
-        hand = self.twin.data.site_xpos[self.twin._site["left_hand"]]
-        return bool(np.linalg.norm(self.twin.data.xpos[self._ball_body] - hand) < 0.08)
+        d = self.twin.data
+        return _norm3(d.xpos[self._ball_body] - d.site_xpos[self.twin._site["left_hand"]]) < 0.08
 
     def _check_ball(self) -> None:
         """Detect a slip or the end of a drop: the ball at rest away from the hand, or 5 s after the release."""
@@ -506,7 +513,7 @@ class GuessingGameEnv(gym.Env):
                 return
             self._released_at = self.twin.time  # slipped out of the hand: counts as a release
         d = self.twin.data
-        speed = float(np.linalg.norm(d.qvel[self._ball_dadr : self._ball_dadr + 3]))
+        speed = _norm3(d.qvel[self._ball_dadr : self._ball_dadr + 3])
         if speed < 0.02 and not self._ball_near_hand():
             self._rest_since = self._rest_since if self._rest_since is not None else self.twin.time
             if self.twin.time - self._rest_since >= self.config.settle_ball_time:

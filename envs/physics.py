@@ -68,9 +68,10 @@ class CpuPhysics:
     def _run(self, i: int, ctrl: np.ndarray) -> None:
         m, d = self.pairs[i]
         warn_before = int(d.warning[self._badqacc].number)
+        d_ctrl, n_substeps, mj_step = d.ctrl, self.n_substeps, mujoco.mj_step  # one attribute lookup per tick
         for row in ctrl:
-            d.ctrl[:] = row
-            mujoco.mj_step(m, d, nstep=self.n_substeps)
+            d_ctrl[:] = row
+            mj_step(m, d, nstep=n_substeps)
         # mj_step leaves poses and contacts at the start of its last step; recompute them for the new state.
         mujoco.mj_forward(m, d)
         if int(d.warning[self._badqacc].number) > warn_before or not np.isfinite(d.qpos).all():
