@@ -715,7 +715,7 @@ def _windows(a: np.ndarray, centres: np.ndarray, half: int) -> np.ndarray:
     """Rows ``a[c - half .. c + half]`` for each centre, NaN outside ``a``; shape (N, 2 half + 1)."""
     idx = centres[:, None] + np.arange(-half, half + 1)
     ok = (idx >= 0) & (idx < a.shape[0])
-    return np.where(ok, a[np.clip(idx, 0, a.shape[0] - 1)], np.nan)
+    return np.where(ok, a[np.minimum(np.maximum(idx, 0), a.shape[0] - 1)], np.nan)
 
 
 def _nanmean(a: np.ndarray, axis: int) -> np.ndarray:
@@ -733,9 +733,10 @@ def _nanmedian(a: np.ndarray) -> np.ndarray:
 def _nanmedian_rows(a: np.ndarray) -> np.ndarray:
     """Median over the last axis of the finite values of (..., K), NaN where there are none."""
     m = np.isfinite(a)
-    cnt = m.sum(axis=-1, keepdims=True)
-    srt = np.sort(np.where(m, a, np.inf), axis=-1)  # finite values first
-    lo = np.clip((cnt - 1) // 2, 0, a.shape[-1] - 1)
-    hi = np.clip(cnt // 2, 0, a.shape[-1] - 1)
-    med = 0.5 * (np.take_along_axis(srt, lo, axis=-1) + np.take_along_axis(srt, hi, axis=-1))[..., 0]
-    return np.where(cnt[..., 0] > 0, med, np.nan)
+    k = a.shape[-1]
+    cnt = np.count_nonzero(m, axis=-1).reshape(-1)
+    srt = np.sort(np.where(m, a, np.inf), axis=-1).reshape(-1, k)  # finite values first
+    rows = np.arange(cnt.size)
+    # The middle one or two finite values (cnt // 2 < k; no finite value: index 0, masked below).
+    med = 0.5 * (srt[rows, np.maximum(cnt - 1, 0) // 2] + srt[rows, cnt // 2])
+    return np.where(cnt > 0, med, np.nan).reshape(a.shape[:-1])
