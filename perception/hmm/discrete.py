@@ -563,20 +563,31 @@ class OnlineFilter:
             Posterior P(x_n = i | obs_0..n), (K,) (a copy).
         """
         hmm = self.hmm
-        o = int(as_obs(np.asarray([obs]), hmm.n_features)[0])
+        o = self._symbol(obs)
+        m = None
+        if self.n_steps > 0 and transmat is not None:
+            m = np.asarray(transmat, dtype=np.float64)
+            if m.shape != (hmm.n_components,) * 2:
+                raise MalformedInputError(
+                    f"transmat must have shape {(hmm.n_components,) * 2}, got {m.shape}"
+                )
+            check_stochastic("transmat", m, hmm.n_components)
+        return self._advance(o, m)
+
+    def _symbol(self, obs: int) -> int:
+        """Column of ``obs`` in the extended emission table (checked as :func:`as_obs` checks it)."""
+        if type(obs) is int and 0 <= obs < self.hmm.n_features:
+            return obs  # a valid symbol: what as_obs returns for it, without the array round trip
+        return int(as_obs(np.asarray([obs]), self.hmm.n_features)[0])
+
+    def _advance(self, o: int, transmat: NDArray[np.float64] | None) -> NDArray[np.float64]:
+        """:meth:`step` for a checked symbol index ``o`` and a checked transition matrix (or None)."""
+        hmm = self.hmm
         e = hmm._emit_ext[:, o]
         if self.n_steps == 0:
             a = self._start * e
         else:
-            if transmat is None:
-                m = hmm.transmat_
-            else:
-                m = np.asarray(transmat, dtype=np.float64)
-                if m.shape != (hmm.n_components,) * 2:
-                    raise MalformedInputError(
-                        f"transmat must have shape {(hmm.n_components,) * 2}, got {m.shape}"
-                    )
-                check_stochastic("transmat", m, hmm.n_components)
+            m = hmm.transmat_ if transmat is None else transmat
             a = (self.posterior @ np.maximum(m, PROB_FLOOR)) * e
         c = a.sum()
         self.log_likelihood += math.log(c)

@@ -10,6 +10,8 @@ from perception.errors import MalformedInputError
 from perception.hmm.discrete import TIE_TOL, BaseHMM, OnlineFilter
 from perception.hmm.validate import check_face
 
+_N_FER = len(thesis.FER_CLASSES)
+
 __all__ = [
     "DEFAULT_FACE_WINDOW",
     "DEFAULT_MIN_PROB",
@@ -247,9 +249,16 @@ class MoodOnlineFilter:
         if face is None:
             conf, top = 0.0, -1
         else:
-            f = check_face(np.asarray(face, dtype=np.float64).reshape(1, -1))[0]
-            conf = float(f.max())
-            top = int(f.argmax()) if conf > 0 else -1
+            f = np.asarray(face, dtype=np.float64)
+            vals = f.tolist() if f.shape == (_N_FER,) else None
+            if vals is not None and all(0.0 <= v <= 1.0 for v in vals) and sum(vals) <= 1.0005:
+                # Clearly valid (check_face accepts it): max and argmax in plain Python, the same values.
+                conf = max(vals)
+                top = vals.index(conf) if conf > 0 else -1
+            else:
+                f = check_face(f.reshape(1, -1))[0]
+                conf = float(f.max())
+                top = int(f.argmax()) if conf > 0 else -1
         is_pos = top in thesis.POSITIVE_EMOTIONS
         is_neg = top in thesis.NEGATIVE_EMOTIONS
         self._pos_conf[slot] = conf if is_pos else 0.0
@@ -262,7 +271,11 @@ class MoodOnlineFilter:
             n_neg = int(self._neg_cnt.sum())
             a_pp = min(max(float(self._pos_conf.sum()) / n_pos, lo), hi) if n_pos else 0.5
             a_nn = min(max(float(self._neg_conf.sum()) / n_neg, lo), hi) if n_neg else 0.5
+            # Stochastic by construction (a_pp, a_nn in [min_prob, 1 - min_prob]): no need to check it again.
             transmat = np.array([[a_pp, 1.0 - a_pp], [1.0 - a_nn, a_nn]])
+            post = self._filter._advance(self._filter._symbol(obs), transmat)
+            self.p_positive = float(post[0])
+            return self.p_positive
         post = self._filter.step(obs, transmat)
         self.p_positive = float(post[0])
         return self.p_positive
