@@ -178,15 +178,25 @@ class KinectNoiseProcess:
         z = self._r_jitter.standard_normal((n, n_j, 3))
         u = self._r_glitch.random((n, n_j, 2))
         zo = self._r_offset.standard_normal((n, n_j, 3))
-        out = np.empty((n, n_j, 3))
+        # Everything elementwise is computed for all frames at once (the same products and comparisons); only
+        # the AR recursion and the glitch on/off states run frame by frame.
+        jitter = self._innov * z
+        glitch = self._g_sigma * zo
+        may_start = u[:, :, 0] < self._g_rate
+        may_stop = u[:, :, 0] < self._g_stop
+        may_redraw = u[:, :, 1] < self._redraw
+        err = np.empty((n, n_j, 3))
+        offs = np.empty((n, n_j, 3))
+        ons = np.empty((n, n_j), dtype=bool)
         e, on, off = self._e, self._on, self._off
         for k in range(n):
-            e = self._sigma * z[k] if e is None else self._rho * e + self._innov * z[k]
-            start = ~on & (u[k, :, 0] < self._g_rate)
-            stop = on & (u[k, :, 0] < self._g_stop)
-            new_off = start | (on & ~stop & (u[k, :, 1] < self._redraw))
-            on = (on & ~stop) | start
-            off = np.where(new_off[:, None], self._g_sigma * zo[k], off)
-            out[k] = e + np.where(on[:, None], off, 0.0)
+            e = self._sigma * z[k] if e is None else self._rho * e + jitter[k]
+            start = ~on & may_start[k]
+            stop = on & may_stop[k]
+            keep = on & ~stop
+            new_off = start | (keep & may_redraw[k])
+            on = keep | start
+            off = np.where(new_off[:, None], glitch[k], off)
+            err[k], offs[k], ons[k] = e, off, on
         self._e, self._on, self._off = e, on, off
-        return out
+        return err + np.where(ons[..., None], offs, 0.0)

@@ -248,6 +248,13 @@ _SHIFT = 4  # sub-pixel bits for cv2 drawing
 _ONE = 1 << _SHIFT
 
 
+_MOUTH_U = np.linspace(-1.0, 1.0, 9)  # lip curve parameter, corner to corner
+_MOUTH_U2 = _MOUTH_U**2
+_MOUTH_1MU2 = 1 - _MOUTH_U**2
+for _a in (_MOUTH_U, _MOUTH_U2, _MOUTH_1MU2):
+    _a.setflags(write=False)
+
+
 def _p(x: float, y: float) -> tuple[int, int]:
     return round(x * _ONE), round(y * _ONE)
 
@@ -363,21 +370,24 @@ def _draw_face(
     curve = 0.075 * mouth_curve  # corner lift (+ up)
     asym = 0.05 * wrinkle  # disgust: right corner raised, left lowered
     gap = 0.13 * mouth_open
-    n = 9
-    u = np.linspace(-1.0, 1.0, n)
-    base = Y(my) - curve * s * (u**2) + asym * s * u  # corners lifted by `curve`, centre at my
+    u = _MOUTH_U
+    base = Y(my) - curve * s * _MOUTH_U2 + asym * s * u  # corners lifted by `curve`, centre at my
     xs = X(0) + u * mw * s
-    upper = base - gap * s * 0.35 * (1 - u**2)
-    lower = base + gap * s * 0.65 * (1 - u**2)
+    upper = base - gap * s * 0.35 * _MOUTH_1MU2
+    lower = base + gap * s * 0.65 * _MOUTH_1MU2
+    # Upper lip left to right, then lower lip right to left, in shifted px (rounding is per coordinate, so
+    # each lip's points are the same rows whether rounded alone or as the opening's polygon).
+    n = u.size
+    poly = np.empty((2 * n, 2))
+    poly[:n, 0], poly[:n, 1] = xs, upper
+    poly[n:, 0], poly[n:, 1] = xs[::-1], lower[::-1]
+    poly = np.round(poly * _ONE).astype(np.int32)
     if gap > 0.01:
-        poly = np.concatenate([np.stack([xs, upper], 1), np.stack([xs[::-1], lower[::-1]], 1)])
-        cv2.fillPoly(canvas, [np.round(poly * _ONE).astype(np.int32)], dark, aa, _SHIFT)
+        cv2.fillPoly(canvas, [poly], dark, aa, _SHIFT)
     lip = int(traits.skin * 0.45)
-    pts = np.round(np.stack([xs, upper], 1) * _ONE).astype(np.int32)
-    cv2.polylines(canvas, [pts], False, lip, T(0.028), aa, _SHIFT)
+    cv2.polylines(canvas, [poly[:n]], False, lip, T(0.028), aa, _SHIFT)
     if gap > 0.01:
-        pts = np.round(np.stack([xs, lower], 1) * _ONE).astype(np.int32)
-        cv2.polylines(canvas, [pts], False, lip, T(0.022), aa, _SHIFT)
+        cv2.polylines(canvas, [np.ascontiguousarray(poly[n:][::-1])], False, lip, T(0.022), aa, _SHIFT)
 
 
 def _frame_params(rng: np.random.Generator) -> tuple[float, float, float, float, float]:
