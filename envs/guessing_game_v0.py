@@ -285,8 +285,11 @@ class GuessingGameEnv(gym.Env):
             traits = sample_traits(rng, self.person_ranges)
         if not isinstance(traits, GamePersonTraits):
             raise ValueError("options['traits'] must be an envs.person.GamePersonTraits")
+        # One face per 100 ms step; the estimator classifies the faces of every face_stride-th step only, so
+        # the person draws just those (the others' random numbers are still drawn: the same episode).
         self.person = GamePerson(rng.spawn(1)[0], preferred, traits, face_images=self.face_images,
-                                 real_faces=self.real_faces)  # fmt: skip
+                                 real_faces=self.real_faces,
+                                 face_image_stride=max(self.face_stride, 1))  # fmt: skip
         from perception.estimator import MoodEstimator
 
         # Cartoon faces are read by the CNN trained on cartoons; real photographs by the real-camera CNN.

@@ -112,10 +112,14 @@ class GamePerson:
         face_images: Render face crops (the robot runs its face CNN on them); False gives only FER scores,
             as if an upstream classifier ran (faster, for large sweeps).
         real_faces: Show real face photographs instead of cartoons (:class:`RealFaceBank`).
+        face_image_stride: Draw the cartoon face only on every k-th 100 ms step (the steps the robot's
+            estimator classifies, its ``face_stride``); the other steps' face frames are marked undetected.
+            The random streams, and so every drawn face, are those of ``face_image_stride=1``.
     """
 
     def __init__(self, rng: np.random.Generator, preferred_box: str, traits: GamePersonTraits | None = None,
-                 *, face_images: bool = True, real_faces: RealFaceBank | None = None) -> None:  # fmt: skip
+                 *, face_images: bool = True, real_faces: RealFaceBank | None = None,
+                 face_image_stride: int = 1) -> None:  # fmt: skip
         if preferred_box not in BOXES:
             raise ValueError(f"preferred_box must be one of {BOXES}, got {preferred_box!r}")
         self.preferred_box = preferred_box
@@ -129,6 +133,7 @@ class GamePerson:
             face_scores=not face_images,
             face_fps=_FACE_FPS,
             real_faces=real_faces,
+            face_image_stride=face_image_stride if face_images else 1,
         )
         self._own = mood_timeline(r_own, 6000)  # 10 min of a mood of their own (used when preference < 1)
         self._delay = deque([None] * max(0, round(t.reaction_delay / STATE_PERIOD)))

@@ -87,3 +87,19 @@ def test_traits_and_bad_input():
         p.record([])
     with pytest.raises(MalformedInputError, match="rng"):
         SyntheticPerson(42)
+
+
+def test_game_person_draws_only_the_classified_faces_of_the_same_streams():
+    from envs.person import GamePerson
+
+    def streams(stride):
+        p = GamePerson(np.random.default_rng(7), "A", face_image_stride=stride)
+        moods = [p.react(("A", None, "B")[(i // 13) % 3]) for i in range(60)]
+        return p.render(moods)
+
+    full, every2 = streams(1), streams(2)
+    drawn = np.arange(len(full.faces)) % 2 == 0  # one face per 100 ms step
+    np.testing.assert_array_equal(every2.faces.detected, drawn)
+    np.testing.assert_array_equal(every2.faces.images[drawn], full.faces.images[drawn])
+    np.testing.assert_array_equal(every2.faces.labels, full.faces.labels)
+    np.testing.assert_array_equal(every2.skeleton.xyz, full.skeleton.xyz)

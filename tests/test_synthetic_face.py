@@ -255,3 +255,26 @@ def test_real_face_bank_replaces_only_the_pixels():
     assert np.abs(images.astype(int) - photos[source]).max() <= 10  # +-1 px shift of a flat photo + noise
     with pytest.raises(ValueError, match="no images of class"):
         RealFaceBank(photos[:3], labels[:3])
+
+
+def test_image_stride_draws_only_every_kth_face_of_the_same_stream():
+    traits = FaceTraits.sample(np.random.default_rng(SEED), expressiveness=0.7)
+    moods = [0] * 47 + [1] * 53 + [0] * 29  # long enough that skipped frames include occluders (4 %)
+    full_face = SyntheticFace(np.random.default_rng(SEED + 2), traits, fps=10.0, scores=False)
+    full = FaceSequence.concat([full_face.step(m, 0.1) for m in moods])
+    for stride in (2, 3):
+        face = SyntheticFace(
+            np.random.default_rng(SEED + 2), traits, fps=10.0, scores=False, image_stride=stride
+        )
+        got = FaceSequence.concat([face.step(m, 0.1) for m in moods])
+        drawn = np.arange(len(full)) % stride == 0
+        np.testing.assert_array_equal(got.t, full.t)
+        np.testing.assert_array_equal(got.labels, full.labels)
+        np.testing.assert_array_equal(got.detected, drawn)
+        # The skipped frames' random numbers are still drawn: every drawn face equals the full stream's.
+        np.testing.assert_array_equal(got.images[drawn], full.images[drawn])
+        assert not got.images[~drawn].any()
+    with pytest.raises(ValueError, match="image_stride"):
+        SyntheticFace(np.random.default_rng(0), scores=False, image_stride=0)
+    with pytest.raises(ValueError, match="scores=False"):
+        SyntheticFace(np.random.default_rng(0), image_stride=2)

@@ -137,6 +137,8 @@ class SyntheticPerson:
         t0: Time of the first frame [s].
         real_faces: Show real face photographs of the shown expressions instead of cartoons (see
             :class:`~perception.streams.synthetic_face.RealFaceBank`); every other stream is unchanged.
+        face_image_stride: Draw cartoon faces only on every k-th delivered face frame (``image_stride`` of
+            :class:`~perception.streams.synthetic_face.SyntheticFace`; needs ``face_scores=False``).
     """
 
     def __init__(
@@ -153,6 +155,7 @@ class SyntheticPerson:
         face_frame_stride: int = 1,
         t0: float = 0.0,
         real_faces: RealFaceBank | None = None,
+        face_image_stride: int = 1,
     ) -> None:
         if not isinstance(rng, np.random.Generator):
             raise MalformedInputError(f"rng must be a numpy Generator, got {type(rng).__name__}")
@@ -176,6 +179,7 @@ class SyntheticPerson:
             frame_stride=face_frame_stride,
             t0=t0,
             real_faces=real_faces,
+            image_stride=face_image_stride,
         )
         self.t0 = float(t0)
         self._n_steps = 0

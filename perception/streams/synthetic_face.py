@@ -438,6 +438,16 @@ def _finish(img: np.ndarray, traits: FaceTraits, gain: float, rng: np.random.Gen
     return np.clip(out + 0.5, 0, 255).astype(np.uint8)
 
 
+def _skip_face(traits: FaceTraits, rng: np.random.Generator) -> None:
+    """Draw from ``rng`` exactly what ``render_face(traits, ..., rng)`` (jitter on) draws, without drawing."""
+    _frame_params(rng)
+    if rng.random(6)[0] < _OCCLUDE_P:  # _nuisance's occluder grey
+        rng.integers(20, 236)
+    rng.random(4)  # _lighting_and_blur
+    if traits.noise > 0:  # _finish
+        rng.normal(0.0, traits.noise, size=(FACE_SIZE, FACE_SIZE))
+
+
 def render_face(
     traits: FaceTraits,
     expression: int | np.ndarray,
@@ -686,6 +696,11 @@ class SyntheticFace:
         real_faces: Show real photographs of the shown class (:class:`RealFaceBank`) instead of drawing
             cartoons; the expression process and the scores are the same as with cartoons (same seed, same
             shown classes), only the images differ.
+        image_stride: Draw the cartoon only on delivered frames ``k`` with ``k % image_stride == 0`` (the ones
+            a consumer will classify, e.g. a mood estimator's ``face_stride`` at one face per step); the other
+            frames come with ``detected`` False and a blank crop. Their random numbers are still drawn, so
+            every drawn frame and the labels equal those of ``image_stride=1``. Needs ``scores=False`` (an
+            undetected frame has no scores); ignored with ``real_faces``.
     """
 
     def __init__(
@@ -699,6 +714,7 @@ class SyntheticFace:
         frame_stride: int = 1,
         t0: float = 0.0,
         real_faces: RealFaceBank | None = None,
+        image_stride: int = 1,
     ) -> None:
         if not (math.isfinite(fps) and fps > 0):
             raise ValueError(f"fps must be a positive number, got {fps}")
@@ -708,12 +724,21 @@ class SyntheticFace:
             or frame_stride < 1
         ):
             raise ValueError(f"frame_stride must be an int >= 1, got {frame_stride!r}")
+        if (
+            isinstance(image_stride, bool)
+            or not isinstance(image_stride, numbers.Integral)
+            or image_stride < 1
+        ):
+            raise ValueError(f"image_stride must be an int >= 1, got {image_stride!r}")
+        if image_stride > 1 and scores:
+            raise ValueError("image_stride > 1 needs scores=False (an undrawn frame has no scores)")
         if not (images or scores):
             raise ValueError("SyntheticFace needs images=True or scores=True")
         self.traits = FaceTraits.sample(rng) if traits is None else traits
         self._rng_expr, self._rng_img, self._rng_score = rng.spawn(3)
         self.fps = float(fps)
         self.frame_stride = int(frame_stride)
+        self.image_stride = int(image_stride)
         self.images = images
         self.scores = scores
         self.t0 = float(t0)
@@ -804,6 +829,7 @@ class SyntheticFace:
             )
         t = self.t0 + k / self.fps
         imgs = None
+        detected = None
         if self.images and self.real_faces is not None:
             imgs = np.empty((k.size, FACE_SIZE, FACE_SIZE), np.uint8)
             for i in range(k.size):
@@ -814,16 +840,22 @@ class SyntheticFace:
                 imgs[i] = RealFaceBank.frame(self._photo, self._rng_img)
         elif self.images:
             imgs = np.empty((k.size, FACE_SIZE, FACE_SIZE), np.uint8)
+            drawn = k % self.image_stride == 0
             for i in range(k.size):
-                imgs[i] = render_face(
-                    self.traits,
-                    int(shown[i]),
-                    self._rng_img,
-                    intensity=float(strength[i]),
-                    blink=float(blink[i]),
-                )
+                if drawn[i]:
+                    imgs[i] = render_face(
+                        self.traits,
+                        int(shown[i]),
+                        self._rng_img,
+                        intensity=float(strength[i]),
+                        blink=float(blink[i]),
+                    )
+                else:
+                    _skip_face(self.traits, self._rng_img)
+                    imgs[i] = 0
+            detected = None if drawn.all() else drawn
         sc = _scores(shown, strength, e, self._rng_score) if self.scores else None
-        return FaceSequence(t=t, images=imgs, scores=sc, labels=shown)
+        return FaceSequence(t=t, images=imgs, scores=sc, detected=detected, labels=shown)
 
 
 def synthesize_faces(
