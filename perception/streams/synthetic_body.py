@@ -410,6 +410,7 @@ class SyntheticBody:
         self._kinect = None if kinect_noise is None else KinectNoiseProcess(kinect_noise, r_kinect)
         self.traits = traits if traits is not None else BodyTraits.sample(r_traits)
         self._geo = _Geometry(self.traits)
+        self._still_joints = self._still_skeleton()
         self.noise_std = float(noise_std)
         self.drop_rate = float(drop_rate)
         self.t0 = float(t0)
@@ -726,12 +727,9 @@ class SyntheticBody:
         tr = self.traits
         n = k.size
         t = k / _FPS
-        body = np.zeros((n, N_JOINTS, 3))
+        body = np.empty((n, N_JOINTS, 3))
+        body[:] = self._still_joints  # trunk, shoulders and legs do not move in the body frame
         J = JOINT_INDEX
-        body[:, J["SpineBase"]] = 0.0
-        body[:, J["SpineMid"]] = geo.spine_mid
-        body[:, J["SpineShoulder"]] = geo.spine_shoulder
-        body[:, J["Neck"]] = geo.neck
         # Head: slow nods (about the right axis) and side tilts, a few centimetres at most.
         nod = 0.08 * np.sin(2 * np.pi * self._nod_f[0] * t + self._nod_ph[0])
         tilt = 0.06 * np.sin(2 * np.pi * self._nod_f[1] * t + self._nod_ph[1])
@@ -740,8 +738,6 @@ class SyntheticBody:
         body[:, J["Head"]] = geo.neck + np.stack(
             [hv[1] * np.sin(tilt), hv[1] * cn * np.cos(tilt) - hv[2] * sn, hv[2] * cn + hv[1] * sn], axis=1
         )
-        body[:, J["ShoulderLeft"]] = geo.shoulders[0]
-        body[:, J["ShoulderRight"]] = geo.shoulders[1]
         # Arms: analytic IK, elbow toward a pole down, out and back.
         sh = geo.shoulders[None]
         v = hands - sh
@@ -768,15 +764,6 @@ class SyntheticBody:
             body[:, J[f"Hand{s}"]] = hands[:, i]
             body[:, J[f"HandTip{s}"]] = tips[:, i]
             body[:, J[f"Thumb{s}"]] = thumbs[:, i]
-        for s, sign in (("Left", -1.0), ("Right", 1.0)):
-            hip = np.array([sign * tr.hip_width / 2, -0.06 * tr.thigh / 0.42, 0.0])
-            knee = hip + [0.0, -tr.thigh, 0.02]
-            ankle = knee + [0.0, -tr.shin, -0.03]
-            foot = ankle + [sign * 0.02, -0.04, tr.foot]
-            body[:, J[f"Hip{s}"]] = hip
-            body[:, J[f"Knee{s}"]] = knee
-            body[:, J[f"Ankle{s}"]] = ankle
-            body[:, J[f"Foot{s}"]] = foot
         # Postural sway: a slow translation of the whole body, and a slight sway of the upper body.
         sway = 0.004 * np.sin(2 * np.pi * self._sway_f[0] * t[:, None] + self._sway_ph[0])
         body += sway[:, None, :]
@@ -784,6 +771,28 @@ class SyntheticBody:
         cy, sy = math.cos(tr.yaw), math.sin(tr.yaw)
         rot = np.array([[cy, 0.0, -sy], [0.0, 1.0, 0.0], [sy, 0.0, cy]]) @ np.diag([1.0, 1.0, -1.0])
         return body @ rot.T + np.asarray(tr.position)
+
+    def _still_skeleton(self) -> np.ndarray:
+        """The joints (25, 3) that stay put in the body frame (trunk, shoulders, legs); zero elsewhere."""
+        geo = self._geo
+        tr = self.traits
+        body = np.zeros((N_JOINTS, 3))
+        J = JOINT_INDEX
+        body[J["SpineMid"]] = geo.spine_mid
+        body[J["SpineShoulder"]] = geo.spine_shoulder
+        body[J["Neck"]] = geo.neck
+        body[J["ShoulderLeft"]] = geo.shoulders[0]
+        body[J["ShoulderRight"]] = geo.shoulders[1]
+        for s, sign in (("Left", -1.0), ("Right", 1.0)):
+            hip = np.array([sign * tr.hip_width / 2, -0.06 * tr.thigh / 0.42, 0.0])
+            knee = hip + [0.0, -tr.thigh, 0.02]
+            ankle = knee + [0.0, -tr.shin, -0.03]
+            foot = ankle + [sign * 0.02, -0.04, tr.foot]
+            body[J[f"Hip{s}"]] = hip
+            body[J[f"Knee{s}"]] = knee
+            body[J[f"Ankle{s}"]] = ankle
+            body[J[f"Foot{s}"]] = foot
+        return body
 
     def _tracking(self, n: int) -> np.ndarray:
         tracked = np.ones((n, N_JOINTS), dtype=bool)
