@@ -38,6 +38,12 @@ def _action(i: int) -> int:
     return (i // 12) % 2  # 6 s over each box at the default 0.5 s step
 
 
+# Env steps run before timing: the estimator decides its first step only after perception.states.LATENCY
+# (1.73 s), so the first steps of an episode skip the body-state tracker, the HMM and the face CNN and would
+# make short measurements (the vector env at large N: 2 steps) look faster than a running game.
+_WARMUP_STEPS = 5
+
+
 def time_bare_physics(game_seconds: float) -> dict[str, float]:
     """The scene at the game's timestep from the game's start state (ball gripped), targets held."""
     import mujoco
@@ -65,7 +71,8 @@ def time_single_env(face_images: bool, n_steps: int, seed: int) -> dict[str, flo
 
     env = gym.make(_ENV_ID, face_images=face_images)
     env.reset(seed=seed)
-    env.step(0)  # warm up (torch, caches)
+    for i in range(_WARMUP_STEPS):  # torch, caches, and past the estimator's latency
+        env.step(_action(i))
     u = env.unwrapped
     parts = {"physics": 0.0, "person": 0.0, "perception": 0.0}
 
@@ -83,7 +90,7 @@ def time_single_env(face_images: bool, n_steps: int, seed: int) -> dict[str, flo
     u.estimator.push = timed("perception", u.estimator.push)
     t0 = time.perf_counter()
     for i in range(n_steps):
-        env.step(_action(i + 1))
+        env.step(_action(i + _WARMUP_STEPS))
     wall = time.perf_counter() - t0
     env.close()
     ticks = n_steps * u._ticks_per_step
@@ -100,10 +107,11 @@ def _time_vector(venv, n_steps: int, seed: int, dt: float, cores: int) -> dict[s
 
     n = venv.num_envs
     venv.reset(seed=seed)
-    venv.step(np.zeros(n, dtype=np.int64))  # warm up
+    for i in range(_WARMUP_STEPS):  # torch, caches, and past the estimator's latency
+        venv.step(np.full(n, _action(i), dtype=np.int64))
     t0 = time.perf_counter()
     for i in range(n_steps):
-        venv.step(np.full(n, _action(i + 1), dtype=np.int64))
+        venv.step(np.full(n, _action(i + _WARMUP_STEPS), dtype=np.int64))
     wall = time.perf_counter() - t0
     venv.close()
     steps = n * n_steps
