@@ -248,6 +248,13 @@ _SHIFT = 4  # sub-pixel bits for cv2 drawing
 _ONE = 1 << _SHIFT
 
 
+_MOUTH_U = np.linspace(-1.0, 1.0, 9)  # lip curve parameter, corner to corner
+_MOUTH_U2 = _MOUTH_U**2
+_MOUTH_1MU2 = 1 - _MOUTH_U**2
+for _a in (_MOUTH_U, _MOUTH_U2, _MOUTH_1MU2):
+    _a.setflags(write=False)
+
+
 def _p(x: float, y: float) -> tuple[int, int]:
     return round(x * _ONE), round(y * _ONE)
 
@@ -363,21 +370,24 @@ def _draw_face(
     curve = 0.075 * mouth_curve  # corner lift (+ up)
     asym = 0.05 * wrinkle  # disgust: right corner raised, left lowered
     gap = 0.13 * mouth_open
-    n = 9
-    u = np.linspace(-1.0, 1.0, n)
-    base = Y(my) - curve * s * (u**2) + asym * s * u  # corners lifted by `curve`, centre at my
+    u = _MOUTH_U
+    base = Y(my) - curve * s * _MOUTH_U2 + asym * s * u  # corners lifted by `curve`, centre at my
     xs = X(0) + u * mw * s
-    upper = base - gap * s * 0.35 * (1 - u**2)
-    lower = base + gap * s * 0.65 * (1 - u**2)
+    upper = base - gap * s * 0.35 * _MOUTH_1MU2
+    lower = base + gap * s * 0.65 * _MOUTH_1MU2
+    # Upper lip left to right, then lower lip right to left, in shifted px (rounding is per coordinate, so
+    # each lip's points are the same rows whether rounded alone or as the opening's polygon).
+    n = u.size
+    poly = np.empty((2 * n, 2))
+    poly[:n, 0], poly[:n, 1] = xs, upper
+    poly[n:, 0], poly[n:, 1] = xs[::-1], lower[::-1]
+    poly = np.round(poly * _ONE).astype(np.int32)
     if gap > 0.01:
-        poly = np.concatenate([np.stack([xs, upper], 1), np.stack([xs[::-1], lower[::-1]], 1)])
-        cv2.fillPoly(canvas, [np.round(poly * _ONE).astype(np.int32)], dark, aa, _SHIFT)
+        cv2.fillPoly(canvas, [poly], dark, aa, _SHIFT)
     lip = int(traits.skin * 0.45)
-    pts = np.round(np.stack([xs, upper], 1) * _ONE).astype(np.int32)
-    cv2.polylines(canvas, [pts], False, lip, T(0.028), aa, _SHIFT)
+    cv2.polylines(canvas, [poly[:n]], False, lip, T(0.028), aa, _SHIFT)
     if gap > 0.01:
-        pts = np.round(np.stack([xs, lower], 1) * _ONE).astype(np.int32)
-        cv2.polylines(canvas, [pts], False, lip, T(0.022), aa, _SHIFT)
+        cv2.polylines(canvas, [np.ascontiguousarray(poly[n:][::-1])], False, lip, T(0.022), aa, _SHIFT)
 
 
 def _frame_params(rng: np.random.Generator) -> tuple[float, float, float, float, float]:
@@ -426,6 +436,16 @@ def _finish(img: np.ndarray, traits: FaceTraits, gain: float, rng: np.random.Gen
     if traits.noise > 0:
         out += rng.normal(0.0, traits.noise, size=img.shape).astype(np.float32)
     return np.clip(out + 0.5, 0, 255).astype(np.uint8)
+
+
+def _skip_face(traits: FaceTraits, rng: np.random.Generator) -> None:
+    """Draw from ``rng`` exactly what ``render_face(traits, ..., rng)`` (jitter on) draws, without drawing."""
+    _frame_params(rng)
+    if rng.random(6)[0] < _OCCLUDE_P:  # _nuisance's occluder grey
+        rng.integers(20, 236)
+    rng.random(4)  # _lighting_and_blur
+    if traits.noise > 0:  # _finish
+        rng.normal(0.0, traits.noise, size=(FACE_SIZE, FACE_SIZE))
 
 
 def render_face(
@@ -676,6 +696,11 @@ class SyntheticFace:
         real_faces: Show real photographs of the shown class (:class:`RealFaceBank`) instead of drawing
             cartoons; the expression process and the scores are the same as with cartoons (same seed, same
             shown classes), only the images differ.
+        image_stride: Draw the cartoon only on delivered frames ``k`` with ``k % image_stride == 0`` (the ones
+            a consumer will classify, e.g. a mood estimator's ``face_stride`` at one face per step); the other
+            frames come with ``detected`` False and a blank crop. Their random numbers are still drawn, so
+            every drawn frame and the labels equal those of ``image_stride=1``. Needs ``scores=False`` (an
+            undetected frame has no scores); ignored with ``real_faces``.
     """
 
     def __init__(
@@ -689,6 +714,7 @@ class SyntheticFace:
         frame_stride: int = 1,
         t0: float = 0.0,
         real_faces: RealFaceBank | None = None,
+        image_stride: int = 1,
     ) -> None:
         if not (math.isfinite(fps) and fps > 0):
             raise ValueError(f"fps must be a positive number, got {fps}")
@@ -698,12 +724,21 @@ class SyntheticFace:
             or frame_stride < 1
         ):
             raise ValueError(f"frame_stride must be an int >= 1, got {frame_stride!r}")
+        if (
+            isinstance(image_stride, bool)
+            or not isinstance(image_stride, numbers.Integral)
+            or image_stride < 1
+        ):
+            raise ValueError(f"image_stride must be an int >= 1, got {image_stride!r}")
+        if image_stride > 1 and scores:
+            raise ValueError("image_stride > 1 needs scores=False (an undrawn frame has no scores)")
         if not (images or scores):
             raise ValueError("SyntheticFace needs images=True or scores=True")
         self.traits = FaceTraits.sample(rng) if traits is None else traits
         self._rng_expr, self._rng_img, self._rng_score = rng.spawn(3)
         self.fps = float(fps)
         self.frame_stride = int(frame_stride)
+        self.image_stride = int(image_stride)
         self.images = images
         self.scores = scores
         self.t0 = float(t0)
@@ -794,6 +829,7 @@ class SyntheticFace:
             )
         t = self.t0 + k / self.fps
         imgs = None
+        detected = None
         if self.images and self.real_faces is not None:
             imgs = np.empty((k.size, FACE_SIZE, FACE_SIZE), np.uint8)
             for i in range(k.size):
@@ -804,16 +840,22 @@ class SyntheticFace:
                 imgs[i] = RealFaceBank.frame(self._photo, self._rng_img)
         elif self.images:
             imgs = np.empty((k.size, FACE_SIZE, FACE_SIZE), np.uint8)
+            drawn = k % self.image_stride == 0
             for i in range(k.size):
-                imgs[i] = render_face(
-                    self.traits,
-                    int(shown[i]),
-                    self._rng_img,
-                    intensity=float(strength[i]),
-                    blink=float(blink[i]),
-                )
+                if drawn[i]:
+                    imgs[i] = render_face(
+                        self.traits,
+                        int(shown[i]),
+                        self._rng_img,
+                        intensity=float(strength[i]),
+                        blink=float(blink[i]),
+                    )
+                else:
+                    _skip_face(self.traits, self._rng_img)
+                    imgs[i] = 0
+            detected = None if drawn.all() else drawn
         sc = _scores(shown, strength, e, self._rng_score) if self.scores else None
-        return FaceSequence(t=t, images=imgs, scores=sc, labels=shown)
+        return FaceSequence(t=t, images=imgs, scores=sc, detected=detected, labels=shown)
 
 
 def synthesize_faces(
