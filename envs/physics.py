@@ -16,6 +16,7 @@ from typing import Protocol
 import mujoco
 import numpy as np
 
+from envs.errors import EnvError
 from seamless_sim.twin import SimulationError
 
 __all__ = ["CpuPhysics", "PhysicsBatch", "control_start_times"]
@@ -56,9 +57,9 @@ class CpuPhysics:
     def __init__(self, pairs: Sequence[tuple[mujoco.MjModel, mujoco.MjData]], n_substeps: int,
                  n_threads: int = 1) -> None:  # fmt: skip
         if not pairs:
-            raise ValueError("CpuPhysics needs at least one (model, data) pair")
+            raise EnvError("CpuPhysics needs at least one (model, data) pair")
         if isinstance(n_threads, bool) or not isinstance(n_threads, int) or n_threads < 1:
-            raise ValueError(f"n_threads must be an int >= 1, got {n_threads!r}")
+            raise EnvError(f"n_threads must be an int >= 1, got {n_threads!r}")
         self.pairs = list(pairs)
         self.n_substeps = int(n_substeps)
         self.n_threads = min(int(n_threads), len(self.pairs))
@@ -85,7 +86,7 @@ class CpuPhysics:
         """
         n = len(self.pairs)
         if ctrl.ndim != 3 or ctrl.shape[0] != n:
-            raise ValueError(f"ctrl must have shape ({n}, n_controls, nu), got {ctrl.shape}")
+            raise EnvError(f"ctrl must have shape ({n}, n_controls, nu), got {ctrl.shape}")
         idx = range(n) if active is None else np.flatnonzero(active)
         if self._pool is None:
             for i in idx:

@@ -8,6 +8,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space, concatenate, create_empty_array, iterate
 
+from envs.errors import EnvError
 from envs.guessing_game_joint_v0 import GuessingGameJointEnv
 from envs.guessing_game_v0 import GuessingGameEnv
 from envs.physics import CpuPhysics
@@ -60,19 +61,19 @@ class GuessingGameVectorEnv(VectorEnv):
                  max_episode_steps: int | None = None, n_threads: int = 1, face_batching: str = "per_env",
                  **env_kwargs: Any) -> None:  # fmt: skip
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
+            raise EnvError(f"num_envs must be an int >= 1, got {num_envs!r}")
         try:
             mode = AutoresetMode(autoreset_mode)
         except ValueError:
             valid = [m.value for m in AutoresetMode]
-            raise ValueError(f"autoreset_mode must be one of {valid}, got {autoreset_mode!r}") from None
+            raise EnvError(f"autoreset_mode must be one of {valid}, got {autoreset_mode!r}") from None
         if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or int(max_episode_steps) < 1):
-            raise ValueError(f"max_episode_steps must be a positive int or None, got {max_episode_steps!r}")
+            raise EnvError(f"max_episode_steps must be a positive int or None, got {max_episode_steps!r}")
         if face_batching not in FACE_BATCHING:
-            raise ValueError(f"face_batching must be one of {FACE_BATCHING}, got {face_batching!r}")
+            raise EnvError(f"face_batching must be one of {FACE_BATCHING}, got {face_batching!r}")
         render_mode = env_kwargs.get("render_mode")
         if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be 'rgb_array' or None in the vector env, got {render_mode!r}")
+            raise EnvError(f"render_mode must be 'rgb_array' or None in the vector env, got {render_mode!r}")
         self.num_envs = int(num_envs)
         self.autoreset_mode = mode
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
@@ -109,15 +110,15 @@ class GuessingGameVectorEnv(VectorEnv):
         else:
             seeds = list(seed)
             if len(seeds) != self.num_envs:
-                raise ValueError(f"seed list must have num_envs={self.num_envs} entries, got {len(seeds)}")
+                raise EnvError(f"seed list must have num_envs={self.num_envs} entries, got {len(seeds)}")
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if mask is None:
             mask = np.ones(self.num_envs, dtype=np.bool_)
         elif not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (self.num_envs,)):
-            raise ValueError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)")
+            raise EnvError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)")
         elif not mask.any():
-            raise ValueError("options['reset_mask'] must select at least one sub-env")
+            raise EnvError("options['reset_mask'] must select at least one sub-env")
         infos: dict[str, Any] = {}
         for i in np.flatnonzero(mask):
             self._env_obs[i], info = self.envs[i].reset(seed=seeds[i], options=options or None)
@@ -136,7 +137,7 @@ class GuessingGameVectorEnv(VectorEnv):
             raise RuntimeError("call reset() before step()")
         acts = list(iterate(self.action_space, actions))
         if len(acts) != self.num_envs:
-            raise ValueError(f"actions must hold num_envs={self.num_envs} actions, got {len(acts)}")
+            raise EnvError(f"actions must hold num_envs={self.num_envs} actions, got {len(acts)}")
         pending = self._autoreset_envs & (self.autoreset_mode == AutoresetMode.NEXT_STEP)
         for i, (env, a) in enumerate(zip(self.envs, acts, strict=True)):
             if pending[i]:
@@ -144,7 +145,7 @@ class GuessingGameVectorEnv(VectorEnv):
             try:  # every action checked before any game moves
                 env._validate_action(a)
             except ValueError as exc:
-                raise ValueError(f"sub-env {i}: {exc}") from None
+                raise EnvError(f"sub-env {i}: {exc}") from None
         # Infos are batched in sub-env order, as SyncVectorEnv does (the first value fixes an entry's dtype).
         env_infos: list[list[dict[str, Any]]] = [[] for _ in range(self.num_envs)]
         stepping = np.ones(self.num_envs, dtype=np.bool_)
