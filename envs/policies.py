@@ -103,6 +103,11 @@ class RandomPolicy:
 class SB3Policy:
     """A saved Stable-Baselines3 model as a policy: ``model.predict(obs, deterministic=True)``.
 
+    Loading one sets torch to one thread in this process (:func:`make_policy` says so): a policy MLP gains
+    nothing from more, and a process whose torch has started its thread pool can no longer fork safely, while
+    the rollout runner forks ``AsyncVectorEnv`` workers for every batch of episodes (measured: with torch's
+    default threads, the second batch's workers hung).
+
     Args:
         model: A loaded model (e.g. ``stable_baselines3.PPO.load("ppo_game.zip")``), trained on the env's own
             observation space (a ``Dict``: ``MultiInputPolicy``).
@@ -128,7 +133,8 @@ def make_policy(name: str, seed: int | None = None, *, action_space: Any = None,
             ``action_space``), ``"MODULE:CALLABLE"`` (imported, with the working directory on the path; a class
             is instantiated once per episode with ``kwargs``, any other callable is used as
             ``policy(obs, info) -> action`` for every episode), or ``"sb3:ALGO:MODEL.zip"`` (a saved
-            Stable-Baselines3 model, e.g. ``sb3:PPO:ppo_game.zip``).
+            Stable-Baselines3 model, e.g. ``sb3:PPO:ppo_game.zip``; loading it sets torch to one thread in
+            this process, see :class:`SB3Policy`).
         seed: The episode's seed.
         action_space: The env's action space (``random`` samples it; ``thesis`` needs ``Discrete(3)``).
         kwargs: Keyword arguments of a policy class.
@@ -198,4 +204,7 @@ def _load_sb3(algo: str, path: str) -> Any:
         raise InvalidInputError(f"stable_baselines3 has no algorithm {algo!r} (e.g. PPO, A2C, DQN, SAC)")
     if not Path(path).is_file():
         raise InvalidInputError(f"no saved model at {path}")
+    import torch
+
+    torch.set_num_threads(1)  # fork-safe for the rollout runner's worker processes (SB3Policy)
     return cls.load(path, device="cpu")

@@ -133,6 +133,18 @@ def test_train_ppo_writes_policy_log_and_resumes(tmp_path, capsys, monkeypatch):
     assert cli.main(["rollout", "--episodes", "1", "--face-scores", "--mode", "serial", "--quiet",
                      "--policy", f"sb3:PPO:{out / FINAL_MODEL}", "--out", str(tmp_path / "roll")]) == 0  # fmt: skip
     assert "1 episodes, policy sb3:PPO" in capsys.readouterr().out
+    # Two batches of forked workers after the policy ran in this process (they hung with torch's default threads).
+    import subprocess
+    import sys
+
+    code = ("from envs.rollout import EpisodeSpec, run_episodes\n"
+            f"specs = [EpisodeSpec(seed=s, policy='sb3:PPO:{out / FINAL_MODEL}', env_kwargs={{'face_images': False}})"
+            " for s in (1, 2)]\n"
+            "for _ in range(2):\n"
+            "    print([r.n_steps > 0 for r in run_episodes(specs, workers=2, mode='async', progress=False)])\n")  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split("\n")[:2] == ["[True, True]", "[True, True]"]
 
 
 def test_teacher_returns_to_go_on_a_hand_built_game():
