@@ -34,11 +34,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "experiments"))
-
-from ntu_real import _fill, _gauss, _medfilt  # noqa: E402
 
 from perception import read_skeleton  # noqa: E402
+from perception.smoothing import fill_gaps, gaussian_filter, median_filter  # noqa: E402
 from perception.streams.kinect_noise import JOINT_GROUPS, GroupNoise, KinectNoise, KinectNoiseProcess  # noqa: E402
 from perception.streams.synthetic_body import SyntheticBody  # noqa: E402
 from perception.thesis import KINECT_JOINTS  # noqa: E402
@@ -57,7 +55,7 @@ def still_stats(
     ``truly_still`` (T,) bool, for synthetic persons: frames known to be in a held posture (the heavy
     smoothing alone would also pass fast oscillations, which it filters away).
     """
-    smooth = _gauss(_medfilt(_fill(xyz), 15), 7.5)
+    smooth = gaussian_filter(median_filter(fill_gaps(xyz), 15), 7.5)
     vs = np.linalg.norm(np.gradient(smooth, axis=0), axis=-1) * FPS
     if truly_still is not None:
         vs = np.where(truly_still[:, None], vs, np.inf)

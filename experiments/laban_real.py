@@ -57,6 +57,7 @@ sys.path.insert(0, str(ROOT))
 from perception import SkeletonSequence, body_states, lma_features, read_skeleton  # noqa: E402
 from perception.io import write_text  # noqa: E402
 from perception.lma import step_grid  # noqa: E402
+from perception.smoothing import gaussian_filter, median_filter  # noqa: E402
 from perception.states import MOTION_SPEED_MIN, RAISED_DY_MIN, classify  # noqa: E402
 from perception.streams.skeleton import JOINT_INDEX as J  # noqa: E402
 from perception.thesis import BODY_STATES, STATE_PERIOD  # noqa: E402
@@ -87,20 +88,6 @@ LABAN_FILES = (
 )
 
 
-def _medfilt(x: np.ndarray, taps: int) -> np.ndarray:
-    h = taps // 2
-    xp = np.pad(x, [(h, h)] + [(0, 0)] * (x.ndim - 1), mode="edge")
-    return np.median(np.lib.stride_tricks.sliding_window_view(xp, taps, axis=0), axis=-1)
-
-
-def _gauss(x: np.ndarray, sigma_frames: float) -> np.ndarray:
-    r = int(np.ceil(3 * sigma_frames))
-    k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma_frames) ** 2)
-    k /= k.sum()
-    xp = np.pad(x, [(r, r)] + [(0, 0)] * (x.ndim - 1), mode="edge")
-    return np.einsum("k...t,t->k...", np.lib.stride_tricks.sliding_window_view(xp, 2 * r + 1, axis=0), k)
-
-
 def reference_signals(path: Path) -> dict[str, np.ndarray]:
     """Gate-independent signals of one file: heavily smoothed wrist speeds per frame and per 100 ms step.
 
@@ -119,7 +106,7 @@ def reference_signals(path: Path) -> dict[str, np.ndarray]:
         if ok.sum() >= 2:
             for c in range(3):
                 pts[:, a, c] = np.interp(grid, seq.t[ok], seq.xyz[ok, j, c])
-    smooth = _gauss(_medfilt(pts, STILL_MEDIAN), STILL_SIGMA * FPS)
+    smooth = gaussian_filter(median_filter(pts, STILL_MEDIAN), STILL_SIGMA * FPS)
     speed = np.linalg.norm(np.gradient(smooth[:, :2], axis=0), axis=-1) * FPS  # (F, 2)
     step_t = t0 + np.arange(n_steps) * STATE_PERIOD
     step_speed = np.full((n_steps, 2), np.nan)
@@ -174,6 +161,14 @@ def _mask(starts: list[int], n: int) -> np.ndarray:
     return m
 
 
+def _shade_truth(ax: object, f: dict, alpha: float) -> None:
+    """Shade a file's still (blue) and moving (orange) truth steps."""
+    st_t = f["_ref"]["step_t"]
+    for m, color in ((f["_still_mask"], "tab:blue"), (f["_move_mask"], "tab:orange")):
+        for i in np.flatnonzero(m):
+            ax.axvspan(st_t[i], st_t[i] + STATE_PERIOD, color=color, alpha=alpha, lw=0)
+
+
 def plot_truth(files: list[dict], out: Path) -> None:
     import matplotlib
 
@@ -185,10 +180,7 @@ def plot_truth(files: list[dict], out: Path) -> None:
     for r, f in enumerate(files):
         ax = axes[r, 0]
         ref = f["_ref"]
-        st_t = ref["step_t"]
-        for m, color in ((f["_still_mask"], "tab:blue"), (f["_move_mask"], "tab:orange")):
-            for i in np.flatnonzero(m):
-                ax.axvspan(st_t[i], st_t[i] + STATE_PERIOD, color=color, alpha=0.18, lw=0)
+        _shade_truth(ax, f, alpha=0.18)
         ax.plot(ref["grid_t"], ref["frame_speed"][:, 0], color="tab:green", lw=1, label="left wrist")
         ax.plot(ref["grid_t"], ref["frame_speed"][:, 1], color="tab:purple", lw=1, label="right wrist")
         ax.axhline(STILL_SPEED, color="tab:blue", lw=0.6, ls=":")
@@ -708,9 +700,7 @@ def plot_gate(files: list[dict], out: Path) -> None:
         ax = axes[r, 0]
         ref = f["_ref"]
         st_t = ref["step_t"]
-        for m, color in ((f["_still_mask"], "tab:blue"), (f["_move_mask"], "tab:orange")):
-            for i in np.flatnonzero(m):
-                ax.axvspan(st_t[i], st_t[i] + STATE_PERIOD, color=color, alpha=0.15, lw=0)
+        _shade_truth(ax, f, alpha=0.15)
         ax.plot(ref["grid_t"], ref["frame_speed"].mean(axis=1), color="0.5", lw=0.8,
                 label="truth signal (mean of the smoothed wrists)")  # fmt: skip
         g = f["gate"]

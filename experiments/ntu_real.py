@@ -43,6 +43,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from perception import body_states, read_skeleton  # noqa: E402
+from perception.smoothing import fill_gaps, gaussian_filter, median_filter  # noqa: E402
 from perception.states import MOTION_SPEED_MIN, classify  # noqa: E402
 from perception.streams.skeleton import JOINT_INDEX as J  # noqa: E402
 from perception.thesis import BODY_STATES, STATE_PERIOD  # noqa: E402
@@ -71,32 +72,6 @@ print(json.dumps(out))
 """
 
 
-def _fill(x: np.ndarray) -> np.ndarray:
-    """Linear interpolation over NaN along axis 0, per column (edges held)."""
-    out = np.array(x, dtype=np.float64)
-    k = np.arange(out.shape[0])
-    flat = out.reshape(out.shape[0], -1)
-    for c in range(flat.shape[1]):
-        m = np.isfinite(flat[:, c])
-        if m.sum() >= 2:
-            flat[:, c] = np.interp(k, k[m], flat[m, c])
-    return flat.reshape(out.shape)
-
-
-def _medfilt(x: np.ndarray, taps: int) -> np.ndarray:
-    h = taps // 2
-    xp = np.pad(x, [(h, h)] + [(0, 0)] * (x.ndim - 1), mode="edge")
-    return np.median(np.lib.stride_tricks.sliding_window_view(xp, taps, axis=0), axis=-1)
-
-
-def _gauss(x: np.ndarray, sigma_frames: float) -> np.ndarray:
-    r = int(np.ceil(3 * sigma_frames))
-    k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma_frames) ** 2)
-    k /= k.sum()
-    xp = np.pad(x, [(r, r)] + [(0, 0)] * (x.ndim - 1), mode="edge")
-    return np.einsum("k...t,t->k...", np.lib.stride_tricks.sliding_window_view(xp, 2 * r + 1, axis=0), k)
-
-
 def reference_signals(path: Path, step_t: np.ndarray) -> dict[str, np.ndarray]:
     """Gate-independent per-step signals: heavily smoothed wrist speeds and wrist / SpineMid heights."""
     seq = read_skeleton(path, min_tracking_state=2)
@@ -105,7 +80,7 @@ def reference_signals(path: Path, step_t: np.ndarray) -> dict[str, np.ndarray]:
     n_fr = frame[-1] + 1
     pts = np.full((n_fr, 3, 3), np.nan)  # wrist left, wrist right, SpineMid on the full 30 Hz grid
     pts[frame] = seq.xyz[:, [J["WristLeft"], J["WristRight"], J["SpineMid"]]]
-    smooth = _gauss(_medfilt(_fill(pts), STILL_MEDIAN), STILL_SIGMA * fps)
+    smooth = gaussian_filter(median_filter(fill_gaps(pts), STILL_MEDIAN), STILL_SIGMA * fps)
     speed = np.linalg.norm(np.gradient(smooth[:, :2], axis=0), axis=-1) * fps  # (F, 2)
     n = step_t.size
     step_speed = np.full((n, 2), np.nan)
