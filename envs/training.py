@@ -174,7 +174,7 @@ def _teacher_steps(config: PPOConfig, venv: Any, progress: bool) -> dict[str, An
         finished |= done[t]
         acc = rew[t] + config.gamma * acc
         ret[t], known[t] = acc, finished
-    flat = {k: np.concatenate(v).reshape(-1, *v[0].shape[1:]) for k, v in seen.items()}
+    flat = {k: np.concatenate(v) for k, v in seen.items()}  # (T * n, ...), time-major like the actions
     success = [int(e["outcome"] == e["preferred_box"]) for e in ends]
     times = [float(e["decision_time"]) for e in ends if e.get("decision_time") is not None
              and np.isfinite(e["decision_time"])]  # fmt: skip

@@ -105,6 +105,10 @@ class FaceCNN(nn.Module):
         convs_per_block: 3x3 conv + batch norm + ReLU layers per block (1 = the thesis' network; 2 is the
             VGG-style variant, about twice the compute).
         width: Channel multiplier of the conv blocks (1 = 32, 64, 128 channels).
+
+    Attributes:
+        architecture: ``(convs_per_block, width)``, whatever ``config`` records (the thesis network's
+            checkpoints leave both out).
     """
 
     def __init__(
@@ -120,6 +124,7 @@ class FaceCNN(nn.Module):
             raise ValueError(
                 f"convs_per_block must be 1..3 and width in [0.25, 4], got {convs_per_block}, {width}"
             )
+        self.architecture = (int(convs_per_block), float(width))  # (convs per block, width)
         self.config = {
             "n_classes": int(n_classes),
             "dropout_conv": float(dropout_conv),
@@ -526,7 +531,7 @@ def train_face_cnn(
         raise ValueError("train: no images")
     init_digest = _state_digest(init) if init is not None else None
     if init is not None:
-        arch = (init.config.get("convs_per_block", 1), init.config.get("width", 1.0))
+        arch = init.architecture
         if arch != (config.convs_per_block, config.width):
             raise PerceptionError(
                 f"init: a network with {arch[0]} conv(s) per block and width {arch[1]}, "

@@ -226,7 +226,7 @@ def run(args: argparse.Namespace) -> int:
     if args.init is not None:
         clf0 = FaceClassifier.load(args.init)  # validates the file or name; fails before loading the data
         init = clf0.model
-        arch = (init.config.get("convs_per_block", 1), init.config.get("width", 1.0))
+        arch = init.architecture
         if arch != (overrides["convs_per_block"], args.width):
             from seamless_sim.errors import InvalidInputError
 
