@@ -1,8 +1,8 @@
 """Offline smoothing along time (axis 0), edges held: the reference signals of the real-recording checks.
 
-``experiments/ntu_real.py``, ``laban_real.py`` and ``kinect_noise.py`` define "visibly still" wrists with these
-filters (gaps interpolated, a running median, then a Gaussian), independently of the tracker's own filtering
-in :mod:`perception.lma`.
+``experiments/ntu_real.py``, ``laban_real.py`` and ``kinect_noise.py`` define "visibly still" wrists with
+these filters (gaps interpolated, a running median, then a Gaussian), independently of the tracker's own
+filtering in :mod:`perception.lma`.
 """
 
 from __future__ import annotations
