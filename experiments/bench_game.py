@@ -8,7 +8,10 @@ factor (game seconds per wall second) of ``Seamless/GuessingGame-v0``:
 * ``AsyncVectorEnv`` with 2 workers (one process each);
 * the native vector env (``gym.make_vec(..., vectorization_mode="vector_entry_point")``) at N = 1, 4, 16, 64,
   with face images (per-game CNN calls, bit-identical to the single env, and one batched CNN call) and with
-  FER scores given.
+  FER scores given;
+* the bound: bare physics of 16 scenes on 1 and 2 threads gives the physics thread speedup s, and with the
+  single env's physics share phi and AsyncVectorEnv(2)'s efficiency e, ``s / (2 e phi)`` is the most any native
+  env can gain over AsyncVectorEnv(2) here, even if everything but its physics cost nothing (``--skip bound``).
 
 Every env runs the same fixed action pattern (6 s over box A, 6 s over box B, no release), so no episode ends
 inside a measurement. Per core = divided by the processes or threads the configuration uses. On a shared
@@ -61,6 +64,49 @@ def time_bare_physics(game_seconds: float) -> dict[str, float]:
     mujoco.mj_step(m, d, nstep=n)
     wall = time.perf_counter() - t0
     return {"real_time_factor": game_seconds / wall, "wall_s": wall, "steps_per_s": n / wall}
+
+
+def time_physics_threads(n_copies: int, game_seconds: float, n_threads: int) -> dict[str, float]:
+    """Bare physics of ``n_copies`` scenes through the native env's :class:`~envs.physics.CpuPhysics` on threads.
+
+    The ratio of two thread counts is the physics speedup ``s`` a native vector env can get on this machine now.
+    """
+    import numpy as np
+
+    from envs import GameConfig
+    from envs.physics import CpuPhysics
+    from seamless_sim import motions
+    from seamless_sim.twin import Twin
+
+    cfg = GameConfig()
+    twins = [Twin(control_rate=100.0, timestep=cfg.physics_timestep) for _ in range(n_copies)]
+    for twin in twins:
+        twin.set_state(motions.gripped_state(cfg.hover_clearance, cfg.physics_timestep))
+    physics = CpuPhysics([(t.model, t.data) for t in twins], twins[0].n_substeps, n_threads=n_threads)
+    ctrl = np.stack([np.repeat(t.data.ctrl[None], 10, axis=0) for t in twins])  # one 100 ms tick, targets held
+    ticks = max(1, round(game_seconds / 0.1))
+    physics.step(ctrl)  # threads started, caches warm
+    t0 = time.perf_counter()
+    for _ in range(ticks):
+        physics.step(ctrl)
+    wall = time.perf_counter() - t0
+    physics.close()
+    return {"copies": n_copies, "threads": n_threads, "real_time_factor": n_copies * ticks * 0.1 / wall,
+            "wall_s": wall}  # fmt: skip
+
+
+def native_bound(single: dict[str, float], async2: float, thread_speedup: float) -> dict[str, float]:
+    """The most the native env could gain over ``AsyncVectorEnv(2)`` with zero per-game cost besides physics.
+
+    With P the single env's physics time per tick, X the rest, phi = P / (P + X), AsyncVectorEnv(2)'s
+    efficiency e = async2 / (2 single) and the physics thread speedup s, a native env whose person, perception
+    and env code cost nothing runs at s / P per tick, i.e. at most ``s / (2 e phi)`` times AsyncVectorEnv(2).
+    """
+    total = sum(single[f"{part}_ms_per_tick"] for part in ("physics", "person", "perception", "other"))
+    phi = single["physics_ms_per_tick"] / total
+    e = async2 / (2 * single["env_steps_per_s"])
+    return {"physics_share": phi, "async2_efficiency": e, "physics_thread_speedup": thread_speedup,
+            "max_native_over_async2": thread_speedup / (2 * e * phi)}  # fmt: skip
 
 
 def time_single_env(face_images: bool, n_steps: int, seed: int) -> dict[str, float]:
@@ -180,6 +226,10 @@ def plot(summary: dict[str, object], path: Path) -> None:
         if f"async2_{kind}" in summary:
             ax.axhline(summary[f"async2_{kind}"], color=colors[kind], ls="--", lw=1,
                        label=f"AsyncVectorEnv(2) ({kind})")  # fmt: skip
+        if f"bound_{kind}" in summary and f"async2_{kind}" in summary:
+            top = summary[f"bound_{kind}"]["max_native_over_async2"] * summary[f"async2_{kind}"]  # type: ignore[index]
+            ax.axhline(top, color=colors[kind], ls="-.", lw=1,
+                       label=f"bound: zero cost but physics, 2 threads ({kind})")  # fmt: skip
     if "bare_physics_env_steps_per_s" in summary:
         ax.axhline(summary["bare_physics_env_steps_per_s"], color="k", lw=1, label="bare physics (0.5 s steps)")
     ax.set_xscale("log", base=2)
@@ -213,6 +263,12 @@ def run_round(args: argparse.Namespace, kinds: list[bool], k: int) -> dict[str, 
               f"physics {s['physics_ms_per_tick']:.2f} ms, person {s['person_ms_per_tick']:.2f}, perception "
               f"{s['perception_ms_per_tick']:.2f}, other {s['other_ms_per_tick']:.2f})")  # fmt: skip
     r["bare_physics"] = bare
+    if "bound" not in args.skip and "async" not in args.skip:
+        th = [time_physics_threads(16, args.bare_seconds / 4, t) for t in (1, 2)]
+        r["physics_threads"] = th
+        r["physics_thread_speedup"] = th[1]["real_time_factor"] / th[0]["real_time_factor"]
+        print(f"[{k}] bare physics of 16 scenes: x{th[0]['real_time_factor']:.1f} real time on 1 thread, "
+              f"x{th[1]['real_time_factor']:.1f} on 2 (speedup {r['physics_thread_speedup']:.2f})")
     for face_images in kinds:
         key = "cnn" if face_images else "scores"
         modes = [("per_env", True)] if face_images else [("per_env", False)]
@@ -232,6 +288,11 @@ def run_round(args: argparse.Namespace, kinds: list[bool], k: int) -> dict[str, 
             r[f"async2_{key}"] = {"runs": runs, "env_steps_per_s": a}
             print(f"[{k}] AsyncVectorEnv(2), {key:6s}: {a:6.1f} env-steps/s (before / after the native runs: "
                   f"{runs[0]['env_steps_per_s']:.1f} / {runs[1]['env_steps_per_s']:.1f})")  # fmt: skip
+            if "physics_thread_speedup" in r:
+                b = r[f"bound_{key}"] = native_bound(r[f"single_{key}"], a, r["physics_thread_speedup"])
+                print(f"[{k}] bound, {key:6s}: physics share {b['physics_share']:.2f}, AsyncVectorEnv(2) "
+                      f"efficiency {b['async2_efficiency']:.2f} -> a native env with zero non-physics cost "
+                      f"on 2 threads: at most {b['max_native_over_async2']:.2f}x AsyncVectorEnv(2)")  # fmt: skip
         for name, rows in native.items():
             r[name] = rows
             for row in rows:
@@ -258,6 +319,9 @@ def summarize(rounds: list[dict[str, object]]) -> dict[str, object]:
             )
         if f"async2_{kind}" in first:
             out[f"async2_{kind}"] = _median([r[f"async2_{kind}"]["env_steps_per_s"] for r in rounds])  # type: ignore[index]
+        if f"bound_{kind}" in first:
+            out[f"bound_{kind}"] = {k: _median([r[f"bound_{kind}"][k] for r in rounds])  # type: ignore[index]
+                                    for k in first[f"bound_{kind}"]}  # type: ignore[union-attr]
     for name in ("native_cnn_per_env", "native_cnn_batched", "native_scores"):
         if name not in first:
             continue
@@ -280,7 +344,7 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=2, help="interleaved rounds (the summary takes medians)")
     parser.add_argument("--bare-seconds", type=float, default=10.0, help="game seconds per bare-physics figure")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--skip", nargs="*", default=[], choices=["async", "batched", "scores"],
+    parser.add_argument("--skip", nargs="*", default=[], choices=["async", "batched", "scores", "bound"],
                         help="leave measurements out (quick runs)")  # fmt: skip
     parser.add_argument("--out", type=Path, default=_ROOT / "results" / "bench_game" / "bench_game.json")
     args = parser.parse_args()
@@ -301,6 +365,11 @@ def main() -> int:
         if f"single_{kind}" in summary:
             print(f"  single env {kind}: {summary[f'single_{kind}']:.1f} env-steps/s, "
                   f"{summary[f'single_{kind}_fraction_of_bare_physics']:.2f} of bare physics")  # fmt: skip
+        if f"bound_{kind}" in summary:
+            b = summary[f"bound_{kind}"]
+            print(f"  bound {kind}: native / AsyncVectorEnv(2) <= {b['max_native_over_async2']:.2f} "  # type: ignore[index]
+                  f"(physics share {b['physics_share']:.2f}, async efficiency {b['async2_efficiency']:.2f}, "  # type: ignore[index]
+                  f"physics thread speedup {b['physics_thread_speedup']:.2f})")  # type: ignore[index]  # fmt: skip
     for name in ("native_cnn_per_env", "native_cnn_batched", "native_scores"):
         if f"{name}_over_async2" in summary:
             ratios = ", ".join(f"N={n}: {v:.2f}" for n, v in summary[f"{name}_over_async2"].items())  # type: ignore[union-attr]
