@@ -77,7 +77,8 @@ class GuessingGameJointEnv(GuessingGameEnv):
         t = np.asarray(targets, dtype=float)[self._action_index]
         return (2.0 * (t - self._lo) / (self._hi - self._lo) - 1.0).astype(np.float32)
 
-    def _validate_action(self, action: Any) -> None:
+    def validate_action(self, action: Any) -> None:
+        """Raise ``EnvError`` for an action ``step`` would refuse (changes nothing)."""
         self.action_to_targets(action)
 
     def _apply_action(self, action: Any) -> None:

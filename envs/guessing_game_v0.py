@@ -368,17 +368,44 @@ class GuessingGameEnv(gym.Env):
         """Game time per ``step`` [s] (``config.decision_period``), as Gymnasium's MuJoCo envs define ``dt``."""
         return self.config.decision_period
 
+    @property
+    def ticks_per_step(self) -> int:
+        """100 ms ticks per ``step`` (``dt / STATE_PERIOD``)."""
+        return self._ticks_per_step
+
+    @property
+    def controls_per_tick(self) -> int:
+        """Servo control periods per tick (rows of :meth:`tick_controls`)."""
+        return self._controls_per_tick
+
+    @property
+    def outcome(self) -> str | None:
+        """``"A"``, ``"B"`` or ``"missed"`` once the dropped ball has come to rest, else None."""
+        return self._outcome
+
+    @property
+    def ended(self) -> bool:
+        """The episode has terminated or been truncated: ``step`` raises until ``reset``."""
+        return self._ended
+
+    def end_episode(self) -> None:
+        """Mark the episode as ended by the caller (a time limit outside the env): ``step`` raises until ``reset``."""
+        self._ended = True
+
+    # Step phases: ``step`` is ``begin_step``, then per tick ``tick_controls`` -> physics -> ``tick_react`` (until
+    # ``outcome`` is set), then ``perceive`` and ``finish_step``. A vector env that steps many games' physics in one
+    # call (``envs.vector``) runs the same phases, so its games stay bit-identical to this env.
     def step(self, action):
-        self._check_step(action)
+        self.begin_step(action)
         for _ in range(self._ticks_per_step):
-            self.physics.step(self._tick_controls()[None])
-            self._tick_react()
+            self.physics.step(self.tick_controls()[None])
+            self.tick_react()
             if self._outcome is not None:
                 break
-        self._perceive()
-        return self._finish_step()
+        self.perceive()
+        return self.finish_step()
 
-    def _check_step(self, action: Any) -> None:
+    def begin_step(self, action: Any) -> None:
         """Raise unless a step may be taken now; then start the action."""
         if self.person is None:
             raise RuntimeError("call reset() before step()")
@@ -386,7 +413,7 @@ class GuessingGameEnv(gym.Env):
             raise RuntimeError("step() after the episode ended (terminated or truncated); call reset() first")
         self._apply_action(action)
 
-    def _finish_step(self):
+    def finish_step(self):
         """The step's return value, once its ticks are simulated and perceived."""
         self._n_steps += 1
         reward, reward_info = self._get_rew()
@@ -398,14 +425,14 @@ class GuessingGameEnv(gym.Env):
             self.render()
         return self._get_obs(), reward, terminated, truncated, {**self._info(), **reward_info}
 
-    def _validate_action(self, action: Any) -> None:
-        """Raise ``ValueError`` for an action ``step`` would refuse (changes nothing)."""
+    def validate_action(self, action: Any) -> None:
+        """Raise ``EnvError`` (a ``ValueError``) for an action ``step`` would refuse (changes nothing)."""
         if not self.action_space.contains(action):
             raise EnvError(f"action must be 0 (box A), 1 (box B) or 2 (release), got {action!r}")
 
     def _apply_action(self, action: Any) -> None:
         """High-level action: start the move to a box, or open the gripper."""
-        self._validate_action(action)
+        self.validate_action(action)
         action = int(action)
         if self._released_at is not None:
             return
@@ -452,7 +479,7 @@ class GuessingGameEnv(gym.Env):
     def _holding(self) -> bool:
         return self._released_at is None and self._ball_near_hand()
 
-    def _tick_controls(self) -> np.ndarray:
+    def tick_controls(self) -> np.ndarray:
         """Actuator controls (n_controls, nu) of the next 100 ms tick: the trajectory at each control period.
 
         Row k is what ``Twin.set_targets(traj(t_k + dt), clip=True)`` writes before control period k (clipped
@@ -474,7 +501,7 @@ class GuessingGameEnv(gym.Env):
         ctrl[:, self._actuators] = q
         return ctrl
 
-    def _tick_react(self) -> None:
+    def tick_react(self) -> None:
         """After a tick's physics: settling over a box, the person's reaction, the ball's outcome."""
         twin = self.twin
         # Settled over a box = the held ball is above the box's footprint and almost still.
@@ -502,7 +529,7 @@ class GuessingGameEnv(gym.Env):
             self._last_chunk = chunk
             self._pending.append(chunk)
 
-    def _take_chunk(self):
+    def take_chunk(self):
         """The person's streams not yet given to the estimator (one ``PersonChunk``), or None."""
         self._render_person()
         if not self._pending:
@@ -513,18 +540,18 @@ class GuessingGameEnv(gym.Env):
         self._pending = []
         return chunk
 
-    def _perceive(self) -> None:
+    def perceive(self) -> None:
         """Feed the person's streams since the last call to the mood estimator and score its decided steps.
 
         Called once per env step: the person's streams of the decision period are rendered in one call, the
         estimator batches their skeleton frames and faces (one face-CNN call), and each decided 100 ms step is
         credited to the box the hand was over then.
         """
-        chunk = self._take_chunk()
+        chunk = self.take_chunk()
         if chunk is not None:
-            self._absorb(chunk.skeleton, chunk.faces)
+            self.absorb(chunk.skeleton, chunk.faces)
 
-    def _absorb(self, skeleton: Any, faces: Any) -> None:
+    def absorb(self, skeleton: Any, faces: Any) -> None:
         """Push one chunk of both streams to the estimator and score the steps it decides."""
         est = self.estimator.push(skeleton, faces)
         first = self.estimator.n_steps - len(est)

@@ -89,8 +89,8 @@ class GuessingGameVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._nu = first.twin.model.nu
-        self._ticks = first._ticks_per_step
-        self._n_controls = first._controls_per_tick
+        self._ticks = first.ticks_per_step
+        self._n_controls = first.controls_per_tick
         self._observations = create_empty_array(self.single_observation_space, self.num_envs)
         self._env_obs: list[Any] = [None] * self.num_envs
         self._rewards = np.zeros(self.num_envs, dtype=np.float64)
@@ -143,7 +143,7 @@ class GuessingGameVectorEnv(VectorEnv):
             if pending[i]:
                 continue  # this step resets the sub-env and ignores its action, as SyncVectorEnv does
             try:  # every action checked before any game moves
-                env._validate_action(a)
+                env.validate_action(a)
             except ValueError as exc:
                 raise EnvError(f"sub-env {i}: {exc}") from None
         # Infos are batched in sub-env order, as SyncVectorEnv does (the first value fixes an entry's dtype).
@@ -157,21 +157,21 @@ class GuessingGameVectorEnv(VectorEnv):
                 self._elapsed[i] = 0
                 env_infos[i].append(info)
                 stepping[i] = False
-            elif env._ended:
+            elif env.ended:
                 raise RuntimeError(
                     f"sub-env {i} has ended; with autoreset_mode=DISABLED reset it (options['reset_mask']) first"
                 )
         for i in np.flatnonzero(stepping):
-            self.envs[i]._check_step(acts[i])
+            self.envs[i].begin_step(acts[i])
         self._simulate(stepping)
         self._perceive(stepping)
         for i in np.flatnonzero(stepping):
             env = self.envs[i]
-            obs, reward, terminated, truncated, info = env._finish_step()
+            obs, reward, terminated, truncated, info = env.finish_step()
             self._elapsed[i] += 1
             if self.max_episode_steps is not None and self._elapsed[i] >= self.max_episode_steps:
                 truncated = True  # as gymnasium.wrappers.TimeLimit
-                env._ended = True
+                env.end_episode()
             self._env_obs[i], self._rewards[i] = obs, reward
             self._terminations[i], self._truncations[i] = terminated, truncated
             if self.autoreset_mode == AutoresetMode.SAME_STEP and (terminated or truncated):
@@ -196,12 +196,12 @@ class GuessingGameVectorEnv(VectorEnv):
             if not running.any():
                 break
             for i in np.flatnonzero(running):
-                ctrl[i] = self.envs[i]._tick_controls()
+                ctrl[i] = self.envs[i].tick_controls()
             self.physics.step(ctrl, running)
             for i in np.flatnonzero(running):
                 env = self.envs[i]
-                env._tick_react()
-                if env._outcome is not None:
+                env.tick_react()
+                if env.outcome is not None:
                     running[i] = False
 
     def _perceive(self, stepping: np.ndarray) -> None:
@@ -209,9 +209,9 @@ class GuessingGameVectorEnv(VectorEnv):
         idx = np.flatnonzero(stepping)
         if self.face_batching == "per_env" or not self.envs[0].face_images or not self.envs[0].use_face:
             for i in idx:
-                self.envs[i]._perceive()
+                self.envs[i].perceive()
             return
-        chunks = [self.envs[i]._take_chunk() for i in idx]
+        chunks = [self.envs[i].take_chunk() for i in idx]
         picks, images = [], []
         for i, chunk in zip(idx, chunks, strict=True):
             if chunk is None:
@@ -233,7 +233,7 @@ class GuessingGameVectorEnv(VectorEnv):
             rows[:, _NEUTRAL] = 1.0  # frames the estimator does not classify (as FaceClassifier.classify marks them)
             rows[pick] = scores[start : start + pick.size]
             start += pick.size
-            self.envs[i]._absorb(chunk.skeleton, faces.with_scores(rows))
+            self.envs[i].absorb(chunk.skeleton, faces.with_scores(rows))
 
     def _copy_obs(self) -> Any:
         return {k: v.copy() for k, v in self._observations.items()}

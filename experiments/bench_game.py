@@ -139,7 +139,7 @@ def time_single_env(face_images: bool, n_steps: int, seed: int) -> dict[str, flo
         env.step(_action(i + _WARMUP_STEPS))
     wall = time.perf_counter() - t0
     env.close()
-    ticks = n_steps * u._ticks_per_step
+    ticks = n_steps * u.ticks_per_step
     out = {"env_steps_per_s": n_steps / wall, "real_time_factor": n_steps * u.dt / wall, "wall_s": wall,
            "cores": 1}  # fmt: skip
     for k, v in parts.items():
