@@ -9,27 +9,18 @@ from typing import Any
 
 from envs.episode import EpisodeResult, EpisodeSpec, env_key, make_env, run_episode
 from seamless_sim.errors import InvalidInputError, SeamlessError
+from seamless_sim.tasks import import_ray, ray_init_options
 
 __all__ = ["RayEpisodeError", "import_ray", "run_episodes_ray", "shutdown_workers"]
 
 _log = logging.getLogger(__name__)
 
-_INSTALL_HINT = "Ray is not installed; `pip install 'seamless-sim[ray]'` adds it"
 # Episodes queued per actor: one playing, one waiting, so that an actor never idles while the driver reacts.
 _QUEUE_PER_ACTOR = 2
 
 
 class RayEpisodeError(SeamlessError, RuntimeError):
     """An episode failed on a Ray worker (the message names its seed and the worker's error)."""
-
-
-def import_ray() -> Any:
-    """The ``ray`` module, or an :class:`InvalidInputError` that says how to install it."""
-    try:
-        import ray
-    except ImportError:
-        raise InvalidInputError(_INSTALL_HINT) from None
-    return ray
 
 
 class _EpisodeWorker:
@@ -117,14 +108,7 @@ def run_episodes_ray(
         return []
     started = not ray.is_initialized()
     if started:
-        init: dict[str, Any] = {
-            "include_dashboard": False,
-            "log_to_driver": False,
-            "logging_level": logging.WARNING,
-        }
-        if address is None:
-            init["num_cpus"] = workers or None
-        ray.init(address=address, **init)
+        ray.init(**ray_init_options(address, workers))
     results: list[EpisodeResult | None] = [None] * len(specs)
     bar = tqdm(total=len(specs), desc="episodes (ray)", unit="ep", disable=not progress)
     actors: list[Any] = []
