@@ -11,7 +11,8 @@ The script writes, under ``--out``:
 * ``distributions.png``: dy, l2 and hand speed of the final gestures by mood (and of the initial populations);
 * ``gestures.png`` (with ``--render``): the segments m1, m2, m3 of the best gesture of each mood.
 
-The run directories (one GA run each, resumable) go under ``--work``.
+The run directories (one GA run each, resumable) go under ``--work``. ``--mode ray`` runs each (mood, run) GA
+run as a Ray task (``docs/distributed.md``); the results are the serial run's.
 """
 
 from __future__ import annotations
@@ -23,6 +24,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from perception.io import write_text
+from seamless_sim.errors import SeamlessError
+from seamless_sim.scripting import fail
+from seamless_sim.tasks import MODES
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -52,8 +58,19 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--render", action="store_true", help="also render the best gestures' segments (gestures.png)"
     )
+    p.add_argument("--mode", choices=MODES, default="serial",
+                   help="serial: run after run in this process; ray: each GA run as a Ray task")  # fmt: skip
+    p.add_argument("--address", default=None,
+                   help="with --mode ray: cluster to join (auto, HOST:6379; default: local)")  # fmt: skip
+    p.add_argument("--workers", type=int, default=0,
+                   help="with --mode ray, no --address: CPUs of the local cluster (0: all)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true")
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    if args.address is not None and args.mode != "ray":
+        p.error("--address needs --mode ray")
+    if args.workers < 0:
+        p.error("--workers must be >= 0")
+    return args
 
 
 def _stats(x: list[float]) -> dict[str, float]:
@@ -67,80 +84,108 @@ def _stats(x: list[float]) -> dict[str, float]:
     }
 
 
-def run_mood(mood: str, args: argparse.Namespace) -> list[dict]:
+def run_ga(
+    mood: str,
+    run: int,
+    seq: np.random.SeedSequence,
+    *,
+    population: int,
+    generations: int,
+    stop: float,
+    panel: int,
+    noise: float,
+    out_dir: Path,
+    progress: bool = False,
+) -> dict:
+    """One GA run of ``mood`` (resumed when ``out_dir`` holds it); returns the run's record for exp1.json.
+
+    ``seq`` is the run's own seed sequence: its two children seed the GA and the rater panel. A Ray task
+    of ``--mode ray`` (plain arguments, the record back).
+    """
     from seamless_sim import evolution as E
     from seamless_sim import gestures as G
 
-    runs = []
-    seqs = np.random.SeedSequence([args.seed, 0 if mood == "positive" else 1]).spawn(args.runs)
-    for r, seq in enumerate(seqs):
-        ga_seq, rater_seq = seq.spawn(2)
-        out_dir = args.work / f"{mood}_run{r}"
-        cfg = E.EvolutionConfig(
-            population=args.population, max_generations=args.generations, stop_fitness=args.stop
+    ga_seq, rater_seq = seq.spawn(2)
+    cfg = E.EvolutionConfig(population=population, max_generations=generations, stop_fitness=stop)
+    evaluator = G.GestureEvaluator(mood)
+    raters = E.make_panel(mood, panel, np.random.default_rng(rater_seq), noise=noise)
+    timing_file = out_dir / "exp1_timing.json"
+    t0 = time.perf_counter()
+    evo = E.run_evolution(
+        mood, raters, evaluator, cfg, rng=np.random.default_rng(ga_seq), out_dir=out_dir, progress=progress
+    )
+    wall = time.perf_counter() - t0
+    if timing_file.is_file():  # a finished run reloaded: keep the time it took when it ran
+        timing = json.loads(timing_file.read_text())
+    else:
+        timing = {"wall_s": wall, "gestures_simulated": evaluator.n_simulated}
+        write_text(timing_file, json.dumps(timing) + "\n")
+    wall = timing["wall_s"]
+    init = json.loads((out_dir / "generations" / "gen_0000.json").read_text())["population"]
+    final = [
+        {
+            "id": ind.id,
+            "fitness": ind.fitness,
+            "n_ratings": len(ind.ratings),
+            "born": ind.born,
+            "genome": G.genome_to_dict(ind.genome),
+            "repairs": list(ind.repairs),
+            **{k: float(ind.features[k]) for k in (*FEATURES, *CHECKS)},
+            "state_counts": ind.features["state_counts"],
+        }
+        for ind in evo.ranked()
+    ]
+    evaluator.close()
+    return {
+        "run": run,
+        "dir": str(out_dir.relative_to(ROOT)) if out_dir.is_relative_to(ROOT) else str(out_dir),
+        "generations": evo.generation,
+        "stop_reason": evo.stop_reason,
+        "final_average_fitness": evo.average_fitness,
+        "initial_average_fitness": evo.history[0]["mean"],
+        "reached_stop": evo.average_fitness >= stop,
+        "wall_s": wall,
+        "gestures_simulated": timing["gestures_simulated"],
+        "s_per_simulated_gesture": wall / max(timing["gestures_simulated"], 1),
+        "infeasible_draws": evo.n_infeasible,
+        "infeasible_reasons": evo.infeasible_reasons,
+        "history": [{k: h[k] for k in ("generation", "mean", "max", "min")} for h in evo.history],
+        "final": final,
+        "initial": [{k: float(p["features"][k]) for k in FEATURES} | {"fitness": p["fitness"]} for p in init],
+    }
+
+
+def run_all(args: argparse.Namespace) -> dict[str, list[dict]]:
+    """Every (mood, run) GA run, serially or as Ray tasks (``--mode``); the records by mood, in run order."""
+    from tqdm import tqdm
+
+    from seamless_sim.tasks import map_tasks
+
+    tasks, names = [], []
+    for mood in ("positive", "negative"):
+        seqs = np.random.SeedSequence([args.seed, 0 if mood == "positive" else 1]).spawn(args.runs)
+        for r, seq in enumerate(seqs):
+            tasks.append({"mood": mood, "run": r, "seq": seq, "out_dir": args.work / f"{mood}_run{r}"})
+            names.append(f"{mood} run {r}")
+    config = {"population": args.population, "generations": args.generations, "stop": args.stop,
+              "panel": args.panel, "noise": args.noise,
+              # one bar per run in serial mode; on Ray the driver's bar counts the runs
+              "progress": args.mode == "serial" and not args.no_progress}  # fmt: skip
+
+    def report(i: int, rec: dict) -> None:
+        tqdm.write(
+            f"{names[i]}: {rec['stop_reason']} at generation {rec['generations']}, average fitness "
+            f"{rec['final_average_fitness']:.1f} (initial {rec['initial_average_fitness']:.1f}), "
+            f"{rec['wall_s']:.0f} s"
         )
-        evaluator = G.GestureEvaluator(mood)
-        panel = E.make_panel(mood, args.panel, np.random.default_rng(rater_seq), noise=args.noise)
-        timing_file = out_dir / "exp1_timing.json"
-        t0 = time.perf_counter()
-        evo = E.run_evolution(
-            mood,
-            panel,
-            evaluator,
-            cfg,
-            rng=np.random.default_rng(ga_seq),
-            out_dir=out_dir,
-            progress=not args.no_progress,
-        )
-        wall = time.perf_counter() - t0
-        if timing_file.is_file():  # a finished run reloaded: keep the time it took when it ran
-            timing = json.loads(timing_file.read_text())
-        else:
-            timing = {"wall_s": wall, "gestures_simulated": evaluator.n_simulated}
-            timing_file.write_text(json.dumps(timing) + "\n")
-        wall = timing["wall_s"]
-        init = json.loads((out_dir / "generations" / "gen_0000.json").read_text())["population"]
-        final = [
-            {
-                "id": ind.id,
-                "fitness": ind.fitness,
-                "n_ratings": len(ind.ratings),
-                "born": ind.born,
-                "genome": G.genome_to_dict(ind.genome),
-                "repairs": list(ind.repairs),
-                **{k: float(ind.features[k]) for k in (*FEATURES, *CHECKS)},
-                "state_counts": ind.features["state_counts"],
-            }
-            for ind in evo.ranked()
-        ]
-        runs.append(
-            {
-                "run": r,
-                "dir": str(out_dir.relative_to(ROOT)) if out_dir.is_relative_to(ROOT) else str(out_dir),
-                "generations": evo.generation,
-                "stop_reason": evo.stop_reason,
-                "final_average_fitness": evo.average_fitness,
-                "initial_average_fitness": evo.history[0]["mean"],
-                "reached_stop": evo.average_fitness >= args.stop,
-                "wall_s": wall,
-                "gestures_simulated": timing["gestures_simulated"],
-                "s_per_simulated_gesture": wall / max(timing["gestures_simulated"], 1),
-                "infeasible_draws": evo.n_infeasible,
-                "infeasible_reasons": evo.infeasible_reasons,
-                "history": [{k: h[k] for k in ("generation", "mean", "max", "min")} for h in evo.history],
-                "final": final,
-                "initial": [
-                    {k: float(p["features"][k]) for k in FEATURES} | {"fitness": p["fitness"]} for p in init
-                ],
-            }
-        )
-        print(
-            f"{mood} run {r}: {evo.stop_reason} at generation {evo.generation}, average fitness "
-            f"{evo.average_fitness:.1f} (initial {evo.history[0]['mean']:.1f}), {wall:.0f} s",
-            flush=True,
-        )
-        evaluator.close()
-    return runs
+
+    records = map_tasks(run_ga, tasks, mode=args.mode, common=config, names=names, address=args.address,
+                        workers=args.workers, progress=args.mode == "ray" and not args.no_progress,
+                        desc="GA runs", on_result=report)  # fmt: skip
+    by_mood: dict[str, list[dict]] = {"positive": [], "negative": []}
+    for task, rec in zip(tasks, records, strict=True):
+        by_mood[task["mood"]].append(rec)
+    return by_mood
 
 
 def summarize(results: dict[str, list[dict]], args: argparse.Namespace) -> dict:
@@ -347,7 +392,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    results = {mood: run_mood(mood, args) for mood in ("positive", "negative")}
+    try:
+        results = run_all(args)
+    except SeamlessError as exc:  # a run failed (the message names it) or Ray is missing: one line
+        return fail("exp1_gestures.py", exc)
     summary = summarize(results, args)
     plots = plot(results, args, args.out)
     if args.render:
@@ -365,7 +413,7 @@ def main(argv: list[str] | None = None) -> int:
         },
         "plots": [str(p.relative_to(args.out)) if p.is_relative_to(args.out) else str(p) for p in plots],
     }
-    (args.out / "exp1.json").write_text(json.dumps(doc, indent=1, default=float) + "\n")
+    write_text(args.out / "exp1.json", json.dumps(doc, indent=1, default=float) + "\n")
     s = summary["final_gestures"]
     print("\nfinal gestures (all runs), mean +- sd:")
     for k in ("dy", "l2", "speed", "direction_change", "fitness"):
