@@ -15,6 +15,7 @@ Parts (``--part``), each writing ``OUT/<part>.json`` and its PNG plots:
   over Kinect joint noise and dropped frames with both channels, body only and face only (the thesis model),
   plus the optional fusion model (``MoodEstimator(model="fusion")``) on both channels. Narrators come from
   SyntheticPerson's default population (expressiveness uniform on 0.4..1). Defaults: about 3.5 min on 2 cores.
+  ``--mode ray`` runs each replicate as a Ray task (``docs/distributed.md``); the results are the serial run's.
 
 A new part is a function ``run_<part>(args, out_dir) -> dict`` added to ``PARTS`` (and its flags to ``main``).
 
@@ -50,9 +51,10 @@ from perception.judges import record_clip as _record_clip
 from perception.judges import stratified_normal as _stratified_normal
 from perception.thesis import BODY_STATES, STATE_PERIOD
 from seamless_sim import stats
-from seamless_sim.errors import InvalidInputError
+from seamless_sim.errors import InvalidInputError, SeamlessError
 from seamless_sim.provenance import relative_to_repo
 from seamless_sim.scripting import fail, run_config, write_results
+from seamless_sim.tasks import MODES
 from seamless_sim.thesis_tables import N_JUDGES as _N_JUDGES
 from seamless_sim.thesis_tables import analyse_table, appendix_b_p, audit_appendix_b, thesis_human_scores
 from seamless_sim.thesis_tables import parse_number as _num
@@ -335,14 +337,109 @@ def _check_synthetic_args(args: argparse.Namespace) -> int:
     return n_steps
 
 
+def run_replicate(
+    moods: np.ndarray,
+    clip_seeds: list[np.random.SeedSequence],
+    judge_seeds: list[np.random.SeedSequence],
+    *,
+    n_steps: int,
+    noise_std: float,
+    drop_rate: float,
+    judges: dict[str, JudgeModel],
+    n_judges: int,
+    sweeps: dict[str, list[tuple[float, float]]],
+    keep_examples: bool = False,
+) -> dict:
+    """One replicate's clips: model scores per channel, the judges' scores and the sensor sweeps.
+
+    A Ray task of ``--mode ray`` (a replicate is 28 clips at the thesis' counts, seconds of work): plain
+    arguments in, per-clip arrays (in clip order) and counters back, merged by :func:`run_synthetic`.
+
+    Args:
+        moods: (n,) each clip's mood, 0 = positive, 1 = negative.
+        clip_seeds: Each clip's seed sequence (the narrator, their behaviour and the sensor noise).
+        judge_seeds: Each clip's seed sequence of its judges.
+        n_steps: 100 ms steps per clip.
+        noise_std: The default sensor's extra white joint noise SD [m].
+        drop_rate: The default sensor's share of dropped frames.
+        judges: Judge models by name.
+        n_judges: Judges per clip.
+        sweeps: Sweep name -> (noise_std [m], drop_rate) per level.
+        keep_examples: Also return the first clip of each mood's estimates (every channel), for the plot.
+
+    Returns:
+        ``x``, ``x_filtered`` (channel -> (n,) model scores [%]), ``y`` (judge -> (n,) [%]),
+        ``expressiveness`` (n,), ``sweep_x`` (sweep -> channel -> (levels, n)), the counters ``conf_steps``
+        (channel -> (2, 2)), ``sweep_states`` (sweep -> (levels, 11)), ``sweep_agree`` (sweep -> (levels,
+        2)), ``n_steps_decoded`` (n,), ``same_behaviour`` and ``examples`` (mood -> (estimates, mood)).
+    """
+    from perception.estimator import MoodEstimator
+    from perception.face import FaceClassifier
+    from perception.states import body_states
+
+    classifier = FaceClassifier.load("synthetic", num_threads=1)
+    estimators = {
+        "both": MoodEstimator(),
+        "body_only": MoodEstimator(use_face=False),
+        "face_only": MoodEstimator(use_body=False),
+        "fusion": MoodEstimator(model="fusion"),
+    }
+    n = len(moods)
+    x = {ch: np.zeros(n) for ch in _CHANNELS}
+    x_filtered = {ch: np.zeros(n) for ch in _CHANNELS}
+    y = {name: np.zeros(n) for name in judges}
+    conf_steps = {ch: np.zeros((2, 2), dtype=np.int64) for ch in _CHANNELS}
+    sweep_x = {k: {ch: np.zeros((len(v), n)) for ch in _CHANNELS} for k, v in sweeps.items()}
+    # Decoded body states per sweep level (A..J, then missing) and their agreement with the performed ones.
+    sweep_states = {k: np.zeros((len(v), len(BODY_STATES) + 1), dtype=np.int64) for k, v in sweeps.items()}
+    sweep_agree = {k: np.zeros((len(v), 2), dtype=np.int64) for k, v in sweeps.items()}
+    expressiveness = np.zeros(n)
+    same_behaviour = True
+    n_steps_decoded = []
+    examples: dict = {}  # mood -> the first clip of that mood (estimates of every channel), for the plot
+    for c in range(n):
+        mood = int(moods[c])
+        rec, expressiveness[c] = _record_clip(clip_seeds[c], mood, n_steps, noise_std, drop_rate, images=True)
+        faces = classifier.classify(rec.faces)  # the shipped CNN on the 48x48 crops, once per clip
+        states = body_states(rec.skeleton)
+        ests = {ch: e.estimate(states=states, faces=faces) for ch, e in estimators.items()}
+        for ch, est in ests.items():
+            x[ch][c], x_filtered[ch][c] = _model_scores(est, mood)
+            conf_steps[ch][mood] += np.bincount(est.path, minlength=2)
+        n_steps_decoded.append(len(ests["both"]))
+        if keep_examples:
+            examples.setdefault(mood, (ests, mood))
+        groups, shown_states = clip_evidence(rec)
+        r_judge = np.random.default_rng(judge_seeds[c])
+        for name, judge in judges.items():
+            y[name][c] = judge.score(judge.step_llr(groups, shown_states), mood, r_judge, n_judges)
+        for key, settings in sweeps.items():
+            for k, (noise, drop) in enumerate(settings):
+                rec2, _ = _record_clip(clip_seeds[c], mood, n_steps, noise, drop, images=False)
+                same_behaviour &= bool(np.array_equal(rec2.states, rec.states))
+                st2 = body_states(rec2.skeleton)
+                lab = np.asarray(st2.labels, dtype=np.int64)
+                sweep_states[key][k] += np.bincount(np.where(lab < 0, len(BODY_STATES), lab),
+                                                    minlength=len(BODY_STATES) + 1)  # fmt: skip
+                m_ = min(lab.size, rec2.states.size)
+                sweep_agree[key][k] += (int(np.sum(lab[:m_] == rec2.states[:m_])), m_)
+                for ch in _SKELETON_CHANNELS:
+                    est = estimators[ch].estimate(states=st2, faces=faces)
+                    sweep_x[key][ch][k, c] = _model_scores(est, mood)[0]
+                sweep_x[key]["face_only"][k, c] = x["face_only"][c]  # no skeleton in it: unchanged
+    return {"x": x, "x_filtered": x_filtered, "y": y, "expressiveness": expressiveness, "sweep_x": sweep_x,
+            "conf_steps": conf_steps, "sweep_states": sweep_states, "sweep_agree": sweep_agree,
+            "n_steps_decoded": n_steps_decoded, "same_behaviour": same_behaviour,
+            "examples": examples}  # fmt: skip
+
+
 def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
     """Part (b): the thesis' clip protocol on synthetic narrators, simulated judges, sensor and channel sweeps."""
     from tqdm import tqdm
 
     from perception.estimator import MoodEstimator
-    from perception.face import FaceClassifier
-    from perception.states import body_states
     from perception.streams.person import PersonTraits
+    from seamless_sim.tasks import map_tasks
 
     t_start = time.perf_counter()
     n_steps = _check_synthetic_args(args)
@@ -382,68 +479,44 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
         f"{achieved['target_negative_mean']:.1f} %, SD {achieved['target_pooled_sd']:.1f})"
     )
 
-    # --- the clips: model (CNN on face images) and judges, then the sensor sweeps on the same narrators
-    classifier = FaceClassifier.load("synthetic", num_threads=1)
-    estimators = {
-        "both": MoodEstimator(),
-        "body_only": MoodEstimator(use_face=False),
-        "face_only": MoodEstimator(use_body=False),
-        "fusion": MoodEstimator(model="fusion"),
-    }
+    # --- the clips, one replicate per task: model (CNN on face images) and judges, then the sensor sweeps on
+    # the same narrators; merged in clip order
     sweeps = {
         "noise_std": [(v, default.drop_rate) for v in args.noise_levels],
         "drop_rate": [(default.noise_std, v) for v in args.drop_levels],
     }
-    x = {ch: np.zeros(n_clips) for ch in _CHANNELS}
-    x_filtered = {ch: np.zeros(n_clips) for ch in _CHANNELS}
-    y = {name: np.zeros(n_clips) for name in judges}
-    conf_steps = {ch: np.zeros((2, 2), dtype=np.int64) for ch in _CHANNELS}
-    sweep_x = {k: {ch: np.zeros((len(v), n_clips)) for ch in _CHANNELS} for k, v in sweeps.items()}
-    # Decoded body states per sweep level (A..J, then missing) and their agreement with the performed ones.
-    sweep_states = {k: np.zeros((len(v), len(BODY_STATES) + 1), dtype=np.int64) for k, v in sweeps.items()}
-    sweep_agree = {k: np.zeros((len(v), 2), dtype=np.int64) for k, v in sweeps.items()}
-    expressiveness = np.zeros(n_clips)
-    same_behaviour = True
-    n_steps_decoded = []
-    examples: dict = {}  # mood -> the first clip of that mood (estimates of every channel), for the plot
+    per = moods_one.size
     clip_seeds = s_clips.spawn(n_clips)
     judge_seeds = s_judges.spawn(n_clips)
-    for c in tqdm(range(n_clips), desc="clips (CNN on face images, judges, sensor sweeps)"):
-        mood = int(moods[c])
-        rec, expressiveness[c] = _record_clip(
-            clip_seeds[c], mood, n_steps, default.noise_std, default.drop_rate, images=True
-        )
-        faces = classifier.classify(rec.faces)  # the shipped CNN on the 48x48 crops, once per clip
-        states = body_states(rec.skeleton)
-        ests = {ch: e.estimate(states=states, faces=faces) for ch, e in estimators.items()}
-        for ch, est in ests.items():
-            x[ch][c], x_filtered[ch][c] = _model_scores(est, mood)
-            conf_steps[ch][mood] += np.bincount(est.path, minlength=2)
-        n_steps_decoded.append(len(ests["both"]))
-        examples.setdefault(mood, (ests, mood))
-        groups, shown_states = clip_evidence(rec)
-        r_judge = np.random.default_rng(judge_seeds[c])
-        for name, judge in judges.items():
-            y[name][c] = judge.score(judge.step_llr(groups, shown_states), mood, r_judge, args.judges)
-        for key, settings in sweeps.items():
-            for k, (noise, drop) in enumerate(settings):
-                rec2, _ = _record_clip(clip_seeds[c], mood, n_steps, noise, drop, images=False)
-                same_behaviour &= bool(np.array_equal(rec2.states, rec.states))
-                st2 = body_states(rec2.skeleton)
-                lab = np.asarray(st2.labels, dtype=np.int64)
-                sweep_states[key][k] += np.bincount(np.where(lab < 0, len(BODY_STATES), lab),
-                                                    minlength=len(BODY_STATES) + 1)  # fmt: skip
-                m_ = min(lab.size, rec2.states.size)
-                sweep_agree[key][k] += (int(np.sum(lab[:m_] == rec2.states[:m_])), m_)
-                for ch in _SKELETON_CHANNELS:
-                    sweep_x[key][ch][k, c] = _model_scores(estimators[ch].estimate(states=st2, faces=faces), mood)[0]
-                sweep_x[key]["face_only"][k, c] = x["face_only"][c]  # no skeleton in it: unchanged
+    tasks = [{"moods": moods_one, "clip_seeds": clip_seeds[r * per : (r + 1) * per],
+              "judge_seeds": judge_seeds[r * per : (r + 1) * per], "keep_examples": r == 0}
+             for r in range(n_rep)]  # fmt: skip
+    common = {"n_steps": n_steps, "noise_std": default.noise_std, "drop_rate": default.drop_rate,
+              "judges": judges, "n_judges": args.judges, "sweeps": sweeps}  # fmt: skip
+    names = [f"replicate {r}" for r in range(n_rep)]
+    reps = map_tasks(run_replicate, tasks, mode=args.mode, common=common, names=names, address=args.address,
+                     workers=args.workers, desc="replicates (CNN on face images, judges, sensor sweeps)")  # fmt: skip
+
+    def merged(key: str) -> dict:
+        """A per-clip result of every replicate, concatenated in clip order (channel or judge -> array)."""
+        return {name: np.concatenate([o[key][name] for o in reps], axis=-1) for name in reps[0][key]}
+
+    x, x_filtered, y = merged("x"), merged("x_filtered"), merged("y")
+    expressiveness = np.concatenate([o["expressiveness"] for o in reps])
+    sweep_x = {k: {ch: np.concatenate([o["sweep_x"][k][ch] for o in reps], axis=-1) for ch in _CHANNELS}
+               for k in sweeps}  # fmt: skip
+    conf_steps = {ch: sum(o["conf_steps"][ch] for o in reps) for ch in _CHANNELS}
+    sweep_states = {k: sum(o["sweep_states"][k] for o in reps) for k in sweeps}
+    sweep_agree = {k: sum(o["sweep_agree"][k] for o in reps) for k in sweeps}
+    same_behaviour = all(o["same_behaviour"] for o in reps)
+    n_steps_decoded = [n for o in reps for n in o["n_steps_decoded"]]
+    examples = reps[0]["examples"]
 
     results = _summarize_synthetic(
         args, targets, judges, achieved, moods, x, x_filtered, y, conf_steps, sweeps, sweep_x, expressiveness
     )
     results["behaviour_identical_across_sensor_settings"] = same_behaviour
-    fusion = estimators["fusion"].hmm  # the shipped defaults in use (they are refitted now and then)
+    fusion = MoodEstimator(model="fusion").hmm  # the shipped defaults in use (they are refitted now and then)
     results["fusion_parameters"] = {
         "body_weight": fusion.body_weight,
         "face_weight": fusion.face_weight,
@@ -987,12 +1060,22 @@ def main(argv: list[str] | None = None) -> int:
                      metavar="M", help="extra white Kinect joint noise SDs to sweep [m], on top of the fitted model")  # fmt: skip
     syn.add_argument("--drop-levels", type=float, nargs="+", default=[0.0, 0.02, 0.1, 0.2, 0.3, 0.5],
                      metavar="P", help="dropped-frame shares to sweep")  # fmt: skip
+    syn.add_argument("--mode", choices=MODES, default="serial",
+                     help="serial: replicate after replicate here; ray: each replicate as a Ray task")  # fmt: skip
+    syn.add_argument("--address", default=None,
+                     help="with --mode ray: cluster to join (auto, HOST:6379; default: local)")  # fmt: skip
+    syn.add_argument("--workers", type=int, default=0,
+                     help="with --mode ray, no --address: CPUs of the local cluster (0: all)")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.address is not None and args.mode != "ray":
+        parser.error("--address needs --mode ray")
+    if args.workers < 0:
+        parser.error("--workers must be >= 0")
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     try:
         results = PARTS[args.part](args, out_dir)
-    except (OSError, ValueError, KeyError) as exc:  # a missing or malformed data file: one line, no traceback
+    except (OSError, ValueError, KeyError, SeamlessError) as exc:  # a bad data file, a failed task: one line
         return fail("exp2_mood.py", exc)
     config = run_config("exp2_mood.py", args, argv, paths=("data", "out"))
     path = write_results(out_dir / f"{args.part}.json", _jsonable({"config": config, "results": results}))

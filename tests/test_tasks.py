@@ -35,7 +35,8 @@ def ray_cluster():
 def test_serial_results_in_order_and_on_result():
     seen: list[tuple[int, tuple[int, int]]] = []
     tasks = [{"x": x} for x in range(5)]
-    out = map_tasks(_power, tasks, common={"p": 3}, progress=False, on_result=lambda i, r: seen.append((i, r)))
+    out = map_tasks(_power, tasks, common={"p": 3}, progress=False,
+                    on_result=lambda i, r: seen.append((i, r)))  # fmt: skip
     assert out == [(x, x**3) for x in range(5)]
     assert seen == list(enumerate(out))
 
@@ -89,7 +90,8 @@ def test_ray_results_in_task_order(ray_cluster):
 @pytest.mark.extras
 def test_ray_error_names_the_task(ray_cluster):
     names = [f"x={x}" for x in range(5)]
-    with pytest.raises(TaskError, match=r"^squares: x=3 failed on a Ray worker: ValueError: three is not allowed$"):
+    msg = r"^squares: x=3 failed on a Ray worker: ValueError: three is not allowed$"
+    with pytest.raises(TaskError, match=msg):
         map_tasks(_fail_on_three, [{"x": x} for x in range(5)], mode="ray", names=names, desc="squares",
                   progress=False)  # fmt: skip
     assert ray_cluster.is_initialized()
