@@ -155,8 +155,11 @@ def run_ga(
     }
 
 
-def run_all(args: argparse.Namespace) -> dict[str, list[dict]]:
-    """Every (mood, run) GA run, serially or as Ray tasks (``--mode``); the records by mood, in run order."""
+def run_all(args: argparse.Namespace, stats: dict) -> dict[str, list[dict]]:
+    """Every (mood, run) GA run, serially or as Ray tasks (``--mode``); the records by mood, in run order.
+
+    ``stats`` gets the task map's timings and pickled sizes (``seamless_sim.tasks.map_tasks``).
+    """
     from tqdm import tqdm
 
     from seamless_sim.tasks import map_tasks
@@ -181,7 +184,7 @@ def run_all(args: argparse.Namespace) -> dict[str, list[dict]]:
 
     records = map_tasks(run_ga, tasks, mode=args.mode, common=config, names=names, address=args.address,
                         workers=args.workers, progress=args.mode == "ray" and not args.no_progress,
-                        desc="GA runs", on_result=report)  # fmt: skip
+                        desc="GA runs", on_result=report, stats=stats)  # fmt: skip
     by_mood: dict[str, list[dict]] = {"positive": [], "negative": []}
     for task, rec in zip(tasks, records, strict=True):
         by_mood[task["mood"]].append(rec)
@@ -393,7 +396,8 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     try:
-        results = run_all(args)
+        task_map: dict = {}
+        results = run_all(args, task_map)
     except SeamlessError as exc:  # a run failed (the message names it) or Ray is missing: one line
         return fail("exp1_gestures.py", exc)
     summary = summarize(results, args)
@@ -406,6 +410,7 @@ def main(argv: list[str] | None = None) -> int:
         + " ".join(argv if argv is not None else sys.argv[1:]),
         "config": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
         "wall_s": time.perf_counter() - t0,
+        "task_map": task_map,
         "summary": summary,
         "runs": {
             m: [{k: v for k, v in run.items() if k != "initial"} for run in runs]

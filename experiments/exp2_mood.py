@@ -494,8 +494,10 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
     common = {"n_steps": n_steps, "noise_std": default.noise_std, "drop_rate": default.drop_rate,
               "judges": judges, "n_judges": args.judges, "sweeps": sweeps}  # fmt: skip
     names = [f"replicate {r}" for r in range(n_rep)]
+    task_map: dict = {}  # timings and pickled sizes of the tasks
     reps = map_tasks(run_replicate, tasks, mode=args.mode, common=common, names=names, address=args.address,
-                     workers=args.workers, desc="replicates (CNN on face images, judges, sensor sweeps)")  # fmt: skip
+                     workers=args.workers, desc="replicates (CNN on face images, judges, sensor sweeps)",
+                     stats=task_map)  # fmt: skip
 
     def merged(key: str) -> dict:
         """A per-clip result of every replicate, concatenated in clip order (channel or judge -> array)."""
@@ -541,6 +543,7 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
     md.write_text(markdown_synthetic(results))
     results["tables"] = md.name
     results["seconds"] = time.perf_counter() - t_start
+    results["task_map"] = task_map
     print(f"\nwrote {pngs[0]}, {pngs[1]} and {md} ({results['seconds']:.0f} s)")
     return results
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import logging
+import pickle
+import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from typing import Any
@@ -95,6 +97,7 @@ def map_tasks(
     progress: bool = True,
     desc: str = "tasks",
     on_result: Callable[[int, Any], None] | None = None,
+    stats: dict[str, Any] | None = None,
 ) -> list[Any]:
     """Call ``fn(**tasks[i], **common)`` for every task and return the results in task order.
 
@@ -120,6 +123,10 @@ def map_tasks(
         progress: Show a tqdm progress bar.
         desc: The progress bar's label.
         on_result: Called as ``on_result(i, result)`` when task ``i`` has finished.
+        stats: If given, filled with ``mode``, ``tasks``, ``cpus`` (Ray: the cluster's), ``cluster_start_s``
+            (joining or starting the cluster; 0 when joined before the call or serial), ``tasks_s`` (from the
+            first submission to the last result) and ``bytes`` (pickled sizes: ``function`` and ``common``,
+            shipped once on Ray, and the largest ``task`` arguments and ``result``).
 
     Returns:
         ``fn``'s return value per task, in task order.
@@ -143,6 +150,8 @@ def map_tasks(
     results: list[Any] = [None] * len(tasks)
     if not tasks:
         return results
+    t_call = time.perf_counter()
+    timing = {"cluster_start_s": 0.0, "cpus": 1}
 
     def done(i: int, result: Any, bar: Any) -> None:
         results[i] = result
@@ -158,15 +167,21 @@ def map_tasks(
                 except Exception as exc:
                     raise TaskError(f"{desc}: {names[i]} failed: {_one_line(exc)}") from exc
                 done(i, result, bar)
+        if stats is not None:
+            stats.update(mode="serial", tasks=len(tasks), **timing, tasks_s=time.perf_counter() - t_call)
+            stats["bytes"] = _sizes(fn, tasks, common, results)
         return results
 
     with (
-        joined_cluster(address, workers) as (ray, _),
+        joined_cluster(address, workers) as (ray, started),
         tqdm(total=len(tasks), desc=desc, disable=not progress) as bar,
     ):
+        timing["cluster_start_s"] = time.perf_counter() - t_call if started else 0.0
+        timing["cpus"] = int(ray.cluster_resources().get("CPU", 1))
+        t_call = time.perf_counter()
         remote = ray.remote(num_cpus=1)(fn)
         shared = {k: ray.put(v) for k, v in common.items()}  # top-level refs reach the task as their values
-        limit = max_in_flight or _IN_FLIGHT_PER_CPU * max(1, int(ray.cluster_resources().get("CPU", 1)))
+        limit = max_in_flight or _IN_FLIGHT_PER_CPU * max(1, timing["cpus"])
         queue = iter(range(len(tasks)))
         pending: dict[Any, int] = {}  # object ref -> task index
 
@@ -192,4 +207,21 @@ def map_tasks(
             for ref in pending:  # on a cluster that stays up, the queued tasks would run on for nothing
                 ray.cancel(ref)
             raise
+        if stats is not None:
+            stats.update(mode="ray", tasks=len(tasks), **timing, tasks_s=time.perf_counter() - t_call)
+            stats["bytes"] = _sizes(fn, tasks, common, results)
     return results
+
+
+def _sizes(fn: Callable[..., Any], tasks: list[Any], common: Mapping[str, Any], results: list[Any]) -> dict:
+    """Pickled sizes [bytes]: function (as Ray ships it; None without Ray), common, largest task, result."""
+    try:  # Ray ships a function by value when its module is __main__ (a script)
+        from ray import cloudpickle
+    except ImportError:
+        cloudpickle = None
+    return {
+        "function": None if cloudpickle is None else len(cloudpickle.dumps(fn)),
+        "common": len(pickle.dumps(dict(common))),
+        "task": max(len(pickle.dumps(dict(kw))) for kw in tasks),
+        "result": max(len(pickle.dumps(r)) for r in results),
+    }

@@ -18,6 +18,7 @@ def test_exp2_synthetic_on_ray_equals_serial(tmp_path, run_script):
         assert res.returncode == 0, res.stderr
         docs[mode] = json.loads((tmp_path / mode / "synthetic.json").read_text())["results"]
         docs[mode].pop("seconds")
+        assert docs[mode].pop("task_map")["mode"] == mode
         assert (tmp_path / mode / "synthetic_pairs.png").is_file()  # with the first clips' timelines
     assert docs["ray"] == docs["serial"]
     assert docs["ray"]["per_clip"]["mood"] == [0, 0, 1, 1, 0, 0, 1, 1]  # clip order: replicate by replicate

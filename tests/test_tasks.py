@@ -41,6 +41,13 @@ def test_serial_results_in_order_and_on_result():
     assert seen == list(enumerate(out))
 
 
+def test_stats():
+    stats: dict = {}
+    map_tasks(_power, [{"x": x} for x in range(3)], common={"p": 3}, progress=False, stats=stats)
+    assert stats["mode"] == "serial" and stats["tasks"] == 3 and stats["tasks_s"] >= 0
+    assert stats["bytes"]["task"] > 0 and stats["bytes"]["result"] > 0
+
+
 def test_serial_needs_no_ray(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
     assert map_tasks(_power, [{"x": 2}], progress=False) == [(2, 4)]
@@ -80,8 +87,11 @@ def test_ray_cluster_started_by_the_call_goes_down(monkeypatch):
 def test_ray_results_in_task_order(ray_cluster):
     tasks = [{"x": x, "delay": 0.3 if x < 2 else 0.0} for x in range(6)]
     seen: list[int] = []
+    stats: dict = {}
     out = map_tasks(_power, tasks, mode="ray", common={"p": 3}, max_in_flight=3, progress=False,
-                    on_result=lambda i, r: seen.append(i))  # fmt: skip
+                    on_result=lambda i, r: seen.append(i), stats=stats)  # fmt: skip
+    assert stats["mode"] == "ray" and stats["cpus"] == 2 and stats["cluster_start_s"] == 0.0
+    assert stats["bytes"]["function"] > 0
     assert out == map_tasks(_power, tasks, common={"p": 3}, progress=False)
     assert sorted(seen) == list(range(6))
     assert ray_cluster.is_initialized()  # a cluster the caller started stays up
