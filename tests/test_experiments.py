@@ -120,6 +120,7 @@ def test_exp2_synthetic_is_deterministic(synthetic_run, tmp_path):
     first = dict(doc["results"])
     for d in (first, again):
         d.pop("seconds")
+        d.pop("task_map")  # its timings
     assert again == first
 
 
