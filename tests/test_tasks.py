@@ -106,3 +106,13 @@ def test_ray_error_names_the_task(ray_cluster):
                   progress=False)  # fmt: skip
     assert ray_cluster.is_initialized()
     assert map_tasks(_power, [{"x": 4}], mode="ray", progress=False) == [(4, 16)]  # still usable
+
+
+def test_public_names_import():
+    import envs.distributed
+    import seamless_sim.tasks
+
+    for module in (seamless_sim.tasks, envs.distributed):
+        for name in module.__all__:
+            assert getattr(module, name) is not None
+    assert envs.distributed.import_ray is seamless_sim.tasks.import_ray  # one home, importable from both
