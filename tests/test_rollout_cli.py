@@ -17,10 +17,16 @@ ARGS = ["rollout", "--episodes", "8", "--seed", "40", "--face-scores", "--mode",
 TIMING = ("wall_time_s", "real_time_factor")
 
 
+def _default_sigint() -> None:
+    # A shell starts background jobs with SIGINT ignored and children inherit that, so Python would not turn
+    # SIGINT into KeyboardInterrupt (a suite run with `pytest ... &` failed the Ctrl-C test): restore it.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(out: Path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "seamless_sim", *ARGS, "--out", str(out), *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # fmt: skip
+                            start_new_session=True, preexec_fn=_default_sigint)  # fmt: skip
 
 
 def _lines(path: Path) -> int:
