@@ -393,7 +393,8 @@ class GuessingGameEnv(gym.Env):
         self._ended = True
 
     # Step phases: ``step`` is ``begin_step``, then per tick ``tick_controls`` -> physics -> ``tick_react`` (until
-    # ``outcome`` is set), then ``perceive`` and ``finish_step``. A vector env that steps many games' physics in one
+    # ``outcome`` is set), then ``perceive`` (= ``take_chunk``, the estimator's push, ``score_steps``) and
+    # ``finish_step``. A vector env that steps many games' physics in one
     # call (``envs.vector``) runs the same phases, so its games stay bit-identical to this env.
     def step(self, action):
         self.begin_step(action)
@@ -553,7 +554,10 @@ class GuessingGameEnv(gym.Env):
 
     def absorb(self, skeleton: Any, faces: Any) -> None:
         """Push one chunk of both streams to the estimator and score the steps it decides."""
-        est = self.estimator.push(skeleton, faces)
+        self.score_steps(self.estimator.push(skeleton, faces))
+
+    def score_steps(self, est: Any) -> None:
+        """Score the steps the estimator has just decided (``est``: the ``MoodEstimate`` of its push)."""
         first = self.estimator.n_steps - len(est)
         for k in range(len(est)):
             p = float(est.p_positive[k])

@@ -12,6 +12,7 @@ from envs.errors import EnvError
 from envs.guessing_game_joint_v0 import GuessingGameJointEnv
 from envs.guessing_game_v0 import GuessingGameEnv
 from envs.physics import CpuPhysics
+from perception.estimator import MoodEstimator
 from perception.thesis import FER_CLASSES, STATE_PERIOD
 
 __all__ = ["FACE_BATCHING", "GuessingGameJointVectorEnv", "GuessingGameVectorEnv"]
@@ -205,35 +206,43 @@ class GuessingGameVectorEnv(VectorEnv):
                     running[i] = False
 
     def _perceive(self, stepping: np.ndarray) -> None:
-        """Perception of the decision period: per game, or with one face-CNN call for all games."""
+        """Perception of the decision period, for all stepping games together.
+
+        The games' body-state features in one pass, the face CNN per game or in one call for all games, then
+        each game's mood filter and scoring.
+        """
         idx = np.flatnonzero(stepping)
-        if self.face_batching == "per_env" or not self.envs[0].face_images or not self.envs[0].use_face:
-            for i in idx:
-                self.envs[i].perceive()
-            return
         chunks = [self.envs[i].take_chunk() for i in idx]
+        live = [(i, c) for i, c in zip(idx, chunks, strict=True) if c is not None]
+        if not live:
+            return
+        faces = [c.faces for _, c in live]
+        first = self.envs[0]
+        if self.face_batching == "batched" and first.face_images and first.use_face:
+            faces = self._scored_faces(live)
+        estimators = [self.envs[i].estimator for i, _ in live]
+        ests = MoodEstimator.push_many(estimators, [c.skeleton for _, c in live], faces)
+        for (i, _), est in zip(live, ests, strict=True):
+            self.envs[i].score_steps(est)
+
+    def _scored_faces(self, live: list[tuple[int, Any]]) -> list[Any]:
+        """Every game's faces of the step with their FER scores from one face-CNN call for all games."""
         picks, images = [], []
-        for i, chunk in zip(idx, chunks, strict=True):
-            if chunk is None:
-                picks.append(None)
-                continue
-            faces = chunk.faces
-            pick = _frames_to_classify(faces, self.envs[i].face_stride)
+        for i, chunk in live:
+            pick = _frames_to_classify(chunk.faces, self.envs[i].face_stride)
             picks.append(pick)
-            images.append(faces.images[pick])
+            images.append(chunk.faces.images[pick])
         all_images = np.concatenate(images) if images else np.zeros((0, 48, 48), np.uint8)
         # One CNN call for every game's faces (the games share the process-wide classifier).
         scores = self.envs[0].estimator.classifier.predict_proba(all_images)
-        start = 0
-        for i, chunk, pick in zip(idx, chunks, picks, strict=True):
-            if chunk is None:
-                continue
-            faces = chunk.faces
-            rows = np.zeros((len(faces), scores.shape[1]))
+        out, start = [], 0
+        for (_, chunk), pick in zip(live, picks, strict=True):
+            rows = np.zeros((len(chunk.faces), scores.shape[1]))
             rows[:, _NEUTRAL] = 1.0  # frames the estimator does not classify (as FaceClassifier.classify marks them)
             rows[pick] = scores[start : start + pick.size]
             start += pick.size
-            self.envs[i].absorb(chunk.skeleton, faces.with_scores(rows))
+            out.append(chunk.faces.with_scores(rows))
+        return out
 
     def _copy_obs(self) -> Any:
         return {k: v.copy() for k, v in self._observations.items()}

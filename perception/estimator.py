@@ -6,6 +6,7 @@ How the streams are lined up, the ablations and the costs: docs/mood.md ("The es
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -297,6 +298,37 @@ class MoodEstimator:
         if skeleton is None:
             return _empty_estimate()
         return self._absorb(self._tracker.push(skeleton))
+
+    @staticmethod
+    def push_many(
+        estimators: Sequence[MoodEstimator],
+        skeletons: Sequence[SkeletonSequence | None],
+        faces: Sequence[FaceSequence | None],
+    ) -> list[MoodEstimate]:
+        """``[e.push(s, f) for e, s, f in zip(...)]`` with one body-state feature pass for all estimators.
+
+        Each estimator's result is bit for bit its own :meth:`push`'s
+        (:meth:`~perception.states.BodyStateTracker.push_many`); the face CNN and the HMM still run per
+        estimator. For many independent persons at once, e.g. one per game of a vector env.
+
+        Raises:
+            ValueError: The three sequences differ in length, or a skeleton chunk is not later than its
+                estimator's last frame (then no estimator has taken anything).
+        """
+        if not len(estimators) == len(skeletons) == len(faces):
+            raise ValueError(
+                f"{len(estimators)} estimators, {len(skeletons)} skeleton and {len(faces)} face chunks"
+            )
+        body = [i for i, sk in enumerate(skeletons) if sk is not None]
+        trackers = [estimators[i]._tracker for i in body]
+        states = BodyStateTracker.push_many(trackers, [skeletons[i] for i in body])
+        new = dict(zip(body, states, strict=True))
+        out = []
+        for i, (est, fc) in enumerate(zip(estimators, faces, strict=True)):
+            if fc is not None and len(fc):
+                est._pending_faces.append(fc)
+            out.append(est._absorb(new[i]) if i in new else _empty_estimate())
+        return out
 
     def flush(self) -> MoodEstimate:
         """End of stream: return the steps still waiting for future skeleton data."""

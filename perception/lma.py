@@ -9,6 +9,7 @@ handling of missing data are in ``docs/perception.md``; every number there is a 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -36,6 +37,7 @@ __all__ = [
     "direction_change",
     "elbow_angle",
     "features_of_joints",
+    "features_of_joints_many",
     "hand_motion_speed",
     "kinect_feature_joints",
     "lma_features",
@@ -489,40 +491,100 @@ def _features(
     n_start, n_stop = (0, n_total) if steps is None else steps
     n = max(n_stop - n_start, 0)
     if n == 0:
-        e = np.zeros(0)
-        return LMAFeatures(e, e, e, e, e, e, e, e, e, e, e, np.zeros(0, dtype=bool))
+        return _no_features()
+    grid = _grid(t0, n_start, n_stop)
+    raw_g = _resample(t, pos, valid, grid)
+    ang = None if angles is None else _resample(t, angles[:, :, None], np.isfinite(angles), grid)[:, :, 0]
+    f = _grid_features(raw_g, n, axes, robust=robust, ang=ang)
+    return LMAFeatures(t=t0 + np.arange(n_start, n_stop) * STATE_PERIOD, **f)
+
+
+def features_of_joints_many(
+    streams: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray, float, tuple[int, int]]],
+) -> list[LMAFeatures]:
+    """:func:`features_of_joints` of many streams at once, each stream's result bit for bit the same.
+
+    Streams whose step ranges have the same length share one pass of the array code (their frames are
+    resampled one stream at a time, then stacked along a stream axis), so that many trackers (one per game of
+    a vector env) cost little more than one. Every operation is the per-stream one along the time axis, and
+    the stacking keeps each stream's reductions in the same order (tests compare against one call per
+    stream).
+
+    Args:
+        streams: ``(t, pos, valid, t0, (n_start, n_stop))`` per stream, as :func:`features_of_joints` takes
+            them (``t0`` given).
+
+    Returns:
+        One :class:`LMAFeatures` per stream, in order.
+    """
+    out: list[LMAFeatures | None] = [None] * len(streams)
+    groups: dict[int, list[int]] = {}
+    for i, (_, _, _, _, (n_start, n_stop)) in enumerate(streams):
+        n = max(n_stop - n_start, 0)
+        if n == 0:
+            out[i] = _no_features()
+        else:
+            groups.setdefault(n, []).append(i)
+    for n, idx in groups.items():
+        grids = [_grid(streams[i][3], *streams[i][4]) for i in idx]
+        resampled = [_resample(*streams[i][:3], g) for i, g in zip(idx, grids, strict=True)]
+        raw = np.stack(resampled, axis=1)  # (K, S, 10, 3)
+        f = _grid_features(raw, n, AXES_KINECT, robust=True, ang=None)
+        for k, i in enumerate(idx):
+            t0, (n_start, n_stop) = streams[i][3], streams[i][4]
+            out[i] = LMAFeatures(t=t0 + np.arange(n_start, n_stop) * STATE_PERIOD,
+                                 **{name: v[:, k] for name, v in f.items()})  # fmt: skip
+    return out  # type: ignore[return-value]
+
+
+def _no_features() -> LMAFeatures:
+    e = np.zeros(0)
+    return LMAFeatures(e, e, e, e, e, e, e, e, e, e, e, np.zeros(0, dtype=bool))
+
+
+def _grid(t0: float, n_start: int, n_stop: int) -> np.ndarray:
+    """Grid frames [k_lo, k_hi) of steps [n_start, n_stop): their frames and the context the windows need."""
+    k_lo = FRAMES_PER_STEP * n_start - CONTEXT_FRAMES
+    k_hi = FRAMES_PER_STEP * n_stop + CONTEXT_FRAMES
+    return t0 + np.arange(k_lo, k_hi) / FEATURE_FPS
+
+
+def _grid_features(raw_g: np.ndarray, n: int, axes: np.ndarray, *, robust: bool,
+                   ang: np.ndarray | None) -> dict[str, np.ndarray]:  # fmt: skip
+    """The per-step features of resampled grid frames: ``raw_g`` (K, ..., 10, 3) -> each (n, ...).
+
+    Axis 0 is time; any axes between time and the joints (streams of :func:`features_of_joints_many`) are
+    carried along. ``ang``: resampled elbow angles (K, ..., 2) instead of computing them from the joints.
+    """
     fps = FEATURE_FPS
     fs = FRAMES_PER_STEP
-    # Grid frames [k_lo, k_hi) cover the steps' frames plus the context every window needs.
-    k_lo = fs * n_start - CONTEXT_FRAMES
-    k_hi = fs * n_stop + CONTEXT_FRAMES
-    grid = t0 + np.arange(k_lo, k_hi) / fps
-    raw_g = _resample(t, pos, valid, grid)
     pos_g = np.full_like(raw_g, np.nan)
     # Elbows and wrists only feed the (unsmoothed) angles and the hand motion.
-    pos_g[:, _SMOOTHED] = _smooth(_running_median(raw_g[:, _SMOOTHED]))
+    pos_g[..., _SMOOTHED, :] = _smooth(_running_median(raw_g[..., _SMOOTHED, :]))
 
-    tri = triangle_features(pos_g[:, _HEAD], pos_g[:, _HA_L], pos_g[:, _HA_R], pos_g[:, _REF], axes=axes)
-    sw = np.linalg.norm(pos_g[:, _SH_L] - pos_g[:, _SH_R], axis=-1)
+    def joint(a: np.ndarray, j: int) -> np.ndarray:
+        return a[..., j, :]
+
+    tri = triangle_features(joint(pos_g, _HEAD), joint(pos_g, _HA_L), joint(pos_g, _HA_R), joint(pos_g, _REF),
+                            axes=axes)  # fmt: skip
+    sw = np.linalg.norm(joint(pos_g, _SH_L) - joint(pos_g, _SH_R), axis=-1)
     if robust:
-        hands = raw_g[:, [_HA_L, _HA_R]]
-        wrists = raw_g[:, [_WR_L, _WR_R]]
+        hands = raw_g[..., [_HA_L, _HA_R], :]
+        wrists = raw_g[..., [_WR_L, _WR_R], :]
         motion_pts = np.where(np.isfinite(wrists).all(axis=-1, keepdims=True), wrists, hands)
-        both = _nanmean(hand_motion_speed(motion_pts, fps=fps), axis=1)  # (K,) [m/s]
+        both = _nanmean(hand_motion_speed(motion_pts, fps=fps), axis=-1)  # (K, ...) [m/s]
     else:  # the first version: smoothed hands, central differences
-        both = _nanmean(_speed(_smooth(raw_g[:, [_HA_L, _HA_R]])) * fps, axis=1)
+        both = _nanmean(_speed(_smooth(raw_g[..., [_HA_L, _HA_R], :])) * fps, axis=-1)
     # Elbow angles from unsmoothed positions: the spectrum needs no smoothing (joint jitter spreads over all
     # bins, about 0.01 rad each) and smoothing would damp the gesture band (-1 dB at 1.5 Hz).
-    if angles is None:
-        wl = np.where(np.isfinite(raw_g[:, _WR_L]), raw_g[:, _WR_L], raw_g[:, _HA_L])
-        wr = np.where(np.isfinite(raw_g[:, _WR_R]), raw_g[:, _WR_R], raw_g[:, _HA_R])
-        left = elbow_angle(raw_g[:, _SH_L], raw_g[:, _EL_L], wl)
-        ang = np.stack([left, elbow_angle(raw_g[:, _SH_R], raw_g[:, _EL_R], wr)], axis=1)
-    else:
-        ang = _resample(t, angles[:, :, None], np.isfinite(angles), grid)[:, :, 0]
+    if ang is None:
+        wl = np.where(np.isfinite(joint(raw_g, _WR_L)), joint(raw_g, _WR_L), joint(raw_g, _HA_L))
+        wr = np.where(np.isfinite(joint(raw_g, _WR_R)), joint(raw_g, _WR_R), joint(raw_g, _HA_R))
+        left = elbow_angle(joint(raw_g, _SH_L), joint(raw_g, _EL_L), wl)
+        ang = np.stack([left, elbow_angle(joint(raw_g, _SH_R), joint(raw_g, _EL_R), wr)], axis=-1)
 
     # Local grid index of each step's first frame, and of its centre frame.
-    first = fs * np.arange(n_start, n_stop) - k_lo
+    first = fs * np.arange(n) + CONTEXT_FRAMES
     centre = first + fs // 2
     shape = {}
     step_idx = first[:, None] + np.arange(fs)
@@ -531,27 +593,14 @@ def _features(
     sw_step = _nanmedian(_windows(sw, centre, _MOTION_HALF))
     speed = _nanmedian(_windows(both, centre, _SPEED_HALF))
     motion = _nanmedian(_windows(both, centre, _MOTION_HALF))
-    ang_w = np.stack([_windows(ang[:, e], centre, _DC_HALF) for e in range(2)], axis=1)  # (N, 2, 61)
+    ang_w = np.stack([_windows(ang[..., e], centre, _DC_HALF) for e in range(2)], axis=-2)  # (N, ..., 2, 61)
     dc = direction_change(ang_w, fps=fps)
 
     valid_step = np.isfinite(sw_step) & np.isfinite(speed) & np.isfinite(motion)
     for v in shape.values():
         valid_step &= np.isfinite(v)
-    t_steps = t0 + np.arange(n_start, n_stop) * STATE_PERIOD
-    return LMAFeatures(
-        t=t_steps,
-        dx=shape["dx"],
-        dy=shape["dy"],
-        dz=shape["dz"],
-        l1=shape["l1"],
-        l2=shape["l2"],
-        l3=shape["l3"],
-        shoulder_width=sw_step,
-        speed=speed,
-        motion=motion,
-        direction_change=dc,
-        valid=valid_step,
-    )
+    return {**shape, "shoulder_width": sw_step, "speed": speed, "motion": motion, "direction_change": dc,
+            "valid": valid_step}
 
 
 def _resample(t: np.ndarray, x: np.ndarray, valid: np.ndarray, grid: np.ndarray) -> np.ndarray:
@@ -654,9 +703,13 @@ def _speed(p: np.ndarray) -> np.ndarray:
 
 
 def _windows(a: np.ndarray, centres: np.ndarray, half: int) -> np.ndarray:
-    """Rows ``a[c - half .. c + half]`` for each centre, NaN outside ``a``; shape (N, 2 half + 1)."""
+    """Rows ``a[c - half .. c + half]`` per centre, NaN outside ``a``: (K, ...) -> (N, ..., 2 half + 1)."""
     idx = centres[:, None] + np.arange(-half, half + 1)
     ok = (idx >= 0) & (idx < a.shape[0])
+    if a.ndim > 1:  # streams axes: the window axis last and contiguous, as for one stream
+        ok = ok.reshape(ok.shape + (1,) * (a.ndim - 1))
+        w = np.where(ok, a[np.minimum(np.maximum(idx, 0), a.shape[0] - 1)], np.nan)
+        return np.ascontiguousarray(np.moveaxis(w, 1, -1))
     return np.where(ok, a[np.minimum(np.maximum(idx, 0), a.shape[0] - 1)], np.nan)
 
 

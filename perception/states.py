@@ -9,6 +9,7 @@ boundary rules are in ``docs/perception.md``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,7 @@ from perception.lma import (
     REFERENCE_JOINT,
     LMAFeatures,
     features_of_joints,
+    features_of_joints_many,
     kinect_feature_joints,
     lma_features,
     step_grid,
@@ -201,6 +203,46 @@ class BodyStateTracker:
         Raises:
             ValueError: The chunk starts at or before the last frame pushed.
         """
+        return self._emit(self._add(chunk))
+
+    @staticmethod
+    def push_many(
+        trackers: Sequence[BodyStateTracker], chunks: Sequence[SkeletonSequence]
+    ) -> list[BodyStates]:
+        """``[tr.push(c) for tr, c in zip(trackers, chunks)]`` with one feature pass for all of them.
+
+        Each tracker's result is bit for bit its own :meth:`push`'s
+        (:func:`~perception.lma.features_of_joints_many`); many trackers (one per game of a vector env) then
+        cost little more than one.
+
+        Raises:
+            ValueError: A chunk starts at or before its tracker's last frame (then no tracker has taken
+                anything).
+        """
+        if len(trackers) != len(chunks):
+            raise ValueError(f"{len(trackers)} trackers for {len(chunks)} chunks")
+        for i, (tr, chunk) in enumerate(zip(trackers, chunks, strict=True)):
+            if len(chunk) and chunk.t[0] <= tr._last_t:
+                raise ValueError(
+                    f"chunk {i} starts at t={chunk.t[0]}, not after its last frame (t={tr._last_t})"
+                )
+        stops = [tr._add(chunk) for tr, chunk in zip(trackers, chunks, strict=True)]
+        todo = [i for i, (tr, n) in enumerate(zip(trackers, stops, strict=True)) if n > tr._next]
+        feats = features_of_joints_many([trackers[i]._request(stops[i]) for i in todo])
+        out = [_empty_states() for _ in trackers]
+        for i, f in zip(todo, feats, strict=True):
+            out[i] = trackers[i]._advance(stops[i], f)
+        return out
+
+    def flush(self) -> BodyStates:
+        """Return the remaining steps (end of stream: their windows end with the data)."""
+        if self._t0 is None or not len(self._t):
+            return _empty_states()
+        _, n_total = step_grid(np.array([self._last_t]), self._t0)
+        return self._emit(n_total)
+
+    def _add(self, chunk: SkeletonSequence) -> int:
+        """Append a chunk's frames; the step count that is final now (-1: none yet)."""
         if len(chunk):
             if chunk.t[0] <= self._last_t:
                 raise ValueError(
@@ -214,22 +256,23 @@ class BodyStateTracker:
             self._valid = np.concatenate([self._valid, valid])
             self._last_t = float(chunk.t[-1])
         if self._t0 is None or not len(self._t):
-            return _empty_states()
+            return -1
         # Step n is final when data reaches its last window frame plus one interpolation gap.
-        n_final = int(np.floor((self._last_t - self._t0 - LATENCY) / STATE_PERIOD + 1e-6))
-        return self._emit(n_final)
-
-    def flush(self) -> BodyStates:
-        """Return the remaining steps (end of stream: their windows end with the data)."""
-        if self._t0 is None or not len(self._t):
-            return _empty_states()
-        _, n_total = step_grid(np.array([self._last_t]), self._t0)
-        return self._emit(n_total)
+        return int(np.floor((self._last_t - self._t0 - LATENCY) / STATE_PERIOD + 1e-6))
 
     def _emit(self, n_stop: int) -> BodyStates:
         if n_stop <= self._next:
             return _empty_states()
-        feats = features_of_joints(self._t, self._pos, self._valid, t0=self._t0, steps=(self._next, n_stop))
+        return self._advance(n_stop, features_of_joints(*self._request(n_stop)[:3], t0=self._t0,
+                                                        steps=(self._next, n_stop)))  # fmt: skip
+
+    def _request(self, n_stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, tuple[int, int]]:
+        """The feature call of steps [next, n_stop): (t, pos, valid, t0, steps)."""
+        assert self._t0 is not None
+        return self._t, self._pos, self._valid, self._t0, (self._next, n_stop)
+
+    def _advance(self, n_stop: int, feats: LMAFeatures) -> BodyStates:
+        """Steps up to ``n_stop`` are emitted: drop the frames no later step can see; their states."""
         self._next = n_stop
         # Keep only the frames later steps can still see (their first window frame minus one gap).
         keep_from = self._t0 + (FRAMES_PER_STEP * self._next - CONTEXT_FRAMES) / FEATURE_FPS - MAX_GAP - 0.05

@@ -315,3 +315,29 @@ def test_cli_perceive(tmp_path):
         assert out.returncode != 0
         lines = out.stderr.strip().splitlines()
         assert len(lines) == 1 and "error" in lines[0], out.stderr
+
+
+def test_many_estimators_at_once_equal_each_on_its_own():
+    # Three persons in 0.5 s chunks, one without faces in some pushes and one without a skeleton in one push:
+    # push_many gives every estimator bit for bit what its own push gives (the body states in one pass).
+    persons = [SyntheticPerson(np.random.default_rng(SEED + 30 + k), face_images=False) for k in range(3)]
+    alone, together = [MoodEstimator() for _ in persons], [MoodEstimator() for _ in persons]
+    steps = 0
+    for r in range(18):
+        chunks = [p.record(np.full(5, (k + r // 6) % 2)) for k, p in enumerate(persons)]
+        sks, fcs = [c.skeleton for c in chunks], [c.faces for c in chunks]
+        if r == 3:
+            sks[2] = None  # this person's skeleton chunk of this push never arrives
+        if r % 4 == 1:
+            fcs[1] = None
+        got = MoodEstimator.push_many(together, sks, fcs)
+        for est, sk, fc, g in zip(alone, sks, fcs, got, strict=True):
+            want = est.push(sk, fc)
+            steps += len(want)
+            pairs = ((g.t, want.t), (g.states, want.states), (g.face, want.face),
+                     (g.p_positive, want.p_positive))  # fmt: skip
+            for a, b in pairs:
+                assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+    assert steps > 150
+    with pytest.raises(ValueError, match="2 estimators, 1 skeleton"):
+        MoodEstimator.push_many(together[:2], [None], [None, None])

@@ -209,3 +209,35 @@ def test_states_survive_every_file_format(tmp_path, suffix: str) -> None:
     a, b = body_states(seq), body_states(back)
     np.testing.assert_array_equal(a.labels, b.labels)
     np.testing.assert_allclose(a.features.as_array(), b.features.as_array(), atol=1e-12, equal_nan=True)
+
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+
+
+def test_many_trackers_at_once_equal_each_on_its_own() -> None:
+    # Five persons (different moods, noise and dropped frames), pushed in chunks of uneven lengths, one
+    # tracker each; push_many must give every tracker exactly (bit for bit) what its own push gives.
+    rng = np.random.default_rng(SEED + 11)
+    streams = []
+    for k in range(5):
+        body = SyntheticBody(np.random.default_rng(SEED + 20 + k), drop_rate=0.1 * (k % 3))
+        moods = np.repeat([k % 2, 1 - k % 2], 40)
+        seq = SkeletonSequence.concatenate([body.advance(int(m)).skeleton for m in moods])
+        cuts = np.sort(rng.choice(np.arange(1, len(seq)), size=12, replace=False))
+        streams.append([seq[a:b] for a, b in zip(np.r_[0, cuts], np.r_[cuts, len(seq)], strict=True)])
+    alone, together = [BodyStateTracker() for _ in streams], [BodyStateTracker() for _ in streams]
+    n_emitted = 0
+    for r in range(13):
+        got = BodyStateTracker.push_many(together, [s[r] for s in streams])
+        for tracker, s, g in zip(alone, streams, got, strict=True):
+            want = tracker.push(s[r])
+            n_emitted += len(want)
+            assert _same_bits(g.t, want.t) and _same_bits(np.asarray(g.labels), np.asarray(want.labels))
+            assert _same_bits(g.features.as_array(), want.features.as_array())
+    assert n_emitted > 300  # the comparison covered real output, with different step counts per push
+    later = streams[0][-1][-1:].shifted(1.0)
+    with pytest.raises(ValueError, match="chunk 1 starts at"):
+        BodyStateTracker.push_many(together[:2], [later, streams[1][0]])
+    # Nothing was taken: the valid chunk can still be pushed, with the same result as on its own.
+    assert _same_bits(together[0].push(later).features.as_array(), alone[0].push(later).features.as_array())
