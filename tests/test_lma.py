@@ -13,6 +13,9 @@ from perception.lma import (
     MAX_GAP,
     direction_change,
     elbow_angle,
+    features_of_joints,
+    features_of_joints_many,
+    kinect_feature_joints,
     step_grid,
     triangle_features,
 )
@@ -265,3 +268,20 @@ def test_fast_on_grid_resampling_equals_interpolation() -> None:
     np.testing.assert_array_equal(np.isnan(fast), np.isnan(slow))
     np.testing.assert_allclose(fast, slow, atol=1e-12, equal_nan=True)
     assert np.isnan(fast).any() and np.isfinite(fast).any()
+
+
+def test_features_of_many_streams_equal_one_call_each() -> None:
+    # Streams of different lengths, drop rates and step ranges (two of the same length, one longer, one empty)
+    # in one call: each result equals its own features_of_joints call, bit for bit.
+    streams = []
+    for k, (drop, steps) in enumerate([(0.0, (10, 15)), (0.2, (30, 35)), (0.05, (0, 40)), (0.0, (7, 7))]):
+        seq, _ = synthesize_body(np.repeat([k % 2], 60), np.random.default_rng(100 + k), drop_rate=drop)
+        pos, valid = kinect_feature_joints(seq)
+        streams.append((seq.t, pos, valid, 0.0, steps))
+    got = features_of_joints_many(streams)
+    for (t, pos, valid, t0, steps), g in zip(streams, got, strict=True):
+        want = features_of_joints(t, pos, valid, t0=t0, steps=steps)
+        assert len(g) == steps[1] - steps[0]
+        for a, b in zip(g.as_array().T, want.as_array().T, strict=True):
+            assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
+        assert np.array_equal(g.t, want.t) and np.array_equal(g.valid, want.valid)
