@@ -394,8 +394,8 @@ class GuessingGameEnv(gym.Env):
 
     # Step phases: ``step`` is ``begin_step``, then per tick ``tick_controls`` -> physics -> ``tick_react`` (until
     # ``outcome`` is set), then ``perceive`` (= ``take_chunk``, the estimator's push, ``score_steps``) and
-    # ``finish_step``. A vector env that steps many games' physics in one
-    # call (``envs.vector``) runs the same phases, so its games stay bit-identical to this env.
+    # ``finish_step``. A vector env that steps many games' physics in one call (``envs.vector``) runs the same
+    # phases, so its games stay bit-identical to this env.
     def step(self, action):
         self.begin_step(action)
         for _ in range(self._ticks_per_step):
@@ -550,11 +550,7 @@ class GuessingGameEnv(gym.Env):
         """
         chunk = self.take_chunk()
         if chunk is not None:
-            self.absorb(chunk.skeleton, chunk.faces)
-
-    def absorb(self, skeleton: Any, faces: Any) -> None:
-        """Push one chunk of both streams to the estimator and score the steps it decides."""
-        self.score_steps(self.estimator.push(skeleton, faces))
+            self.score_steps(self.estimator.push(chunk.skeleton, chunk.faces))
 
     def score_steps(self, est: Any) -> None:
         """Score the steps the estimator has just decided (``est``: the ``MoodEstimate`` of its push)."""

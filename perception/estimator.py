@@ -293,8 +293,7 @@ class MoodEstimator:
         Returns:
             The newly final steps (possibly none), ``path`` None.
         """
-        if faces is not None and len(faces):
-            self._pending_faces.append(faces)
+        self._queue_faces(faces)
         if skeleton is None:
             return _empty_estimate()
         return self._absorb(self._tracker.push(skeleton))
@@ -325,10 +324,13 @@ class MoodEstimator:
         new = dict(zip(body, states, strict=True))
         out = []
         for i, (est, fc) in enumerate(zip(estimators, faces, strict=True)):
-            if fc is not None and len(fc):
-                est._pending_faces.append(fc)
+            est._queue_faces(fc)
             out.append(est._absorb(new[i]) if i in new else _empty_estimate())
         return out
+
+    def _queue_faces(self, faces: FaceSequence | None) -> None:
+        if faces is not None and len(faces):
+            self._pending_faces.append(faces)
 
     def flush(self) -> MoodEstimate:
         """End of stream: return the steps still waiting for future skeleton data."""

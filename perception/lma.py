@@ -705,12 +705,10 @@ def _speed(p: np.ndarray) -> np.ndarray:
 def _windows(a: np.ndarray, centres: np.ndarray, half: int) -> np.ndarray:
     """Rows ``a[c - half .. c + half]`` per centre, NaN outside ``a``: (K, ...) -> (N, ..., 2 half + 1)."""
     idx = centres[:, None] + np.arange(-half, half + 1)
-    ok = (idx >= 0) & (idx < a.shape[0])
-    if a.ndim > 1:  # streams axes: the window axis last and contiguous, as for one stream
-        ok = ok.reshape(ok.shape + (1,) * (a.ndim - 1))
-        w = np.where(ok, a[np.minimum(np.maximum(idx, 0), a.shape[0] - 1)], np.nan)
-        return np.ascontiguousarray(np.moveaxis(w, 1, -1))
-    return np.where(ok, a[np.minimum(np.maximum(idx, 0), a.shape[0] - 1)], np.nan)
+    ok = ((idx >= 0) & (idx < a.shape[0])).reshape(idx.shape + (1,) * (a.ndim - 1))
+    w = np.where(ok, a[np.minimum(np.maximum(idx, 0), a.shape[0] - 1)], np.nan)
+    # Streams axes: the window axis last and contiguous, as for one stream.
+    return w if a.ndim == 1 else np.ascontiguousarray(np.moveaxis(w, 1, -1))
 
 
 def _nanmean(a: np.ndarray, axis: int) -> np.ndarray:

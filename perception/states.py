@@ -222,10 +222,7 @@ class BodyStateTracker:
         if len(trackers) != len(chunks):
             raise ValueError(f"{len(trackers)} trackers for {len(chunks)} chunks")
         for i, (tr, chunk) in enumerate(zip(trackers, chunks, strict=True)):
-            if len(chunk) and chunk.t[0] <= tr._last_t:
-                raise ValueError(
-                    f"chunk {i} starts at t={chunk.t[0]}, not after its last frame (t={tr._last_t})"
-                )
+            tr._check_later(chunk, f"chunk {i}")
         stops = [tr._add(chunk) for tr, chunk in zip(trackers, chunks, strict=True)]
         todo = [i for i, (tr, n) in enumerate(zip(trackers, stops, strict=True)) if n > tr._next]
         feats = features_of_joints_many([trackers[i]._request(stops[i]) for i in todo])
@@ -241,13 +238,15 @@ class BodyStateTracker:
         _, n_total = step_grid(np.array([self._last_t]), self._t0)
         return self._emit(n_total)
 
+    def _check_later(self, chunk: SkeletonSequence, label: str = "chunk") -> None:
+        """Raise ``ValueError`` unless ``chunk`` starts after the last frame pushed."""
+        if len(chunk) and chunk.t[0] <= self._last_t:
+            raise ValueError(f"{label} starts at t={chunk.t[0]}, not after the last frame (t={self._last_t})")
+
     def _add(self, chunk: SkeletonSequence) -> int:
         """Append a chunk's frames; the step count that is final now (-1: none yet)."""
+        self._check_later(chunk)
         if len(chunk):
-            if chunk.t[0] <= self._last_t:
-                raise ValueError(
-                    f"chunk starts at t={chunk.t[0]}, not after the last frame (t={self._last_t})"
-                )
             if self._t0 is None:
                 self._t0 = step_grid(chunk.t)[0]
             pos, valid = kinect_feature_joints(chunk, reference=self._reference)
@@ -263,8 +262,8 @@ class BodyStateTracker:
     def _emit(self, n_stop: int) -> BodyStates:
         if n_stop <= self._next:
             return _empty_states()
-        return self._advance(n_stop, features_of_joints(*self._request(n_stop)[:3], t0=self._t0,
-                                                        steps=(self._next, n_stop)))  # fmt: skip
+        t, pos, valid, t0, steps = self._request(n_stop)
+        return self._advance(n_stop, features_of_joints(t, pos, valid, t0=t0, steps=steps))
 
     def _request(self, n_stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, tuple[int, int]]:
         """The feature call of steps [next, n_stop): (t, pos, valid, t0, steps)."""
