@@ -9,7 +9,7 @@ from typing import Any
 
 from envs.episode import EpisodeResult, EpisodeSpec, env_key, make_env, run_episode
 from seamless_sim.errors import InvalidInputError, SeamlessError
-from seamless_sim.tasks import import_ray, ray_init_options
+from seamless_sim.tasks import import_ray, joined_cluster
 
 __all__ = ["RayEpisodeError", "import_ray", "run_episodes_ray", "shutdown_workers"]
 
@@ -100,52 +100,49 @@ def run_episodes_ray(
     """
     from tqdm import tqdm
 
-    ray = import_ray()
+    import_ray()  # the install hint comes first, as for every Ray entry point
     specs = list(specs)
     if workers < 0:
         raise InvalidInputError(f"workers must be >= 0, got {workers}")
     if not specs:
         return []
-    started = not ray.is_initialized()
-    if started:
-        ray.init(**ray_init_options(address, workers))
-    results: list[EpisodeResult | None] = [None] * len(specs)
-    bar = tqdm(total=len(specs), desc="episodes (ray)", unit="ep", disable=not progress)
-    actors: list[Any] = []
-    try:
-        n_cpu = int(ray.cluster_resources().get("CPU", 1))
-        n_actors = max(1, min(len(specs), workers or n_cpu))
-        actors = _actors(ray, n_actors)
-        queue = iter(range(len(specs)))
-        pending: dict[Any, tuple[int, int]] = {}  # object ref -> (spec index, actor index)
+    with joined_cluster(address, workers) as (ray, started):
+        results: list[EpisodeResult | None] = [None] * len(specs)
+        bar = tqdm(total=len(specs), desc="episodes (ray)", unit="ep", disable=not progress)
+        try:
+            n_cpu = int(ray.cluster_resources().get("CPU", 1))
+            n_actors = max(1, min(len(specs), workers or n_cpu))
+            actors = _actors(ray, n_actors)
+            queue = iter(range(len(specs)))
+            pending: dict[Any, tuple[int, int]] = {}  # object ref -> (spec index, actor index)
 
-        def submit(k: int) -> None:
-            i = next(queue, None)
-            if i is not None:
-                pending[actors[k].play.remote(i, specs[i])] = (i, k)
+            def submit(k: int) -> None:
+                i = next(queue, None)
+                if i is not None:
+                    pending[actors[k].play.remote(i, specs[i])] = (i, k)
 
-        for k in range(n_actors):
-            for _ in range(_QUEUE_PER_ACTOR):
+            for k in range(n_actors):
+                for _ in range(_QUEUE_PER_ACTOR):
+                    submit(k)
+            while pending:
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                i, k = pending.pop(ready[0])
+                try:
+                    _, record = ray.get(ready[0])
+                except ray.exceptions.RayError as exc:
+                    seed = specs[i].seed
+                    raise RayEpisodeError(f"episode seed {seed} failed on a Ray worker: {exc}") from None
+                results[i] = EpisodeResult(**record)
+                if on_result is not None:
+                    on_result(i, results[i])
+                bar.update(1)
                 submit(k)
-        while pending:
-            ready, _ = ray.wait(list(pending), num_returns=1)
-            i, k = pending.pop(ready[0])
-            try:
-                _, record = ray.get(ready[0])
-            except ray.exceptions.RayError as exc:
-                raise RayEpisodeError(f"episode seed {specs[i].seed} failed on a Ray worker: {exc}") from None
-            results[i] = EpisodeResult(**record)
-            if on_result is not None:
-                on_result(i, results[i])
-            bar.update(1)
-            submit(k)
-    except BaseException:
-        shutdown_workers()  # an actor may be mid-episode; fresh ones next time
-        raise
-    finally:
-        bar.close()
-        if started:
-            shutdown_workers()
-            ray.shutdown()
+        except BaseException:
+            shutdown_workers()  # an actor may be mid-episode; fresh ones next time
+            raise
+        finally:
+            bar.close()
+            if started:  # the cluster goes down with this call (joined_cluster); its actors first
+                shutdown_workers()
     return results  # type: ignore[return-value]
 
