@@ -27,8 +27,7 @@ import numpy as np
 
 from perception.io import write_text
 from seamless_sim.errors import SeamlessError
-from seamless_sim.scripting import fail
-from seamless_sim.tasks import MODES
+from seamless_sim.scripting import add_task_map_arguments, check_task_map_arguments, fail
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -58,18 +57,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--render", action="store_true", help="also render the best gestures' segments (gestures.png)"
     )
-    p.add_argument("--mode", choices=MODES, default="serial",
-                   help="serial: run after run in this process; ray: each GA run as a Ray task")  # fmt: skip
-    p.add_argument("--address", default=None,
-                   help="with --mode ray: cluster to join (auto, HOST:6379; default: local)")  # fmt: skip
-    p.add_argument("--workers", type=int, default=0,
-                   help="with --mode ray, no --address: CPUs of the local cluster (0: all)")  # fmt: skip
+    add_task_map_arguments(p, "GA run")
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
-    if args.address is not None and args.mode != "ray":
-        p.error("--address needs --mode ray")
-    if args.workers < 0:
-        p.error("--workers must be >= 0")
+    check_task_map_arguments(p, args)
     return args
 
 

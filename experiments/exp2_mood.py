@@ -53,8 +53,13 @@ from perception.thesis import BODY_STATES, STATE_PERIOD
 from seamless_sim import stats
 from seamless_sim.errors import InvalidInputError, SeamlessError
 from seamless_sim.provenance import relative_to_repo
-from seamless_sim.scripting import fail, run_config, write_results
-from seamless_sim.tasks import MODES
+from seamless_sim.scripting import (
+    add_task_map_arguments,
+    check_task_map_arguments,
+    fail,
+    run_config,
+    write_results,
+)
 from seamless_sim.thesis_tables import N_JUDGES as _N_JUDGES
 from seamless_sim.thesis_tables import analyse_table, appendix_b_p, audit_appendix_b, thesis_human_scores
 from seamless_sim.thesis_tables import parse_number as _num
@@ -1063,17 +1068,9 @@ def main(argv: list[str] | None = None) -> int:
                      metavar="M", help="extra white Kinect joint noise SDs to sweep [m], on top of the fitted model")  # fmt: skip
     syn.add_argument("--drop-levels", type=float, nargs="+", default=[0.0, 0.02, 0.1, 0.2, 0.3, 0.5],
                      metavar="P", help="dropped-frame shares to sweep")  # fmt: skip
-    syn.add_argument("--mode", choices=MODES, default="serial",
-                     help="serial: replicate after replicate here; ray: each replicate as a Ray task")  # fmt: skip
-    syn.add_argument("--address", default=None,
-                     help="with --mode ray: cluster to join (auto, HOST:6379; default: local)")  # fmt: skip
-    syn.add_argument("--workers", type=int, default=0,
-                     help="with --mode ray, no --address: CPUs of the local cluster (0: all)")  # fmt: skip
+    add_task_map_arguments(syn, "replicate")
     args = parser.parse_args(argv)
-    if args.address is not None and args.mode != "ray":
-        parser.error("--address needs --mode ray")
-    if args.workers < 0:
-        parser.error("--workers must be >= 0")
+    check_task_map_arguments(parser, args)
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     try:

@@ -14,8 +14,16 @@ import numpy as np
 
 from perception.io import write_text
 from seamless_sim.provenance import relative_to_repo, source_state
+from seamless_sim.tasks import MODES
 
-__all__ = ["fail", "markdown_table", "run_config", "write_results"]
+__all__ = [
+    "add_task_map_arguments",
+    "check_task_map_arguments",
+    "fail",
+    "markdown_table",
+    "run_config",
+    "write_results",
+]
 
 
 def run_config(
@@ -80,3 +88,26 @@ def markdown_table(header: Sequence[str], rows: Iterable[Sequence[object]], alig
     lines = ["| " + " | ".join(header) + " |", "| " + " | ".join(rule) + " |"]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     return "\n".join(lines) + "\n"
+
+
+def add_task_map_arguments(parser: argparse.ArgumentParser | argparse._ArgumentGroup, task: str) -> None:
+    """Add the ``--mode serial|ray``, ``--address`` and ``--workers`` flags of a script's ``map_tasks``.
+
+    Args:
+        parser: The parser, or the argument group the flags belong to.
+        task: What one task is, for the help text (e.g. ``"GA run"``).
+    """
+    mode_help = f"serial: {task} after {task} in this process; ray: each {task} as a Ray task"
+    address_help = "with --mode ray: cluster to join (auto, HOST:6379; default: local)"
+    parser.add_argument("--mode", choices=MODES, default="serial", help=mode_help)
+    parser.add_argument("--address", default=None, help=address_help)
+    parser.add_argument("--workers", type=int, default=0,
+                        help="with --mode ray, no --address: CPUs of the local cluster (0: all)")  # fmt: skip
+
+
+def check_task_map_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Exit with a usage error for the flags of :func:`add_task_map_arguments` that do not go together."""
+    if args.address is not None and args.mode != "ray":
+        parser.error("--address needs --mode ray")
+    if args.workers < 0:
+        parser.error("--workers must be >= 0")
