@@ -39,3 +39,24 @@ def _run_script(name: str, *argv: str, timeout: float = 1800) -> subprocess.Comp
 def run_script():
     """``run_script(name, *argv) -> CompletedProcess`` (``returncode``, ``stdout``, ``stderr``)."""
     return _run_script
+
+
+@pytest.fixture(scope="session")
+def run_serial_and_ray():
+    """``run_serial_and_ray(name, out, *argv, per_mode=..., ok=(0,)) -> {"serial": dir, "ray": dir}``.
+
+    Runs ``experiments/<name>.py`` once with ``--mode serial`` and once with ``--mode ray --workers 2`` (the
+    script starts a 2-CPU cluster), each with ``--out out/<mode>`` and the extra ``per_mode(mode)`` arguments,
+    and checks each exit code is in ``ok``.
+    """
+
+    def run(name: str, out: Path, *argv: str, per_mode=lambda mode: [], ok=(0,)) -> dict[str, Path]:
+        dirs = {}
+        for mode in ("serial", "ray"):
+            workers = ["--workers", "2"] if mode == "ray" else []
+            res = _run_script(name, *argv, "--mode", mode, *workers, "--out", out / mode, *per_mode(mode))
+            assert res.returncode in ok, res.stderr
+            dirs[mode] = out / mode
+        return dirs
+
+    return run

@@ -8,17 +8,18 @@ _TIMES = ("wall_s", "s_per_simulated_gesture", "dir")  # how long a run took, an
 
 
 @pytest.mark.extras
-def test_exp1_runs_on_ray_equal_serial(tmp_path, run_script):
+def test_exp1_runs_on_ray_equal_serial(tmp_path, run_serial_and_ray):
     pytest.importorskip("ray")
     base = ["--seed", "3", "--runs", "1", "--population", "2", "--generations", "1", "--panel", "1",
             "--no-progress"]  # fmt: skip
+    def work(mode: str) -> list:
+        return ["--work", tmp_path / f"work_{mode}"]
+
+    # Exit code 1: a run this tiny misses the thesis' checks.
+    dirs = run_serial_and_ray("exp1_gestures", tmp_path, *base, per_mode=work, ok=(0, 1))
     runs = {}
-    for mode in ("serial", "ray"):
-        extra = ["--workers", "2"] if mode == "ray" else []  # the script starts a 2-CPU cluster
-        res = run_script("exp1_gestures", *base, "--mode", mode, *extra, "--out", tmp_path / mode,
-                         "--work", tmp_path / f"work_{mode}")  # fmt: skip
-        assert res.returncode in (0, 1), res.stderr  # 1: a tiny run misses the thesis' checks
-        doc = json.loads((tmp_path / mode / "exp1.json").read_text())
+    for mode, out in dirs.items():
+        doc = json.loads((out / "exp1.json").read_text())
         runs[mode] = {m: [{k: v for k, v in r.items() if k not in _TIMES} for r in rs]
                       for m, rs in doc["runs"].items()}  # fmt: skip
         assert doc["config"]["mode"] == mode

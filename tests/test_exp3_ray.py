@@ -6,15 +6,12 @@ import pytest
 
 
 @pytest.mark.extras
-def test_exp3_grid_on_ray_equals_serial(tmp_path, run_script):
+def test_exp3_grid_on_ray_equals_serial(tmp_path, run_serial_and_ray):
     pytest.importorskip("ray")
     base = ["--seed", "7", "--episodes", "1", "--expressiveness", "0.6", "--noise", "0.02",
             "--control-episodes", "1", "--cnn-episodes", "0", "--quiet"]  # fmt: skip
     cells = {}
-    for mode in ("serial", "ray"):
-        extra = ["--workers", "2"] if mode == "ray" else []  # the script starts a 2-CPU cluster
-        res = run_script("exp3_game", *base, "--mode", mode, *extra, "--out", tmp_path / mode)
-        assert res.returncode == 0, res.stderr
-        doc = json.loads((tmp_path / mode / "exp3_game.json").read_text())
+    for mode, out in run_serial_and_ray("exp3_game", tmp_path, *base).items():
+        doc = json.loads((out / "exp3_game.json").read_text())
         cells[mode] = {c["name"]: c["per_episode"] for c in doc["results"]["cells"]}
     assert cells["ray"] == cells["serial"] and len(cells["ray"]) == 5
