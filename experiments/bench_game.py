@@ -47,10 +47,8 @@ def _action(i: int) -> int:
 _WARMUP_STEPS = 5
 
 
-def time_bare_physics(game_seconds: float) -> dict[str, float]:
-    """The scene at the game's timestep from the game's start state (ball gripped), targets held."""
-    import mujoco
-
+def _gripped_twin():
+    """The scene at the game's timestep in the game's start state (ball gripped)."""
     from envs import GameConfig
     from seamless_sim import motions
     from seamless_sim.twin import Twin
@@ -58,6 +56,14 @@ def time_bare_physics(game_seconds: float) -> dict[str, float]:
     cfg = GameConfig()
     twin = Twin(control_rate=100.0, timestep=cfg.physics_timestep)
     twin.set_state(motions.gripped_state(cfg.hover_clearance, cfg.physics_timestep))
+    return twin
+
+
+def time_bare_physics(game_seconds: float) -> dict[str, float]:
+    """The scene at the game's timestep from the game's start state (ball gripped), targets held."""
+    import mujoco
+
+    twin = _gripped_twin()
     m, d = twin.model, twin.data
     n = round(game_seconds / m.opt.timestep)
     t0 = time.perf_counter()
@@ -73,25 +79,21 @@ def time_physics_threads(n_copies: int, game_seconds: float, n_threads: int) -> 
     """
     import numpy as np
 
-    from envs import GameConfig
     from envs.physics import CpuPhysics
-    from seamless_sim import motions
-    from seamless_sim.twin import Twin
+    from perception.thesis import STATE_PERIOD
 
-    cfg = GameConfig()
-    twins = [Twin(control_rate=100.0, timestep=cfg.physics_timestep) for _ in range(n_copies)]
-    for twin in twins:
-        twin.set_state(motions.gripped_state(cfg.hover_clearance, cfg.physics_timestep))
+    twins = [_gripped_twin() for _ in range(n_copies)]
     physics = CpuPhysics([(t.model, t.data) for t in twins], twins[0].n_substeps, n_threads=n_threads)
-    ctrl = np.stack([np.repeat(t.data.ctrl[None], 10, axis=0) for t in twins])  # one 100 ms tick, targets held
-    ticks = max(1, round(game_seconds / 0.1))
+    per_tick = round(STATE_PERIOD * twins[0].control_rate)  # control periods of one 100 ms tick
+    ctrl = np.stack([np.repeat(t.data.ctrl[None], per_tick, axis=0) for t in twins])  # targets held
+    ticks = max(1, round(game_seconds / STATE_PERIOD))
     physics.step(ctrl)  # threads started, caches warm
     t0 = time.perf_counter()
     for _ in range(ticks):
         physics.step(ctrl)
     wall = time.perf_counter() - t0
     physics.close()
-    return {"copies": n_copies, "threads": n_threads, "real_time_factor": n_copies * ticks * 0.1 / wall,
+    return {"copies": n_copies, "threads": n_threads, "real_time_factor": n_copies * ticks * STATE_PERIOD / wall,
             "wall_s": wall}  # fmt: skip
 
 
