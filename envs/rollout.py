@@ -42,7 +42,7 @@ _NATIVE_GAMES = 16  # games of the native vector env when workers is 0
 
 def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = "async", progress: bool = True,
                  on_result: Callable[[int, EpisodeResult], None] | None = None,
-                 address: str | None = None) -> list[EpisodeResult]:  # fmt: skip
+                 address: str | None = None, processes: int = 1) -> list[EpisodeResult]:  # fmt: skip
     """Run episodes on a Gymnasium vector env (one sub-env per worker) and return results in spec order.
 
     All specs must share ``env_id`` and ``env_kwargs`` (one vector env serves them). Each sub-env runs one spec
@@ -61,8 +61,14 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
         on_result: Called as ``on_result(i, result)`` as soon as episode ``specs[i]`` has finished (episodes
             finish out of order in vector modes), e.g. to save it before the others are done.
         address: Ray cluster to join in ``mode="ray"`` (None: a local cluster).
+        processes: With ``mode="native"``: processes the games are spread over (the native env's
+            ``n_workers``, one per free core; the same episodes).
     """
     specs = list(specs)
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise EnvError(f"processes must be an int >= 1, got {processes!r}")
+    if processes > 1 and mode != "native":
+        raise EnvError(f"processes spreads the native vector env over processes: it needs mode='native', not {mode!r}")
     if mode == "ray":
         return run_episodes_ray(specs, address=address, workers=workers, progress=progress, on_result=on_result)
     if address is not None:
@@ -89,9 +95,10 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
         return results  # type: ignore[return-value]
     spec0 = specs[0]
     if mode == "native":
-        n_env = min(len(specs), workers if workers > 0 else _NATIVE_GAMES)
+        n_env = min(len(specs), workers if workers > 0 else _NATIVE_GAMES * processes)
         venv = gym.make_vec(spec0.env_id, num_envs=n_env, vectorization_mode="vector_entry_point",
-                            autoreset_mode=AutoresetMode.DISABLED, **spec0.env_kwargs)  # fmt: skip
+                            autoreset_mode=AutoresetMode.DISABLED, n_workers=min(processes, n_env),
+                            **spec0.env_kwargs)  # fmt: skip
     else:
         n_env = min(len(specs), workers if workers > 0 else (os.cpu_count() or 1))
         vec_cls = gym.vector.AsyncVectorEnv if mode == "async" else gym.vector.SyncVectorEnv

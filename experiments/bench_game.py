@@ -8,7 +8,8 @@ factor (game seconds per wall second) of ``Seamless/GuessingGame-v0``:
 * ``AsyncVectorEnv`` with 2 workers (one process each);
 * the native vector env (``gym.make_vec(..., vectorization_mode="vector_entry_point")``) at N = 1, 4, 16, 64,
   with face images (per-game CNN calls, bit-identical to the single env, and one batched CNN call) and with
-  FER scores given;
+  FER scores given, all games in this process, and the same games split over ``--workers`` processes
+  (``n_workers``, bit-identical too) at the sizes that give every worker a game;
 * the bound: bare physics of 16 scenes on 1 and 2 threads gives the physics thread speedup s, and with the
   single env's physics share phi and AsyncVectorEnv(2)'s efficiency e, ``s / (2 e phi)`` is the most any native
   env can gain over AsyncVectorEnv(2) here, even if everything but its physics cost nothing (``--skip bound``).
@@ -178,15 +179,17 @@ def time_async(face_images: bool, workers: int, n_steps: int, seed: int) -> dict
 
 
 def time_native(face_images: bool, n_envs: int, n_steps: int, seed: int, face_batching: str,
-                n_threads: int) -> dict[str, float]:  # fmt: skip
-    """The native vector env with ``n_envs`` games in this process."""
+                n_threads: int, n_workers: int = 1) -> dict[str, float]:  # fmt: skip
+    """The native vector env with ``n_envs`` games, in this process or spread over ``n_workers`` processes."""
     import gymnasium as gym
 
     import envs  # noqa: F401
 
     venv = gym.make_vec(_ENV_ID, num_envs=n_envs, vectorization_mode="vector_entry_point", face_images=face_images,
-                        face_batching=face_batching, n_threads=n_threads)  # fmt: skip
-    return _time_vector(venv, n_steps, seed, 0.5, n_threads)
+                        face_batching=face_batching, n_threads=n_threads, n_workers=n_workers)  # fmt: skip
+    out = _time_vector(venv, n_steps, seed, 0.5, n_threads * n_workers)
+    out["workers"] = n_workers
+    return out
 
 
 def _machine_load() -> dict[str, object]:
@@ -198,6 +201,10 @@ def _machine_load() -> dict[str, object]:
     except (OSError, subprocess.SubprocessError):
         pass
     return out
+
+
+_NATIVE_RUNS = ("native_cnn_per_env", "native_cnn_batched", "native_scores", "native_cnn_workers",
+                "native_scores_workers")
 
 
 def _median(values: list[float]) -> float:
@@ -216,7 +223,9 @@ def plot(summary: dict[str, object], path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6.8, 4.4))
     for key, label, style in (("native_cnn_per_env", "native, face CNN per game (bit-identical)", "o-"),
                               ("native_cnn_batched", "native, one face-CNN call per step", "s-"),
-                              ("native_scores", "native, FER scores given", "^-")):  # fmt: skip
+                              ("native_scores", "native, FER scores given", "^-"),
+                              ("native_cnn_workers", "native on 2 processes, face CNN per game", "o--"),
+                              ("native_scores_workers", "native on 2 processes, FER scores", "^--")):  # fmt: skip
         rows = summary.get(key) or {}
         if rows:
             ns = sorted(rows, key=int)
@@ -284,6 +293,12 @@ def run_round(args: argparse.Namespace, kinds: list[bool], k: int) -> dict[str, 
             name = f"native_{key}_{batching}" if face_images else "native_scores"
             native[name] = [time_native(face_images, n, max(2, args.vector_env_steps // n), args.seed, batching,
                                         args.threads) for n in args.sizes]  # fmt: skip
+        if args.workers > 1:
+            native[f"native_{key}_workers"] = [
+                time_native(face_images, n, max(2, args.vector_env_steps // n), args.seed, "per_env", args.threads,
+                            args.workers)
+                for n in args.sizes if n >= args.workers
+            ]  # fmt: skip
         if "async" not in args.skip:
             runs.append(time_async(face_images, 2, max(2, args.vector_env_steps // 2), args.seed))
             a = (runs[0]["env_steps_per_s"] + runs[1]["env_steps_per_s"]) / 2
@@ -301,7 +316,8 @@ def run_round(args: argparse.Namespace, kinds: list[bool], k: int) -> dict[str, 
                 if "async" not in args.skip:
                     row["over_async2"] = row["env_steps_per_s"] / a
                 extra = f", {row['over_async2']:.2f}x AsyncVectorEnv(2)" if "over_async2" in row else ""
-                print(f"[{k}] {name} N={row['num_envs']:3d}: {row['env_steps_per_s']:6.1f} env-steps/s, "
+                print(f"[{k}] {name} N={row['num_envs']:3d} ({row['workers']} process(es)): "
+                      f"{row['env_steps_per_s']:6.1f} env-steps/s, "
                       f"x{row['real_time_factor_per_core']:.1f} real time per core{extra}")  # fmt: skip
     return r
 
@@ -324,8 +340,8 @@ def summarize(rounds: list[dict[str, object]]) -> dict[str, object]:
         if f"bound_{kind}" in first:
             out[f"bound_{kind}"] = {k: _median([r[f"bound_{kind}"][k] for r in rounds])  # type: ignore[index]
                                     for k in first[f"bound_{kind}"]}  # type: ignore[union-attr]
-    for name in ("native_cnn_per_env", "native_cnn_batched", "native_scores"):
-        if name not in first:
+    for name in _NATIVE_RUNS:
+        if name not in first or not first[name]:
             continue
         sizes = [row["num_envs"] for row in first[name]]  # type: ignore[index]
         out[name] = {str(n): _median([r[name][i]["env_steps_per_s"] for r in rounds]) for i, n in enumerate(sizes)}  # type: ignore[index]
@@ -343,6 +359,8 @@ def main() -> int:
                         help="env steps per vector measurement (at least 2 vector steps)")  # fmt: skip
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 4, 16, 64], help="native vector env sizes N")
     parser.add_argument("--threads", type=int, default=1, help="physics threads of the native vector env")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="processes of the native vector env's multi-process runs (1: leave them out)")  # fmt: skip
     parser.add_argument("--rounds", type=int, default=2, help="interleaved rounds (the summary takes medians)")
     parser.add_argument("--bare-seconds", type=float, default=10.0, help="game seconds per bare-physics figure")
     parser.add_argument("--seed", type=int, default=0)
@@ -350,8 +368,9 @@ def main() -> int:
                         help="leave measurements out (quick runs)")  # fmt: skip
     parser.add_argument("--out", type=Path, default=_ROOT / "results" / "bench_game" / "bench_game.json")
     args = parser.parse_args()
-    if args.steps < 2 or args.vector_env_steps < 2 or min(args.sizes) < 1 or args.threads < 1 or args.rounds < 1:
-        parser.error("--steps and --vector-env-steps must be >= 2; --sizes, --threads and --rounds >= 1")
+    if (args.steps < 2 or args.vector_env_steps < 2 or min(args.sizes) < 1 or args.threads < 1 or args.rounds < 1
+            or args.workers < 1):  # fmt: skip
+        parser.error("--steps and --vector-env-steps must be >= 2; --sizes, --threads, --workers and --rounds >= 1")
     import torch
 
     torch.set_num_threads(1)
@@ -372,7 +391,7 @@ def main() -> int:
             print(f"  bound {kind}: native / AsyncVectorEnv(2) <= {b['max_native_over_async2']:.2f} "  # type: ignore[index]
                   f"(physics share {b['physics_share']:.2f}, async efficiency {b['async2_efficiency']:.2f}, "  # type: ignore[index]
                   f"physics thread speedup {b['physics_thread_speedup']:.2f})")  # type: ignore[index]  # fmt: skip
-    for name in ("native_cnn_per_env", "native_cnn_batched", "native_scores"):
+    for name in _NATIVE_RUNS:
         if f"{name}_over_async2" in summary:
             ratios = ", ".join(f"N={n}: {v:.2f}" for n, v in summary[f"{name}_over_async2"].items())  # type: ignore[union-attr]
             print(f"  {name} / AsyncVectorEnv(2): {ratios}")

@@ -124,6 +124,8 @@ def test_unwritable_out_fails_before_any_episode(tmp_path, capsys):
     (["rollout", "--policy", "nosuchmodule:act"], "cannot import module 'nosuchmodule'"),
     (["rollout", "--env", "Seamless/GuessingGameJoint-v0"], "the thesis policy chooses box A"),
     (["rollout", "--episodes", "0"], "--episodes must be >= 1"),
+    (["rollout", "--processes", "2"], "it needs --mode native"),
+    (["rollout", "--mode", "native", "--processes", "0"], "--processes 0"),
 ])  # fmt: skip
 def test_bad_rollout_arguments_fail_in_one_line(tmp_path, capsys, argv, match):
     assert cli.main([*argv, "--out", str(tmp_path / "o")]) == cli.EXIT_ERROR

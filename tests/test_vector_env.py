@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import signal
+
 import gymnasium as gym
 import mujoco
 import numpy as np
@@ -66,11 +69,16 @@ def test_make_vec_builds_the_native_env(env_id, cls):
         venv.close()
 
 
-@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
-def test_matches_sync_vector_env(mode):
-    """Same seeds, same actions: the native env returns exactly what SyncVectorEnv of gym.make envs returns."""
+@pytest.mark.parametrize("mode, n_workers", [(AutoresetMode.NEXT_STEP, 1), (AutoresetMode.SAME_STEP, 1),
+                                             (AutoresetMode.NEXT_STEP, 2), (AutoresetMode.SAME_STEP, 3)])
+def test_matches_sync_vector_env(mode, n_workers):
+    """Same seeds, same actions: the native env returns exactly what SyncVectorEnv of gym.make envs returns.
+
+    With worker processes too: the games of each shard run in their own process, the results are the same.
+    """
     kw = {"face_images": False, "config": _SHORT}
-    native = gym.make_vec(_GAME, num_envs=3, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kw)
+    native = gym.make_vec(_GAME, num_envs=3, vectorization_mode="vector_entry_point", autoreset_mode=mode,
+                          n_workers=n_workers, **kw)  # fmt: skip
     sync = gym.make_vec(_GAME, num_envs=3, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode}, **kw)
     try:
         assert same(native.reset(seed=11), sync.reset(seed=11))
@@ -188,6 +196,9 @@ def test_seeding_spaces_and_returned_data_not_reused():
     ({"num_envs": 2, "face_batching": "all"}, "face_batching"),
     ({"num_envs": 2, "autoreset_mode": "sometimes"}, "autoreset_mode"),
     ({"num_envs": 2, "n_threads": 0}, "n_threads"),
+    ({"num_envs": 2, "n_workers": 3}, "n_workers"),
+    ({"num_envs": 2, "n_workers": 0}, "n_workers"),
+    ({"num_envs": 2, "n_workers": 2, "worker_context": "thread"}, "worker_context"),
     ({"num_envs": 2, "render_mode": "human"}, "render_mode"),
 ])  # fmt: skip
 def test_bad_arguments_raise_one_line(kwargs, match):
@@ -254,6 +265,9 @@ def test_rollout_native_mode_gives_the_serial_episodes():
     serial = run_episodes(specs, mode="serial", progress=False)
     native = run_episodes(specs, mode="native", workers=2, progress=False)
     assert native == serial
+    assert run_episodes(specs, mode="native", workers=3, processes=2, progress=False) == serial
+    with pytest.raises(ValueError, match="mode='native'"):
+        run_episodes(specs, mode="serial", processes=2, progress=False)
 
 
 def test_mj_forward_leaves_the_warm_start_alone():
@@ -279,3 +293,89 @@ def test_render_gives_one_frame_per_game():
         assert len(frames) == 2 and all(f.shape == (24, 32, 3) and f.dtype == np.uint8 for f in frames)
     finally:
         venv.close()
+
+
+# ---------------------------------------------------------------------------------------------- worker processes
+
+
+def test_workers_play_the_single_envs_episodes_with_the_face_cnn():
+    """Games in worker processes are bit for bit the single env's, face CNN on (one game per worker here)."""
+    cfg = envs.GameConfig(max_game_time=2.0)
+    native = gym.make_vec(_GAME, num_envs=2, vectorization_mode="vector_entry_point", config=cfg, n_workers=2)
+    singles = [gym.make(_GAME, config=cfg) for _ in range(2)]
+    try:
+        out_n = native.reset(seed=30)
+        outs = [e.reset(seed=30 + i) for i, e in enumerate(singles)]
+        for i in range(2):
+            assert same_as_sub_env(out_n[0], i, outs[i][0])
+        for k in range(4):
+            a = np.array([k % 2, 1 - k % 2])
+            obs, rew, term, trunc, _ = native.step(a)
+            for i, e in enumerate(singles):
+                o, r, te, tr, _ = e.step(int(a[i]))
+                assert same_as_sub_env(obs, i, o), f"step {k}, env {i}"
+                assert (rew[i], term[i], trunc[i]) == (r, te, tr)
+        assert trunc.all()
+        assert singles[0].unwrapped.estimator.n_steps > 0  # the CNN's scores reached the mood filter
+    finally:
+        native.close()
+        for e in singles:
+            e.close()
+
+
+def test_workers_check_every_action_before_any_game_moves():
+    """A refused action in the second worker's shard leaves the first worker's games where they were."""
+    kw = {"face_images": False, "config": _SHORT}
+    ref = GuessingGameVectorEnv(4, **kw)
+    venv = GuessingGameVectorEnv(4, n_workers=2, **kw)
+    try:
+        ref.reset(seed=2)
+        venv.reset(seed=2)
+        with pytest.raises(ValueError, match="sub-env 3") as err:
+            venv.step(np.array([0, 1, 0, 9]))
+        assert "\n" not in str(err.value)
+        for k in range(3):
+            a = np.array([k % 2, 1, 0, 1])
+            assert same(venv.step(a), ref.step(a)), f"step {k}"
+    finally:
+        venv.close()
+        ref.close()
+
+
+def test_workers_with_disabled_autoreset_and_a_reset_mask():
+    cfg = envs.GameConfig(max_game_time=1.0)
+    venv = GuessingGameVectorEnv(3, n_workers=2, face_images=False, config=cfg, autoreset_mode="Disabled")
+    try:
+        venv.reset(seed=0)
+        venv.step(np.array([0, 1, 0]))
+        *_, trunc, _ = venv.step(np.array([0, 1, 0]))
+        assert trunc.all()
+        with pytest.raises(RuntimeError, match="sub-env 0 has ended"):
+            venv.step(np.array([0, 1, 0]))
+        obs, info = venv.reset(seed=[None, None, 7], options={"reset_mask": np.array([False, False, True])})
+        assert info["_preferred_box"].tolist() == [False, False, True]
+        single = gym.make(_GAME, face_images=False, config=cfg)
+        assert same_as_sub_env(obs, 2, single.reset(seed=7)[0])
+        single.close()
+        with pytest.raises(RuntimeError, match="sub-env 0 has ended"):
+            venv.step(np.array([0, 1, 0]))
+    finally:
+        venv.close()
+
+
+def test_worker_errors_are_clear():
+    with pytest.raises(ValueError, match="obs_mode"):  # the env's own error, raised in the worker
+        GuessingGameVectorEnv(2, n_workers=2, face_images=False, obs_mode="everything")
+    venv = GuessingGameVectorEnv(2, n_workers=2, face_images=False, render_mode="rgb_array", width=32, height=24)
+    try:
+        with pytest.raises(AttributeError, match="worker processes"):
+            venv.envs  # noqa: B018
+        venv.reset(seed=0)
+        frames = venv.render()
+        assert len(frames) == 2 and all(f.shape == (24, 32, 3) for f in frames)
+        os.kill(venv._games.pool._procs[1].pid, signal.SIGKILL)  # a worker dies (OOM killer, a crash)
+        with pytest.raises(ValueError, match=r"worker 1 \(pid \d+\) died"):
+            venv.step(np.array([0, 1]))
+    finally:
+        venv.close()  # still closes the live worker
+    assert venv.closed

@@ -40,7 +40,8 @@ EPISODES_LOG = "episodes.jsonl"  # one finished episode per line, appended (and 
 RUN_FILE = "run.json"  # the settings that determine the episodes, to check a --resume against
 # Arguments that change how a run executes or what it records, not which episodes it plays (``verbose`` and
 # ``command`` come from the ``seamless-sim`` parser). ``workers`` and ``mode`` are kept in the summary's ``run``.
-_RUN_CONTROL = ("workers", "mode", "address", "quiet", "out", "resume", "overwrite", "video", "rrd", "verbose", "command")
+_RUN_CONTROL = ("workers", "mode", "address", "processes", "quiet", "out", "resume", "overwrite", "video", "rrd",
+                "verbose", "command")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -58,6 +59,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="async: AsyncVectorEnv (one process per worker); sync: SyncVectorEnv; native: the native "
                              "vector env, --workers games in one process (0: up to 16; same episodes); serial: one env; "
                              "ray: Ray tasks (pip install 'seamless-sim[ray]'), see --address")  # fmt: skip
+    parser.add_argument("--processes", type=int, default=1,
+                        help="with --mode native: processes the games are spread over (one per free core; the same "
+                             "episodes)")  # fmt: skip
     parser.add_argument("--address", default=None,
                         help="with --mode ray: the cluster to join (auto, HOST:6379, ray://HOST:10001); "
                              "default: start a local one")  # fmt: skip
@@ -190,6 +194,9 @@ def run(args: argparse.Namespace) -> int:
     """Run the rollouts, saving each episode as it ends; then write the summary and the table."""
     if args.address is not None and args.mode != "ray":
         raise InvalidInputError(f"--address {args.address} joins a Ray cluster: it needs --mode ray")
+    if args.processes != 1 and (args.mode != "native" or args.processes < 1):
+        raise InvalidInputError(f"--processes {args.processes}: spreads --mode native over processes (>= 1); "
+                                f"it needs --mode native")  # fmt: skip
     specs = specs_from_args(args)
     # A bad --policy fails now, not in the first episode.
     make_policy(args.policy, seed=args.seed, action_space=_action_space(args.env))
@@ -214,7 +221,7 @@ def run(args: argparse.Namespace) -> int:
 
         try:
             run_episodes(todo, workers=args.workers, mode=args.mode, progress=not args.quiet, on_result=save,
-                         address=args.address)  # fmt: skip
+                         address=args.address, processes=args.processes)  # fmt: skip
         except KeyboardInterrupt:
             raise Interrupted(f"{len(done)} of {len(specs)} episodes saved in {out}; the same command with "
                               "--resume finishes the run") from None  # fmt: skip
@@ -225,7 +232,8 @@ def run(args: argparse.Namespace) -> int:
     summary["wall_time_s"] = wall
     summary["real_time_factor"] = sum(r.game_time for r in new) / wall if new else None
     summary["config"] = settings
-    summary["run"] = {"workers": args.workers, "mode": args.mode, "address": args.address}
+    summary["run"] = {"workers": args.workers, "mode": args.mode, "address": args.address,
+                      "processes": args.processes}  # fmt: skip
     _write_results(out, results, summary)
     for seed in sorted(set(args.video) | set(args.rrd)):
         spec = next((s for s in specs if s.seed == seed), EpisodeSpec(seed, args.policy, args.env, specs[0].env_kwargs))

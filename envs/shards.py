@@ -1,0 +1,172 @@
+"""Worker processes that each hold one object and answer method calls on it, all shards called at once.
+
+A native vector env spread over several cores keeps one shard of its games in each worker
+(``GuessingGameVectorEnv(..., n_workers=k)``). :class:`WorkerPool` is the plumbing: it starts the workers, builds
+each one's object there, sends every worker its call at once, waits for all the answers, and turns a worker's
+exception or death into an exception in the caller.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import pickle
+import signal
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from envs.errors import EnvError
+
+__all__ = ["WORKER_CONTEXTS", "WorkerPool"]
+
+WORKER_CONTEXTS = ("spawn", "forkserver", "fork")
+_POLL_S = 0.5  # how often a waiting caller checks that the worker it waits for is still alive
+
+
+def _portable(exc: BaseException) -> BaseException:
+    """``exc`` itself when it pickles, else a RuntimeError with its type and message."""
+    try:
+        pickle.loads(pickle.dumps(exc))
+        return exc
+    except Exception:  # an exception whose arguments do not pickle
+        return RuntimeError(f"{type(exc).__name__}: {exc}")
+
+
+def _serve(conn: Any, build: Callable[..., Any], kwargs: dict[str, Any]) -> None:
+    """A worker's loop: build the object, then answer ``(method, args)`` until ``close`` or the caller is gone."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the caller's to handle; it closes the workers
+    try:
+        obj = build(**kwargs)
+    except BaseException as exc:  # noqa: BLE001 - every failure goes back to the caller
+        conn.send(("error", _portable(exc)))
+        conn.close()
+        return
+    conn.send(("ok", None))
+    while True:
+        try:
+            method, args = conn.recv()
+        except (EOFError, OSError):  # the caller is gone
+            break
+        try:
+            result = getattr(obj, method)(*args)
+        except BaseException as exc:  # noqa: BLE001
+            conn.send(("error", _portable(exc)))
+        else:
+            conn.send(("ok", result))
+        if method == "close":
+            break
+    conn.close()
+
+
+class WorkerPool:
+    """One worker process per entry of ``kwargs``, each holding ``build(**kwargs[j])``.
+
+    Args:
+        build: A picklable callable (a class or module-level function) that makes a worker's object.
+        kwargs: One keyword dict per worker.
+        context: The ``multiprocessing`` start method: ``"spawn"`` (default; safe with torch and MuJoCo
+            loaded), ``"forkserver"`` or ``"fork"``.
+        name: What the workers hold, for error messages.
+
+    Raises:
+        EnvError: Bad arguments.
+        Exception: Whatever ``build`` raised in a worker (every started worker is stopped first).
+    """
+
+    def __init__(self, build: Callable[..., Any], kwargs: Sequence[dict[str, Any]], *, context: str = "spawn",
+                 name: str = "worker") -> None:  # fmt: skip
+        if context not in WORKER_CONTEXTS:
+            raise EnvError(f"worker context must be one of {WORKER_CONTEXTS}, got {context!r}")
+        if not kwargs:
+            raise EnvError("WorkerPool needs at least one worker")
+        self.name = name
+        ctx = mp.get_context(context)
+        self._conns: list[Any] = []
+        self._procs: list[Any] = []
+        try:
+            for j, kw in enumerate(kwargs):
+                parent, child = ctx.Pipe()
+                proc = ctx.Process(target=_serve, args=(child, build, kw), name=f"{name}-{j}", daemon=True)
+                proc.start()
+                child.close()
+                self._conns.append(parent)
+                self._procs.append(proc)
+            self._gather()  # every worker's object built, or the first error raised
+        except EnvError as exc:
+            self.close()
+            if context != "fork" and "died" in str(exc):  # the usual cause, the worker re-running the script
+                raise EnvError(f"{exc} while starting; with the {context!r} start method the main script must "
+                               "run its code under `if __name__ == '__main__':`") from None
+            raise
+        except BaseException:
+            self.close()
+            raise
+
+    def __len__(self) -> int:
+        return len(self._procs)
+
+    def call(self, method: str, args: Sequence[tuple[Any, ...]]) -> list[Any]:
+        """Call ``method(*args[j])`` on worker j's object, all workers at once; the results in worker order.
+
+        Raises:
+            EnvError: A worker has died, or the pool is closed.
+            Exception: The first worker's exception (in worker order) after every worker has answered.
+        """
+        if not self._conns:
+            raise EnvError(f"{self.name}s are closed")
+        if len(args) != len(self._conns):
+            raise EnvError(f"{self.name} call needs {len(self._conns)} argument tuples, got {len(args)}")
+        for j, (conn, a) in enumerate(zip(self._conns, args, strict=True)):
+            try:
+                conn.send((method, tuple(a)))
+            except (BrokenPipeError, OSError):
+                raise self._died(j) from None
+        return self._gather()
+
+    def _gather(self) -> list[Any]:
+        # Wait for every worker's answer (so that the pipes stay in step even when one fails), then raise the
+        # first error.
+        results: list[Any] = []
+        first_error: BaseException | None = None
+        for j, conn in enumerate(self._conns):
+            status, value = self._receive(j, conn)
+            if status == "error" and first_error is None:
+                first_error = value
+            results.append(value)
+        if first_error is not None:
+            raise first_error
+        return results
+
+    def _receive(self, j: int, conn: Any) -> tuple[str, Any]:
+        while not conn.poll(_POLL_S):
+            if not self._procs[j].is_alive():
+                raise self._died(j)
+        try:
+            return conn.recv()
+        except (EOFError, OSError):
+            raise self._died(j) from None
+
+    def _died(self, j: int) -> EnvError:
+        proc = self._procs[j]
+        proc.join(timeout=1.0)
+        return EnvError(f"{self.name} {j} (pid {proc.pid}) died with exit code {proc.exitcode}")
+
+    def close(self, timeout: float = 5.0) -> None:
+        """Ask every live worker to close its object (``close()``), then stop the workers; idempotent."""
+        for conn, proc in zip(self._conns, self._procs, strict=True):
+            if proc.is_alive():
+                try:
+                    conn.send(("close", ()))
+                except (BrokenPipeError, OSError):
+                    pass
+        for conn, proc in zip(self._conns, self._procs, strict=True):
+            try:
+                if proc.is_alive() and conn.poll(timeout):
+                    conn.recv()
+            except (EOFError, OSError):
+                pass
+            proc.join(timeout=timeout)
+            if proc.is_alive():
+                proc.terminate()
+                proc.join(timeout=timeout)
+            conn.close()
+        self._conns, self._procs = [], []
