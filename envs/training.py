@@ -132,14 +132,15 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def _vec_env(config: PPOConfig) -> Any:
+def _vec_env(config: PPOConfig, env_workers: int = 1) -> Any:
     import gymnasium as gym
 
     import envs  # noqa: F401  (registers the ids)
     from envs.sb3 import make_sb3_vec_env
 
     venv = gym.make_vec(_ENV_ID, num_envs=config.n_envs, vectorization_mode="vector_entry_point",
-                        autoreset_mode="SameStep", face_images=config.face_images)  # fmt: skip
+                        autoreset_mode="SameStep", face_images=config.face_images,
+                        n_workers=env_workers)  # fmt: skip
     return make_sb3_vec_env(venv)
 
 
@@ -286,7 +287,7 @@ def _callback(config: PPOConfig, out: Path, progress: bool, episodes_done: int) 
 
 
 def train_ppo(
-    config: PPOConfig, out: str | Path, *, resume: bool = False, progress: bool = True
+    config: PPOConfig, out: str | Path, *, resume: bool = False, progress: bool = True, env_workers: int = 1
 ) -> dict[str, Any]:
     """Train PPO on the native vector game; write the policy, the episode log, the curves and a record.
 
@@ -301,6 +302,8 @@ def train_ppo(
             PPO).
         resume: Continue an interrupted run in ``out``.
         progress: Show a tqdm bar.
+        env_workers: Processes the games are spread over (the native vector env's ``n_workers``, at most
+            ``config.n_envs``; the same games, so the same run: not part of the settings).
 
     Returns:
         The record written to ``ppo_record.json``.
@@ -328,31 +331,33 @@ def train_ppo(
         if not resume:
             raise InvalidInputError(f"{out} already holds a PPO run; pass --resume to continue it, or another --out")
     torch.set_num_threads(1)  # small MLPs: threads cost more than they give on shared cores
-    venv = _vec_env(config)
-    venv.seed(config.seed)
-    t0 = time.perf_counter()
-    imitation = None
-    if resume and (out / STATE_MODEL).is_file():
-        model = PPO.load(out / STATE_MODEL, env=venv, device="cpu")
-        episodes_done = _truncate_log(out / EPISODES_CSV, model.num_timesteps)
-        imitation = json.loads(record_path.read_text()).get("imitation")
-    else:
-        write_text(record_path, json.dumps({"config": settings}, indent=2) + "\n")
-        model = PPO("MultiInputPolicy", venv, n_steps=config.n_steps, batch_size=config.batch_size,
-                    n_epochs=config.n_epochs, learning_rate=config.learning_rate, gamma=config.gamma,
-                    gae_lambda=config.gae_lambda, ent_coef=config.ent_coef, seed=config.seed, device="cpu",
-                    policy_kwargs={"net_arch": list(config.net_arch), "features_extractor_class": GameFeatures},
-                    verbose=0)  # fmt: skip
-        if config.teacher_threshold is not None:
-            imitation = _imitate(model, _teacher_steps(config, venv, progress), config, progress)
-            imitation["wall_s"] = time.perf_counter() - t0
-            _save_model(model, out / IMITATION_MODEL, out / STATE_MODEL)  # a resume starts after imitation
-            write_text(record_path, json.dumps({"config": settings, "imitation": imitation}, indent=2) + "\n")
-    remaining = config.total_steps - model.num_timesteps
-    if remaining > 0:
-        model.learn(remaining, callback=_callback(config, out, progress, episodes_done), reset_num_timesteps=False)
-    wall = time.perf_counter() - t0
-    venv.close()
+    venv = _vec_env(config, env_workers)
+    try:  # the games' worker processes end with the run, also when it fails or is interrupted
+        venv.seed(config.seed)
+        t0 = time.perf_counter()
+        imitation = None
+        if resume and (out / STATE_MODEL).is_file():
+            model = PPO.load(out / STATE_MODEL, env=venv, device="cpu")
+            episodes_done = _truncate_log(out / EPISODES_CSV, model.num_timesteps)
+            imitation = json.loads(record_path.read_text()).get("imitation")
+        else:
+            write_text(record_path, json.dumps({"config": settings}, indent=2) + "\n")
+            model = PPO("MultiInputPolicy", venv, n_steps=config.n_steps, batch_size=config.batch_size,
+                        n_epochs=config.n_epochs, learning_rate=config.learning_rate, gamma=config.gamma,
+                        gae_lambda=config.gae_lambda, ent_coef=config.ent_coef, seed=config.seed, device="cpu",
+                        policy_kwargs={"net_arch": list(config.net_arch), "features_extractor_class": GameFeatures},
+                        verbose=0)  # fmt: skip
+            if config.teacher_threshold is not None:
+                imitation = _imitate(model, _teacher_steps(config, venv, progress), config, progress)
+                imitation["wall_s"] = time.perf_counter() - t0
+                _save_model(model, out / IMITATION_MODEL, out / STATE_MODEL)  # a resume starts after imitation
+                write_text(record_path, json.dumps({"config": settings, "imitation": imitation}, indent=2) + "\n")
+        remaining = config.total_steps - model.num_timesteps
+        if remaining > 0:
+            model.learn(remaining, callback=_callback(config, out, progress, episodes_done), reset_num_timesteps=False)
+        wall = time.perf_counter() - t0
+    finally:
+        venv.close()
     _save_model(model, out / STATE_MODEL, out / FINAL_MODEL)  # the final policy is also the resume point
     rows = _read_log(out / EPISODES_CSV)
     plot_curves(rows, out / "ppo_curves.png")

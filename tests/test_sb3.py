@@ -10,8 +10,9 @@ _ID = "Seamless/GuessingGame-v0"
 _KW = {"face_images": False}
 
 
-def _native(n: int, mode: str = "SameStep"):
-    return gym.make_vec(_ID, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode=mode, **_KW)
+def _native(n: int, mode: str = "SameStep", n_workers: int = 1):
+    return gym.make_vec(_ID, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode=mode,
+                        n_workers=n_workers, **_KW)  # fmt: skip
 
 
 def _actions(t: int) -> np.ndarray:
@@ -20,13 +21,14 @@ def _actions(t: int) -> np.ndarray:
 
 
 @pytest.mark.extras
-def test_adapter_equals_dummy_vec_env_across_autoresets():
+@pytest.mark.parametrize("n_workers", [1, 2])
+def test_adapter_equals_dummy_vec_env_across_autoresets(n_workers):
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from envs.sb3 import make_sb3_vec_env
 
-    ours = make_sb3_vec_env(_native(2))
+    ours = make_sb3_vec_env(_native(2, n_workers=n_workers))
     ref = DummyVecEnv([lambda: gym.make(_ID, **_KW) for _ in range(2)])
     for v in (ours, ref):
         v.seed(10)
@@ -123,7 +125,8 @@ def test_train_ppo_writes_policy_log_and_resumes(tmp_path, capsys, monkeypatch):
         train_ppo(config, part, progress=False)
     monkeypatch.setattr(training, "_callback", real)
     assert not (part / FINAL_MODEL).exists()
-    assert train_ppo(config, part, resume=True, progress=False)["timesteps"] == 96
+    # Resumed on games in 2 worker processes: the same games, so not another setting.
+    assert train_ppo(config, part, resume=True, progress=False, env_workers=2)["timesteps"] == 96
     with open(part / "episodes.csv", newline="") as fh:
         assert all(int(r["timesteps"]) <= 96 for r in csv.DictReader(fh))
     with open(out / "episodes.csv", newline="") as fh:
