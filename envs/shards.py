@@ -79,6 +79,7 @@ class WorkerPool:
         if not kwargs:
             raise EnvError("WorkerPool needs at least one worker")
         self.name = name
+        self._in_flight = False  # a call was sent and not every answer has come back (it was interrupted)
         ctx = mp.get_context(context)
         self._conns: list[Any] = []
         self._procs: list[Any] = []
@@ -108,13 +109,19 @@ class WorkerPool:
         """Call ``method(*args[j])`` on worker j's object, all workers at once; the results in worker order.
 
         Raises:
-            EnvError: A worker has died, or the pool is closed.
+            EnvError: A worker has died, the pool is closed, or an earlier call was interrupted (Ctrl-C) before
+                every answer came back: the workers then hold state the caller never saw, so the pool refuses
+                further calls (close it and make a new one).
             Exception: The first worker's exception (in worker order) after every worker has answered.
         """
         if not self._conns:
             raise EnvError(f"{self.name}s are closed")
+        if self._in_flight:
+            raise EnvError(f"an earlier call to the {self.name}s was interrupted before they all answered; close "
+                           "this env and make a new one")
         if len(args) != len(self._conns):
             raise EnvError(f"{self.name} call needs {len(self._conns)} argument tuples, got {len(args)}")
+        self._in_flight = True
         for j, (conn, a) in enumerate(zip(self._conns, args, strict=True)):
             try:
                 conn.send((method, tuple(a)))
@@ -132,6 +139,7 @@ class WorkerPool:
             if status == "error" and first_error is None:
                 first_error = value
             results.append(value)
+        self._in_flight = False  # every worker has answered: the pipes are in step again
         if first_error is not None:
             raise first_error
         return results

@@ -379,3 +379,26 @@ def test_worker_errors_are_clear():
     finally:
         venv.close()  # still closes the live worker
     assert venv.closed
+
+
+def test_an_interrupted_call_leaves_the_workers_refusing_further_calls(monkeypatch):
+    """Ctrl-C while the workers step: their answers would arrive in the next call, so the env refuses it."""
+    from envs.shards import WorkerPool
+
+    venv = GuessingGameVectorEnv(2, n_workers=2, face_images=False)
+    try:
+        venv.reset(seed=0)
+        real = WorkerPool._receive
+
+        def interrupted(self, j, conn):
+            raise KeyboardInterrupt
+
+        monkeypatch.setattr(WorkerPool, "_receive", interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            venv.step(np.array([0, 1]))
+        monkeypatch.setattr(WorkerPool, "_receive", real)
+        with pytest.raises(ValueError, match="interrupted"):
+            venv.step(np.array([0, 1]))
+    finally:
+        venv.close()
+    assert venv.closed
