@@ -220,22 +220,26 @@ def plot(summary: dict[str, object], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.8, 4.4))
-    for key, label, style in (("native_cnn_per_env", "native, face CNN per game (bit-identical)", "o-"),
-                              ("native_cnn_batched", "native, one face-CNN call per step", "s-"),
-                              ("native_scores", "native, FER scores given", "^-"),
-                              ("native_cnn_workers", "native on 2 processes, face CNN per game", "o--"),
-                              ("native_scores_workers", "native on 2 processes, FER scores", "^--")):  # fmt: skip
+    fig, ax = plt.subplots(figsize=(9.6, 4.6))
+    # One colour per face mode (C0 CNN, C1 one batched CNN call, C2 scores); dashed: over worker processes.
+    for key, label, style, color in (
+        ("native_cnn_per_env", "native, face CNN per game (bit-identical)", "o-", "C0"),
+        ("native_cnn_batched", "native, one face-CNN call per step", "s-", "C1"),
+        ("native_scores", "native, FER scores given", "^-", "C2"),
+        ("native_cnn_workers", "native over worker processes, face CNN per game", "o--", "C0"),
+        ("native_scores_workers", "native over worker processes, FER scores", "^--", "C2"),
+    ):
         rows = summary.get(key) or {}
         if rows:
             ns = sorted(rows, key=int)
-            ax.plot([int(n) for n in ns], [rows[n] for n in ns], style, label=label)
+            ax.plot([int(n) for n in ns], [rows[n] for n in ns], style, color=color, label=label,
+                    mfc="white" if "workers" in key else color)  # fmt: skip
     colors = {"cnn": "C0", "scores": "C2"}
     for kind in ("cnn", "scores"):
         if f"single_{kind}" in summary:
             ax.axhline(summary[f"single_{kind}"], color=colors[kind], ls=":", lw=1, label=f"single env ({kind})")
         if f"async2_{kind}" in summary:
-            ax.axhline(summary[f"async2_{kind}"], color=colors[kind], ls="--", lw=1,
+            ax.axhline(summary[f"async2_{kind}"], color=colors[kind], ls="--", lw=1.5, alpha=0.6,
                        label=f"AsyncVectorEnv(2) ({kind})")  # fmt: skip
         if f"bound_{kind}" in summary and f"async2_{kind}" in summary:
             top = summary[f"bound_{kind}"]["max_native_over_async2"] * summary[f"async2_{kind}"]  # type: ignore[index]
@@ -248,7 +252,7 @@ def plot(summary: dict[str, object], path: Path) -> None:
     ax.set_xlabel("games in the native vector env (N)")
     ax.set_ylabel("env steps / s (0.5 s of game each)")
     ax.set_title("GuessingGame-v0 throughput, one run (medians of rounds)", fontsize=10)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
