@@ -118,6 +118,25 @@ def test_select_and_concat():
         FaceSequence.concat([b, a])
     with pytest.raises(MalformedInputError, match="no sequences"):
         FaceSequence.concat([])
+    for index in (np.array([3, 1]), np.array([2, 2]), slice(None, None, -1)):  # the order would not hold
+        with pytest.raises(MalformedInputError, match="not strictly increasing"):
+            s.select(index)
+
+
+def test_select_and_concat_store_what_validation_stores():
+    """select / concat skip re-validating their validated parts: the result equals a validated construction."""
+    s = _seq(6).with_scores(np.full((6, 7), 1 / 7))
+    for out in (s.select(np.array([0, 2, 5])), s.select(slice(1, 5, 2)),
+                FaceSequence.concat([s.select(slice(0, 3)), s.select(slice(3, 6))])):  # fmt: skip
+        fields = {k: getattr(out, k) for k in ("t", "images", "scores", "detected", "boxes", "labels")}
+        ref = FaceSequence(**fields)
+        for k, v in fields.items():
+            w = getattr(ref, k)
+            assert (v is None) == (w is None)
+            if v is not None:
+                assert v.dtype == w.dtype and not v.flags.writeable
+                np.testing.assert_array_equal(v, w)
+    assert not np.shares_memory(s.select(slice(0, 2)).t, s.t)  # copies, as a validated construction makes
 
 
 # ---------------------------------------------------------------- own format

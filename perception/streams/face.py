@@ -128,14 +128,7 @@ class FaceSequence:
             raise MalformedInputError(f"FaceSequence.t: expected shape (M,), got {t.shape}")
         m = t.shape[0]
         _check_finite("t", t)
-        if m > 1:
-            bad = np.flatnonzero(np.diff(t) <= 0)
-            if bad.size:
-                i = int(bad[0]) + 1
-                raise MalformedInputError(
-                    f"FaceSequence.t: not strictly increasing at frame {i} "
-                    f"(t[{i - 1}]={t[i - 1]!r}, t[{i}]={t[i]!r})"
-                )
+        _check_increasing(t)
         if self.images is None and self.scores is None:
             raise MalformedInputError("FaceSequence: needs images or scores (both are None)")
 
@@ -231,11 +224,29 @@ class FaceSequence:
         """Number of frames with a detected face."""
         return int(np.count_nonzero(self.detected))
 
+    @classmethod
+    def _of_valid(cls, **fields: np.ndarray | None) -> FaceSequence:
+        # A sequence of fields taken from validated sequences (a selection, or a join whose times were
+        # checked): valid by construction, so __post_init__'s checks are skipped; the arrays are still copied
+        # and frozen, and hold the same values and dtypes the checks would have stored.
+        seq = object.__new__(cls)
+        for name, a in fields.items():
+            object.__setattr__(seq, name, None if a is None else _frozen(a))
+        return seq
+
     def select(self, index: slice | np.ndarray | Sequence[int]) -> FaceSequence:
-        """Return the frames picked by ``index`` (a slice, a bool mask (M,) or increasing integer indices)."""
+        """Return the frames picked by ``index`` (a slice, a bool mask (M,) or increasing integer indices).
+
+        Raises:
+            MalformedInputError: Integer indices that are not strictly increasing.
+        """
         idx = index if isinstance(index, slice) else np.asarray(index)
-        return FaceSequence(
-            t=self.t[idx],
+        t = self.t[idx]
+        keeps_order = (index.step or 1) > 0 if isinstance(index, slice) else idx.dtype == np.bool_
+        if not keeps_order:  # integer indices or a backward slice
+            _check_increasing(t)
+        return FaceSequence._of_valid(
+            t=t,
             images=None if self.images is None else self.images[idx],
             scores=None if self.scores is None else self.scores[idx],
             detected=self.detected[idx],
@@ -274,14 +285,26 @@ class FaceSequence:
             parts = [getattr(s, name) for s in seqs]
             return None if any(p is None for p in parts) else np.concatenate(parts)
 
-        return FaceSequence(
-            t=np.concatenate([s.t for s in seqs]),
+        t = np.concatenate([s.t for s in seqs])
+        _check_increasing(t)  # every part is valid; only where they meet may the times go back
+        return FaceSequence._of_valid(
+            t=t,
             images=join("images"),
             scores=join("scores"),
             detected=np.concatenate([s.detected for s in seqs]),
             boxes=join("boxes"),
             labels=join("labels"),
         )
+
+
+def _check_increasing(t: np.ndarray) -> None:
+    if t.shape[0] > 1:
+        bad = np.flatnonzero(np.diff(t) <= 0)
+        if bad.size:
+            i = int(bad[0]) + 1
+            raise MalformedInputError(
+                f"FaceSequence.t: not strictly increasing at frame {i} (t[{i - 1}]={t[i - 1]!r}, t[{i}]={t[i]!r})"
+            )
 
 
 def _check_finite(name: str, a: np.ndarray) -> None:
