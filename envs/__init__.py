@@ -6,7 +6,8 @@
 * ``Seamless/GuessingGameJoint-v0``: the same game with continuous joint-target actions, for RL.
 
 Both have a native vector env (``envs.vector``): ``gym.make_vec(id, num_envs=N,
-vectorization_mode="vector_entry_point")`` runs N games in one process.
+vectorization_mode="vector_entry_point")`` runs N games in one process, ``n_workers=K`` spreads them over K
+worker processes (the same games).
 """
 
 from gymnasium.envs.registration import register, registry

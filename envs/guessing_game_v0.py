@@ -220,8 +220,9 @@ class GuessingGameEnv(gym.Env):
     ## Vector env
 
     ``gym.make_vec("Seamless/GuessingGame-v0", num_envs=N, vectorization_mode="vector_entry_point")`` gives
-    :class:`envs.vector.GuessingGameVectorEnv`: N games in one process with Gymnasium's ``VectorEnv`` API and
-    autoreset modes, each sub-env's episode bit-identical to this env's with the same seed.
+    :class:`envs.vector.GuessingGameVectorEnv`: N games in one process (or, with ``n_workers=K``, spread over K
+    worker processes) with Gymnasium's ``VectorEnv`` API and autoreset modes, each sub-env's episode
+    bit-identical to this env's with the same seed.
 
     ## Version History
 

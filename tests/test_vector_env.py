@@ -95,9 +95,10 @@ def test_matches_sync_vector_env(mode, n_workers):
         sync.close()
 
 
-def test_joint_env_matches_sync_vector_env():
+@pytest.mark.parametrize("n_workers", [1, 2])
+def test_joint_env_matches_sync_vector_env(n_workers):
     kw = {"face_images": False, "config": envs.GameConfig(decision_period=0.1, max_game_time=0.6)}
-    native = gym.make_vec(_JOINT, num_envs=2, vectorization_mode="vector_entry_point", **kw)
+    native = gym.make_vec(_JOINT, num_envs=2, vectorization_mode="vector_entry_point", n_workers=n_workers, **kw)
     sync = gym.make_vec(_JOINT, num_envs=2, vectorization_mode="sync", **kw)
     try:
         assert same(native.reset(seed=3), sync.reset(seed=3))
