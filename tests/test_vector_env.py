@@ -111,10 +111,15 @@ def test_joint_env_matches_sync_vector_env(n_workers):
         sync.close()
 
 
-def test_episode_i_equals_the_single_env_with_the_face_cnn():
-    """Sub-env i seeded with s + i plays gym.make's episode of seed s + i bit for bit (face images, CNN on)."""
+@pytest.mark.parametrize("n_workers", [1, 2])
+def test_episode_i_equals_the_single_env_with_the_face_cnn(n_workers):
+    """Sub-env i seeded with s + i plays gym.make's episode of seed s + i bit for bit (face images, CNN on).
+
+    Also with the games in worker processes (one game per worker).
+    """
     cfg = envs.GameConfig(max_game_time=4.0)
-    native = gym.make_vec(_GAME, num_envs=2, vectorization_mode="vector_entry_point", config=cfg)
+    native = gym.make_vec(_GAME, num_envs=2, vectorization_mode="vector_entry_point", config=cfg,
+                          n_workers=n_workers)  # fmt: skip
     singles = [gym.make(_GAME, config=cfg) for _ in range(2)]
     try:
         out_n = native.reset(seed=20)
@@ -297,31 +302,6 @@ def test_render_gives_one_frame_per_game():
 
 
 # ---------------------------------------------------------------------------------------------- worker processes
-
-
-def test_workers_play_the_single_envs_episodes_with_the_face_cnn():
-    """Games in worker processes are bit for bit the single env's, face CNN on (one game per worker here)."""
-    cfg = envs.GameConfig(max_game_time=2.0)
-    native = gym.make_vec(_GAME, num_envs=2, vectorization_mode="vector_entry_point", config=cfg, n_workers=2)
-    singles = [gym.make(_GAME, config=cfg) for _ in range(2)]
-    try:
-        out_n = native.reset(seed=30)
-        outs = [e.reset(seed=30 + i) for i, e in enumerate(singles)]
-        for i in range(2):
-            assert same_as_sub_env(out_n[0], i, outs[i][0])
-        for k in range(4):
-            a = np.array([k % 2, 1 - k % 2])
-            obs, rew, term, trunc, _ = native.step(a)
-            for i, e in enumerate(singles):
-                o, r, te, tr, _ = e.step(int(a[i]))
-                assert same_as_sub_env(obs, i, o), f"step {k}, env {i}"
-                assert (rew[i], term[i], trunc[i]) == (r, te, tr)
-        assert trunc.all()
-        assert singles[0].unwrapped.estimator.n_steps > 0  # the CNN's scores reached the mood filter
-    finally:
-        native.close()
-        for e in singles:
-            e.close()
 
 
 def test_workers_check_every_action_before_any_game_moves():
