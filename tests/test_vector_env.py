@@ -69,16 +69,19 @@ def test_make_vec_builds_the_native_env(env_id, cls):
         venv.close()
 
 
-@pytest.mark.parametrize("mode, n_workers", [(AutoresetMode.NEXT_STEP, 1), (AutoresetMode.SAME_STEP, 1),
-                                             (AutoresetMode.NEXT_STEP, 2), (AutoresetMode.SAME_STEP, 3)])
-def test_matches_sync_vector_env(mode, n_workers):
+@pytest.mark.parametrize("mode, n_workers, context", [
+    (AutoresetMode.NEXT_STEP, 1, "spawn"), (AutoresetMode.SAME_STEP, 1, "spawn"),
+    (AutoresetMode.NEXT_STEP, 2, "spawn"), (AutoresetMode.SAME_STEP, 3, "forkserver"),
+])  # fmt: skip
+def test_matches_sync_vector_env(mode, n_workers, context):
     """Same seeds, same actions: the native env returns exactly what SyncVectorEnv of gym.make envs returns.
 
-    With worker processes too: the games of each shard run in their own process, the results are the same.
+    With worker processes too (both start methods that are safe with torch): the games of each shard run in
+    their own process, the results are the same.
     """
     kw = {"face_images": False, "config": _SHORT}
     native = gym.make_vec(_GAME, num_envs=3, vectorization_mode="vector_entry_point", autoreset_mode=mode,
-                          n_workers=n_workers, **kw)  # fmt: skip
+                          n_workers=n_workers, worker_context=context, **kw)  # fmt: skip
     sync = gym.make_vec(_GAME, num_envs=3, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode}, **kw)
     try:
         assert same(native.reset(seed=11), sync.reset(seed=11))
