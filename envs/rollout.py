@@ -53,8 +53,8 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
         specs: The episodes.
         workers: Sub-environments (0: one per CPU core).
         mode: ``"async"`` (``AsyncVectorEnv``, one process each), ``"sync"`` (``SyncVectorEnv``),
-            ``"native"`` (the native vector env ``envs.vector``: ``workers`` games in this process, 0: up to
-            16; the same episodes, faster), ``"serial"`` (a plain loop over ``run_episode`` with one reused env) or
+            ``"native"`` (the native vector env ``envs.vector``: ``workers`` games, 0: up to
+            16 per process; the same episodes, faster), ``"serial"`` (a plain loop over ``run_episode`` with one reused env) or
             ``"ray"`` (Ray tasks on a
             local or remote cluster, :func:`envs.distributed.run_episodes_ray`; any mix of env kwargs).
         progress: Show a tqdm progress bar.

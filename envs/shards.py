@@ -79,6 +79,8 @@ class WorkerPool:
         if not kwargs:
             raise EnvError("WorkerPool needs at least one worker")
         self.name = name
+        # While starting under spawn / forkserver a dying worker has usually re-run an unguarded main script.
+        self._start_hint = context != "fork"
         self._in_flight = False  # a call was sent and not every answer has come back (it was interrupted)
         ctx = mp.get_context(context)
         self._conns: list[Any] = []
@@ -92,15 +94,10 @@ class WorkerPool:
                 self._conns.append(parent)
                 self._procs.append(proc)
             self._gather()  # every worker's object built, or the first error raised
-        except EnvError as exc:
-            self.close()
-            if context != "fork" and "died" in str(exc):  # the usual cause, the worker re-running the script
-                raise EnvError(f"{exc} while starting; with the {context!r} start method the main script must "
-                               "run its code under `if __name__ == '__main__':`") from None
-            raise
         except BaseException:
             self.close()
             raise
+        self._start_hint = False
 
     def __len__(self) -> int:
         return len(self._procs)
@@ -156,7 +153,9 @@ class WorkerPool:
     def _died(self, j: int) -> EnvError:
         proc = self._procs[j]
         proc.join(timeout=1.0)
-        return EnvError(f"{self.name} {j} (pid {proc.pid}) died with exit code {proc.exitcode}")
+        hint = (" while starting; with the spawn and forkserver start methods the main script must run its code "
+                "under `if __name__ == '__main__':`") if self._start_hint else ""
+        return EnvError(f"{self.name} {j} (pid {proc.pid}) died with exit code {proc.exitcode}{hint}")
 
     def close(self, timeout: float = 5.0) -> None:
         """Ask every live worker to close its object (``close()``), then stop the workers; idempotent."""

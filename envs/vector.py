@@ -162,8 +162,9 @@ class GuessingGameVectorEnv(VectorEnv):
             raise EnvError(f"actions must hold num_envs={self.num_envs} actions, got {len(acts)}")
         games = self._live_games()
         bad_action, ended = games.problems(acts)
-        if bad_action is not None or ended is not None:
-            raise bad_action or ended  # type: ignore[misc]
+        problem = bad_action or ended  # a refused action first, as the checks run in that order
+        if problem is not None:
+            raise problem
         env_obs, rewards, terminations, truncations, env_infos = games.step(acts)
         return self._batched(env_obs), rewards, terminations, truncations, self._batched_infos(env_infos)
 

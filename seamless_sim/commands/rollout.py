@@ -57,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="vector-env workers, or Ray actors with --mode ray (0: one per core of the machine / cluster)")  # fmt: skip
     parser.add_argument("--mode", choices=("async", "sync", "native", "serial", "ray"), default="async",
                         help="async: AsyncVectorEnv (one process per worker); sync: SyncVectorEnv; native: the native "
-                             "vector env, --workers games in one process (0: up to 16; same episodes); serial: one env; "
+                             "vector env, --workers games (0: up to 16 per process; same episodes); serial: one env; "
                              "ray: Ray tasks (pip install 'seamless-sim[ray]'), see --address")  # fmt: skip
     parser.add_argument("--processes", type=int, default=1,
                         help="with --mode native: processes the games are spread over (one per free core; the same "
@@ -194,9 +194,11 @@ def run(args: argparse.Namespace) -> int:
     """Run the rollouts, saving each episode as it ends; then write the summary and the table."""
     if args.address is not None and args.mode != "ray":
         raise InvalidInputError(f"--address {args.address} joins a Ray cluster: it needs --mode ray")
-    if args.processes != 1 and (args.mode != "native" or args.processes < 1):
-        raise InvalidInputError(f"--processes {args.processes}: spreads --mode native over processes (>= 1); "
-                                f"it needs --mode native")  # fmt: skip
+    if args.processes < 1:
+        raise InvalidInputError(f"--processes {args.processes}: must be >= 1")
+    if args.processes > 1 and args.mode != "native":
+        raise InvalidInputError(f"--processes {args.processes} spreads the native vector env over processes: it "
+                                "needs --mode native")  # fmt: skip
     specs = specs_from_args(args)
     # A bad --policy fails now, not in the first episode.
     make_policy(args.policy, seed=args.seed, action_space=_action_space(args.env))
