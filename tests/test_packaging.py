@@ -37,15 +37,27 @@ def _clean_env() -> dict[str, str]:
     return env
 
 
-def test_pyproject_lists_every_package_and_asset_folder():
-    listed = set(PYPROJECT["tool"]["setuptools"]["packages"])
-    found = {".".join(p.parent.relative_to(REPO).parts) for top in CODE for p in (REPO / top).rglob("__init__.py")}
-    found |= {"seamless_assets"} | {
-        "seamless_assets." + ".".join(d.relative_to(REPO / "assets").parts)
-        for d in (REPO / "assets").rglob("*")
-        if d.is_dir() and d.name != "__pycache__"
-    }
-    assert listed == found
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    return _build_wheel(tmp_path_factory.mktemp("wheel"))
+
+
+def test_wheel_holds_every_package_and_every_asset(wheel):
+    """Packages are discovered (setup.py): a new subpackage or assets/ file lands in the wheel by itself."""
+    names = set(__import__("zipfile").ZipFile(wheel).namelist())
+    packages = {p.parent.relative_to(REPO) for top in CODE for p in (REPO / top).rglob("__init__.py")}
+    assert len(packages) >= 8 and {Path("perception/hmm"), Path("seamless_sim/commands")} <= packages
+    missing = [str(p) for p in packages if f"{p.as_posix()}/__init__.py" not in names]
+    # Data files next to the code (py.typed, JSON tables ...) ship too; READMEs of subfolders are for developers.
+    for top in CODE:
+        for path in (REPO / top).rglob("*"):
+            rel = path.relative_to(REPO).as_posix()
+            if path.is_file() and "__pycache__" not in rel and path.suffix not in (".py", ".pyc", ".md"):
+                missing += [] if rel in names else [rel]
+    assets = [p for p in (REPO / "assets").rglob("*") if p.is_file() and "__pycache__" not in p.parts]
+    assert len(assets) > 20
+    missing += [str(p) for p in assets if "seamless_assets/" + p.relative_to(REPO / "assets").as_posix() not in names]
+    assert not missing, f"not in the wheel: {sorted(missing)}"
 
 
 def test_dependency_floors_and_declared_imports():
@@ -100,7 +112,7 @@ def _build_wheel(tmp: Path) -> Path:
     """Build the wheel from a copy of the working tree (the checkout stays free of build/ and egg-info)."""
     src = tmp / "src"
     src.mkdir()
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
+    for name in ("pyproject.toml", "setup.py", "README.md", "LICENSE"):
         shutil.copy2(REPO / name, src / name)
     for name in ("assets", *CODE):
         shutil.copytree(REPO / name, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
@@ -127,8 +139,7 @@ def _fresh_venv(tmp: Path) -> Path:
 
 
 @pytest.mark.render
-def test_wheel_in_a_fresh_venv_outside_the_repo(tmp_path):
-    wheel = _build_wheel(tmp_path)
+def test_wheel_in_a_fresh_venv_outside_the_repo(tmp_path, wheel):
     names = set(__import__("zipfile").ZipFile(wheel).namelist())
     for shipped in ("seamless_assets/seamless/scene.xml", "seamless_assets/weights/ik_left.pt",
                     "seamless_assets/weights/face_cnn_synthetic.pt", "seamless_sim/__main__.py"):  # fmt: skip
