@@ -158,12 +158,48 @@ def plot_timeline(est: Any, path: Path, title: str = "", truth: Any = None) -> P
     return path
 
 
+def _check_input(path: Path, what: str, *, folder_ok: bool = False) -> None:
+    """Refuse a missing input, or one that is not a regular file (a FIFO or device would block the reader).
+
+    ``stat`` looks at the path without opening it, so a named pipe is refused at once.
+    """
+    import os
+    import stat
+
+    from seamless_sim.errors import InvalidInputError
+
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        raise InvalidInputError(f"{path}: no such file{' or folder' if folder_ok else ''}") from None
+    if stat.S_ISREG(mode) or (folder_ok and stat.S_ISDIR(mode)):
+        return
+    kind = ("a folder" if stat.S_ISDIR(mode) else "a named pipe (FIFO)" if stat.S_ISFIFO(mode)
+            else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode)
+            else "not a regular file")  # fmt: skip
+    wanted = "a regular file or an image folder" if folder_ok else "a regular file"
+    raise InvalidInputError(f"{path}: {what} must be {wanted}, this is {kind}")
+
+
+def _check_evidence(est: Any, source: str) -> None:
+    """Refuse to report a mood that no evidence supports: no usable body step and no face in the recording."""
+    import numpy as np
+
+    from seamless_sim.errors import InvalidInputError
+
+    if len(est) and not (est.states >= 0).any() and not est.face.any():
+        raise InvalidInputError(
+            f"{source}: no usable evidence: no 100 ms step has enough tracked joints for a body state and "
+            "no face was seen, so there is no mood to report"
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     """Estimate and print the timeline."""
     import numpy as np
 
     from perception.errors import PerceptionError
-    from perception.io import prepare_output_file
+    from perception.io import prepare_output_file, write_text
     from seamless_sim.errors import InvalidInputError
 
     if (args.file is None) == (args.synthetic is None):
@@ -196,15 +232,13 @@ def run(args: argparse.Namespace) -> int:
         else:
             from perception.streams.skeleton import read_skeleton
 
-            if not args.file.exists():
-                raise InvalidInputError(f"{args.file}: no such file")
+            _check_input(args.file, "skeleton recording")
             skeleton = read_skeleton(args.file)
             faces = None
             if args.face is not None:
                 from perception.streams.face import read_faces
 
-                if not args.face.exists():
-                    raise InvalidInputError(f"{args.face}: no such file or folder")
+                _check_input(args.face, "face stream", folder_ok=True)
                 from perception.streams.face import FaceDetector
 
                 # Crop as the checkpoint's training faces were framed (its crop_margin, chosen on FER2013).
@@ -219,6 +253,7 @@ def run(args: argparse.Namespace) -> int:
             truth = truth[: len(est)]
     except PerceptionError as exc:
         raise InvalidInputError(str(exc)) from exc
+    _check_evidence(est, str(args.file) if args.file is not None else title)
 
     for line in timeline_lines(est):
         print(line)
@@ -246,6 +281,6 @@ def run(args: argparse.Namespace) -> int:
             "viterbi": est.path.tolist(),
         }
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(doc))
+        write_text(args.json, json.dumps(doc))
         print(f"json: {args.json}")
     return 0
