@@ -330,8 +330,11 @@ class GuessingGameEnv(gym.Env):
         from perception.estimator import MoodEstimator
 
         # Cartoon faces are read by the CNN trained on cartoons; real photographs by the real-camera CNN.
-        classifier = _face_classifier("fer2013" if self.real_faces is not None else "synthetic")
-        self.estimator = MoodEstimator(classifier=classifier if self.face_images else None,
+        # Loaded only when faces are images: torch is not imported for scores-only games.
+        classifier = None
+        if self.face_images:
+            classifier = _face_classifier("fer2013" if self.real_faces is not None else "synthetic")
+        self.estimator = MoodEstimator(classifier=classifier,
                                        use_body=self.use_body, use_face=self.use_face,
                                        face_stride=self.face_stride, t0=0.0)  # fmt: skip
         from seamless_sim.voice import VoiceInterface
