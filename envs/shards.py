@@ -9,17 +9,35 @@ exception or death into an exception in the caller.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import pickle
 import signal
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
 from envs.errors import EnvError
 
-__all__ = ["WORKER_CONTEXTS", "WorkerPool"]
+__all__ = ["REPLY_TIMEOUT_S", "START_TIMEOUT_S", "WORKER_CONTEXTS", "WorkerPool"]
 
 WORKER_CONTEXTS = ("spawn", "forkserver", "fork")
 _POLL_S = 0.5  # how often a waiting caller checks that the worker it waits for is still alive
+# How long a caller waits for one worker's answer [s] before it gives up on the pool: far above a step or a
+# render of 16 games on a busy machine (well under 1 s), so only a stopped, deadlocked or swapping worker hits it.
+REPLY_TIMEOUT_S = 300.0
+START_TIMEOUT_S = 600.0  # building a worker's object (spawn re-imports torch and MuJoCo) [s]
+_STATES = {"R": "running", "S": "sleeping", "D": "in uninterruptible I/O wait", "T": "stopped (SIGSTOP or SIGTSTP)",
+           "t": "stopped by a debugger", "Z": "a zombie", "X": "dead", "I": "idle"}  # fmt: skip
+
+
+def _process_state(pid: int | None) -> str:
+    """A worker's scheduler state from ``/proc`` (Linux), e.g. ``"stopped (SIGSTOP or SIGTSTP)"``."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as fh:
+            code = fh.read().rpartition(")")[2].split()[0]
+    except (OSError, IndexError):
+        return "in an unknown state"
+    return _STATES.get(code, f"in state {code!r}")
 
 
 def _portable(exc: BaseException) -> BaseException:
@@ -66,6 +84,9 @@ class WorkerPool:
         context: The ``multiprocessing`` start method: ``"spawn"`` (default; safe with torch and MuJoCo
             loaded), ``"forkserver"`` or ``"fork"``.
         name: What the workers hold, for error messages.
+        reply_timeout: Seconds a call waits for a worker's answer before it raises (None:
+            :data:`REPLY_TIMEOUT_S`); the object's construction gets :data:`START_TIMEOUT_S` or this,
+            whichever is longer.
 
     Raises:
         EnvError: Bad arguments.
@@ -73,12 +94,19 @@ class WorkerPool:
     """
 
     def __init__(self, build: Callable[..., Any], kwargs: Sequence[dict[str, Any]], *, context: str = "spawn",
-                 name: str = "worker") -> None:  # fmt: skip
+                 name: str = "worker", reply_timeout: float | None = None) -> None:  # fmt: skip
         if context not in WORKER_CONTEXTS:
             raise EnvError(f"worker context must be one of {WORKER_CONTEXTS}, got {context!r}")
         if not kwargs:
             raise EnvError("WorkerPool needs at least one worker")
+        timeout = REPLY_TIMEOUT_S if reply_timeout is None else reply_timeout
+        if isinstance(timeout, bool) or not isinstance(timeout, int | float) or not timeout > 0:
+            raise EnvError(f"reply_timeout must be a number of seconds > 0, got {reply_timeout!r}")
         self.name = name
+        self.reply_timeout = float(timeout)
+        self._failure: str | None = None  # why the pool can no longer be used (a worker died or stopped answering)
+        self._method = "start"  # the call being answered, for messages
+        self._stuck = False  # a worker sent no answer in time
         # While starting under spawn / forkserver a dying worker has usually re-run an unguarded main script.
         self._start_hint = context != "fork"
         self._in_flight = False  # a call was sent and not every answer has come back (it was interrupted)
@@ -93,7 +121,7 @@ class WorkerPool:
                 child.close()
                 self._conns.append(parent)
                 self._procs.append(proc)
-            self._gather()  # every worker's object built, or the first error raised
+            self._gather(max(START_TIMEOUT_S, self.reply_timeout))  # every object built, or the first error
         except BaseException:
             self.close()
             raise
@@ -106,29 +134,34 @@ class WorkerPool:
         """Call ``method(*args[j])`` on worker j's object, all workers at once; the results in worker order.
 
         Raises:
-            EnvError: A worker has died, the pool is closed, or an earlier call was interrupted (Ctrl-C) before
-                every answer came back: the workers then hold state the caller never saw, so the pool refuses
-                further calls (close it and make a new one).
+            EnvError: A worker has died or sent no answer within ``reply_timeout`` (the message names it, its pid
+                and its state; later calls repeat the reason), the pool is closed, or an earlier call was
+                interrupted (Ctrl-C) before every answer came back: the workers then hold state the caller
+                never saw, so the pool refuses further calls (close it and make a new one).
             Exception: The first worker's exception (in worker order) after every worker has answered.
         """
         if not self._conns:
             raise EnvError(f"{self.name}s are closed")
+        if self._failure is not None:
+            raise EnvError(f"{self._failure}; close this env and make a new one")
         if self._in_flight:
             raise EnvError(f"an earlier call to the {self.name}s was interrupted before they all answered; close "
                            "this env and make a new one")
         if len(args) != len(self._conns):
             raise EnvError(f"{self.name} call needs {len(self._conns)} argument tuples, got {len(args)}")
         self._in_flight = True
+        self._method = method
         for j, (conn, a) in enumerate(zip(self._conns, args, strict=True)):
             try:
                 conn.send((method, tuple(a)))
             except (BrokenPipeError, OSError):
                 raise self._died(j) from None
-        return self._gather()
+        return self._gather(self.reply_timeout)
 
-    def _gather(self) -> list[Any]:
+    def _gather(self, timeout: float) -> list[Any]:
         # Wait for every worker's answer (so that the pipes stay in step even when one fails), then raise the
-        # first error.
+        # first error. The deadline is shared: the workers run at once, so the slowest one sets the pace.
+        self._deadline = time.monotonic() + timeout
         results: list[Any] = []
         first_error: BaseException | None = None
         for j, conn in enumerate(self._conns):
@@ -142,9 +175,12 @@ class WorkerPool:
         return results
 
     def _receive(self, j: int, conn: Any) -> tuple[str, Any]:
-        while not conn.poll(_POLL_S):
+        deadline = self._deadline
+        while not conn.poll(max(0.0, min(_POLL_S, deadline - time.monotonic()))):
             if not self._procs[j].is_alive():
                 raise self._died(j)
+            if time.monotonic() >= deadline:
+                raise self._silent(j)
         try:
             return conn.recv()
         except (EOFError, OSError):
@@ -153,14 +189,34 @@ class WorkerPool:
     def _died(self, j: int) -> EnvError:
         proc = self._procs[j]
         proc.join(timeout=1.0)
+        code = proc.exitcode
+        how = f"was killed by {signal.Signals(-code).name}" if code is not None and code < 0 and -code in \
+            signal.valid_signals() else f"died with exit code {code}"  # fmt: skip
         hint = (" while starting; with the spawn and forkserver start methods the main script must run its code "
                 "under `if __name__ == '__main__':`") if self._start_hint else ""
-        return EnvError(f"{self.name} {j} (pid {proc.pid}) died with exit code {proc.exitcode}{hint}")
+        self._failure = f"{self.name} {j} (pid {proc.pid}) died ({how}) during {self._method}(){hint}"
+        return EnvError(self._failure)
+
+    def _silent(self, j: int) -> EnvError:
+        proc = self._procs[j]
+        timeout = max(START_TIMEOUT_S, self.reply_timeout) if self._method == "start" else self.reply_timeout
+        self._stuck = True
+        self._failure = (f"{self.name} {j} (pid {proc.pid}) sent no answer to {self._method}() within {timeout:g} s; "
+                         f"it is {_process_state(proc.pid)}")  # fmt: skip
+        return EnvError(self._failure)
 
     def close(self, timeout: float = 5.0) -> None:
-        """Ask every live worker to close its object (``close()``), then stop the workers; idempotent."""
+        """Ask every live worker to close its object (``close()``), then stop the workers; idempotent.
+
+        A pool whose worker stopped answering kills its workers at once (SIGKILL also ends a stopped process).
+        """
+        if self._stuck:  # a worker that stopped answering would not answer close() either
+            for proc in self._procs:
+                if proc.is_alive():
+                    proc.kill()
+            timeout = min(timeout, 1.0)
         for conn, proc in zip(self._conns, self._procs, strict=True):
-            if proc.is_alive():
+            if proc.is_alive() and not self._stuck:
                 try:
                     conn.send(("close", ()))
                 except (BrokenPipeError, OSError):
@@ -174,6 +230,9 @@ class WorkerPool:
             proc.join(timeout=timeout)
             if proc.is_alive():
                 proc.terminate()
+                proc.join(timeout=timeout)
+            if proc.is_alive():  # ignores SIGTERM, or is stopped
+                proc.kill()
                 proc.join(timeout=timeout)
             conn.close()
         self._conns, self._procs = [], []
