@@ -135,3 +135,83 @@ def test_real_capture() -> None:
     assert 2.5 < float(np.median(rec.xyz[:, J["SpineMid"], 2])) < 2.9
     seq = read_skeleton(REAL)
     assert len(seq) == 154 and seq.tracked.all()
+
+
+# ------------------------------------------------------------------------------ bounds, blocks, non-files
+@pytest.mark.parametrize(
+    ("tick", "message"),
+    [
+        (2**63, r":2: timestamp 9223372036854775808 outside 0\.\.9223372036854775807"),
+        (10**30, r":2: timestamp 10{30} outside"),
+        (10 + 10**17, r":2: timestamp 100000000000000010 is 1e\+10 s after the first frame; recordings"),
+        (10 + 86_400 * TICKS_PER_SECOND + 1, r":2: timestamp \d+ is 86400 s after the first frame"),
+    ],
+)
+def test_timestamps_out_of_bounds_name_the_line(tmp_path: Path, tick: int, message: str) -> None:
+    p = _write(tmp_path, [_line(10), _line(tick)])
+    with pytest.raises(MalformedInputError, match=re.escape(str(p)) + message):
+        read_kinect_csv_arrays(p)
+    with pytest.raises(MalformedInputError, match=message):
+        read_skeleton(p)
+
+
+def test_negative_timestamp_and_overflowing_number(tmp_path: Path) -> None:
+    p = _write(tmp_path, [_line(-5)])
+    with pytest.raises(MalformedInputError, match=r":1: timestamp -5 outside 0\.\."):
+        read_kinect_csv_arrays(p)
+    p = _write(tmp_path, [_line(10), _line(20, {J["Head"]: (0.0, 1e999, 0.0)})])
+    with pytest.raises(MalformedInputError, match=r":2: Head\.y: not finite: 'inf'"):
+        read_kinect_csv_arrays(p)
+    p = _write(tmp_path, [_line(10), "20," + ",".join(["1e999", "0", "0", "2"] * 25)])
+    with pytest.raises(MalformedInputError, match=r":2: SpineBase\.x: not finite: '1e999'"):
+        read_kinect_csv_arrays(p)
+
+
+def test_first_error_in_file_order_across_blocks(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import perception.streams.kinect_csv as kc
+
+    monkeypatch.setattr(kc, "_BLOCK_BYTES", 700)  # about one row per block
+    p = _write(tmp_path, [_line(10), _line(30), _line(20), _line(40)[:-9]])
+    msg = r":3: timestamp 20 not after the previous frame's 30 \(line 2\)"
+    with pytest.raises(MalformedInputError, match=msg):
+        read_kinect_csv_arrays(p)
+    p = _write(tmp_path, [_line(10), _line(20), "x" * (3 * kc.MAX_LINE_BYTES)])
+    with pytest.raises(MalformedInputError, match=rf":3: line longer than {kc.MAX_LINE_BYTES} bytes"):
+        read_kinect_csv_arrays(p)
+
+
+def test_block_parse_equals_field_by_field_parse(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The block-wise fast path and the field-by-field parser agree on a messy file of random rows."""
+    import perception.streams.kinect_csv as kc
+
+    seed = 20261222
+    print(f"seed {seed}")
+    rng = np.random.default_rng(seed)
+    lines, tick = [], 10**12
+    for _ in range(300):
+        tick += int(rng.integers(300_000, 700_000))
+        xyz = {j: tuple(float(v) for v in rng.normal(0, 1, 3)) for j in range(25)}
+        states = {j: int(rng.integers(0, 3)) for j in range(25)}
+        line = _line(tick, xyz, states, trailing="," if rng.random() < 0.5 else "")
+        if rng.random() < 0.1:
+            line = " " + line.replace(",", " ,", 3)  # blanks around cells are allowed
+        lines.append(line)
+        if rng.random() < 0.05:
+            lines.append("")
+    text = "\r\n".join(lines) + "\r\n"
+    p = tmp_path / "messy.csv"
+    p.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    monkeypatch.setattr(kc, "_BLOCK_BYTES", 4096)
+    fast = read_kinect_csv_arrays(p)
+    monkeypatch.setattr(kc, "_ROW", re.compile(r"(?!)"))  # every row through the field-by-field parser
+    slow = read_kinect_csv_arrays(p)
+    assert fast.xyz.shape == (300, 25, 3)
+    np.testing.assert_array_equal(fast.xyz, slow.xyz)
+    np.testing.assert_array_equal(fast.state, slow.state)
+    np.testing.assert_array_equal(fast.ticks, slow.ticks)
+    np.testing.assert_array_equal(fast.t, slow.t)
+    # Against the numbers written, independently of both parsers.
+    first = lines[0].strip().split(",")
+    assert fast.ticks[0] == int(first[0])
+    if first[4].strip() != "0":
+        assert fast.xyz[0, 0, 0] == float(first[1])

@@ -389,3 +389,94 @@ def test_public_names_import() -> None:
     names += ["lma_features_from_points", "synthesize_body", "SyntheticBody", "BodyTraits"]
     for name in names:
         assert name in perception.__all__ and getattr(perception, name) is not None
+
+
+# ------------------------------------------------------------------------------------------ non-regular files
+def _call_with_deadline(fn, seconds: float = 10.0):
+    """Run ``fn`` in a thread; fail (instead of hanging the suite) if it does not return in time."""
+    import threading
+
+    box: dict[str, BaseException | object] = {}
+
+    def target() -> None:
+        try:
+            box["value"] = fn()
+        except BaseException as exc:  # noqa: BLE001 - handed back to the test
+            box["error"] = exc
+
+    th = threading.Thread(target=target, daemon=True)
+    th.start()
+    th.join(seconds)
+    return th.is_alive(), box
+
+
+def _unblock(fifo: Path) -> None:
+    """Open the FIFO for writing (non-blocking) so that a reader stuck in open() returns."""
+    import os
+
+    try:
+        fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+        os.close(fd)
+    except OSError:
+        pass
+
+
+READERS = {
+    "read_skeleton": lambda p: read_skeleton(p),
+    "read_ntu_skeleton": lambda p: read_ntu_skeleton(p),
+    "read_kinect_csv_arrays": lambda p: __import__(
+        "perception.streams.kinect_csv", fromlist=["x"]
+    ).read_kinect_csv_arrays(p),
+}
+
+
+@pytest.mark.parametrize("suffix", ["", ".skeleton", ".csv", ".npz", ".bvh", ".json", ".txt"])
+@pytest.mark.parametrize("reader", sorted(READERS))
+def test_fifo_is_refused_without_blocking(tmp_path: Path, suffix: str, reader: str) -> None:
+    import os
+
+    if not hasattr(os, "mkfifo"):
+        pytest.skip("no named pipes on this platform")
+    fifo = tmp_path / f"pipe{suffix}"
+    os.mkfifo(fifo)
+    alive, box = _call_with_deadline(lambda: READERS[reader](fifo))
+    if alive:
+        _unblock(fifo)
+        pytest.fail(f"{reader} blocked on a FIFO")
+    err = box.get("error")
+    assert isinstance(err, MalformedInputError), box
+    kind = "a named pipe (FIFO)"
+    assert str(err) == f"{fifo}: not a regular file ({kind}); recordings are read from regular files only"
+
+
+def test_directory_and_device_are_refused(tmp_path: Path) -> None:
+    d = tmp_path / "take.skeleton"
+    d.mkdir()
+    for fn in READERS.values():
+        with pytest.raises(MalformedInputError, match=r"take\.skeleton: not a regular file \(a directory\)"):
+            fn(d)
+    if Path("/dev/null").exists():
+        alive, box = _call_with_deadline(lambda: read_skeleton("/dev/null"))
+        assert not alive
+        assert isinstance(box.get("error"), MalformedInputError)
+        assert "a character device" in str(box["error"])
+    with pytest.raises(FileNotFoundError):
+        read_skeleton(tmp_path / "missing.csv")
+
+
+def test_open_regular_file_refuses_a_swap_to_fifo(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A file replaced by a FIFO between the stat and the open is refused on the descriptor (no block)."""
+    import os
+
+    import perception.streams.source_file as sf
+
+    if not hasattr(os, "mkfifo"):
+        pytest.skip("no named pipes on this platform")
+    fifo = tmp_path / "swapped.csv"
+    os.mkfifo(fifo)
+    monkeypatch.setattr(sf, "check_regular_file", lambda path: None)  # the stat saw a regular file
+    alive, box = _call_with_deadline(lambda: sf.open_regular_file(fifo))
+    if alive:
+        _unblock(fifo)
+        pytest.fail("open_regular_file blocked on a FIFO")
+    assert isinstance(box.get("error"), MalformedInputError) and "named pipe" in str(box["error"])

@@ -14,8 +14,10 @@ line, comma separated, no header::
 
 Accepted variations: CR/LF or LF line ends, blank lines, and one trailing comma per line (the files in
 LabanotationSuite end every line with one). Anything else (another field count, a non-number, NaN/inf, a
-state other than 0/1/2, timestamps that do not increase) raises :class:`perception.errors.MalformedInputError`
-naming ``path:line``.
+state other than 0/1/2, timestamps outside 0..2**63-1, not increasing or more than :data:`MAX_DURATION_S`
+after the first, lines over :data:`MAX_LINE_BYTES`) raises :class:`perception.errors.MalformedInputError`
+naming ``path:line``. Only regular files are read (a FIFO is refused before it is opened); the file is parsed
+in blocks of lines, so memory follows the frames read.
 
 :func:`perception.read_skeleton` reads a file as this format, whatever its extension, when its first line
 starts with ``<digits>,`` (the project's own CSV starts with ``# seamless-skeleton``). As for NTU files,
@@ -27,17 +29,22 @@ joints with a state of at least ``min_tracking_state`` (default 1: inferred coun
 from __future__ import annotations
 
 import math
+import re
+from collections.abc import Iterator
 from pathlib import Path
-from typing import NamedTuple
+from typing import BinaryIO, NamedTuple
 
 import numpy as np
 
 from perception.errors import MalformedInputError, PerceptionError
 from perception.io import parse_ascii_float, parse_ascii_int
+from perception.streams.source_file import open_regular_file
 from perception.thesis import KINECT_JOINTS
 
 __all__ = [
     "KINECT_CSV_FIELDS",
+    "MAX_DURATION_S",
+    "MAX_LINE_BYTES",
     "TICKS_PER_SECOND",
     "KinectCsvRecording",
     "is_kinect_csv",
@@ -47,6 +54,19 @@ __all__ = [
 TICKS_PER_SECOND = 10_000_000  # Kinect sensor timestamps are in 100 ns units
 _N_JOINTS = len(KINECT_JOINTS)
 KINECT_CSV_FIELDS = 1 + 4 * _N_JOINTS  # 101
+# A day: a later timestamp is a corrupt file, not a recording (and downstream 100 ms steps would explode).
+MAX_DURATION_S = 86_400
+MAX_LINE_BYTES = 1 << 16  # a 101-field row is under 2 KB
+_MAX_TICK = (1 << 63) - 1
+_MAX_SPAN_TICKS = MAX_DURATION_S * TICKS_PER_SECOND
+_BLOCK_BYTES = 1 << 20
+# A plain row (what KinectReader writes): checked by one pattern, then parsed block-wise. Anything else goes
+# through the field-by-field parser, which either names the bad field or accepts it.
+_NUM = r"[ \t]*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?[ \t]*"
+_STATE = r"[ \t]*[012][ \t]*"
+_ROW = re.compile(
+    rf"[ \t]*[+-]?[0-9]+[ \t]*(?:,{_NUM},{_NUM},{_NUM},{_STATE}){{{_N_JOINTS}}},?[ \t]*", re.ASCII
+)
 
 
 class KinectCsvRecording(NamedTuple):
@@ -88,79 +108,201 @@ def is_kinect_csv(head: bytes) -> bool:
 def read_kinect_csv_arrays(path: str | Path) -> KinectCsvRecording:
     """Read a Kinect V2 body data CSV file (KinectReader format, see the module docstring).
 
+    The file is read in blocks of lines and each block is parsed at once, so memory stays in proportion to
+    the frames read (about 0.65 of the file's size for the arrays returned).
+
     Args:
-        path: The file.
+        path: The file (a regular file: FIFOs, devices and directories are refused before any open).
 
     Returns:
         Times, positions, raw tracking states and sensor timestamps of every frame.
 
     Raises:
-        MalformedInputError: Not UTF-8/ASCII text, no frames, a line with another field count, a non-number,
-            NaN/inf, a tracking state other than 0/1/2, or a timestamp not after the previous one; the
-            message names ``path:line``.
+        MalformedInputError: Not a regular file, not UTF-8/ASCII text, no frames, a line with another field
+            count or longer than :data:`MAX_LINE_BYTES`, a non-number, NaN/inf, a tracking state other than
+            0/1/2, a timestamp outside 0..2**63-1, not after the previous one, or more than
+            :data:`MAX_DURATION_S` after the first; the message names ``path:line``.
         OSError: The file cannot be opened.
     """
     path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise MalformedInputError(f"{path}: not a text file ({exc.reason} at byte {exc.start})") from None
-    ticks: list[int] = []
-    values: list[list[float]] = []
-    states: list[list[int]] = []
-    linenos: list[int] = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip()
-        if not line:
-            continue
-        cells = line.split(",")
-        if len(cells) > 1 and not cells[-1].strip():
-            cells.pop()  # one trailing comma
-        if len(cells) != KINECT_CSV_FIELDS:
-            raise MalformedInputError(
-                f"{path}:{lineno}: expected {KINECT_CSV_FIELDS} fields (timestamp + 25 joints x (x, y, z, "
-                f"state)), got {len(cells)}"
-            )
+    parser = _Parser(path)
+    with open_regular_file(path) as fh:
+        for lineno, lines in _line_blocks(fh, path):
+            parser.feed(lineno, lines)
+    return parser.result()
+
+
+def _line_blocks(fh: BinaryIO, path: Path) -> Iterator[tuple[int, list[str]]]:
+    """Yield ``(line number of the first line, lines)`` for blocks of whole lines of about ``_BLOCK_BYTES``."""
+    buf = b""
+    offset = 0  # bytes of the file before buf
+    lineno = 1
+    first = True
+    while True:
+        data = fh.read(_BLOCK_BYTES)
+        eof = not data
+        buf += data
+        if eof:
+            cut = len(buf)
+        else:
+            # Cut after the last line break; a CR at the very end may be half of a CR LF, so it waits.
+            cut = max(buf.rfind(b"\n"), buf.rfind(b"\r", 0, len(buf) - 1)) + 1
+            if cut == 0:
+                if len(buf) > MAX_LINE_BYTES:
+                    raise MalformedInputError(f"{path}:{lineno}: line longer than {MAX_LINE_BYTES} bytes")
+                continue
+        block, buf = buf[:cut], buf[cut:]
+        if len(buf) > MAX_LINE_BYTES:
+            at = lineno + len(block.splitlines())
+            raise MalformedInputError(f"{path}:{at}: line longer than {MAX_LINE_BYTES} bytes")
         try:
-            tick = parse_ascii_int(cells[0].strip())
-        except ValueError:
-            raise MalformedInputError(
-                f"{path}:{lineno}: timestamp: not an integer (100 ns ticks): {cells[0]!r}"
-            ) from None
-        row: list[float] = []
-        st: list[int] = []
-        for j, name in enumerate(KINECT_JOINTS):
-            base = 1 + 4 * j
-            for c, axis in enumerate("xyz"):
-                tok = cells[base + c].strip()
-                try:
-                    v = parse_ascii_float(tok)
-                except ValueError:
-                    msg = f"{path}:{lineno}: {name}.{axis}: not a number: {tok!r}"
-                    raise MalformedInputError(msg) from None
-                if not math.isfinite(v):
-                    raise MalformedInputError(f"{path}:{lineno}: {name}.{axis}: not finite: {tok!r}")
-                row.append(v)
-            tok = cells[base + 3].strip()
-            if tok not in ("0", "1", "2"):
+            text = block.decode("utf-8-sig" if first else "utf-8")
+        except UnicodeDecodeError as exc:
+            at = offset + exc.start + (3 if first and block.startswith(b"\xef\xbb\xbf") else 0)
+            raise MalformedInputError(f"{path}: not a text file ({exc.reason} at byte {at})") from None
+        lines = text.splitlines()
+        if lines:
+            yield lineno, lines
+        lineno += len(lines)
+        offset += cut
+        first = False
+        if eof:
+            return
+
+
+class _Parser:
+    """Parses blocks of lines into arrays, checking every row and the timestamps across blocks."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.ticks: list[np.ndarray] = []
+        self.values: list[np.ndarray] = []  # (n, 100) per block: x, y, z, state per joint
+        self.first_tick: int | None = None
+        self.last_tick: int | None = None
+        self.last_lineno = 0
+
+    def feed(self, lineno: int, lines: list[str]) -> None:
+        heads: list[str] = []
+        tails: list[str] = []
+        linenos: list[int] = []
+        for k, raw in enumerate(lines):
+            if _ROW.fullmatch(raw) is None:
+                if not raw.strip():
+                    continue
+                # Not a plain row: flush the rows before it (their errors come first), then parse this one
+                # field by field, which names the bad field or accepts what the fast pattern does not cover.
+                self._flush(heads, tails, linenos)
+                heads, tails, linenos = [], [], []
+                tick, tail = _parse_row(self.path, lineno + k, raw)
+                self._flush([tick], [tail], [lineno + k])
+                continue
+            head, tail = raw.strip(" \t").split(",", 1)
+            heads.append(head)
+            tails.append(tail.rstrip(" \t").removesuffix(","))
+            linenos.append(lineno + k)
+        self._flush(heads, tails, linenos)
+
+    def _flush(self, heads: list[str], tails: list[str], linenos: list[int]) -> None:
+        if not heads:
+            return
+        path = self.path
+        ticks = [int(h) for h in heads]  # validated: [+-]digits
+        for i, tick in enumerate(ticks):  # bounds in Python ints: no overflow whatever the file holds
+            if not 0 <= tick <= _MAX_TICK:
                 raise MalformedInputError(
-                    f"{path}:{lineno}: {name}.state: expected tracking state 0, 1 or 2, got {tok!r}"
+                    f"{path}:{linenos[i]}: timestamp {tick} outside 0..{_MAX_TICK} (100 ns ticks)"
                 )
-            st.append(int(tok))
-        if ticks and tick <= ticks[-1]:
+        tick_arr = np.array(ticks, dtype=np.int64)
+        prev = np.concatenate(([-1 if self.last_tick is None else self.last_tick], tick_arr[:-1]))
+        bad = np.flatnonzero(tick_arr <= prev)
+        if bad.size:
+            i = int(bad[0])
+            prev_line = linenos[i - 1] if i else self.last_lineno
             raise MalformedInputError(
-                f"{path}:{lineno}: timestamp {tick} not after the previous frame's {ticks[-1]} "
-                f"(line {linenos[-1]})"
+                f"{path}:{linenos[i]}: timestamp {ticks[i]} not after the previous frame's {int(prev[i])} "
+                f"(line {prev_line})"
             )
-        ticks.append(tick)
-        values.append(row)
-        states.append(st)
-        linenos.append(lineno)
-    if not ticks:
-        raise MalformedInputError(f"{path}:1: no frames (expected lines of {KINECT_CSV_FIELDS} fields)")
-    tick_arr = np.asarray(ticks, dtype=np.int64)
-    state = np.asarray(states, dtype=np.int8).reshape(len(ticks), _N_JOINTS)
-    xyz = np.asarray(values, dtype=np.float64).reshape(len(ticks), _N_JOINTS, 3)
-    xyz[state == 0] = np.nan  # a not-tracked joint has no position, whatever the file holds
-    t = (tick_arr - tick_arr[0]).astype(np.float64) / TICKS_PER_SECOND
-    return KinectCsvRecording(t=t, xyz=xyz, state=state, ticks=tick_arr)
+        if self.first_tick is None:
+            self.first_tick = ticks[0]
+        span = tick_arr - self.first_tick  # both in 0..2**63-1 and increasing: no overflow
+        far = np.flatnonzero(span > _MAX_SPAN_TICKS)
+        if far.size:
+            i = int(far[0])
+            raise MalformedInputError(
+                f"{path}:{linenos[i]}: timestamp {ticks[i]} is {int(span[i]) / TICKS_PER_SECOND:.6g} s "
+                f"after the first frame; recordings longer than {MAX_DURATION_S} s are refused"
+            )
+        vals = np.array(",".join(tails).split(","), dtype=np.float64)
+        n = len(heads)
+        if vals.size != n * 4 * _N_JOINTS:  # only the field-by-field parser may pass odd rows here
+            raise MalformedInputError(f"{path}:{linenos[0]}: expected {KINECT_CSV_FIELDS} fields")
+        vals = vals.reshape(n, 4 * _N_JOINTS)
+        finite = np.isfinite(vals).all(axis=1)
+        if not finite.all():  # an overflow such as 1e999
+            i = int(np.flatnonzero(~finite)[0])
+            j = int(np.flatnonzero(~np.isfinite(vals[i]))[0])
+            field = f"{KINECT_JOINTS[j // 4]}.{'xyz'[j % 4]}"
+            raise MalformedInputError(f"{path}:{linenos[i]}: {field}: not finite: {tails[i].split(',')[j]!r}")
+        self.ticks.append(tick_arr)
+        self.values.append(vals)
+        self.last_tick = ticks[-1]
+        self.last_lineno = linenos[-1]
+
+    def result(self) -> KinectCsvRecording:
+        if not self.ticks:
+            raise MalformedInputError(
+                f"{self.path}:1: no frames (expected lines of {KINECT_CSV_FIELDS} fields)"
+            )
+        tick_arr = np.concatenate(self.ticks)
+        self.ticks.clear()
+        n = tick_arr.shape[0]
+        xyz = np.empty((n, _N_JOINTS, 3))
+        state = np.empty((n, _N_JOINTS), dtype=np.int8)
+        i = 0
+        while self.values:  # fill block by block, releasing each: the peak stays near the result's size
+            vals = self.values.pop(0).reshape(-1, _N_JOINTS, 4)
+            m = vals.shape[0]
+            xyz[i : i + m] = vals[:, :, :3]
+            state[i : i + m] = vals[:, :, 3]
+            i += m
+        xyz[state == 0] = np.nan  # a not-tracked joint has no position, whatever the file holds
+        t = (tick_arr - tick_arr[0]).astype(np.float64) / TICKS_PER_SECOND
+        return KinectCsvRecording(t=t, xyz=xyz, state=state, ticks=tick_arr)
+
+
+def _parse_row(path: Path, lineno: int, raw: str) -> tuple[str, str]:
+    """Check one row field by field; returns its timestamp and the rest as for the fast path."""
+    line = raw.strip()
+    cells = line.split(",")
+    if len(cells) > 1 and not cells[-1].strip():
+        cells.pop()  # one trailing comma
+    if len(cells) != KINECT_CSV_FIELDS:
+        raise MalformedInputError(
+            f"{path}:{lineno}: expected {KINECT_CSV_FIELDS} fields (timestamp + 25 joints x (x, y, z, "
+            f"state)), got {len(cells)}"
+        )
+    try:
+        tick = parse_ascii_int(cells[0].strip())
+    except ValueError:
+        raise MalformedInputError(
+            f"{path}:{lineno}: timestamp: not an integer (100 ns ticks): {cells[0]!r}"
+        ) from None
+    out: list[str] = []
+    for j, name in enumerate(KINECT_JOINTS):
+        base = 1 + 4 * j
+        for c, axis in enumerate("xyz"):
+            tok = cells[base + c].strip()
+            try:
+                v = parse_ascii_float(tok)
+            except ValueError:
+                raise MalformedInputError(f"{path}:{lineno}: {name}.{axis}: not a number: {tok!r}") from None
+            if not math.isfinite(v):
+                raise MalformedInputError(f"{path}:{lineno}: {name}.{axis}: not finite: {tok!r}")
+            out.append(repr(v))
+        tok = cells[base + 3].strip()
+        if tok not in ("0", "1", "2"):
+            raise MalformedInputError(
+                f"{path}:{lineno}: {name}.state: expected tracking state 0, 1 or 2, got {tok!r}"
+            )
+        out.append(tok)
+    return str(tick), ",".join(out)

@@ -80,6 +80,7 @@ from perception.errors import MalformedInputError, PerceptionError
 from perception.io import load_npz, parse_ascii_float, parse_ascii_int
 from perception.streams.bvh import read_bvh_arrays
 from perception.streams.kinect_csv import is_kinect_csv, read_kinect_csv_arrays
+from perception.streams.source_file import check_regular_file, open_regular_file, read_head
 from perception.thesis import KINECT_FPS, KINECT_JOINTS
 
 __all__ = [
@@ -110,6 +111,7 @@ _CSV_HEADER = ",".join(
 _NTU_BODY_FIELDS = 10
 _NTU_JOINT_FIELDS = 12
 _NTU_GRID_TOL = 1e-3  # [s] how far a timestamp may sit off the 30 Hz grid when writing NTU files
+_SNIFF_BYTES = 1 << 16  # how much of a file read_skeleton looks at to tell the formats apart
 
 
 class SkeletonFrame(NamedTuple):
@@ -327,6 +329,7 @@ def read_skeleton(
         OSError: The file cannot be opened.
     """
     path = Path(path)
+    check_regular_file(path)  # before any open: a FIFO or device would block or never end
     suffix = path.suffix.lower()
     if suffix == ".skeleton":
         return read_ntu_skeleton(path, min_tracking_state=min_tracking_state, body=body)
@@ -334,8 +337,7 @@ def read_skeleton(
         return SkeletonSequence(*read_bvh_arrays(path, **(bvh or {})))
     if suffix == ".npz":
         return _read_npz(path)
-    with open(path, "rb") as f:
-        head = f.read(64)
+    head = read_head(path, _SNIFF_BYTES)
     if is_kinect_csv(head):  # Kinect V2 body data CSV (KinectReader): the first line starts with "<digits>,"
         rec = read_kinect_csv_arrays(path)
         return SkeletonSequence(rec.t, rec.xyz, rec.tracked(min_tracking_state))
@@ -396,6 +398,7 @@ def _write_npz(path: Path, seq: SkeletonSequence) -> None:
 
 
 def _read_npz(path: Path) -> SkeletonSequence:
+    check_regular_file(path)
     # Member headers are checked against their sizes before anything is allocated (perception.io).
     data = load_npz(path, kind=FORMAT_NAME)
     for key in ("format", "version", "joints", "t", "xyz", "tracked"):
@@ -511,8 +514,10 @@ def _csv_data_lineno(lines: list[str], frame: int) -> int:
 
 # ----------------------------------------------------------------------------------------------------- NTU
 def _read_lines(path: Path) -> list[str]:
+    with open_regular_file(path) as fh:
+        data = fh.read()
     try:
-        text = Path(path).read_bytes().decode("utf-8")
+        text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise MalformedInputError(f"{path}: not a text file ({exc.reason} at byte {exc.start})") from None
     return text.splitlines()

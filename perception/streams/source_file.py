@@ -1,0 +1,94 @@
+"""Opening recorded files safely: regular files only, checked before any open, and bounded head reads."""
+
+from __future__ import annotations
+
+import os
+import stat
+from pathlib import Path
+from typing import BinaryIO
+
+from perception.errors import MalformedInputError
+
+__all__ = ["check_regular_file", "open_regular_file", "read_head"]
+
+_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a named pipe (FIFO)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def _kind(mode: int) -> str:
+    for test, name in _KINDS:
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def _refuse(path: Path, mode: int) -> MalformedInputError:
+    return MalformedInputError(
+        f"{path}: not a regular file ({_kind(mode)}); recordings are read from regular files only"
+    )
+
+
+def check_regular_file(path: str | Path) -> os.stat_result:
+    """``os.stat`` the file and refuse anything but a regular file (FIFO, device, directory, socket).
+
+    Nothing is opened, so a named pipe without a writer cannot block the caller.
+
+    Args:
+        path: The file (symbolic links are followed).
+
+    Returns:
+        The file's ``os.stat`` result.
+
+    Raises:
+        MalformedInputError: ``path`` is not a regular file; the message names it and what it is.
+        OSError: ``path`` does not exist or cannot be examined.
+    """
+    path = Path(path)
+    st = os.stat(path)
+    if not stat.S_ISREG(st.st_mode):
+        raise _refuse(path, st.st_mode)
+    return st
+
+
+def open_regular_file(path: str | Path) -> BinaryIO:
+    """Open a regular file for binary reading, refusing other kinds first (see :func:`check_regular_file`).
+
+    The file is opened non-blocking and checked again on the open descriptor, so a file swapped for a FIFO
+    between the check and the open is refused too instead of blocking.
+
+    Args:
+        path: The file.
+
+    Returns:
+        The open file (binary, buffered); the caller closes it.
+
+    Raises:
+        MalformedInputError: Not a regular file.
+        OSError: The file cannot be opened.
+    """
+    path = Path(path)
+    check_regular_file(path)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+    flags |= getattr(os, "O_BINARY", 0)
+    fd = os.open(path, flags)
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise _refuse(path, st.st_mode)
+        if hasattr(os, "set_blocking"):
+            os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def read_head(path: str | Path, n_bytes: int = 4096) -> bytes:
+    """The first ``n_bytes`` bytes (or fewer) of a regular file, for sniffing its format."""
+    with open_regular_file(path) as fh:
+        return fh.read(n_bytes)
