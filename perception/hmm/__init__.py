@@ -21,9 +21,13 @@ from perception.hmm.thesis_mood import (
 )
 from perception.hmm.validate import MISSING, PROB_FLOOR
 
+# Named body emission tables (thesis, fitted on real motion, network odds).
+from perception.hmm.emission_sets import EMISSION_SETS, EmissionSet, emission_set  # noqa: E402
+
 __all__ = [
     "DEFAULT_FACE_WINDOW",
     "DEFAULT_MIN_PROB",
+    "EMISSION_SETS",
     "FUSION_BODY_WEIGHT",
     "FUSION_FACE_EMISSIONS",
     "FUSION_FACE_WEIGHT",
@@ -34,6 +38,7 @@ __all__ = [
     "TIE_TOL",
     "BaseHMM",
     "DiscreteHMM",
+    "EmissionSet",
     "MoodFilter",
     "MoodFusionHMM",
     "MoodFusionOnlineFilter",
@@ -41,6 +46,7 @@ __all__ = [
     "MoodModel",
     "MoodOnlineFilter",
     "OnlineFilter",
+    "emission_set",
     "face_symbols",
     "face_transition_probs",
 ]
