@@ -12,7 +12,7 @@ from perception.errors import PerceptionError
 from seamless_sim import __version__
 from seamless_sim.errors import Interrupted, SeamlessError
 
-__all__ = ["COMMANDS", "EXIT_ERROR", "EXIT_INTERRUPTED", "build_parser", "main"]
+__all__ = ["COMMANDS", "EXIT_ERROR", "EXIT_INTERRUPTED", "HelpFormatter", "build_parser", "main"]
 
 EXIT_ERROR = 2  # bad input, unreadable or unwritable files (argparse's own code for usage errors)
 EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT, as shells report it)
@@ -43,7 +43,25 @@ COMMANDS: dict[str, tuple[str, str]] = {  # fmt: skip
                 "run guessing-game episodes headless with a policy; write results as they finish"),
     "demo": ("seamless_sim.commands.game_demo",
              "play one headless guessing-game episode (thesis policy); write .mp4 and .rrd"),
+    "train-ppo": ("seamless_sim.commands.train_ppo",
+                  "train a PPO agent on the joint-action game (imitation warm start), write its checkpoints"),
 }
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Adds ``(default: X)`` to every option whose help text does not already name its default.
+
+    Flags (``store_true``/``store_false``) and options that default to None (their help says what None means)
+    are left as written.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if any(action.default is v for v in (None, False, True, argparse.SUPPRESS)) or action.nargs == 0:
+            return action.help
+        if "%(default)" in text or "default" in text.lower():
+            return action.help
+        return f"{text} (default: %(default)s)".strip()
 
 
 def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
@@ -56,6 +74,7 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
     load = set(COMMANDS) if commands is None else set(commands)
     parser = argparse.ArgumentParser(
         prog="seamless-sim",
+        formatter_class=HelpFormatter,
         description="MuJoCo digital twin of the Seamless social robot. `seamless-sim COMMAND --help` lists a "
         "command's options.",
     )
@@ -67,7 +86,7 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
             sub.add_parser(name, help=summary, add_help=False)
             continue
         module = importlib.import_module(module_name)
-        p = sub.add_parser(name, help=summary, description=module.HELP)
+        p = sub.add_parser(name, help=summary, description=module.HELP, formatter_class=HelpFormatter)
         module.add_arguments(p)
         p.set_defaults(_run=module.run)
     return parser

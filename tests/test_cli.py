@@ -54,3 +54,43 @@ def test_every_command_has_help():
 def test_unknown_command_and_console_script():
     res = subprocess.run([sys.executable, "-m", "seamless_sim.cli", "fly"], capture_output=True, text=True)
     assert res.returncode != 0 and "invalid choice" in res.stderr
+
+
+def _subparsers(parser):
+    (sub,) = [a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction"]
+    return sub.choices
+
+
+def test_every_help_shows_its_defaults():
+    """Each option with a value default shows it in its help (``(default: X)`` from cli.HelpFormatter, or its text)."""
+    import argparse
+
+    missing = []
+    subs = _subparsers(cli.build_parser())
+    assert set(subs) == set(cli.COMMANDS)
+    for name, parser in subs.items():
+        assert isinstance(parser._get_formatter(), cli.HelpFormatter), name
+        for action in parser._actions:
+            default = action.default
+            if any(default is v for v in (None, False, True, argparse.SUPPRESS)) or action.nargs == 0:
+                continue
+            help_text = " ".join(parser._get_formatter()._expand_help(action).split())
+            values = default if isinstance(default, list | tuple) else [default]
+            shown = [(str(v), format(v, "g") if isinstance(v, float) else str(v)) for v in values]
+            if not all(a in help_text or b in help_text for a, b in shown):
+                missing.append(f"{name} {'/'.join(action.option_strings) or action.dest}={default!r}: {help_text!r}")
+    assert not missing, "\n".join(missing)
+
+
+def test_help_formatter_adds_value_defaults_only():
+    import argparse
+
+    p = argparse.ArgumentParser(formatter_class=cli.HelpFormatter)
+    p.add_argument("--n", type=int, default=0, help="count")
+    p.add_argument("--flag", action="store_true", help="a flag")
+    p.add_argument("--path", default=None, help="a path")
+    p.add_argument("--mode", default="a", help="mode (default a: fast)")
+    text = " ".join(p.format_help().split())
+    assert "count (default: 0)" in text  # 0 is a value, not "no default"
+    assert "a flag (default" not in text and "a path (default" not in text
+    assert "(default a: fast)" in text and "fast) (default" not in text
