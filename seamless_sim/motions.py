@@ -4,20 +4,30 @@ The table stands in front of the hanging hands (``seamless_sim.model``), so the 
 waypoint (lifted sideways, elbow bent) on its way between home and the space above the table instead of
 swinging through the table edge. The voice commands (``seamless_sim.voice``) and the guessing game
 (``envs``) are built from these.
+
+The hover poses at the default clearance ship precomputed (``hover_poses.json`` of the model files), so that
+making a game env needs neither torch nor the IK network; ``python -m seamless_sim.motions --check`` recomputes
+them and ``--write`` rewrites the file.
 """
 
 from __future__ import annotations
 
+import argparse
 import functools
+import hashlib
+import json
+import sys
 from collections.abc import Callable, Mapping
+from pathlib import Path
 
 import numpy as np
 
-from seamless_sim import ik, kinematics, model, robot
+from seamless_sim import assets, ik, kinematics, model, robot
 from seamless_sim.twin import Twin
 
 __all__ = [
     "HOVER_CLEARANCE",
+    "HOVER_POSES_JSON",
     "SIDE_WAYPOINT",
     "go_home",
     "go_to",
@@ -35,6 +45,9 @@ HOVER_CLEARANCE = 0.09  # [m] ball bottom above the box rim while hovering (choi
 # Left arm lifted sideways with the elbow bent: clear of the table both from home and from above the table.
 SIDE_WAYPOINT = {"left_q1": -0.3, "left_q2": -1.4, "left_q3": 0.0, "left_q4": -0.8, "left_q5": 0.0, "left_q6": 0.0}
 _TABLE_EDGE_X = model.TABLE_CENTER[0] - model.TABLE_HALF[0]
+# The hover poses at HOVER_CLEARANCE, solved once by NN-IK and shipped with the model files.
+HOVER_POSES_JSON = assets.ASSET_DIR / "hover_poses.json"
+_POSE_KEYS = ("start", "A", "B")
 
 
 def hand_rotations(tilts_deg: np.ndarray, n_azimuth: int = 9, n_roll: int = 12) -> np.ndarray:
@@ -79,6 +92,56 @@ def hover_poses(hover_clearance: float = HOVER_CLEARANCE) -> dict[str, np.ndarra
 
 @functools.cache
 def _hover_poses(hover_clearance: float) -> dict[str, np.ndarray]:
+    shipped = _shipped_hover_poses(hover_clearance)
+    return shipped if shipped is not None else _solve_hover_poses(hover_clearance)
+
+
+def _hover_inputs(hover_clearance: float) -> dict:
+    """Everything the solved poses depend on: a shipped file is used only when all of it matches."""
+    weights = assets.WEIGHTS_DIR / "ik_left.pt"
+    return {
+        "hover_clearance": hover_clearance,
+        "ik_weights_sha256": hashlib.sha256(weights.read_bytes()).hexdigest() if weights.is_file() else None,
+        "boxes": {k: [float(x) for x in v] for k, v in sorted(model.BOXES.items())},
+        "table_top": float(model.TABLE_TOP),
+        "box_height": float(model.BOX_HEIGHT),
+        "ball_radius": float(model.BALL_RADIUS),
+        "grasp_offset": float(model.GRASP_OFFSET),
+        "joint_names": list(robot.JOINT_NAMES),
+    }
+
+
+def _shipped_hover_poses(hover_clearance: float, path: Path | None = None) -> dict[str, np.ndarray] | None:
+    """The poses of ``hover_poses.json`` if it was solved for these inputs, else None (then they are solved)."""
+    path = HOVER_POSES_JSON if path is None else Path(path)
+    if hover_clearance != HOVER_CLEARANCE or not path.is_file():
+        return None
+    try:
+        doc = json.loads(path.read_text())
+        if doc.get("inputs") != _hover_inputs(hover_clearance):
+            return None
+        poses = {k: np.array(doc["poses"][k], dtype=float) for k in _POSE_KEYS}
+    except (ValueError, KeyError, TypeError, AttributeError):
+        return None
+    if any(q.shape != (len(robot.JOINT_NAMES),) or not np.isfinite(q).all() for q in poses.values()):
+        return None
+    for q in poses.values():
+        q.setflags(write=False)
+    return poses
+
+
+def _hover_poses_document(hover_clearance: float = HOVER_CLEARANCE) -> str:
+    poses = _solve_hover_poses(hover_clearance)
+    doc = {
+        "about": "Hover poses of seamless_sim.motions (joint targets in joint_names order), solved by NN-IK; "
+        "rewrite with `python -m seamless_sim.motions --write`.",
+        "inputs": _hover_inputs(hover_clearance),
+        "poses": {k: [float(x) for x in poses[k]] for k in _POSE_KEYS},
+    }
+    return json.dumps(doc, indent=1) + "\n"
+
+
+def _solve_hover_poses(hover_clearance: float) -> dict[str, np.ndarray]:
     base = np.linalg.inv(robot.transform_base_to_robot("left"))
     names = robot.JOINT_NAMES
     centres = {b: np.array(model.BOXES[f"box_{b.lower()}"]) for b in ("A", "B")}
@@ -89,7 +152,7 @@ def _hover_poses(hover_clearance: float) -> dict[str, np.ndarray]:
     tilts = np.array([90.0, 80.0, 70.0, 60.0, 50.0, 40.0])
     R = hand_rotations(tilts)  # (tilt, azimuth, roll) flattened, steepest first
     tilt_of = np.repeat(tilts, len(R) // len(tilts))
-    for key in ("start", "A", "B"):
+    for key in _POSE_KEYS:
         ball = np.array([*centres[key], z_ball])
         tip = ball + R[:, :, 0] * model.GRASP_OFFSET  # the ball sits GRASP_OFFSET behind the tip
         seed = None if start_q is None else np.broadcast_to(start_q, (len(R), 6))
@@ -209,3 +272,37 @@ def nod(twin: Twin, *, callback: Callback = None) -> None:
     """"Hello" (standby): a nod towards the person."""
     twin.move_to(neck_roll=0.3, neck_yaw=0.0, duration=0.5, callback=callback)
     twin.move_to(neck_roll=0.0, duration=0.5, callback=callback)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m seamless_sim.motions [--write | --check]``: rewrite or verify the shipped hover poses."""
+    parser = argparse.ArgumentParser(prog="python -m seamless_sim.motions", description=main.__doc__,
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)  # fmt: skip
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--write", action="store_true", help="solve the poses and write the file (the default)")
+    mode.add_argument("--check", action="store_true", help="exit 1 unless the file matches a fresh solution")
+    parser.add_argument("--atol", type=float, default=1e-4, help="--check: joint tolerance [rad]")
+    parser.add_argument("--out", type=Path, default=HOVER_POSES_JSON, help="the file to write or check")
+    args = parser.parse_args(argv)
+    if args.check:
+        shipped = _shipped_hover_poses(HOVER_CLEARANCE, args.out)
+        if shipped is None:
+            print(f"stale: {args.out} was solved for other inputs (run `python -m seamless_sim.motions`)",
+                  file=sys.stderr)  # fmt: skip
+            return 1
+        solved = _solve_hover_poses(HOVER_CLEARANCE)
+        err = max(float(np.abs(shipped[k] - solved[k]).max()) for k in _POSE_KEYS)
+        if err > args.atol:
+            print(f"stale: {args.out} differs from a fresh IK solution by {err:.2g} rad", file=sys.stderr)
+            return 1
+        print(f"{args.out} is up to date (largest difference {err:.2g} rad)")
+        return 0
+    from perception.io import write_text
+
+    write_text(args.out, _hover_poses_document())
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,103 @@
+"""A new user's first steps: shipped hover poses, a light first ``gym.make``, the ``module:`` env id, train-ppo."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from seamless_sim import kinematics, model, motions, robot
+
+
+def test_shipped_hover_poses_equal_a_fresh_ik_solution():
+    shipped = motions._shipped_hover_poses(motions.HOVER_CLEARANCE)
+    assert shipped is not None, "hover_poses.json is stale: run `python -m seamless_sim.motions --write`"
+    solved = motions._solve_hover_poses(motions.HOVER_CLEARANCE)
+    assert set(shipped) == set(solved) == {"start", "A", "B"}
+    for key in solved:
+        np.testing.assert_allclose(shipped[key], solved[key], atol=1e-5, err_msg=key)
+    assert motions.hover_poses()["A"] is motions.hover_poses()["A"]  # cached, read-only
+    assert not motions.hover_poses()["A"].flags.writeable
+
+
+def _ball_position(pose: np.ndarray) -> np.ndarray:
+    q = np.array([pose[robot.JOINT_NAMES.index(n)] for n in robot.arm_joint_names("left")])
+    T = kinematics.fk_robot("left", q)  # the hand tip; the ball sits GRASP_OFFSET behind it along the hand axis
+    return T[:3, 3] - T[:3, 0] * model.GRASP_OFFSET
+
+
+def test_other_clearances_are_solved_and_hold_the_ball_higher():
+    low, high = motions.hover_poses(), motions.hover_poses(0.15)
+    assert motions._shipped_hover_poses(0.15) is None  # not shipped: solved by IK
+    for key in ("A", "B"):
+        assert not np.allclose(low[key], high[key])
+        # The ball is over the box, at the asked height above its rim (within the IK network's accuracy).
+        for clearance, pose in ((motions.HOVER_CLEARANCE, low[key]), (0.15, high[key])):
+            ball = _ball_position(pose)
+            z = model.TABLE_TOP + model.BOX_HEIGHT + clearance + model.BALL_RADIUS
+            box = model.BOXES[f"box_{key.lower()}"]
+            assert np.linalg.norm(ball - [*box, z]) < 0.02, (key, clearance, ball)
+
+
+def test_a_stale_or_damaged_file_is_not_used(tmp_path):
+    doc = json.loads(motions.HOVER_POSES_JSON.read_text())
+    assert motions._shipped_hover_poses(motions.HOVER_CLEARANCE, motions.HOVER_POSES_JSON) is not None
+    stale = dict(doc, inputs=dict(doc["inputs"], ik_weights_sha256="0" * 64))  # other IK weights
+    (tmp_path / "stale.json").write_text(json.dumps(stale))
+    assert motions._shipped_hover_poses(motions.HOVER_CLEARANCE, tmp_path / "stale.json") is None
+    short = dict(doc, poses=dict(doc["poses"], A=doc["poses"]["A"][:-1]))
+    (tmp_path / "short.json").write_text(json.dumps(short))
+    assert motions._shipped_hover_poses(motions.HOVER_CLEARANCE, tmp_path / "short.json") is None
+    (tmp_path / "cut.json").write_text(motions.HOVER_POSES_JSON.read_text()[:100])
+    assert motions._shipped_hover_poses(motions.HOVER_CLEARANCE, tmp_path / "cut.json") is None
+
+
+def test_motions_check_tool(tmp_path, capsys):
+    assert motions.main(["--check"]) == 0
+    assert motions.main(["--write", "--out", str(tmp_path / "p.json")]) == 0
+    assert json.loads((tmp_path / "p.json").read_text())["poses"] == json.loads(motions.HOVER_POSES_JSON.read_text())["poses"]
+    (tmp_path / "p.json").write_text("{}")
+    assert motions.main(["--check", "--out", str(tmp_path / "p.json")]) == 1
+
+
+_FIRST_USE = """
+import sys, time
+t0 = time.perf_counter()
+import gymnasium as gym
+t1 = time.perf_counter()
+env = gym.make("envs:Seamless/GuessingGame-v0", face_images=False)
+t2 = time.perf_counter()
+env.reset(seed=0)
+env.step(0)
+env.close()
+print("torch" in sys.modules, f"{t2 - t1:.3f}")
+"""
+
+
+def test_first_gym_make_needs_no_import_and_no_torch(tmp_path):
+    """``gym.make("envs:ID")`` imports the package itself; a scores-only game never imports torch."""
+    res = subprocess.run([sys.executable, "-c", _FIRST_USE], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=300)  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    torch_imported, seconds = res.stdout.split()
+    assert torch_imported == "False", res.stdout
+    print("first gym.make (imports included):", seconds, "s")
+
+
+@pytest.mark.extras
+def test_train_ppo_command_runs_briefly(tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")
+    from seamless_sim import cli
+
+    out = tmp_path / "ppo"
+    argv = ["train-ppo", "--steps", "64", "--envs", "2", "--n-steps", "32", "--batch-size", "32",
+            "--imitation-steps", "64", "--imitation-epochs", "1", "--checkpoint-every", "64", "--quiet",
+            "--out", str(out)]  # fmt: skip
+    assert cli.main(argv) == 0
+    record = json.loads((out / "ppo_record.json").read_text())
+    assert record["timesteps"] >= 64 and record["config"]["teacher_threshold"] == 60.0
+    assert record["imitation"]["steps"] == 64
+    assert (out / "ppo_game.zip").is_file() and (out / "imitation.zip").is_file()
+    assert "sb3:PPO:" in capsys.readouterr().out
+    assert cli.main(argv) == 2  # the folder holds a run: refused with one line, not overwritten
