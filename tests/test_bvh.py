@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from perception import MalformedInputError, body_states, read_skeleton
-from perception.streams.bvh import forward_kinematics, parse_bvh
+from perception.streams.bvh import BvhUnitsWarning, forward_kinematics, parse_bvh
 from perception.streams.skeleton import JOINT_INDEX as J
 
 DATA = Path(__file__).parent / "data" / "bvh"
@@ -130,14 +130,17 @@ def test_malformed_files_name_line_and_channel(tmp_path: Path) -> None:
         read_skeleton(p)
 
 
-def test_unmappable_hierarchy_names_the_missing_joints(tmp_path: Path) -> None:
+def test_joint_names_are_only_hints(tmp_path: Path) -> None:
+    # a renamed elbow is still the elbow: the structure places it
     p = _edit(tmp_path, CMU, "JOINT LeftForeArm", "JOINT LeftLowerThing")
-    with pytest.raises(MalformedInputError, match=r"no joint for ElbowLeft \(looked for leftforearm, lowerarm_l"):
-        read_skeleton(p)
-    # units that fit no adult
-    with pytest.raises(MalformedInputError, match="cannot detect the units.*pass units="):
+    np.testing.assert_allclose(read_skeleton(p).xyz, read_skeleton(CMU).xyz, atol=1e-12)
+    # units that fit no adult: scaled to a nominal adult, with a warning; a factor still overrides
+    with pytest.warns(BvhUnitsWarning, match=r"tiny.bvh: the units are not m, cm, mm or inches.*pass units="):
         read_skeleton(_scaled(tmp_path, 0.001))
-    assert read_skeleton(_scaled(tmp_path, 0.001), bvh={"units": 25.4}).xyz.shape == (3, 25, 3)
+    # (only the OFFSETs were scaled, not the root's position channels: compare the body about its SpineBase)
+    rel = lambda x: x - x[:, J["SpineBase"] : J["SpineBase"] + 1]  # noqa: E731
+    seq = read_skeleton(_scaled(tmp_path, 0.001), bvh={"units": 25.4})
+    np.testing.assert_allclose(rel(seq.xyz), rel(read_skeleton(CMU).xyz), atol=1e-9)
 
 
 def _scaled(tmp_path: Path, factor: float) -> Path:
