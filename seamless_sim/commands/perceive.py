@@ -35,7 +35,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=("positive", "negative"),
         help="instead of FILE, record a seeded synthetic person telling a positive or negative story",
     )
-    parser.add_argument("--duration", type=float, default=10.0, help="--synthetic: length [s] (default 10)")
+    parser.add_argument(
+        "--duration",
+        type=float,
+        help="--synthetic: length [s] (default 10); live: stop after this long [s] (default: at the end of the "
+        "video or pipe, or Ctrl-C)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="--synthetic: random seed (default 0)")
     parser.add_argument(
         "--checkpoint",
@@ -47,6 +52,35 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--plot", type=Path, metavar="PNG", help="also save the timeline as a PNG plot")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also save the per-step timeline as JSON")
+    parser.add_argument("--rrd", type=Path, metavar="FILE", help="also write a rerun view of perception (.rrd)")
+    parser.add_argument("--spawn", action="store_true", help="also show the rerun view in a new viewer")
+    live = parser.add_argument_group("live perception (instead of FILE; the protocol: docs/live_and_view.md)")
+    live.add_argument(
+        "--live",
+        metavar="SOURCE",
+        help="face channel from a camera index (0), a stream URL (rtsp://..., http://...) or a video file, "
+        "played at its own frame rate",
+    )
+    live.add_argument(
+        "--skeleton-udp",
+        metavar="HOST:PORT",
+        help="body channel: JSON-lines skeleton datagrams received on this address (127.0.0.1:PORT for this "
+        "machine only; port 0 picks one and prints it)",
+    )
+    live.add_argument(
+        "--skeleton-stdin", action="store_true", help="body channel: JSON-lines skeleton messages on standard input"
+    )
+    live.add_argument(
+        "--as-fast-as-possible",
+        action="store_true",
+        help="--live video file: do not wait for each frame's time (benchmarks; the timeline is the same)",
+    )
+    live.add_argument(
+        "--jsonl",
+        action="store_true",
+        help="live: print one JSON object per 100 ms step (and a last one with the summary) instead of the "
+        "status line",
+    )
 
 
 def _mood_char(m: int) -> str:
@@ -199,18 +233,35 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from perception.errors import PerceptionError
-    from perception.io import prepare_output_file, write_text
+    from perception.io import prepare_output_file
     from seamless_sim.errors import InvalidInputError
 
-    if (args.file is None) == (args.synthetic is None):
-        raise InvalidInputError("give either a skeleton FILE or --synthetic positive|negative")
-    if args.synthetic is not None and args.face is not None:
-        raise InvalidInputError("--face goes with a FILE; --synthetic makes its own face stream")
-    if not (np.isfinite(args.duration) and 0.5 <= args.duration <= 3600):
-        raise InvalidInputError(f"--duration must be in [0.5, 3600] s, got {args.duration}")
-    for target in (args.plot, args.json):  # outputs checked before any work
+    live = args.live is not None or args.skeleton_udp is not None or args.skeleton_stdin
+    if live:
+        if args.file is not None or args.synthetic is not None or args.face is not None:
+            raise InvalidInputError("live perception (--live, --skeleton-udp, --skeleton-stdin) takes no FILE, "
+                                    "--synthetic or --face")  # fmt: skip
+        if args.skeleton_udp is not None and args.skeleton_stdin:
+            raise InvalidInputError("give one skeleton stream: --skeleton-udp or --skeleton-stdin")
+        if args.duration is not None and not (np.isfinite(args.duration) and args.duration > 0):
+            raise InvalidInputError(f"--duration must be a positive number of seconds, got {args.duration}")
+    else:
+        for flag, given in (("--as-fast-as-possible", args.as_fast_as_possible), ("--jsonl", args.jsonl)):
+            if given:
+                raise InvalidInputError(f"{flag} goes with --live")
+        if (args.file is None) == (args.synthetic is None):
+            raise InvalidInputError("give either a skeleton FILE or --synthetic positive|negative")
+        if args.synthetic is not None and args.face is not None:
+            raise InvalidInputError("--face goes with a FILE; --synthetic makes its own face stream")
+        if args.duration is None:
+            args.duration = 10.0
+        if not (np.isfinite(args.duration) and 0.5 <= args.duration <= 3600):
+            raise InvalidInputError(f"--duration must be in [0.5, 3600] s, got {args.duration}")
+    for target in (args.plot, args.json, args.rrd):  # outputs checked before any work
         if target is not None:
             prepare_output_file(target)
+    if live:
+        return _run_live(args)
     try:
         from perception.estimator import MoodEstimator
         from perception.face import FaceClassifier
@@ -258,7 +309,21 @@ def run(args: argparse.Namespace) -> int:
     for line in timeline_lines(est):
         print(line)
     info = summary(est, truth)
-    print(
+    print(summary_line(info))
+    write_outputs(args, est, title, info, truth)
+    if args.rrd is not None or args.spawn:
+        from perception.view import PerceptionView, log_estimate
+
+        with PerceptionView(args.rrd, spawn=args.spawn) as view:
+            log_estimate(view.rec, est, skeleton=skeleton, faces=faces, truth=truth, title=title)
+        if args.rrd is not None:
+            print(f"rrd: {args.rrd}")
+    return 0
+
+
+def summary_line(info: dict[str, Any]) -> str:
+    """The one-line summary printed after the timeline."""
+    return (
         f"{info['steps']} steps ({info['duration_s']} s): body data {info['body_valid_share']:.0%}, "
         f"face {info['face_share']:.0%}; positive: filtered {info['filtered_positive_share']:.0%}, "
         f"Viterbi {info['viterbi_positive_share']:.0%} -> mood {info['mood']}"
@@ -268,6 +333,15 @@ def run(args: argparse.Namespace) -> int:
             else ""
         )
     )
+
+
+def write_outputs(args: argparse.Namespace, est: Any, title: str, info: dict[str, Any], truth: Any = None,
+                  extra: dict[str, Any] | None = None) -> None:  # fmt: skip
+    """The --plot PNG and the --json timeline (printing where each went)."""
+    import numpy as np
+
+    from perception.io import write_text
+
     if args.plot is not None:
         print(f"plot: {plot_timeline(est, args.plot, title, truth)}")
     if args.json is not None:
@@ -279,8 +353,162 @@ def run(args: argparse.Namespace) -> int:
             "face": np.round(est.face, 5).tolist(),
             "p_positive": np.round(est.p_positive, 6).tolist(),
             "viterbi": est.path.tolist(),
+            **(extra or {}),
         }
         args.json.parent.mkdir(parents=True, exist_ok=True)
         write_text(args.json, json.dumps(doc))
         print(f"json: {args.json}")
+
+
+# ------------------------------------------------------------------------------------------------ live
+def _status(frame: Any, per_line: bool) -> str:
+    """One status line for the newest step of a live update."""
+    from perception.thesis import BODY_STATES, FER_CLASSES
+
+    st = frame.steps
+    s, p = int(st.states[-1]), float(st.p_positive[-1])
+    row = st.face[-1]
+    face = f"{FER_CLASSES[int(row.argmax())]} {row.max():.2f}" if row.any() else "none"
+    body = BODY_STATES[s] if s >= 0 else "-"
+    return (f"t {float(st.t[-1]):8.1f} s  body {body}  face {face:<12}  P(positive) {p:.2f} -> "
+            f"{'positive' if p >= 0.5 else 'negative'}")  # fmt: skip
+
+
+def _step_records(steps: Any) -> list[dict[str, Any]]:
+    from perception.thesis import BODY_STATES
+
+    out = []
+    for i in range(len(steps)):
+        s, row, p = int(steps.states[i]), steps.face[i], float(steps.p_positive[i])
+        out.append({"t": round(float(steps.t[i]), 6), "state": BODY_STATES[s] if s >= 0 else None,
+                    "face": [round(float(v), 5) for v in row] if row.any() else None,
+                    "p_positive": round(p, 6), "mood": "positive" if p >= 0.5 else "negative"})  # fmt: skip
+    return out
+
+
+def _run_live(args: argparse.Namespace) -> int:
+    """``--live`` / ``--skeleton-udp`` / ``--skeleton-stdin``: perceive until the source ends or Ctrl-C."""
+    import sys
+
+    from perception.errors import PerceptionError
+    from seamless_sim.errors import InvalidInputError
+
+    try:
+        from perception import live as lv
+        from perception.estimator import MoodEstimator
+        from perception.mood import MoodHMM
+
+        classifier = None
+        if args.live is not None:
+            from perception.face import FaceClassifier
+
+            classifier = FaceClassifier.load(args.checkpoint or "fer2013", num_threads=1)
+        video = lv.VideoSource(args.live, fps=args.face_fps) if args.live is not None else None
+    except PerceptionError as exc:
+        raise InvalidInputError(str(exc)) from exc
+    source: Any = None
+    try:
+        if args.skeleton_udp is not None:
+            try:
+                host, port = lv.parse_address(args.skeleton_udp)
+            except PerceptionError as exc:
+                raise InvalidInputError(f"--skeleton-udp: {exc}") from None
+            source = lv.UdpSkeletonSource(host, port)
+            bound = source.address
+            print(f"listening for skeleton datagrams on {bound[0]}:{bound[1]}", file=sys.stderr, flush=True)
+        elif args.skeleton_stdin:
+            source = lv.LineSkeletonSource(sys.stdin.buffer)
+        estimator = MoodEstimator(MoodHMM(window=args.window), classifier, t0=0.0)
+        view = None
+        if args.rrd is not None or args.spawn:
+            from perception.view import PerceptionView
+
+            view = PerceptionView(args.rrd, spawn=args.spawn)
+        tty = sys.stdout.isatty() and not args.jsonl
+        shown = {"steps": 0}
+
+        def on_update(frame: Any) -> None:
+            if view is not None:
+                _log_live(view.rec, frame)
+            n = len(frame.steps)
+            if not n:
+                return
+            if args.jsonl:
+                for rec in _step_records(frame.steps):
+                    print(json.dumps(rec), flush=True)
+            elif tty:
+                print("\r" + _status(frame, False), end="", flush=True)
+            elif (shown["steps"] + n) // 10 > shown["steps"] // 10:  # one line a second
+                print(_status(frame, True), flush=True)
+            shown["steps"] += n
+
+        session = lv.LivePerception(
+            estimator,
+            faces=lv.FaceChannel(classifier) if classifier is not None else None,
+            body=lv.SkeletonChannel(source) if source is not None else None,
+            on_update=on_update,
+        )
+        result = lv.run_live(session, video, pace=not args.as_fast_as_possible, duration=args.duration)
+        if tty:
+            print()
+        est = estimator.history()
+        title = f"live {args.live if args.live is not None else 'skeleton stream'}"
+        if view is not None:
+            from perception.view import log_text, log_viterbi
+
+            if len(est):
+                log_viterbi(view.rec, est.t, est.path)
+            log_text(view.rec, float(result["session_s"]), _live_line(result))
+            view.close()
+    except PerceptionError as exc:
+        raise InvalidInputError(str(exc)) from exc
+    finally:
+        if video is not None:
+            video.close()
+        if source is not None:
+            source.close()
+    if len(est) == 0:
+        raise InvalidInputError(f"{title}: the session ended before its first 100 ms step was final")
+    _check_evidence(est, title)
+    info = summary(est)
+    if args.jsonl:
+        print(json.dumps({"summary": info, "live": result}), flush=True)
+    else:
+        print(summary_line(info))
+        print(_live_line(result))
+    write_outputs(args, est, title, info, extra={"live": result})
+    if args.rrd is not None:
+        print(f"rrd: {args.rrd}")
     return 0
+
+
+def _live_line(result: dict[str, Any]) -> str:
+    """Frames/s, latencies and the skeleton stream's counters of a finished live session."""
+    parts = []
+    if "frames" in result:
+        fps = result["fps"] or 0.0
+        parts.append(f"{result['frames']} frames ({result['faces_detected']} with a face) in "
+                     f"{result['wall_s']:.1f} s, {fps:.1f} frames/s")  # fmt: skip
+        fp = result["frame_processing_s"]
+        if fp["n"]:
+            parts.append(f"frame processing p50 {1e3 * fp['p50']:.1f} ms, p95 {1e3 * fp['p95']:.1f} ms")
+    lat = result["evidence_to_mood_s"]
+    if lat["n"]:
+        parts.append(f"evidence to mood p50 {lat['p50']:.2f} s, p95 {lat['p95']:.2f} s")
+    sk = result.get("skeleton")
+    if sk is not None:
+        parts.append(f"skeleton: {sk['received']} received, {sk['accepted']} used, {sk['malformed']} malformed, "
+                     f"{sk['out_of_order']} out of order, {sk['late']} late, {sk['gap_frames']} missing")  # fmt: skip
+    return "live: " + "; ".join(parts)
+
+
+def _log_live(rec: Any, frame: Any) -> None:
+    """A live update into the rerun view: the face frame, the skeleton frames and the new steps."""
+    from perception import view as pv
+
+    if frame.faces is not None:
+        pv.log_face_frames(rec, frame.faces)
+    if frame.skeleton is not None:
+        pv.log_skeleton(rec, frame.skeleton)
+    if len(frame.steps):
+        pv.log_steps(rec, frame.steps)
