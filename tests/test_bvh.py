@@ -15,6 +15,7 @@ from perception.streams.skeleton import JOINT_INDEX as J
 DATA = Path(__file__).parent / "data" / "bvh"
 CMU = DATA / "cmu_style_inches.bvh"
 MIXAMO = DATA / "mixamo_style_cm.bvh"
+CONVENTIONS = sorted((DATA / "conventions").glob("*.bvh"))
 
 
 def _fk_scipy(path: Path) -> dict[str, np.ndarray]:
@@ -32,6 +33,9 @@ def _fk_scipy(path: Path) -> dict[str, np.ndarray]:
         r = Rotation.from_euler(seq, vals[:, [k for _, k in rot_ch]], degrees=True)
         pos_ch = [k for k, c in enumerate(chans) if c.lower().endswith("position")]
         t = vals[:, pos_ch] if pos_ch else np.tile(bvh.offsets[j], (n_f, 1))
+        if len(pos_ch) == 3:  # position channels in X, Y, Z order whatever the file's order
+            t = vals[:, [pos_ch[[c[0].upper() for c in chans if c.lower().endswith("position")].index(a)]
+                         for a in "XYZ"]]  # fmt: skip
         p = bvh.parents[j]
         if p < 0:
             out[name], rots[name] = t, r
@@ -42,13 +46,15 @@ def _fk_scipy(path: Path) -> dict[str, np.ndarray]:
     return out
 
 
-@pytest.mark.parametrize("path", [CMU, MIXAMO])
+@pytest.mark.parametrize("path", [CMU, MIXAMO, *CONVENTIONS], ids=lambda p: p.stem)
 def test_forward_kinematics_matches_scipy(path: Path) -> None:
     bvh = parse_bvh(path)
     pos, _ = forward_kinematics(bvh)
     ref = _fk_scipy(path)
     for j, name in enumerate(bvh.names):
         np.testing.assert_allclose(pos[:, j], ref[name], atol=1e-9, err_msg=name)
+    if path in CONVENTIONS:
+        return
     # frame 0 is the rest pose at (0, 35, 0): the left hand sits 1 + 5 + 11 + 10 = 27 units left of the spine
     # and 35 + 2 + 4 + 4 + 3 = 48 units up (the shoulders branch off Spine1, 3 above it)
     j = bvh.names.index(next(n for n in bvh.names if n.endswith("LeftHand")))

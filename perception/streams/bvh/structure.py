@@ -21,8 +21,8 @@ ALIASES: dict[str, tuple[str, ...]] = {
     "head": ("head",),
     "head_end": ("end", "top", "nub", "site", "tip"),
     "twist": ("twist", "roll"),
-    "middle": ("middle", "mid", "finger2"),
-    "thumb": ("thumb", "finger0"),
+    "middle": ("middle", "mid"),
+    "thumb": ("thumb",),
     "left": ("left", "l"),
     "right": ("right", "r"),
 }
