@@ -28,6 +28,8 @@ _EXPORTS: dict[str, str] = {
     "SkeletonSequence": "perception.streams.skeleton",
     "read_skeleton": "perception.streams.skeleton",
     "write_skeleton": "perception.streams.skeleton",
+    "read_k4abt_arrays": "perception.streams.k4abt",
+    "read_mediapipe_arrays": "perception.streams.mediapipe_pose",
     "LMAFeatures": "perception.lma",
     "lma_features": "perception.lma",
     "lma_features_from_points": "perception.lma",

@@ -19,6 +19,8 @@ Readers (:func:`read_skeleton` dispatches on the file extension, then on the con
 - ``.bvh``: motion capture, mapped onto the Kinect joints (:mod:`perception.streams.bvh`).
 - Kinect V2 body data CSV (Microsoft KinectReader; first line ``<digits>,``), any extension
   (:mod:`perception.streams.kinect_csv`).
+- Azure Kinect / Orbbec body tracking JSON (:mod:`perception.streams.k4abt`) and MediaPipe Pose world
+  landmarks, JSON or CSV (:mod:`perception.streams.mediapipe_pose`), any extension, by their contents.
 
 Malformed files (truncated, wrong counts, non-numbers, NaN/inf, bad tracking states, trailing data) raise
 :class:`perception.errors.MalformedInputError` with ``path:line:`` (text formats) or ``path: key`` (``.npz``).
@@ -79,7 +81,9 @@ import numpy as np
 from perception.errors import MalformedInputError, PerceptionError
 from perception.io import load_npz, parse_ascii_float, parse_ascii_int
 from perception.streams.bvh import read_bvh_arrays
+from perception.streams.k4abt import is_k4abt_json, read_k4abt_arrays
 from perception.streams.kinect_csv import is_kinect_csv, read_kinect_csv_arrays
+from perception.streams.mediapipe_pose import is_mediapipe_csv, is_mediapipe_json, read_mediapipe_arrays
 from perception.streams.source_file import check_regular_file, open_regular_file, read_head
 from perception.thesis import KINECT_FPS, KINECT_JOINTS
 
@@ -303,29 +307,40 @@ class SkeletonSequence:
 
 # ------------------------------------------------------------------------------------------------ dispatch
 def read_skeleton(
-    path: str | Path, *, min_tracking_state: int = 1, body: int | None = None, bvh: dict | None = None
+    path: str | Path,
+    *,
+    min_tracking_state: int = 1,
+    body: int | None = None,
+    bvh: dict | None = None,
+    fps: float = 30.0,
 ) -> SkeletonSequence:
-    """Read a skeleton recording: NTU RGB+D ``.skeleton``, Kinect V2 CSV, BVH, or our own ``.npz`` / ``.csv``.
+    """Read a skeleton recording onto the 25 Kinect V2 joints, whatever the source.
 
-    The format is chosen by the extension; a file whose first line starts with ``<digits>,`` is a Kinect V2
-    body data CSV (:mod:`perception.streams.kinect_csv`) whatever its extension; for any other extension, by
-    the contents (zip magic -> ``.npz``, ``# seamless-skeleton`` first line -> ``.csv``, an integer first line
-    -> NTU).
+    Formats: NTU RGB+D ``.skeleton``, Kinect V2 body data CSV, BVH, Azure Kinect / Orbbec body tracking JSON
+    (:mod:`perception.streams.k4abt`), MediaPipe Pose world landmarks as JSON or CSV
+    (:mod:`perception.streams.mediapipe_pose`), or our own ``.npz`` / ``.csv``. ``.skeleton``, ``.bvh`` and
+    ``.npz`` go by the extension; anything else by its first 64 KiB: ``<digits>,`` at the start is a Kinect
+    V2 CSV, a ``# seamless-skeleton`` line our CSV, a MediaPipe landmark header (``x_0``, ``nose_x``,
+    ``visibility``, ...) a MediaPipe CSV, JSON with a k4abt key (``joint_positions``, ``timestamp_usec``,
+    ...) a k4abt file, other JSON MediaPipe landmarks, zip magic our ``.npz``, an integer first line NTU.
+    Only regular files are read: FIFOs, devices and directories are refused (``os.stat``, before any open).
 
     Args:
         path: File to read.
-        min_tracking_state: NTU and Kinect V2 CSV: lowest joint tracking state counted as tracked
-            (1 = inferred or tracked, 2 = tracked only).
-        body: NTU only: bodyID to keep; ``None`` picks the best-tracked body (see the module docstring).
-        bvh: ``.bvh`` only: keyword arguments of :func:`perception.streams.bvh.read_bvh_arrays` (``units``,
-            ``sensor_distance``, ``sensor_height``); a BVH file is mapped onto the 25 Kinect joints as a
-            virtual sensor in front of the actor sees it.
+        min_tracking_state: Lowest joint tracking state counted as tracked (1 = inferred or tracked, 2 =
+            tracked only), for NTU, Kinect V2 CSV, k4abt (confidence LOW = inferred) and MediaPipe
+            (visibility under 0.5 = inferred).
+        body: NTU and k4abt: body id to keep; ``None`` picks the best-tracked body.
+        bvh: ``.bvh`` only: keyword arguments of :func:`perception.streams.bvh.read_bvh_arrays`; a BVH file is
+            mapped onto the 25 Kinect joints as a virtual sensor in front of the actor sees it.
+        fps: MediaPipe files without times: frame rate [Hz].
 
     Returns:
         The sequence.
 
     Raises:
-        MalformedInputError: The file is malformed (the message names the file and line or key).
+        MalformedInputError: The file is malformed or not a regular file (the message names the file and
+            line, key or field).
         OSError: The file cannot be opened.
     """
     path = Path(path)
@@ -341,17 +356,24 @@ def read_skeleton(
     if is_kinect_csv(head):  # Kinect V2 body data CSV (KinectReader): the first line starts with "<digits>,"
         rec = read_kinect_csv_arrays(path)
         return SkeletonSequence(rec.t, rec.xyz, rec.tracked(min_tracking_state))
+    if head.startswith(_CSV_MAGIC.encode()):
+        return _read_csv(path)
+    if is_k4abt_json(head):
+        k4 = read_k4abt_arrays(path, body=body, min_tracking_state=min_tracking_state)
+        return SkeletonSequence(k4.t, k4.xyz, k4.tracked(min_tracking_state))
+    if is_mediapipe_json(head) or is_mediapipe_csv(head):
+        mp = read_mediapipe_arrays(path, fps=fps)
+        return SkeletonSequence(mp.t, mp.xyz, mp.tracked(min_tracking_state))
     if suffix == ".csv":
         return _read_csv(path)
     if head.startswith(b"PK\x03\x04"):
         return _read_npz(path)
-    if head.startswith(_CSV_MAGIC.encode()):
-        return _read_csv(path)
     first = head.split(b"\n", 1)[0].strip()
     if first.isdigit():
         return read_ntu_skeleton(path, min_tracking_state=min_tracking_state, body=body)
     raise MalformedInputError(
-        f"{path}: unknown skeleton format (expected NTU .skeleton, or {FORMAT_NAME} .npz/.csv)"
+        f"{path}: unknown skeleton format (expected NTU .skeleton, Kinect V2 CSV, BVH, k4abt or MediaPipe "
+        f"JSON/CSV, or {FORMAT_NAME} .npz/.csv)"
     )
 
 
