@@ -9,8 +9,12 @@ in every mode, equal to ``envs.episode.run_episode(spec)``. The ``seamless-sim r
 
 from __future__ import annotations
 
+import functools
 import math
+import multiprocessing
 import os
+import signal
+import warnings
 from collections import Counter
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -102,7 +106,9 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
     else:
         n_env = min(len(specs), workers if workers > 0 else (os.cpu_count() or 1))
         vec_cls = gym.vector.AsyncVectorEnv if mode == "async" else gym.vector.SyncVectorEnv
-        venv = vec_cls([lambda: make_env(spec0) for _ in range(n_env)], autoreset_mode=AutoresetMode.DISABLED)
+        make = functools.partial(_make_worker_env, spec0) if mode == "async" else functools.partial(make_env, spec0)
+        venv = vec_cls([make for _ in range(n_env)], autoreset_mode=AutoresetMode.DISABLED)
+    interrupted = False
     try:
         slot = list(range(n_env))  # spec index per sub-env, -1 idle
         next_spec = n_env
@@ -147,10 +153,32 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
                 else:
                     slot[k] = -1  # idle: reset so that it can keep stepping, results ignored
             obs, infos = _masked_reset(venv, obs, infos, reset_mask, new_seeds)
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
     finally:
-        venv.close()
         bar.close()
+        if interrupted and mode == "async":
+            # The workers ignore Ctrl-C and finish their step; closing waits for it without Gymnasium's warning
+            # about the pending call (the caller reports the interruption in one line).
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                venv.close()
+        else:
+            venv.close()
     return results  # type: ignore[return-value]
+
+
+def _make_worker_env(spec: EpisodeSpec) -> gym.Env:
+    """A sub-env of ``AsyncVectorEnv``, built in its worker process, which leaves Ctrl-C to the parent.
+
+    A terminal's Ctrl-C reaches every process of the foreground group; a worker that took it would print its
+    traceback and die mid-step. Ignoring it there lets the parent stop the run and close the workers.
+    (``AsyncVectorEnv`` also calls this once in the parent, for the spaces: that one keeps its Ctrl-C.)
+    """
+    if multiprocessing.parent_process() is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return make_env(spec)
 
 
 def _masked_reset(venv: Any, obs: Any, infos: Any, mask: np.ndarray, seeds: list[int | None]):

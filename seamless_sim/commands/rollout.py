@@ -25,11 +25,13 @@ from gymnasium import spaces
 from envs.episode import EpisodeResult, EpisodeSpec
 from envs.guessing_game_joint_v0 import ACTION_JOINTS
 from envs.guessing_game_v0 import GameConfig
-from envs.person import PersonTraitRanges
+from envs.errors import EnvError
+from envs.person import PersonTraitRanges, sample_traits
 from envs.policies import make_policy
 from envs.recording import record_episode
 from envs.rollout import run_episodes, summarize
-from perception.io import prepare_output_dir, write_text
+from perception.errors import PerceptionError
+from perception.io import DirectoryLock, prepare_output_dir, write_text
 from seamless_sim import cli
 from seamless_sim.errors import Interrupted, InvalidInputError, NotFoundError
 
@@ -38,6 +40,9 @@ HELP = "run guessing-game episodes headless with a policy and a person populatio
 ENV_IDS = ("Seamless/GuessingGame-v0", "Seamless/GuessingGameJoint-v0")
 EPISODES_LOG = "episodes.jsonl"  # one finished episode per line, appended (and fsynced) as each one ends
 RUN_FILE = "run.json"  # the settings that determine the episodes, to check a --resume against
+# Written from the log at the end: episodes.csv first, summary.json last, so that a summary.json beside an
+# episodes.csv always belongs to it. Both are removed before a run plays anything.
+RESULT_FILES = ("summary.json", "episodes.csv")
 # Arguments that change how a run executes or what it records, not which episodes it plays (``verbose`` and
 # ``command`` come from the ``seamless-sim`` parser). ``workers`` and ``mode`` are kept in the summary's ``run``.
 _RUN_CONTROL = ("workers", "mode", "address", "processes", "quiet", "out", "resume", "overwrite", "video", "rrd",
@@ -75,8 +80,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-body", action="store_true", help="perceive without the body channel")
     parser.add_argument("--no-face", action="store_true", help="perceive without the face channel")
     parser.add_argument("--scoring", choices=("zero_sum", "hovered"), default="zero_sum")
-    parser.add_argument("--video", type=int, nargs="*", default=[], metavar="SEED", help="episodes to save as .mp4")
-    parser.add_argument("--rrd", type=int, nargs="*", default=[], metavar="SEED", help="episodes to save as .rrd")
+    parser.add_argument("--video", type=int, nargs="*", default=[], metavar="SEED",
+                        help="episodes (seeds of this run) to save as .mp4")
+    parser.add_argument("--rrd", type=int, nargs="*", default=[], metavar="SEED",
+                        help="episodes (seeds of this run) to save as .rrd")
     parser.add_argument("--out", type=Path, default=Path("out/rollout"), help="output directory")
     again = parser.add_mutually_exclusive_group()
     again.add_argument("--resume", action="store_true",
@@ -100,8 +107,12 @@ def specs_from_args(args: argparse.Namespace) -> list[EpisodeSpec]:
         ranges["expressiveness"] = tuple(args.expressiveness)
     if args.noise is not None:
         ranges["noise_std"] = tuple(args.noise)
+    person_ranges = PersonTraitRanges(**ranges)
+    _check_ranges(person_ranges, ranges)
+    if args.no_body and args.no_face:
+        raise InvalidInputError("--no-body and --no-face together leave the robot no perception channel; drop one")
     kwargs: dict[str, Any] = {
-        "person_ranges": PersonTraitRanges(**ranges),
+        "person_ranges": person_ranges,
         "face_images": not args.face_scores,
         "use_body": not args.no_body,
         "use_face": not args.no_face,
@@ -110,6 +121,22 @@ def specs_from_args(args: argparse.Namespace) -> list[EpisodeSpec]:
         kwargs["config"] = GameConfig(scoring=args.scoring)
     return [EpisodeSpec(seed=args.seed + i, policy=args.policy, env_id=args.env, env_kwargs=kwargs)
             for i in range(args.episodes)]  # fmt: skip
+
+
+_FLAGS = {"expressiveness": "--expressiveness", "noise_std": "--noise", "preference": "--preference"}
+
+
+def _check_ranges(person_ranges: PersonTraitRanges, given: dict[str, tuple[float, float]]) -> None:
+    """Refuse a trait range no person can be drawn from, here rather than in the env's worker processes."""
+    for name, (lo, hi) in given.items():
+        flag = _FLAGS[name]
+        if not lo <= hi:
+            raise InvalidInputError(f"{flag} {lo:g} {hi:g}: LO must be <= HI")
+        for end in (lo, hi):  # the range's ends are the extreme persons: both must be valid traits
+            try:
+                sample_traits(np.random.default_rng(0), PersonTraitRanges(**{**person_ranges.__dict__, name: (end, end)}))
+            except (EnvError, PerceptionError, ValueError) as exc:
+                raise InvalidInputError(f"{flag} {lo:g} {hi:g}: {exc}") from None
 
 
 def _action_space(env_id: str) -> Any:
@@ -171,14 +198,17 @@ def _prepare_out(args: argparse.Namespace, settings: dict[str, Any]) -> dict[int
     elif earlier and not args.overwrite:
         raise InvalidInputError(f"{out} already holds a rollout; pass --resume to finish it, --overwrite to "
                                 "replace it, or pick another --out")  # fmt: skip
-    else:
+    # From here on the folder's summary and table are out of date (they are written again at the end); the
+    # summary goes first, so that no moment shows a summary beside a log it does not describe.
+    for name in RESULT_FILES:
+        (out / name).unlink(missing_ok=True)
+    if not args.resume:
         log.unlink(missing_ok=True)
     write_text(run_file, json.dumps({"settings": settings}, indent=2, default=str) + "\n")
     return done
 
 
 def _write_results(out: Path, results: Sequence[EpisodeResult], summary: dict[str, Any]) -> None:
-    write_text(out / "summary.json", json.dumps(summary, indent=2, default=str) + "\n")
     buf = io.StringIO(newline="")
     w = csv.writer(buf)
     trait_names = sorted(results[0].traits)
@@ -188,21 +218,37 @@ def _write_results(out: Path, results: Sequence[EpisodeResult], summary: dict[st
         traits = row.pop("traits")
         w.writerow(list(row.values()) + [traits[t] for t in trait_names])
     write_text(out / "episodes.csv", buf.getvalue())
+    write_text(out / "summary.json", json.dumps(summary, indent=2, default=str) + "\n")  # last: the set is complete
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the rollouts, saving each episode as it ends; then write the summary and the table."""
     if args.address is not None and args.mode != "ray":
         raise InvalidInputError(f"--address {args.address} joins a Ray cluster: it needs --mode ray")
+    if args.workers < 0:
+        raise InvalidInputError(f"--workers {args.workers}: must be >= 0 (0: one per core)")
     if args.processes < 1:
         raise InvalidInputError(f"--processes {args.processes}: must be >= 1")
     if args.processes > 1 and args.mode != "native":
         raise InvalidInputError(f"--processes {args.processes} spreads the native vector env over processes: it "
                                 "needs --mode native")  # fmt: skip
     specs = specs_from_args(args)
+    for flag, seeds in (("--video", args.video), ("--rrd", args.rrd)):
+        outside = sorted(set(seeds) - {s.seed for s in specs})
+        if outside:
+            raise InvalidInputError(f"{flag} {' '.join(map(str, outside))}: not a seed of this run (seeds "
+                                    f"{specs[0].seed}..{specs[-1].seed})")  # fmt: skip
     # A bad --policy fails now, not in the first episode.
     make_policy(args.policy, seed=args.seed, action_space=_action_space(args.env))
     settings = _settings(args)
+    lock = DirectoryLock(prepare_output_dir(args.out), "rollout")  # a concurrent run or --resume on --out refuses
+    try:
+        return _run_locked(args, specs, settings)
+    finally:
+        lock.release()
+
+
+def _run_locked(args: argparse.Namespace, specs: list[EpisodeSpec], settings: dict[str, Any]) -> int:
     done = _prepare_out(args, settings)
     out: Path = args.out
     wanted = {s.seed for s in specs}
@@ -238,7 +284,7 @@ def run(args: argparse.Namespace) -> int:
                       "processes": args.processes}  # fmt: skip
     _write_results(out, results, summary)
     for seed in sorted(set(args.video) | set(args.rrd)):
-        spec = next((s for s in specs if s.seed == seed), EpisodeSpec(seed, args.policy, args.env, specs[0].env_kwargs))
+        spec = next(s for s in specs if s.seed == seed)
         _, paths = record_episode(spec, out, video=seed in args.video, rrd=seed in args.rrd)
         for p in paths:
             print(f"wrote {p}")
