@@ -91,11 +91,18 @@ def blueprint() -> Any:
 
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin=BODY, name="skeleton and head-hands triangle"),
+            rrb.Spatial3DView(
+                origin=BODY,
+                name="skeleton and head-hands triangle",
+                # From beside and above the sensor, towards where a person stands (2-3 m in front of it).
+                eye_controls=rrb.EyeControls3D(position=(1.6, 0.9, -0.6), look_target=(0.0, -0.2, 2.4),
+                                               eye_up=(0.0, 1.0, 0.0)),  # fmt: skip
+            ),
             rrb.Vertical(
                 rrb.Horizontal(
                     rrb.Spatial2DView(origin=FACE_CROP, name="face crop"),
-                    rrb.BarChartView(origin=FACE_SCORES, name="face scores (" + " ".join(FER_CLASSES) + ")"),
+                    rrb.BarChartView(origin=FACE_SCORES, name="face scores: " + ", ".join(
+                        f"{i} {c}" for i, c in enumerate(FER_CLASSES))),
                     column_shares=[1, 2],
                 ),
                 rrb.StateTimelineView(origin=BODY_STATE, name="body state per 100 ms"),
