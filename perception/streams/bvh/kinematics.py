@@ -13,20 +13,14 @@ __all__ = ["forward_kinematics", "joint_positions"]
 _FRAME_BLOCK = 1 << 14  # frames per block: bounds the temporaries of one joint's rotations
 
 
-def _rot(axis: int, deg: np.ndarray) -> np.ndarray:
-    """Rotation matrices about a coordinate axis (right-handed, degrees), shape (F, 3, 3)."""
+def _turn(r: np.ndarray, axis: int, deg: np.ndarray) -> None:
+    """``r <- r @ R_axis(deg)`` in place, for rotations stored axis-first: ``r[i, k]`` is an (F,) array."""
     a = np.deg2rad(deg)
     c, s = np.cos(a), np.sin(a)
-    m = np.zeros(deg.shape + (3, 3))
-    i, j = ((1, 2), (0, 2), (0, 1))[axis]
-    m[..., axis, axis] = 1.0
-    m[..., i, i] = c
-    m[..., j, j] = c
-    if axis == 1:
-        m[..., 0, 2], m[..., 2, 0] = s, -s
-    else:
-        m[..., i, j], m[..., j, i] = -s, s
-    return m
+    i, j = ((1, 2), (2, 0), (0, 1))[axis]  # R_axis turns column i toward column j
+    ci, cj = r[:, i].copy(), r[:, j]
+    r[:, i] = ci * c + cj * s
+    r[:, j] = cj * c - ci * s
 
 
 def _closure(bvh: BvhSkeleton, joints: Sequence[int]) -> list[int]:
@@ -57,42 +51,42 @@ def joint_positions(
     """
     n_f = bvh.motion.shape[0]
     order = _closure(bvh, list(joints) + list(rot_joints))
-    col0 = np.concatenate([[0], np.cumsum([len(c) for c in bvh.channels])])
+    col0 = np.concatenate([[0], np.cumsum([len(c) for c in bvh.channels])]).astype(int)
     pos_out = np.empty((n_f, len(joints), 3))
     rot_out = np.empty((n_f, len(rot_joints), 3, 3))
-    for a in range(0, max(n_f, 1), _FRAME_BLOCK):
+    eye = np.eye(3)[:, :, None]
+    for a in range(0, n_f, _FRAME_BLOCK):
         mo = bvh.motion[a : a + _FRAME_BLOCK]
         n = mo.shape[0]
-        if n == 0:
-            break
+        # Axis-first (3, n) positions and (3, 3, n) rotations: the 3 x 3 products become whole-array operations.
         g_pos: dict[int, np.ndarray] = {}
-        g_rot: dict[int, np.ndarray | None] = {}  # None: the identity (saves work on channel-less chains)
+        g_rot: dict[int, np.ndarray] = {}
         for j in order:
-            t = np.broadcast_to(bvh.offsets[j], (n, 3))
-            r = None
-            chans = bvh.channels[j]
-            if any(c.lower() in _POS_AXES for c in chans):
-                t = np.zeros((n, 3))
-            for k, c in enumerate(chans):
-                v = mo[:, col0[j] + k]
-                lc = c.lower()
-                if lc in _POS_AXES:
-                    t[:, _POS_AXES[lc]] = v
-                else:
-                    m = _rot(_ROT_AXES[lc], v)
-                    r = m if r is None else r @ m
             p = bvh.parents[j]
+            chans = [c.lower() for c in bvh.channels[j]]
+            cols = {c: mo[:, col0[j] + k] for k, c in enumerate(chans)}
+            if any(c in _POS_AXES for c in chans):
+                t = np.zeros((3, n))
+                for c, ax in _POS_AXES.items():
+                    if c in cols:
+                        t[ax] = cols[c]
+            else:
+                t = np.broadcast_to(bvh.offsets[j][:, None], (3, n))
             if p < 0:
-                g_pos[j], g_rot[j] = np.array(t), r
+                g_pos[j] = np.array(t)
+                r = np.broadcast_to(eye, (3, 3, n)).copy()
             else:
                 rp = g_rot[p]
-                g_pos[j] = g_pos[p] + (t if rp is None else np.einsum("fij,fj->fi", rp, t))
-                g_rot[j] = r if rp is None else (rp if r is None else rp @ r)
+                g_pos[j] = g_pos[p] + rp[:, 0] * t[0] + rp[:, 1] * t[1] + rp[:, 2] * t[2]
+                r = rp.copy()
+            for c in chans:
+                if c in _ROT_AXES:
+                    _turn(r, _ROT_AXES[c], cols[c])
+            g_rot[j] = r
         for i, j in enumerate(joints):
-            pos_out[a : a + n, i] = g_pos[j]
+            pos_out[a : a + n, i] = g_pos[j].T
         for i, j in enumerate(rot_joints):
-            rj = g_rot[j]
-            rot_out[a : a + n, i] = np.eye(3) if rj is None else rj
+            rot_out[a : a + n, i] = g_rot[j].transpose(2, 0, 1)
     return pos_out, rot_out
 
 

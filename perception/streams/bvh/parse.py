@@ -32,7 +32,7 @@ MAX_FRAMES = 10_000_000
 MAX_VALUES = 1 << 28
 FRAME_TIME_RANGE = (1e-6, 10.0)  # [s] per frame: 1 MHz down to 0.1 Hz
 _MAX_HIERARCHY_LINE = 1 << 16  # [bytes]
-_BLOCK = 1 << 22  # bytes read at a time from the MOTION section
+_BLOCK = 1 << 21  # bytes read at a time from the MOTION section
 _ROT_AXES = {"xrotation": 0, "yrotation": 1, "zrotation": 2}
 _POS_AXES = {"xposition": 0, "yposition": 1, "zposition": 2}
 # Bytes a MOTION section may hold: ASCII decimal numbers and blanks (no underscores, letters but exponents,
@@ -297,17 +297,14 @@ class _MotionReader:
         while True:
             data = fh.read(_BLOCK)
             if not data:
-                if carry:
-                    self._block([carry])
+                if carry.strip():
+                    self._block(carry + b"\n")
                 break
             buf = carry + data
-            cut = buf.rfind(b"\n")
-            if cut < 0:
-                carry = buf
-            else:
-                lines = buf[:cut].split(b"\n")
-                carry = buf[cut + 1 :]
-                self._block(lines)
+            cut = buf.rfind(b"\n") + 1
+            if cut:
+                self._block(buf[:cut])
+            carry = buf[cut:]
             if len(carry) > self.max_line:
                 raise self.src.err(self.src.n + 1, f"line longer than {self.max_line} bytes")
         if self.f < self.n_frames:
@@ -316,52 +313,55 @@ class _MotionReader:
             return np.zeros((0, self.n_ch))
         return self.chunks[0] if len(self.chunks) == 1 else np.concatenate(self.chunks)
 
-    def _block(self, lines: list[bytes]) -> None:
-        good: list[bytes] = []
-        good_ln: list[int] = []
-        pending: MalformedInputError | None = None
-        n_ch, f0 = self.n_ch, self.f
-        for line in lines:
-            self.src.n += 1
-            n_tok = len(line.split())
-            if n_tok == 0:
-                continue
-            frame = f0 + len(good)
-            if frame >= self.n_frames:
-                pending = self.src.err(
-                    self.src.n, f"trailing data after the last of {self.n_frames} frames (wrong frame count?)"
+    def _block(self, buf: bytes) -> None:
+        """Whole lines (``buf`` ends with a newline): count the values per line, then parse them at once."""
+        b = np.frombuffer(buf, dtype=np.uint8)
+        nl = b == 10
+        blank = nl | (b == 32) | (b == 9) | (b == 13)
+        starts = ~blank
+        starts[1:] &= blank[:-1]
+        line_of = np.cumsum(nl, dtype=np.int32) - nl  # line index (in this block) of every byte
+        ends = np.flatnonzero(nl)  # one newline per line
+        counts = np.bincount(line_of[starts], minlength=ends.size)
+        filled = np.flatnonzero(counts)
+        left = self.n_frames - self.f
+        frames, beyond = filled[:left], filled[left:]
+        wrong = frames[counts[frames] != self.n_ch]
+        stop = min(wrong[0] if wrong.size else ends.size, beyond[0] if beyond.size else ends.size)
+        good = frames[frames < stop]
+        base = self.src.n  # line number before this block
+        if good.size:
+            vals = self._numbers(buf[: int(ends[good[-1]]) + 1], good, base)
+            self.chunks.append(vals.reshape(good.size, self.n_ch))
+            self.f += good.size
+        if stop < ends.size:
+            lineno, frame = base + int(stop) + 1, self.f
+            self.src.n = lineno
+            if beyond.size and stop == beyond[0]:
+                raise self.src.err(
+                    lineno, f"trailing data after the last of {self.n_frames} frames (wrong frame count?)"
                 )
-                break
-            if n_tok != n_ch:
-                if n_tok < n_ch:
-                    detail = f"; first missing: channel {n_tok + 1} ({self.labels[n_tok]})"
-                else:
-                    detail = f"; {n_tok - n_ch} values more than the hierarchy's channels"
-                pending = self.src.err(
-                    self.src.n, f"frame {frame}: expected {n_ch} channel values, got {n_tok}{detail}"
-                )
-                break
-            good.append(line)
-            good_ln.append(self.src.n)
-        if good:
-            self.chunks.append(self._numbers(good, good_ln, f0))
-            self.f += len(good)
-        if pending is not None:
-            raise pending
+            n_tok = int(counts[stop])
+            if n_tok < self.n_ch:
+                detail = f"; first missing: channel {n_tok + 1} ({self.labels[n_tok]})"
+            else:
+                detail = f"; {n_tok - self.n_ch} values more than the hierarchy's channels"
+            raise self.src.err(lineno, f"frame {frame}: expected {self.n_ch} channel values, got {n_tok}{detail}")
+        self.src.n = base + ends.size
 
-    def _numbers(self, good: list[bytes], good_ln: list[int], f0: int) -> np.ndarray:
-        text = b" ".join(good)
+    def _numbers(self, text: bytes, good: np.ndarray, base: int) -> np.ndarray:
         vals = None
         if not text.translate(None, _NUMBER_BYTES):
             with warnings.catch_warnings():
                 warnings.simplefilter("error")
                 try:
-                    vals = np.fromstring(text, dtype=np.float64, sep=" ")  # C speed; strict below
+                    vals = np.fromstring(text, dtype=np.float64, sep=" ")  # C speed; strict checks around it
                 except (ValueError, DeprecationWarning):
                     vals = None
-        if vals is None or vals.size != len(good) * self.n_ch or not np.isfinite(vals).all():
-            self._locate(good, good_ln, f0)
-        return vals.reshape(len(good), self.n_ch)  # type: ignore[union-attr]
+        if vals is None or vals.size != good.size * self.n_ch or not np.isfinite(vals).all():
+            lines = text.split(b"\n")
+            self._locate([lines[k] for k in good], [base + int(k) + 1 for k in good], self.f)
+        return vals  # type: ignore[return-value]
 
     def _locate(self, good: list[bytes], good_ln: list[int], f0: int) -> None:
         """Find and raise the first bad value of a block that failed the fast parse."""
