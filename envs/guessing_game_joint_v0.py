@@ -8,7 +8,8 @@ import numpy as np
 from gymnasium import spaces
 
 from envs.errors import EnvError
-from envs.guessing_game_v0 import GameConfig, GuessingGameEnv, _Trajectory
+from envs.game.rules import GameConfig
+from envs.guessing_game_v0 import GuessingGameEnv
 from seamless_sim import robot
 
 __all__ = ["ACTION_JOINTS", "GuessingGameJointEnv"]
@@ -82,5 +83,4 @@ class GuessingGameJointEnv(GuessingGameEnv):
         self.action_to_targets(action)
 
     def _apply_action(self, action: Any) -> None:
-        targets = self.action_to_targets(action)
-        self._traj = _Trajectory(targets, targets, self.twin.time, self.twin.slew_limit, 0.0)
+        self.arm.hold(self.action_to_targets(action))

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass, fields
+from dataclasses import fields
 from typing import Any
 
 import gymnasium as gym
@@ -12,129 +11,37 @@ import numpy as np
 from gymnasium import spaces
 
 from envs.errors import EnvError
-from envs.physics import CpuPhysics, control_start_times
+from envs.game.arm import Arm
+from envs.game.ball import Ball
+from envs.game.rules import (
+    ACTION_A,
+    ACTION_B,
+    ACTION_RELEASE,
+    HOVER_A,
+    HOVER_B,
+    HOVER_NONE,
+    NO_MOOD,
+    NO_STATE,
+    GameConfig,
+    GameSnapshot,
+    Scoreboard,
+)
+from envs.game.senses import BONES, Senses
+from envs.game.view import GameView, person_in_world
 from envs.person import BOXES, GamePerson, GamePersonTraits, PersonTraitRanges, sample_traits
+from envs.physics import CpuPhysics
+from perception.estimator import FaceScorer, MoodEstimate
+from perception.streams.person import PersonChunk
 from perception.streams.synthetic_face import RealFaceBank
-from perception.thesis import KINECT_JOINTS, STATE_PERIOD
-from seamless_sim import model, motions, robot
-from seamless_sim.profiles import MIN_JERK_PEAK_SPEED, min_jerk
+from perception.thesis import BODY_STATES, MOODS
+from seamless_sim import motions, robot
 from seamless_sim.twin import Twin
 
-__all__ = ["GameConfig", "GameSnapshot", "GuessingGameEnv"]
+__all__ = ["ACTION_A", "ACTION_B", "ACTION_RELEASE", "BONES", "HOVER_A", "HOVER_B", "HOVER_NONE", "NO_MOOD",
+           "NO_STATE", "GameConfig", "GameSnapshot", "GuessingGameEnv"]
 
 _MAX_TIME = 1.0e4  # [s] observation bound of game times (episodes end after at most a few minutes)
 _MAX_SCORE = 1.0e5  # [points] observation bound of the scores (2 points per 100 ms for 10^4 s)
-# Observation body-state and mood codes for "nothing decoded yet".
-NO_STATE = 10
-NO_MOOD = 2
-HOVER_A, HOVER_B, HOVER_NONE = 0, 1, 2
-ACTION_A, ACTION_B, ACTION_RELEASE = 0, 1, 2
-_clip = np._core.umath.clip  # the ufunc np.clip calls (its Python wrapper costs more than a small call)
-
-
-def _norm3(v: np.ndarray) -> float:
-    """``float(np.linalg.norm(v))`` of a contiguous 1-D float64 array, bit for bit (norm = sqrt(v.dot(v)))."""
-    return math.sqrt(v.dot(v))
-
-
-@dataclass(frozen=True)
-class GameConfig:
-    """Rules and timing of the game (the thesis fixes only the 80-point threshold).
-
-    Attributes:
-        decision_period: Game time per ``step`` [s] (a multiple of the 100 ms perception step).
-        points_per_step: Score change per 100 ms of decoded mood over a box (+ positive, - negative).
-        threshold: Score at which the thesis' robot drops the ball (80 points, thesis 4.2.2).
-        settle_time: The hand counts as over a box only after resting there this long [s], so that a
-            mood still meant for the previous box is not credited to this one.
-        hover_clearance: Height of the ball's bottom above the box rim while hovering [m].
-        time_cost: Reward per second of game time (negative: a small cost).
-        max_game_time: Truncation time [s] (the registered ``max_episode_steps`` matches the default).
-        settle_ball_time: After a release, the ball counts as at rest after this long below 2 cm/s [s].
-        scoring: ``"hovered"``: a decoded mood changes only the score of the box the hand is over (the thesis'
-            words, 4.2.2); ``"zero_sum"``: it also changes the other box's score by the opposite amount, reading
-            "the person does not want this box" as "the person wants the other one" in a two-box game.
-        physics_timestep: Physics and servo-loop period [s]. 2 ms (500 Hz) instead of the twin's 1 ms doubles
-            the game's speed; the servos are continuous-time PIDs and their 30 deg step responses agree within
-            1 % at both rates (README), and the grasp and the drops behave the same.
-    """
-
-    decision_period: float = 0.5
-    points_per_step: float = 2.0
-    threshold: float = 80.0
-    settle_time: float = 2.5
-    hover_clearance: float = 0.09
-    time_cost: float = 0.01
-    max_game_time: float = 120.0
-    settle_ball_time: float = 0.3
-    scoring: str = "zero_sum"
-    physics_timestep: float = 0.002
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.physics_timestep) and 0.0 < self.physics_timestep <= 0.005):
-            raise EnvError(f"GameConfig.physics_timestep must be in (0, 0.005] s, got {self.physics_timestep}")
-        if self.scoring not in ("hovered", "zero_sum"):
-            raise EnvError(f"GameConfig.scoring must be 'hovered' or 'zero_sum', got {self.scoring!r}")
-        n = self.decision_period / STATE_PERIOD
-        if not (n >= 1 and abs(n - round(n)) < 1e-9):
-            raise EnvError(f"GameConfig.decision_period must be a positive multiple of {STATE_PERIOD} s, "
-                             f"got {self.decision_period}")
-        for name in ("points_per_step", "threshold", "hover_clearance", "max_game_time", "settle_ball_time"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise EnvError(f"GameConfig.{name} must be positive, got {v}")
-        for name in ("time_cost", "settle_time"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise EnvError(f"GameConfig.{name} must be >= 0, got {v}")
-
-
-@dataclass(frozen=True)
-class GameSnapshot:
-    """What a running game shows now, truth included (``GuessingGameEnv.snapshot()``; recorders read this).
-
-    Attributes:
-        game_time: Game time since the reset [s].
-        p_positive: Latest filtered P(positive mood) from the HMM (0.5 before the first decided step).
-        body_state: Latest body state 0..9 = A..J (Table 3-10), ``NO_STATE`` (10) before the first.
-        scores: The points of box A and box B (a copy).
-        decision_time: Game time of the release [s]; None before it.
-        outcome: ``"A"``, ``"B"``, ``"missed"`` once the ball has come to rest, else None.
-        preferred_box: The person's hidden preference.
-        true_mood: The person's hidden mood now (0 positive, 1 negative).
-    """
-
-    game_time: float
-    p_positive: float
-    body_state: int
-    scores: dict[str, float]
-    decision_time: float | None
-    outcome: str | None
-    preferred_box: str
-    true_mood: int
-
-
-class _Trajectory:
-    """Minimum-jerk joint-target path from ``start`` to ``goal`` (16 joints), sampled at the control rate."""
-
-    def __init__(self, start: np.ndarray, goal: np.ndarray, t0: float, slew: np.ndarray, min_duration: float):
-        self.start, self.goal, self.t0 = start.copy(), goal.copy(), t0
-        peak = MIN_JERK_PEAK_SPEED * np.abs(goal - start) / slew  # no joint's peak speed above its slew limit
-        self.duration = max(min_duration, float(peak.max(initial=0.0)))
-
-    def __call__(self, t: float) -> np.ndarray:
-        return self.sample([t])[0]
-
-    def sample(self, times: list[float]) -> np.ndarray:
-        """Targets (len(times), 16) at the given times [s]."""
-        if self.duration <= 0:
-            s = np.ones(len(times))
-        else:
-            s = min_jerk((np.asarray(times, dtype=float) - self.t0) / self.duration)
-        return self.start + s[:, None] * (self.goal - self.start)
-
-    def done(self, t: float) -> bool:
-        return t >= self.t0 + self.duration
 
 
 class GuessingGameEnv(gym.Env):
@@ -208,7 +115,8 @@ class GuessingGameEnv(gym.Env):
 
     ``gym.make("Seamless/GuessingGame-v0", render_mode=None, obs_mode="default", camera="front", width=480,
     height=360, config=GameConfig(), person_ranges=PersonTraitRanges(), face_images=True, use_body=True,
-    use_face=True, face_stride=2, show_person=True, real_faces=None)``. ``render_mode="rgb_array"`` renders ``camera``
+    use_face=True, face_stride=2, show_person=True, real_faces=None, face_classifier=None)``.
+    ``render_mode="rgb_array"`` renders ``camera``
     (``front``, ``kinect``, ``overview``, ``side``) with the person's tracked skeleton drawn in front of the
     Kinect (``show_person``); ``"human"`` opens MuJoCo's viewer (needs a display). ``face_images=False`` gives
     the person's FER scores directly (an upstream classifier), which skips the face CNN; ``face_stride=k``
@@ -216,6 +124,8 @@ class GuessingGameEnv(gym.Env):
     off. The person's faces are cartoons, read by the CNN trained on them (``FaceClassifier.load("synthetic")``);
     ``real_faces=RealFaceBank.from_fer2013(DIR)`` shows real FER2013 photographs of the same expressions instead,
     read by the real-camera CNN (``"fer2013"``): the sim-to-real experiment ``experiments/face_sim2real.py``.
+    ``face_classifier=`` replaces the shipped CNN by any object with ``predict_proba(images) -> (M, 7)``.
+    ``env.unwrapped.model`` / ``.data`` are the MuJoCo model and data, as in Gymnasium's ``MujocoEnv``.
 
     ## Vector env
 
@@ -231,6 +141,8 @@ class GuessingGameEnv(gym.Env):
       ``options["preferred_box"]`` other than "A", "B" or None raises. December 2026, speed only
       (every seeded episode is unchanged): a tick's physics through ``envs.physics`` (one ``mj_forward`` per
       tick), the person's streams rendered once per step, a leaner face-CNN forward; the native vector env.
+      December 2026, no seeded episode changed: ``face_classifier=``, ``model`` / ``data``; a negative or
+      non-integer seed, a non-string command, and ``step`` after ``close`` raise clear errors.
     """
 
     # One rendered frame per step: 2 fps for the default 0.5 s step (an instance with another
@@ -241,50 +153,42 @@ class GuessingGameEnv(gym.Env):
                  width: int = 480, height: int = 360, config: GameConfig | None = None,
                  person_ranges: PersonTraitRanges | None = None, face_images: bool = True, use_body: bool = True,
                  use_face: bool = True, face_stride: int = 2, show_person: bool = True,
-                 real_faces: RealFaceBank | None = None) -> None:  # fmt: skip
+                 real_faces: RealFaceBank | None = None,
+                 face_classifier: FaceScorer | None = None) -> None:  # fmt: skip
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise EnvError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+            raise EnvError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                           f"got {render_mode!r}")
         if obs_mode not in ("default", "full"):
             raise EnvError(f"obs_mode must be 'default' or 'full', got {obs_mode!r}")
-        self.render_mode = render_mode
-        self.obs_mode = obs_mode
-        self.camera = camera
-        self.width, self.height = int(width), int(height)
+        self.render_mode, self.obs_mode = render_mode, obs_mode
         self.config = config or GameConfig()
         self.person_ranges = person_ranges or PersonTraitRanges()
-        self.face_images = face_images
-        self.use_body, self.use_face = use_body, use_face
-        self.face_stride = int(face_stride)
         self.show_person = show_person
-        if real_faces is not None and not isinstance(real_faces, RealFaceBank):
-            raise EnvError("real_faces must be a perception.streams.synthetic_face.RealFaceBank or None")
-        self.real_faces = real_faces
+        self.senses = Senses(face_images=face_images, use_body=use_body, use_face=use_face,
+                             face_stride=int(face_stride), real_faces=real_faces,
+                             face_classifier=face_classifier)  # fmt: skip
         self.twin = Twin(control_rate=100.0, timestep=self.config.physics_timestep)
-        cameras = [self.twin.model.camera(i).name for i in range(self.twin.model.ncam)]
-        if camera not in cameras:
-            raise EnvError(f"unknown camera {camera!r}; valid: {', '.join(cameras)}")
-        self._ticks_per_step = round(self.config.decision_period / STATE_PERIOD)
+        self.view = GameView(self.twin, camera, width, height)
         fps = 1.0 / self.dt
         self.metadata = {**type(self).metadata, "render_fps": round(fps) if math.isclose(fps, round(fps)) else fps}
-        self._controls_per_tick = round(STATE_PERIOD * self.twin.control_rate)
         # The physics of this one game; a vector env steps many games' physics together instead.
         self.physics = CpuPhysics([(self.twin.model, self.twin.data)], self.twin.n_substeps)
-        self._target_lo, self._target_hi = self.twin.lower.copy(), self.twin.upper.copy()
-        self._target_res = self.twin.resolution.copy()
-        self._actuators = np.array([self.twin.model.actuator(n).id for n in self.twin.joint_names])
-        m = self.twin.model
-        self._ball_body = m.body("ball").id
-        self._ball_qadr = m.jnt_qposadr[m.joint("ball").id]
-        self._ball_dadr = m.jnt_dofadr[m.joint("ball").id]
-        self._box_pos = {b: self.twin.body_position(f"box_{b.lower()}") for b in BOXES}
-        self._poses = motions.hover_poses(self.config.hover_clearance)
+        self.arm = Arm(self.twin, self.config.hover_clearance)
+        self.ball = Ball(self.twin, self.config.settle_ball_time)
+        self.board = Scoreboard(self.config)
         self._gripped_state: np.ndarray | None = None
-        self._viewer: Any = None  # mujoco.viewer handle in render_mode="human"
+        self._closed = False
         self.action_space = spaces.Discrete(3)
+        self.observation_space = self._observation_space()
+        self.person: GamePerson | None = None
+        # Called as tick_callback(env) after every 100 ms of game time (recorders use it for 10 Hz replays).
+        self.tick_callback: Any = None
+
+    def _observation_space(self) -> spaces.Dict:
         obs = {
             "p_positive": spaces.Box(0.0, 1.0, (1,), np.float64),
-            "mood": spaces.Discrete(3),
-            "body_state": spaces.Discrete(11),
+            "mood": spaces.Discrete(len(MOODS) + 1),
+            "body_state": spaces.Discrete(len(BODY_STATES) + 1),
             "hover": spaces.Discrete(3),
             "dwell": spaces.Box(0.0, _MAX_TIME, (1,), np.float64),
             "scores": spaces.Box(-_MAX_SCORE, _MAX_SCORE, (2,), np.float64),
@@ -292,17 +196,16 @@ class GuessingGameEnv(gym.Env):
             "holding": spaces.Discrete(2),
             "time": spaces.Box(0.0, _MAX_TIME, (1,), np.float64),
         }
-        if obs_mode == "full":
+        if self.obs_mode == "full":
             obs["qpos"] = spaces.Box(self.twin.lower, self.twin.upper, dtype=np.float64)
             speed = 2.0 * np.array([robot.joint(n).spec.speed_limit for n in self.twin.joint_names])
             obs["qvel"] = spaces.Box(-speed, speed, dtype=np.float64)
-        self.observation_space = spaces.Dict(obs)
-        self.person: GamePerson | None = None
-        # Called as tick_callback(env) after every 100 ms of game time (recorders use it for 10 Hz replays).
-        self.tick_callback: Any = None
+        return spaces.Dict(obs)
 
     # ------------------------------------------------------------------ episode
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        self._check_open("reset")
+        _check_seed(seed)
         super().reset(seed=seed)
         options = dict(options or {})
         unknown = set(options) - {"preferred_box", "traits", "start"}
@@ -322,21 +225,8 @@ class GuessingGameEnv(gym.Env):
             traits = sample_traits(rng, self.person_ranges)
         if not isinstance(traits, GamePersonTraits):
             raise EnvError("options['traits'] must be an envs.person.GamePersonTraits")
-        # One face per 100 ms step; the estimator classifies the faces of every face_stride-th step only, so
-        # the person draws just those (the others' random numbers are still drawn: the same episode).
-        self.person = GamePerson(rng.spawn(1)[0], preferred, traits, face_images=self.face_images,
-                                 real_faces=self.real_faces,
-                                 face_image_stride=max(self.face_stride, 1))  # fmt: skip
-        from perception.estimator import MoodEstimator
-
-        # Cartoon faces are read by the CNN trained on cartoons; real photographs by the real-camera CNN.
-        # Loaded only when faces are images: torch is not imported for scores-only games.
-        classifier = None
-        if self.face_images:
-            classifier = _face_classifier("fer2013" if self.real_faces is not None else "synthetic")
-        self.estimator = MoodEstimator(classifier=classifier,
-                                       use_body=self.use_body, use_face=self.use_face,
-                                       face_stride=self.face_stride, t0=0.0)  # fmt: skip
+        self.senses.reset(rng.spawn(1)[0], preferred, traits)
+        self.person = self.senses.person
         from seamless_sim.voice import VoiceInterface
 
         self.voice = VoiceInterface(self.twin)
@@ -347,54 +237,13 @@ class GuessingGameEnv(gym.Env):
             self.twin.reset()
             for utterance in ("Hello", "Take this"):
                 self.voice.hear(utterance)
-        self._traj = _Trajectory(self.twin.targets, self.twin.targets, self.twin.time, self.twin.slew_limit, 0.0)
-        self._goal: str | None = None
-        self._released_at: float | None = None
-        self._rest_since: float | None = None
-        self._outcome: str | None = None
-        self._settled_over: str | None = None
-        self._settled_since = 0.0
-        self._over_log: list[str | None] = []  # box the hand was settled over, per 100 ms step
-        self.scores = {b: 0.0 for b in BOXES}
-        self._p_positive = 0.5
-        self._mood = NO_MOOD
-        self._body_state = NO_STATE
+        self.arm.reset()
+        self.ball.reset()
+        self.board.reset()
         self._game_t0 = self.twin.time
         self._n_steps = 0
         self._ended = False
-        self._last_chunk = None
-        self._pending: list = []  # person chunks not yet given to the estimator
-        self._moods: list[int] = []  # moods the person showed in ticks whose streams are not rendered yet
         return self._get_obs(), self._info()
-
-    @property
-    def dt(self) -> float:
-        """Game time per ``step`` [s] (``config.decision_period``), as Gymnasium's MuJoCo envs define ``dt``."""
-        return self.config.decision_period
-
-    @property
-    def ticks_per_step(self) -> int:
-        """100 ms ticks per ``step`` (``dt / STATE_PERIOD``)."""
-        return self._ticks_per_step
-
-    @property
-    def controls_per_tick(self) -> int:
-        """Servo control periods per tick (rows of :meth:`tick_controls`)."""
-        return self._controls_per_tick
-
-    @property
-    def outcome(self) -> str | None:
-        """``"A"``, ``"B"`` or ``"missed"`` once the dropped ball has come to rest, else None."""
-        return self._outcome
-
-    @property
-    def ended(self) -> bool:
-        """The episode has terminated or been truncated: ``step`` raises until ``reset``."""
-        return self._ended
-
-    def end_episode(self) -> None:
-        """Mark the episode as ended by the caller (a time limit outside the env): ``step`` raises until ``reset``."""
-        self._ended = True
 
     # Step phases: ``step`` is ``begin_step``, then per tick ``tick_controls`` -> physics -> ``tick_react`` (until
     # ``outcome`` is set), then ``perceive`` (= ``take_chunk``, the estimator's push, ``score_steps``) and
@@ -402,27 +251,55 @@ class GuessingGameEnv(gym.Env):
     # phases, so its games stay bit-identical to this env.
     def step(self, action):
         self.begin_step(action)
-        for _ in range(self._ticks_per_step):
+        for _ in range(self.ticks_per_step):
             self.physics.step(self.tick_controls()[None])
             self.tick_react()
-            if self._outcome is not None:
+            if self.outcome is not None:
                 break
         self.perceive()
         return self.finish_step()
 
     def begin_step(self, action: Any) -> None:
         """Raise unless a step may be taken now; then start the action."""
+        self._check_open("step")
         if self.person is None:
             raise RuntimeError("call reset() before step()")
         if self._ended:
             raise RuntimeError("step() after the episode ended (terminated or truncated); call reset() first")
         self._apply_action(action)
 
+    def tick_controls(self) -> np.ndarray:
+        """Actuator controls (n_controls, nu) of the next 100 ms tick (:meth:`Arm.tick_controls`)."""
+        return self.arm.tick_controls()
+
+    def tick_react(self) -> None:
+        """After a tick's physics: settling over a box, the person's reaction, the ball's outcome."""
+        self.board.log_tick(self.ball.resting_over(), self.twin.time)
+        self.senses.react(self.ball.over_box() if self.ball.released_at is None else None,
+                          render_now=self.tick_callback is not None)  # a recorder sees the streams tick by tick
+        self.ball.check()
+        if self.tick_callback is not None:
+            self.tick_callback(self)
+
+    def take_chunk(self) -> PersonChunk | None:
+        """The person's streams not yet given to the estimator (one ``PersonChunk``), or None."""
+        return self.senses.take_chunk()
+
+    def perceive(self) -> None:
+        """Feed the person's streams of the step to the mood estimator and score its decided steps."""
+        decided = self.senses.perceive()
+        if decided is not None:
+            self.board.credit(*decided)
+
+    def score_steps(self, est: MoodEstimate) -> None:
+        """Score the steps the estimator has just decided (``est``: the ``MoodEstimate`` of its push)."""
+        self.board.credit(est, self.estimator.n_steps - len(est))
+
     def finish_step(self):
         """The step's return value, once its ticks are simulated and perceived."""
         self._n_steps += 1
-        reward, reward_info = self._get_rew()
-        terminated = self._outcome is not None
+        reward, reward_info = self.board.reward(self.outcome, self.person.preferred_box)
+        terminated = self.outcome is not None
         # The registered TimeLimit gives the same step count for the default config; this honours any config.
         truncated = not terminated and self.twin.time - self._game_t0 >= self.config.max_game_time - 1e-6
         self._ended = terminated or truncated
@@ -439,181 +316,61 @@ class GuessingGameEnv(gym.Env):
         """High-level action: start the move to a box, or open the gripper."""
         self.validate_action(action)
         action = int(action)
-        if self._released_at is not None:
+        if self.ball.released_at is not None:
             return
         if action == ACTION_RELEASE:
-            self._release()
+            self.ball.release()
+            self.arm.open_hand()
         else:
-            self._move_to(BOXES[action])
+            self.arm.move_to(BOXES[action])
 
-    def _get_rew(self) -> tuple[float, dict[str, float]]:
-        r_time = -self.config.time_cost * self.config.decision_period
-        r_outcome = 0.0
-        if self._outcome is not None:
-            r_outcome = 1.0 if self._outcome == self.person.preferred_box else -1.0
-        return r_outcome + r_time, {"reward_outcome": r_outcome, "reward_time": r_time}
+    def end_episode(self) -> None:
+        """Mark the episode as ended by the caller (a time limit outside the env): ``step`` raises until reset."""
+        self._ended = True
 
-    # ----------------------------------------------------------------- internals
     def _gripped(self) -> np.ndarray:
-        """The physics state with the ball gripped at the start pose (computed once per process, then reused)."""
+        """The physics state with the ball gripped at the start pose (computed once, then reused)."""
         if self._gripped_state is None:
             self._gripped_state = motions.gripped_state(self.config.hover_clearance, self.config.physics_timestep)
         return self._gripped_state
 
-    def _move_to(self, box: str) -> None:
-        if self._goal == box:
-            return
-        self._goal = box
-        now = self.twin.time
-        self._traj = _Trajectory(self.twin.targets, self._poses[box], now, self.twin.slew_limit, 0.6)
+    def _check_open(self, what: str) -> None:
+        if self._closed:
+            raise RuntimeError(f"{what}() on a closed env; make a new one")
 
-    def _release(self) -> None:
-        self._released_at = self.twin.time
-        goal = self.twin.targets.copy()
-        goal[self.twin.joint_names.index("left_grip")] = 0.0
-        self._traj = _Trajectory(self._traj(self.twin.time), goal, self.twin.time, self.twin.slew_limit, 0.0)
+    # ------------------------------------------------------------------ views
+    @property
+    def dt(self) -> float:
+        """Game time per ``step`` [s] (``config.decision_period``), as Gymnasium's MuJoCo envs define ``dt``."""
+        return self.config.decision_period
 
-    def _ball_over(self) -> str | None:
-        """Box whose footprint the ball is above (for the person), or None."""
-        p = self.twin.data.xpos[self._ball_body]
-        for b, c in self._box_pos.items():
-            if abs(p[0] - c[0]) < model.BOX_INNER_HALF and abs(p[1] - c[1]) < model.BOX_INNER_HALF:
-                return b
-        return None
-
-    def _holding(self) -> bool:
-        return self._released_at is None and self._ball_near_hand()
-
-    def tick_controls(self) -> np.ndarray:
-        """Actuator controls (n_controls, nu) of the next 100 ms tick: the trajectory at each control period.
-
-        Row k is what ``Twin.set_targets(traj(t_k + dt), clip=True)`` writes before control period k (clipped
-        into the joint limits, rounded to whole hall counts), computed for the whole tick at once.
-        """
-        twin = self.twin
-        d = twin.data
-        times = control_start_times(d.time, twin.model.opt.timestep, twin.n_substeps, self._controls_per_tick)
-        dt = twin.dt
-        q = self._traj.sample([t + dt for t in times])
-        if not np.isfinite(q).all():
-            raise ValueError("servo targets became non-finite")
-        lo, hi = self._target_lo, self._target_hi
-        q = _clip(q, lo, hi)  # np.clip's ufunc without its Python wrapper: the same values
-        if twin.quantize_targets:
-            q = _clip(np.round(q / self._target_res) * self._target_res, lo, hi)
-        ctrl = np.empty((len(times), d.ctrl.shape[0]))
-        ctrl[:] = d.ctrl
-        ctrl[:, self._actuators] = q
-        return ctrl
-
-    def tick_react(self) -> None:
-        """After a tick's physics: settling over a box, the person's reaction, the ball's outcome."""
-        twin = self.twin
-        # Settled over a box = the held ball is above the box's footprint and almost still.
-        over = None
-        if self._released_at is None:
-            speed = _norm3(twin.data.qvel[self._ball_dadr : self._ball_dadr + 3])
-            if speed < 0.05:
-                over = self._ball_over()
-        if over != self._settled_over:
-            self._settled_over, self._settled_since = over, twin.time
-        scored = over if over is not None and twin.time - self._settled_since >= self.config.settle_time else None
-        self._over_log.append(scored)
-        self._moods.append(self.person.react(self._ball_over() if self._released_at is None else None))
-        if self.tick_callback is not None:  # a recorder sees the person's streams tick by tick
-            self._render_person()
-        self._check_ball()
-        if self.tick_callback is not None:
-            self.tick_callback(self)
-
-    def _render_person(self) -> None:
-        """Render the person's streams of the ticks since the last call (one call: the same frames as tick by tick)."""
-        if self._moods:
-            chunk = self.person.render(self._moods)
-            self._moods = []
-            self._last_chunk = chunk
-            self._pending.append(chunk)
-
-    def take_chunk(self):
-        """The person's streams not yet given to the estimator (one ``PersonChunk``), or None."""
-        self._render_person()
-        if not self._pending:
-            return None
-        from perception.streams.person import PersonChunk
-
-        chunk = self._pending[0] if len(self._pending) == 1 else PersonChunk.concatenate(self._pending)
-        self._pending = []
-        return chunk
-
-    def perceive(self) -> None:
-        """Feed the person's streams since the last call to the mood estimator and score its decided steps.
-
-        Called once per env step: the person's streams of the decision period are rendered in one call, the
-        estimator batches their skeleton frames and faces (one face-CNN call), and each decided 100 ms step is
-        credited to the box the hand was over then.
-        """
-        chunk = self.take_chunk()
-        if chunk is not None:
-            self.score_steps(self.estimator.push(chunk.skeleton, chunk.faces))
-
-    def score_steps(self, est: Any) -> None:
-        """Score the steps the estimator has just decided (``est``: the ``MoodEstimate`` of its push)."""
-        first = self.estimator.n_steps - len(est)
-        for k in range(len(est)):
-            p = float(est.p_positive[k])
-            box = self._over_log[first + k] if first + k < len(self._over_log) else None
-            if box is not None:
-                delta = self.config.points_per_step * (1.0 if p >= 0.5 else -1.0)
-                self.scores[box] += delta
-                if self.config.scoring == "zero_sum":
-                    self.scores["B" if box == "A" else "A"] -= delta
-            self._p_positive = p
-            self._mood = 0 if p >= 0.5 else 1
-            s = int(est.states[k])
-            self._body_state = s if s >= 0 else NO_STATE
-
-    def _ball_near_hand(self) -> bool:
-        d = self.twin.data
-        return _norm3(d.xpos[self._ball_body] - d.site_xpos[self.twin._site["left_hand"]]) < 0.08
-
-    def _check_ball(self) -> None:
-        """Detect a slip or the end of a drop: the ball at rest away from the hand, or 5 s after the release."""
-        if self._released_at is None:
-            if self._ball_near_hand():
-                return
-            self._released_at = self.twin.time  # slipped out of the hand: counts as a release
-        d = self.twin.data
-        speed = _norm3(d.qvel[self._ball_dadr : self._ball_dadr + 3])
-        if speed < 0.02 and not self._ball_near_hand():
-            self._rest_since = self._rest_since if self._rest_since is not None else self.twin.time
-            if self.twin.time - self._rest_since >= self.config.settle_ball_time:
-                self._outcome = self._where_ball()
-        else:
-            self._rest_since = None
-        if self.twin.time - self._released_at > 5.0:  # still rolling (or stuck in the hand) after 5 s
-            self._outcome = self._where_ball()
-
-    def _where_ball(self) -> str:
-        p = self.twin.data.xpos[self._ball_body]
-        for b, c in self._box_pos.items():
-            inside = (abs(p[0] - c[0]) < model.BOX_INNER_HALF and abs(p[1] - c[1]) < model.BOX_INNER_HALF
-                      and p[2] < c[2] + model.BOX_HEIGHT)  # fmt: skip
-            if inside:
-                return b
-        return "missed"
+    model = property(lambda self: self.twin.model, doc="The MuJoCo model (``mujoco.MjModel``), as ``MujocoEnv``.")
+    data = property(lambda self: self.twin.data, doc="The MuJoCo data (``mujoco.MjData``), as ``MujocoEnv``.")
+    ticks_per_step = property(lambda self: self.config.ticks_per_step, doc="100 ms ticks per ``step``.")
+    controls_per_tick = property(lambda self: self.arm.controls_per_tick, doc="Control periods per tick.")
+    outcome = property(lambda self: self.ball.outcome, doc='"A", "B", "missed" once the ball rests, else None.')
+    ended = property(lambda self: self._ended, doc="The episode has ended: ``step`` raises until ``reset``.")
+    scores = property(lambda self: self.board.scores, doc="The points of box A and box B.")
+    estimator = property(lambda self: self.senses.estimator, doc="The mood estimator of this episode.")
+    face_classifier = property(lambda self: self.senses.face_classifier, doc="The classifier of the face crops.")
+    face_images = property(lambda self: self.senses.face_images, doc="The person shows face crops.")
+    use_body = property(lambda self: self.senses.use_body, doc="The body channel is perceived.")
+    use_face = property(lambda self: self.senses.use_face, doc="The face channel is perceived.")
+    face_stride = property(lambda self: self.senses.face_stride, doc="Faces of every k-th tick are read.")
+    real_faces = property(lambda self: self.senses.real_faces, doc="Real photographs instead of cartoons.")
 
     def _get_obs(self) -> dict[str, Any]:
-        twin = self.twin
-        over = self._settled_over
+        twin, board = self.twin, self.board
+        over = board.settled_over
         obs: dict[str, Any] = {
-            "p_positive": np.array([self._p_positive]),
-            "mood": int(self._mood),
-            "body_state": int(self._body_state),
+            "p_positive": np.array([board.p_positive]),
+            "mood": int(board.mood),
+            "body_state": int(board.body_state),
             "hover": HOVER_A if over == "A" else HOVER_B if over == "B" else HOVER_NONE,
-            "dwell": np.array([twin.time - self._settled_since if over is not None else 0.0]),
-            "scores": np.array([self.scores["A"], self.scores["B"]]),
+            "dwell": np.array([board.dwell(twin.time)]),
+            "scores": np.array([board.scores["A"], board.scores["B"]]),
             "hand_pos": twin.site_pose("left_hand")[:3, 3].copy(),
-            "holding": int(self._holding()),
+            "holding": int(self.ball.holding()),
             "time": np.array([twin.time - self._game_t0]),
         }
         if self.obs_mode == "full":
@@ -623,32 +380,28 @@ class GuessingGameEnv(gym.Env):
         return obs
 
     def _info(self) -> dict[str, Any]:
-        released = None if self._released_at is None else self._released_at - self._game_t0
+        p = self.person
         return {
-            "preferred_box": self.person.preferred_box if self.person else None,
-            "outcome": self._outcome,
-            "decision_time": released,
-            "true_mood": self.person.mood if self.person else None,
+            "preferred_box": p.preferred_box if p else None,
+            "outcome": self.outcome,
+            "decision_time": self._game_time(self.ball.released_at),
+            "true_mood": p.mood if p else None,
             "scores": dict(self.scores),
-            "traits": {f.name: float(getattr(self.person.traits, f.name)) for f in fields(self.person.traits)}
-            if self.person
-            else {},
+            "traits": {f.name: float(getattr(p.traits, f.name)) for f in fields(p.traits)} if p else {},
         }
+
+    def _game_time(self, t: float | None) -> float | None:
+        return None if t is None else t - self._game_t0
 
     def snapshot(self) -> GameSnapshot:
         """The game's state now, for recorders and viewers (read-only: changing it changes nothing)."""
         if self.person is None:
             raise RuntimeError("call reset() before snapshot()")
-        return GameSnapshot(
-            game_time=self.twin.time - self._game_t0,
-            p_positive=self._p_positive,
-            body_state=self._body_state,
-            scores=dict(self.scores),
-            decision_time=None if self._released_at is None else self._released_at - self._game_t0,
-            outcome=self._outcome,
-            preferred_box=self.person.preferred_box,
-            true_mood=self.person.mood,
-        )
+        b = self.board
+        return GameSnapshot(game_time=self.twin.time - self._game_t0, p_positive=b.p_positive,
+                            body_state=b.body_state, scores=dict(b.scores),
+                            decision_time=self._game_time(self.ball.released_at), outcome=self.outcome,
+                            preferred_box=self.person.preferred_box, true_mood=self.person.mood)  # fmt: skip
 
     def command(self, utterance: str):
         """A voice command (thesis Appendix A) as an env-level event; returns the robot's ``Reply``.
@@ -656,12 +409,17 @@ class GuessingGameEnv(gym.Env):
         Before the first step and after the episode has ended, the robot carries the command out on the twin
         ("Bye bye" waves, "Set home" goes home, ...). While a game is running it declines (no state changes):
         the game's own actions move the hand.
+
+        Raises:
+            EnvError: ``utterance`` is not a string.
         """
         from seamless_sim.voice import Reply
 
+        if not isinstance(utterance, str):
+            raise EnvError(f"command() takes the utterance as a string, got {type(utterance).__name__}")
         if self.person is None:
             raise RuntimeError("call reset() before command()")
-        if self._n_steps > 0 and self._outcome is None:
+        if self._n_steps > 0 and self.outcome is None:
             return Reply("I am playing the guessing game; let me finish first.", None, False)
         return self.voice.hear(utterance)
 
@@ -670,90 +428,28 @@ class GuessingGameEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array' or 'human'")
             return None
-        callback = _person_drawer(self) if self.show_person else None
         if self.render_mode == "human":
-            return self._show()
-        return self.twin.render(self.camera, width=self.width, height=self.height, scene_callback=callback)
-
-    def _show(self) -> None:
-        """render_mode="human": MuJoCo's interactive viewer (needs a display), synced every call."""
-        import os
-
-        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            raise RuntimeError("render_mode='human' needs a display (DISPLAY is not set); use 'rgb_array'")
-        if self._viewer is None:
-            import mujoco.viewer
-
-            self._viewer = mujoco.viewer.launch_passive(self.twin.model, self.twin.data)
-        self._viewer.sync()
+            return self.view.show()
+        return self.view.frame(self.person_world_points() if self.show_person else None)
 
     def person_world_points(self) -> tuple[np.ndarray, list[tuple[int, int]]] | None:
-        """The person's latest skeleton frame in the robot (world) frame, and its tracked bones.
+        """The person's latest skeleton frame in the robot (world) frame and its tracked bones (None before).
 
-        The synthetic person stands in front of the ``kinect`` camera; Kinect camera space (x right, y up,
-        z away from the camera) maps onto the MuJoCo camera frame (x right, y up, looking along -z).
-
-        Returns:
-            (25, 3) joint positions [m] and the list of (i, j) bones with both ends tracked; None before the
-            first frame.
+        The synthetic person stands in front of the ``kinect`` camera (:func:`envs.game.view.person_in_world`).
         """
-        chunk = self._last_chunk
-        if chunk is None or len(chunk.skeleton.t) == 0:
-            return None
-        xyz = chunk.skeleton.xyz[-1]
-        tracked = chunk.skeleton.tracked[-1]
-        d = self.twin.data
-        cam = self.twin.model.camera("kinect").id
-        R = d.cam_xmat[cam].reshape(3, 3)
-        world = d.cam_xpos[cam] + (np.nan_to_num(xyz) * [1.0, 1.0, -1.0]) @ R.T
-        return world, [(a, b) for a, b in BONES if tracked[a] and tracked[b]]
+        return person_in_world(self.twin, self.senses.person_in_camera())
 
     def close(self) -> None:
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
+        self.view.close()
         self.twin.close()
+        self._closed = True
 
 
-
-
-@functools.cache
-def _face_classifier(name: str):
-    """A shipped face CNN by name, loaded once per process, one torch thread (one env per core)."""
-    from perception.face import FaceClassifier
-
-    return FaceClassifier.load(name, num_threads=1)
-
-
-_BONE_NAMES = (
-    ("SpineBase", "SpineMid"), ("SpineMid", "SpineShoulder"), ("SpineShoulder", "Neck"), ("Neck", "Head"),
-    ("SpineShoulder", "ShoulderLeft"), ("ShoulderLeft", "ElbowLeft"), ("ElbowLeft", "WristLeft"),
-    ("WristLeft", "HandLeft"), ("HandLeft", "HandTipLeft"), ("WristLeft", "ThumbLeft"),
-    ("SpineShoulder", "ShoulderRight"), ("ShoulderRight", "ElbowRight"), ("ElbowRight", "WristRight"),
-    ("WristRight", "HandRight"), ("HandRight", "HandTipRight"), ("WristRight", "ThumbRight"),
-    ("SpineBase", "HipLeft"), ("HipLeft", "KneeLeft"), ("KneeLeft", "AnkleLeft"), ("AnkleLeft", "FootLeft"),
-    ("SpineBase", "HipRight"), ("HipRight", "KneeRight"), ("KneeRight", "AnkleRight"), ("AnkleRight", "FootRight"),
-)  # fmt: skip
-BONES = tuple((KINECT_JOINTS.index(a), KINECT_JOINTS.index(b)) for a, b in _BONE_NAMES)  # Kinect V2 skeleton
-
-
-def _person_drawer(env: GuessingGameEnv):
-    """A scene callback drawing the person's latest skeleton as capsules in front of the kinect camera."""
-    import mujoco
-
-    pts = env.person_world_points()
-    if pts is None:
-        return None
-    world, bones = pts
-
-    def draw(scene: Any) -> None:
-        for a, b in bones:
-            if scene.ngeom >= scene.maxgeom:
-                break
-            g = scene.geoms[scene.ngeom]
-            mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.zeros(9),
-                                np.array([0.95, 0.75, 0.55, 1.0], dtype=np.float32))  # fmt: skip
-            mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.03, world[a], world[b])
-            scene.ngeom += 1
-
-    return draw
+def _check_seed(seed: Any) -> None:
+    """Raise ``EnvError`` unless ``seed`` is None or an int >= 0 (numpy's seeds)."""
+    if seed is None:
+        return
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise EnvError(f"seed must be a non-negative int or None, got {seed!r}")
+    if seed < 0:
+        raise EnvError(f"seed must be a non-negative int or None (numpy's seeds), got {seed}")

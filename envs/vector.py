@@ -14,14 +14,12 @@ from envs.guessing_game_v0 import GuessingGameEnv
 from envs.physics import CpuPhysics
 from envs.shards import WORKER_CONTEXTS, WorkerPool
 from perception.estimator import MoodEstimator
-from perception.thesis import FER_CLASSES, STATE_PERIOD
 
 __all__ = ["FACE_BATCHING", "GuessingGameJointVectorEnv", "GuessingGameVectorEnv"]
 
 FACE_BATCHING = ("per_env", "batched")
 # A vector step's results per game, unbatched: observations, rewards, terminations, truncations, infos.
 _StepResult = tuple[list[Any], np.ndarray, np.ndarray, np.ndarray, list[list[dict[str, Any]]]]
-_NEUTRAL = FER_CLASSES.index("neutral")
 
 
 class GuessingGameVectorEnv(VectorEnv):
@@ -137,10 +135,13 @@ class GuessingGameVectorEnv(VectorEnv):
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             seeds = [int(seed) + i for i in range(self.num_envs)]
-        else:
+        elif isinstance(seed, (list, tuple)):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise EnvError(f"seed list must have num_envs={self.num_envs} entries, got {len(seeds)}")
+        else:
+            raise EnvError(f"seed must be a non-negative int, a list of num_envs={self.num_envs} seeds or None, "
+                           f"got {seed!r}")  # fmt: skip
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if mask is None:
@@ -155,12 +156,16 @@ class GuessingGameVectorEnv(VectorEnv):
 
     def step(self, actions: Any):
         """Step every sub-env with its action (see the class docstring for the autoreset modes)."""
+        games = self._live_games()
         if not self._was_reset:
             raise RuntimeError("call reset() before step()")
-        acts = list(iterate(self.action_space, actions))
+        try:
+            acts = list(iterate(self.action_space, actions))
+        except TypeError:  # a scalar or None: nothing to iterate over
+            raise EnvError(f"actions must hold num_envs={self.num_envs} actions (one row per sub-env), "
+                           f"got {type(actions).__name__} {actions!r}") from None  # fmt: skip
         if len(acts) != self.num_envs:
             raise EnvError(f"actions must hold num_envs={self.num_envs} actions, got {len(acts)}")
-        games = self._live_games()
         bad_action, ended = games.problems(acts)
         problem = bad_action or ended  # a refused action first, as the checks run in that order
         if problem is not None:
@@ -338,32 +343,26 @@ class _Games:
         if not live:
             return
         faces = [c.faces for _, c in live]
-        head = self.envs[0]
-        if self.face_batching == "batched" and head.face_images and head.use_face:
-            faces = self._scored_faces(live)
         estimators = [self.envs[i].estimator for i, _ in live]
-        ests = MoodEstimator.push_many(estimators, [c.skeleton for _, c in live], faces)
+        head = self.envs[0]
+        scores = None
+        if self.face_batching == "batched" and head.face_images and head.use_face:
+            scores = self._batched_scores(estimators, faces, head.face_classifier)
+        ests = MoodEstimator.push_many(estimators, [c.skeleton for _, c in live], faces, scores)
         for (i, _), est in zip(live, ests, strict=True):
             self.envs[i].score_steps(est)
 
-    def _scored_faces(self, live: list[tuple[int, Any]]) -> list[Any]:
-        """Every game's faces of the step with their FER scores from one face-CNN call for all games."""
-        picks, images = [], []
-        for i, chunk in live:
-            pick = _frames_to_classify(chunk.faces, self.envs[i].face_stride)
-            picks.append(pick)
-            images.append(chunk.faces.images[pick])
-        all_images = np.concatenate(images) if images else np.zeros((0, 48, 48), np.uint8)
-        # One CNN call for every game's faces (the games share the process-wide classifier).
-        scores = self.envs[0].estimator.classifier.predict_proba(all_images)
-        out, start = [], 0
-        for (_, chunk), pick in zip(live, picks, strict=True):
-            rows = np.zeros((len(chunk.faces), scores.shape[1]))
-            rows[:, _NEUTRAL] = 1.0  # frames the estimator does not classify (as FaceClassifier.classify marks them)
-            rows[pick] = scores[start : start + pick.size]
-            start += pick.size
-            out.append(chunk.faces.with_scores(rows))
-        return out
+    @staticmethod
+    def _batched_scores(estimators: list[MoodEstimator], faces: list[Any], classifier: Any) -> list[np.ndarray]:
+        """Each game's FER scores of the frames its estimator would classify, from one classifier call for all.
+
+        The games share the process-wide classifier; each estimator says which of its frames it would read.
+        """
+        picks = [est.frames_to_classify(f) for est, f in zip(estimators, faces, strict=True)]
+        images = [f.images[p] for f, p in zip(faces, picks, strict=True)]
+        scores = classifier.predict_proba(np.concatenate(images))
+        bounds = np.cumsum([0, *(p.size for p in picks)])
+        return [scores[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
 
     def render(self) -> tuple[Any, ...]:
         """One ``rgb_array`` frame per game."""
@@ -427,16 +426,4 @@ class GuessingGameJointVectorEnv(GuessingGameVectorEnv):
     """
 
     env_class = GuessingGameJointEnv
-
-
-def _frames_to_classify(faces: Any, face_stride: int) -> np.ndarray:
-    """Indices of the face frames a game's estimator classifies: detected, on every ``face_stride``-th step.
-
-    The game's estimator classifies the last detected face of each 100 ms step whose index is a multiple of
-    ``face_stride``; its persons show one face per step, so this is every detected face on those steps.
-    """
-    step = np.floor(faces.t / STATE_PERIOD + 1e-6).astype(np.int64)
-    detected = np.ones(len(faces), dtype=bool) if faces.detected is None else faces.detected
-    ok = detected & (step % face_stride == 0)
-    return np.flatnonzero(ok)
 

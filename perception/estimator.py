@@ -8,7 +8,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -20,15 +20,21 @@ from perception.streams.face import FaceSequence
 from perception.streams.skeleton import SkeletonSequence
 from perception.thesis import FER_CLASSES, STATE_PERIOD
 
-if TYPE_CHECKING:
-    from perception.face import FaceClassifier  # torch: imported on first use only
-
-__all__ = ["MODELS", "MoodEstimate", "MoodEstimator", "face_rows"]
+__all__ = ["MODELS", "FaceScorer", "MoodEstimate", "MoodEstimator", "face_rows"]
 
 _log = logging.getLogger(__name__)
 _N_CLASSES = len(FER_CLASSES)
 _STEP_EPS = 1e-6  # fraction of a step: float slack when assigning frame times to steps (as perception.lma)
 MODELS = ("thesis", "fusion")  # MoodEstimator(model=...): MoodHMM (default) or MoodFusionHMM
+
+
+@runtime_checkable
+class FaceScorer(Protocol):
+    """What reads face crops: ``perception.face.FaceClassifier``, or any object with this method."""
+
+    def predict_proba(self, images: NDArray[np.uint8]) -> NDArray[np.float64]:
+        """FER scores (M, 7) of face crops (M, 48, 48), rows in :data:`perception.thesis.FER_CLASSES` order."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -119,7 +125,8 @@ class MoodEstimator:
     Args:
         hmm: The mood model, a :class:`~perception.mood.MoodHMM` or a
             :class:`~perception.mood.MoodFusionHMM`; default the ``model``'s with its default parameters.
-        classifier: Face CNN for face images; None loads the shipped checkpoint on first need.
+        classifier: Reads the face images (a :class:`FaceScorer`, e.g. a ``FaceClassifier``); None loads the
+            shipped real-camera checkpoint on first need.
         model: ``"thesis"`` (default: :class:`~perception.mood.MoodHMM`, face -> transitions, Eq. 3-5..3-8)
             or ``"fusion"`` (:class:`~perception.mood.MoodFusionHMM`, face as a second observation); must
             agree with ``hmm`` when both are given.
@@ -137,7 +144,7 @@ class MoodEstimator:
     def __init__(
         self,
         hmm: MoodHMM | MoodFusionHMM | None = None,
-        classifier: FaceClassifier | None = None,
+        classifier: FaceScorer | None = None,
         *,
         model: str | None = None,
         use_body: bool = True,
@@ -191,8 +198,8 @@ class MoodEstimator:
     # ------------------------------------------------------------------------------------------ helpers
 
     @property
-    def classifier(self) -> FaceClassifier:
-        """The face CNN (loaded on first use)."""
+    def classifier(self) -> FaceScorer:
+        """The face classifier (the shipped CNN is loaded on first use)."""
         if self._classifier is None:
             from perception.face import FaceClassifier
 
@@ -212,7 +219,7 @@ class MoodEstimator:
         pick = _pick_frames(step, usable, self.faces_per_step)
         if pick.size == 0:
             return np.zeros((n_steps, _N_CLASSES))
-        if faces.scores is not None and (self.use_given_scores or faces.images is None):
+        if faces.scores is not None and (self.use_given_scores or self._scores_pushed or faces.images is None):
             sc = faces.scores[pick]
         elif faces.images is not None:
             sc = self.classifier.predict_proba(faces.images[pick])
@@ -275,25 +282,57 @@ class MoodEstimator:
         self._pending_faces: list[FaceSequence] = []
         self._done: list[MoodEstimate] = []
         self._n_steps = 0
+        self._scores_pushed = False  # push(face_scores=...) gave the scores of the frames it would classify
 
     @property
     def n_steps(self) -> int:
         """Steps emitted so far (online)."""
         return self._n_steps
 
+    def frames_to_classify(self, faces: FaceSequence) -> NDArray[np.intp]:
+        """Indices of the frames of a chunk about to be pushed whose images this estimator would classify.
+
+        Detected frames on every ``face_stride``-th step, the last ``faces_per_step`` of each step, when the
+        face channel is on and the chunk has images the estimator reads (not its own scores). A caller that
+        runs one classifier call for many estimators gives each one these frames' scores in :meth:`push`.
+
+        Raises:
+            MalformedInputError: The step grid is not known yet (no ``t0`` and nothing pushed).
+        """
+        if not self.use_face or len(faces) == 0 or faces.images is None:
+            return np.zeros(0, dtype=np.intp)
+        if faces.scores is not None and self.use_given_scores:
+            return np.zeros(0, dtype=np.intp)
+        if self._t0 is None:
+            raise MalformedInputError(
+                "frames_to_classify needs the step grid: give t0, or push skeleton frames first"
+            )
+        step = _step_index(faces.t, self._t0)
+        usable = faces.detected.copy()
+        if self.face_stride > 1:
+            usable &= step % self.face_stride == 0
+        return _pick_frames(step, usable, self.faces_per_step)
+
     def push(
-        self, skeleton: SkeletonSequence | None = None, faces: FaceSequence | None = None
+        self,
+        skeleton: SkeletonSequence | None = None,
+        faces: FaceSequence | None = None,
+        *,
+        face_scores: ArrayLike | None = None,
     ) -> MoodEstimate:
         """Feed the next chunk of either stream or both; returns the steps that became final.
 
         Args:
             skeleton: New skeleton frames (later than every frame pushed before), or None.
             faces: New face frames (later than those pushed before), or None.
+            face_scores: FER scores (K, 7) of ``faces.images[self.frames_to_classify(faces)]``, computed by the
+                caller (one classifier call for many estimators); None: the estimator classifies them. Give
+                them on every push or on none.
 
         Returns:
             The newly final steps (possibly none), ``path`` None.
         """
-        self._queue_faces(faces)
+        self._queue_faces(faces, face_scores)
         if skeleton is None:
             return _empty_estimate()
         return self._absorb(self._tracker.push(skeleton))
@@ -303,34 +342,57 @@ class MoodEstimator:
         estimators: Sequence[MoodEstimator],
         skeletons: Sequence[SkeletonSequence | None],
         faces: Sequence[FaceSequence | None],
+        face_scores: Sequence[ArrayLike | None] | None = None,
     ) -> list[MoodEstimate]:
-        """``[e.push(s, f) for e, s, f in zip(...)]`` with one body-state feature pass for all estimators.
+        """``[e.push(s, f, face_scores=c) for e, s, f, c in zip(...)]`` with one body-state feature pass.
 
         Each estimator's result is bit for bit its own :meth:`push`'s
-        (:meth:`~perception.states.BodyStateTracker.push_many`); the face CNN and the HMM still run per
-        estimator. For many independent persons at once, e.g. one per game of a vector env.
+        (:meth:`~perception.states.BodyStateTracker.push_many`); the HMM runs per estimator, and so does the
+        face classifier unless ``face_scores`` (one entry per estimator, see :meth:`push`) gives the scores.
+        For many independent persons at once, e.g. one per game of a vector env.
 
         Raises:
             ValueError: The three sequences differ in length, or a skeleton chunk is not later than its
                 estimator's last frame (then no estimator has taken anything).
         """
-        if not len(estimators) == len(skeletons) == len(faces):
+        scores = [None] * len(faces) if face_scores is None else list(face_scores)
+        if not len(estimators) == len(skeletons) == len(faces) == len(scores):
             raise ValueError(
-                f"{len(estimators)} estimators, {len(skeletons)} skeleton and {len(faces)} face chunks"
+                f"{len(estimators)} estimators, {len(skeletons)} skeleton and {len(faces)} face chunks, "
+                f"{len(scores)} face score sets"
             )
         body = [i for i, sk in enumerate(skeletons) if sk is not None]
         trackers = [estimators[i]._tracker for i in body]
         states = BodyStateTracker.push_many(trackers, [skeletons[i] for i in body])
         new = dict(zip(body, states, strict=True))
         out = []
-        for i, (est, fc) in enumerate(zip(estimators, faces, strict=True)):
-            est._queue_faces(fc)
+        for i, (est, fc, sc) in enumerate(zip(estimators, faces, scores, strict=True)):
+            est._queue_faces(fc, sc)
             out.append(est._absorb(new[i]) if i in new else _empty_estimate())
         return out
 
-    def _queue_faces(self, faces: FaceSequence | None) -> None:
-        if faces is not None and len(faces):
-            self._pending_faces.append(faces)
+    def _queue_faces(self, faces: FaceSequence | None, scores: ArrayLike | None = None) -> None:
+        if faces is None or not len(faces):
+            if scores is not None and np.asarray(scores).size:
+                raise MalformedInputError("face_scores given without face frames")
+            return
+        if scores is not None:
+            faces = self._with_pushed_scores(faces, np.asarray(scores, dtype=np.float64))
+        self._pending_faces.append(faces)
+
+    def _with_pushed_scores(self, faces: FaceSequence, scores: NDArray[np.float64]) -> FaceSequence:
+        """``faces`` with ``scores`` on the frames :meth:`frames_to_classify` picks (one-hot neutral elsewhere)."""
+        pick = self.frames_to_classify(faces)
+        if scores.shape != (pick.size, _N_CLASSES):
+            raise MalformedInputError(
+                f"face_scores must have shape ({pick.size}, {_N_CLASSES}) (the frames_to_classify of the chunk), "
+                f"got {scores.shape}"
+            )
+        rows = np.zeros((len(faces), _N_CLASSES))
+        rows[:, FER_CLASSES.index("neutral")] = 1.0  # never classified (as FaceClassifier.classify marks them)
+        rows[pick] = scores
+        self._scores_pushed = True
+        return faces.with_scores(rows)
 
     def flush(self) -> MoodEstimate:
         """End of stream: return the steps still waiting for future skeleton data."""

@@ -309,11 +309,19 @@ class Twin:
         """The six joint angles (6,) of one arm in [rad], thesis convention."""
         return self.joint_positions(robot.arm_joint_names(arm))
 
-    def site_pose(self, site: str) -> np.ndarray:
-        """Pose (4, 4) of ``head``, ``left_hand`` or ``right_hand`` in the robot (world) frame."""
+    def site_id(self, site: str) -> int:
+        """MuJoCo id of the site ``head``, ``left_hand`` or ``right_hand`` (its row of ``data.site_xpos``).
+
+        Raises:
+            NotFoundError: Another name (the message lists the valid ones).
+        """
         if site not in self._site:
             raise NotFoundError("site", site, self._site)
-        s = self._site[site]
+        return self._site[site]
+
+    def site_pose(self, site: str) -> np.ndarray:
+        """Pose (4, 4) of ``head``, ``left_hand`` or ``right_hand`` in the robot (world) frame."""
+        s = self.site_id(site)
         T = np.eye(4)
         T[:3, :3] = self.data.site_xmat[s].reshape(3, 3)
         T[:3, 3] = self.data.site_xpos[s]

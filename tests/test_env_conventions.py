@@ -111,3 +111,64 @@ def test_joint_env_validates_dtype_and_shape(bad):
     with pytest.raises(ValueError):
         env.step(bad)
     env.close()
+
+
+# Bad calls grouped by cause: each raises the project's error (EnvError, a ValueError) or a RuntimeError with a
+# one-line message that says what is wrong, never a foreign exception type or a misleading reason.
+@pytest.mark.parametrize("seed", [-1, 1.5, "3", True])
+def test_a_seed_numpy_refuses_raises_env_error(seed):
+    env = gym.make("Seamless/GuessingGame-v0", **FAST)
+    with pytest.raises(envs.EnvError, match="seed must be a non-negative int") as info:
+        env.reset(seed=seed)
+    assert "\n" not in str(info.value)
+    env.reset(seed=0)  # the env is still usable
+    env.close()
+
+
+@pytest.mark.parametrize("utterance", [None, 3, b"Hello"])
+def test_command_needs_a_string(utterance):
+    env = gym.make("Seamless/GuessingGame-v0", **FAST)
+    env.reset(seed=0)
+    with pytest.raises(envs.EnvError, match="utterance as a string"):
+        env.unwrapped.command(utterance)
+    assert env.unwrapped.command("Hello").text  # still answers a real command
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_step_and_reset_after_close_say_the_env_is_closed(env_id):
+    env = gym.make(env_id, **FAST)
+    env.reset(seed=0)
+    env.close()
+    with pytest.raises(RuntimeError, match="closed env"):
+        env.step(env.action_space.sample())
+    with pytest.raises(RuntimeError, match="closed env"):
+        env.reset(seed=0)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_model_and_data_as_mujoco_env(env_id):
+    import mujoco
+
+    env = gym.make(env_id, **FAST)
+    env.reset(seed=0)
+    u = env.unwrapped
+    assert isinstance(u.model, mujoco.MjModel) and isinstance(u.data, mujoco.MjData)
+    assert u.model is u.twin.model and u.data is u.twin.data
+    t0 = u.data.time
+    env.step(env.action_space.sample())
+    assert u.data.time == pytest.approx(t0 + u.dt)  # the live data, not a copy
+    env.close()
+
+
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep", "Disabled"])
+def test_vector_env_declares_its_autoreset_mode(mode):
+    from gymnasium.vector import AutoresetMode
+
+    venv = gym.make_vec("Seamless/GuessingGame-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        autoreset_mode=mode, **FAST)
+    assert venv.metadata["autoreset_mode"] == AutoresetMode(mode)
+    assert isinstance(venv.metadata["autoreset_mode"], AutoresetMode)
+    venv.close()
+    # the class default, for wrappers that read it before an instance exists
+    assert type(venv).metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP

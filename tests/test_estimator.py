@@ -341,3 +341,41 @@ def test_many_estimators_at_once_equal_each_on_its_own():
     assert steps > 150
     with pytest.raises(ValueError, match="2 estimators, 1 skeleton"):
         MoodEstimator.push_many(together[:2], [None], [None, None])
+
+
+def test_frames_to_classify_and_pushed_scores_equal_its_own_classification(recording):
+    # One caller classifies the frames the estimator would classify (frames_to_classify) and pushes the scores:
+    # the estimate is bit for bit the one of the estimator classifying them itself, with the same classifier.
+    clf = _CountingClassifier()
+    own = MoodEstimator(classifier=clf, use_given_scores=False, face_stride=2, faces_per_step=2, t0=0.0)
+    given = MoodEstimator(classifier=_FailingClassifier(), use_given_scores=False, face_stride=2,
+                          faces_per_step=2, t0=0.0)  # fmt: skip
+    sk, fc = recording.skeleton, recording.faces
+    n_picked = 0
+    outs_own, outs_given = [], []
+    for a in np.arange(0.0, 15.0, 0.5):
+        sk_c, fc_c = sk[(sk.t >= a) & (sk.t < a + 0.5)], fc.select((fc.t >= a) & (fc.t < a + 0.5))
+        pick = given.frames_to_classify(fc_c)
+        steps = np.floor(fc_c.t[pick] / 0.1 + 1e-6).astype(int)
+        assert (steps % 2 == 0).all() and fc_c.detected[pick].all()
+        assert (np.bincount(steps) <= 2).all()  # at most faces_per_step frames per step
+        n_picked += pick.size
+        scores = _CountingClassifier().predict_proba(fc_c.images[pick])
+        outs_given.append(given.push(sk_c, fc_c, face_scores=scores))
+        outs_own.append(own.push(sk_c, fc_c))
+    a, b = MoodEstimate.concatenate(outs_own), MoodEstimate.concatenate(outs_given)
+    assert len(a) > 100 and clf.seen <= n_picked and clf.seen > 0
+    for x, y in ((a.states, b.states), (a.face, b.face), (a.p_positive, b.p_positive)):
+        assert np.array_equal(x, y)
+    with pytest.raises(MalformedInputError, match=r"face_scores must have shape \(\d+, 7\)"):
+        given.push(None, fc_c, face_scores=np.zeros((pick.size + 1, 7)))
+    # Without the face channel, or when the stream's own scores are read, nothing is classified.
+    assert MoodEstimator(use_face=False, t0=0.0).frames_to_classify(fc).size == 0
+    assert MoodEstimator(t0=0.0).frames_to_classify(fc).size == 0  # the recording carries scores
+    with pytest.raises(MalformedInputError, match="step grid"):
+        MoodEstimator(use_given_scores=False).frames_to_classify(fc)
+
+
+class _FailingClassifier:
+    def predict_proba(self, images):
+        raise AssertionError("the estimator classified faces it was given scores for")

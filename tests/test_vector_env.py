@@ -386,3 +386,65 @@ def test_an_interrupted_call_leaves_the_workers_refusing_further_calls(monkeypat
     finally:
         venv.close()
     assert venv.closed
+
+
+@pytest.mark.parametrize("actions", [0, None, 1.5])
+def test_scalar_or_none_actions_raise_env_error(actions):
+    venv = gym.make_vec("Seamless/GuessingGame-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        face_images=False)
+    venv.reset(seed=0)
+    with pytest.raises(envs.EnvError, match="num_envs=2 actions") as info:
+        venv.step(actions)
+    assert "\n" not in str(info.value)
+    venv.step(np.array([0, 1]))  # nothing moved: the env still steps
+    venv.close()
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5])
+def test_vector_reset_refuses_bad_seeds(seed):
+    venv = gym.make_vec("Seamless/GuessingGame-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        face_images=False)
+    with pytest.raises(envs.EnvError, match="seed"):
+        venv.reset(seed=seed)
+    venv.close()
+
+
+class _GreyClassifier:
+    """A face classifier whose score row depends on its image alone (so batching cannot change a bit)."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def predict_proba(self, images):
+        self.calls += 1
+        g = images.reshape(len(images), -1).mean(axis=1) / 255.0
+        p = np.full((len(images), 7), 0.05)
+        p[:, 3] = 2.0 * g  # brighter cartoons read as happier
+        p[:, 4] = 1.0 - g
+        return p / p.sum(axis=1, keepdims=True)
+
+
+def test_face_classifier_argument_and_one_batched_call_per_step():
+    # A user's classifier replaces the shipped CNN in every game; batched, the vector env makes one call per
+    # step for all games, and since this classifier scores each image on its own the episodes equal per-env ones.
+    runs = {}
+    for batching in ("per_env", "batched"):
+        clf = _GreyClassifier()
+        venv = gym.make_vec("Seamless/GuessingGame-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                            face_batching=batching, face_classifier=clf)  # fmt: skip
+        assert all(e.face_classifier is clf and e.estimator is None for e in venv.unwrapped.envs)
+        obs, _ = venv.reset(seed=7)
+        rec = []
+        for _ in range(12):
+            obs, r, te, tr, _ = venv.step(np.array([0, 1, 0]))
+            rec.append((obs["p_positive"].copy(), obs["body_state"].copy(), r.copy()))
+        runs[batching] = (rec, clf.calls)
+        venv.close()
+    (a, calls_per_env), (b, calls_batched) = runs["per_env"], runs["batched"]
+    assert calls_batched == 12 and calls_per_env > calls_batched
+    for x, y in zip(a, b, strict=True):
+        for u, v in zip(x, y, strict=True):
+            assert np.array_equal(u, v)
+    assert any((x[0] != 0.5).any() for x in a)  # the faces were read
+    with pytest.raises(envs.EnvError, match="predict_proba"):
+        gym.make("Seamless/GuessingGame-v0", face_classifier=object())
