@@ -2,7 +2,8 @@
 
 A policy is called as ``policy(obs, info) -> action``. Policies never read ``info["preferred_box"]`` (the hidden
 preference; tests enforce it): they see only what the robot perceives. :func:`make_policy` also loads a user's
-policy (``"MODULE:CALLABLE"``) or a saved Stable-Baselines3 model (``"sb3:ALGO:MODEL.zip"``), for both envs.
+policy (``"MODULE:CALLABLE"``), a learned policy in the safe format (``"ppo:POLICY.json"``) or, only when trusted,
+a Stable-Baselines3 zip (``"sb3:ALGO:MODEL.zip"``), for both envs.
 """
 
 from __future__ import annotations
@@ -22,7 +23,11 @@ from envs.errors import EnvError
 from envs.guessing_game_v0 import ACTION_A, ACTION_B, ACTION_RELEASE, HOVER_NONE
 from seamless_sim.errors import InvalidInputError
 
-__all__ = ["POLICIES", "RandomPolicy", "SB3Policy", "ThesisPolicy", "make_policy"]
+__all__ = ["PICKLE_RISK", "POLICIES", "RandomPolicy", "SB3Policy", "ThesisPolicy", "make_policy"]
+
+# Why an SB3 zip needs the trust flag, for its help and error texts.
+PICKLE_RISK = ("a Stable-Baselines3 .zip stores Python objects with cloudpickle, and loading it runs any code "
+               "placed in it")  # fmt: skip
 
 
 class ThesisPolicy:
@@ -125,23 +130,28 @@ class SB3Policy:
 POLICIES = {"thesis": ThesisPolicy, "random": RandomPolicy}
 
 
-def make_policy(name: str, seed: int | None = None, *, action_space: Any = None, **kwargs: Any):
+def make_policy(name: str, seed: int | None = None, *, action_space: Any = None, trust_pickle: bool = False,
+                **kwargs: Any):  # fmt: skip
     """Build a policy for one episode.
 
     Args:
         name: ``"thesis"``, ``"random"`` (seeded with ``seed``; uniform joint targets for a Box
             ``action_space``), ``"MODULE:CALLABLE"`` (imported, with the working directory on the path; a class
             is instantiated once per episode with ``kwargs``, any other callable is used as
-            ``policy(obs, info) -> action`` for every episode), or ``"sb3:ALGO:MODEL.zip"`` (a saved
-            Stable-Baselines3 model, e.g. ``sb3:PPO:ppo_game.zip``; loading it sets torch to one thread in
+            ``policy(obs, info) -> action`` for every episode), ``"ppo:POLICY.json"`` (a learned policy saved
+            as a JSON config and a weights-only ``.pt`` file, :mod:`envs.saved_policy`: nothing in it can run
+            code), or ``"sb3:ALGO:MODEL.zip"`` (a saved Stable-Baselines3 model, e.g. ``sb3:PPO:ppo_game.zip``;
+            only with ``trust_pickle=True``, see :data:`PICKLE_RISK`; loading it sets torch to one thread in
             this process, see :class:`SB3Policy`).
         seed: The episode's seed.
         action_space: The env's action space (``random`` samples it; ``thesis`` needs ``Discrete(3)``).
+        trust_pickle: Allow ``sb3:`` zips, whose loading runs code stored in the file: only for files you made
+            or trust.
         kwargs: Keyword arguments of a policy class.
 
     Raises:
-        InvalidInputError: Unknown name, a module or attribute that does not import, or a policy that does not
-            fit the action space.
+        InvalidInputError: Unknown name, a module or attribute that does not import, a policy that does not
+            fit the action space, or an ``sb3:`` zip without ``trust_pickle``.
     """
     if name == "random":
         kwargs.setdefault("rng", np.random.default_rng(seed))
@@ -155,7 +165,17 @@ def make_policy(name: str, seed: int | None = None, *, action_space: Any = None,
         algo, _, path = name[4:].partition(":")
         if not algo or not path:
             raise InvalidInputError(f"policy {name!r}: expected sb3:ALGO:MODEL.zip, e.g. sb3:PPO:ppo_game.zip")
+        if trust_pickle is not True:
+            raise InvalidInputError(f"policy {name!r} refused: {PICKLE_RISK}. Pass --trust-pickle (trust_pickle=True) "
+                                    "only for a file you made or trust, or use a policy saved in the safe format "
+                                    "(ppo:POLICY.json)")  # fmt: skip
         return SB3Policy(_load_sb3(algo, str(Path(path).resolve())))
+    if name.startswith("ppo:"):
+        policy = _load_saved(str(Path(name[4:]).resolve()))
+        if action_space is not None and not policy.fits(action_space):
+            raise InvalidInputError(f"policy {name!r} was trained for {policy.config['action']['type']} actions "
+                                    f"{policy.action_summary()}, the env has {action_space}")  # fmt: skip
+        return policy
     if ":" in name:
         obj = _import_object(name)
         if isinstance(obj, type):
@@ -165,7 +185,8 @@ def make_policy(name: str, seed: int | None = None, *, action_space: Any = None,
         if kwargs:
             raise InvalidInputError(f"policy {name!r} is not a class; it takes no keyword arguments")
         return obj
-    raise InvalidInputError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}, MODULE:CALLABLE, sb3:ALGO:MODEL.zip")
+    raise InvalidInputError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}, MODULE:CALLABLE, ppo:POLICY.json, "
+                            "sb3:ALGO:MODEL.zip (with --trust-pickle)")  # fmt: skip
 
 
 def _import_object(spec: str) -> Any:
@@ -190,6 +211,14 @@ def _import_object(spec: str) -> Any:
     if not callable(obj):
         raise InvalidInputError(f"policy {spec!r} is not callable (policy(obs, info) -> action)")
     return obj
+
+
+@functools.cache
+def _load_saved(path: str) -> Any:
+    """A safe-format policy, loaded once per process (policies are made once per episode)."""
+    from envs.saved_policy import load_policy
+
+    return load_policy(path)
 
 
 @functools.cache

@@ -13,12 +13,16 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["EPISODES_CSV", "FINAL_MODEL", "IMITATION_MODEL", "STATE_MODEL", "GameFeatures", "PPOConfig", "plot_curves", "train_ppo"]
+__all__ = ["EPISODES_CSV", "FINAL_MODEL", "FINAL_POLICY", "IMITATION_MODEL", "IMITATION_POLICY", "STATE_MODEL",
+           "GameFeatures", "PPOConfig", "plot_curves", "train_ppo"]
 
 EPISODES_CSV = "episodes.csv"  # one finished training episode per row, appended as it ends
 STATE_MODEL = "ppo_state.zip"  # the latest checkpoint (resume point)
-FINAL_MODEL = "ppo_game.zip"  # the trained policy: `rollout --policy sb3:PPO:OUT/ppo_game.zip`
+FINAL_MODEL = "ppo_game.zip"  # the trained model as SB3 saves it (pickled: `--policy sb3:PPO:... --trust-pickle`)
 IMITATION_MODEL = "imitation.zip"  # the policy after imitation, before PPO (with a teacher only)
+# The same policies in the safe format (JSON + weights-only .pt): `rollout --policy ppo:OUT/ppo_game.json`.
+FINAL_POLICY = "ppo_game.json"
+IMITATION_POLICY = "imitation.json"
 _ENV_ID = "Seamless/GuessingGame-v0"
 # Fixed scales of the unbounded Box observations (the MLP sees values of order 1): scores in points (the drop
 # threshold is 80), times in s (an episode lasts up to 120 s, a dwell a few s).
@@ -297,9 +301,10 @@ def train_ppo(
 
     Args:
         config: Settings.
-        out: Output folder: ``ppo_game.zip`` (the policy), ``ppo_state.zip``, ``episodes.csv``,
-            ``ppo_curves.png``, ``ppo_record.json``, and with a teacher ``imitation.zip`` (the policy before
-            PPO).
+        out: Output folder: ``ppo_game.json`` + ``ppo_game.pt`` (the policy in the safe format,
+            ``--policy ppo:OUT/ppo_game.json``), ``ppo_game.zip`` (SB3's own file of it), ``ppo_state.zip``,
+            ``episodes.csv``, ``ppo_curves.png``, ``ppo_record.json``, and with a teacher ``imitation.json`` /
+            ``.pt`` / ``.zip`` (the policy before PPO).
         resume: Continue an interrupted run in ``out``.
         progress: Show a tqdm bar.
         env_workers: Processes the games are spread over (the native vector env's ``n_workers``, at most
@@ -314,6 +319,7 @@ def train_ppo(
     import torch
     from stable_baselines3 import PPO
 
+    from envs.saved_policy import save_sb3_policy
     from envs.training import GameFeatures
 
     from perception.io import prepare_output_dir, write_text
@@ -351,6 +357,7 @@ def train_ppo(
                 imitation = _imitate(model, _teacher_steps(config, venv, progress), config, progress)
                 imitation["wall_s"] = time.perf_counter() - t0
                 _save_model(model, out / IMITATION_MODEL, out / STATE_MODEL)  # a resume starts after imitation
+                save_sb3_policy(model, out / IMITATION_POLICY)
                 write_text(record_path, json.dumps({"config": settings, "imitation": imitation}, indent=2) + "\n")
         remaining = config.total_steps - model.num_timesteps
         if remaining > 0:
@@ -359,6 +366,7 @@ def train_ppo(
     finally:
         venv.close()
     _save_model(model, out / STATE_MODEL, out / FINAL_MODEL)  # the final policy is also the resume point
+    save_sb3_policy(model, out / FINAL_POLICY)
     rows = _read_log(out / EPISODES_CSV)
     plot_curves(rows, out / "ppo_curves.png")
     tail = rows[-200:]

@@ -6,13 +6,15 @@ use them too: every writer of results, checkpoints and state goes through :func:
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
+import secrets
 import tempfile
 import zipfile
 import zlib
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
@@ -25,11 +27,15 @@ __all__ = [
     "MAX_NPZ_BYTES",
     "DirectoryLock",
     "atomic_write",
+    "finish_publish",
     "load_npz",
     "parse_ascii_float",
     "parse_ascii_int",
     "prepare_output_dir",
     "prepare_output_file",
+    "publish_files",
+    "remove_stale_temps",
+    "resolve_published",
     "write_bytes",
     "write_text",
 ]
@@ -112,6 +118,135 @@ def write_bytes(path: str | Path, data: bytes) -> Path:
     with atomic_write(path, "wb") as fh:
         fh.write(data)
     return Path(path)
+
+
+# ------------------------------------------------------------------------------------------- file sets
+# A set of files (weights and their record) is published through a journal in the folder of the set:
+# ``.NAME.publish.json`` (NAME: the first file's name) lists (temporary file, target) pairs. Writing the
+# journal (atomically) is the moment the new set exists; the renames after it may be cut short by a kill, and
+# :func:`resolve_published` (readers) and :func:`finish_publish` (the next writer) complete them.
+_JOURNAL_SUFFIX = ".publish.json"
+
+
+def _journals(directory: Path) -> list[Path]:
+    try:
+        return sorted(p for p in directory.iterdir() if p.name.startswith(".") and p.name.endswith(_JOURNAL_SUFFIX))
+    except OSError:
+        return []
+
+
+def _read_journal(journal: Path) -> list[tuple[Path, Path]]:
+    try:
+        pairs = json.loads(journal.read_text(encoding="utf-8"))["files"]
+        return [(journal.parent / tmp, journal.parent / target) for tmp, target in pairs
+                if Path(tmp).name == tmp and Path(target).name == target]  # fmt: skip
+    except (OSError, ValueError, KeyError, TypeError):
+        return []  # not a journal of ours (it is written atomically, so never half of one)
+
+
+@contextmanager
+def publish_files(*targets: str | Path) -> Iterator[list[Path]]:
+    """Write several files of one folder so that readers see either all old or all new ones, never a mix.
+
+    Yields one temporary path per target; the caller writes each (with any writer that takes a path). On
+    success the set is committed by writing one journal file atomically, then every temporary file is renamed
+    onto its target and the journal removed. A kill before the commit leaves the old set (and temporary
+    files that :func:`remove_stale_temps` cleans); a kill after it leaves the new set, completed by
+    :func:`resolve_published` for readers and :func:`finish_publish` for the next writer. On an exception the
+    temporary files are removed and the targets are untouched.
+
+    A target that is a symbolic link is written through: its destination gets the new file, the link stays.
+
+    Args:
+        targets: The files of the set, all in one folder (after following symbolic links).
+
+    Yields:
+        The temporary paths, in the order of ``targets``.
+
+    Raises:
+        ValueError: No targets, or targets in different folders.
+    """
+    if not targets:
+        raise ValueError("publish_files needs at least one file")
+    real = [Path(os.path.realpath(t)) for t in targets]
+    directory = real[0].parent
+    if any(p.parent != directory for p in real):
+        raise ValueError(f"publish_files: the files of a set must share a folder, got {[str(p) for p in real]}")
+    if len({p.name for p in real}) != len(real):
+        raise ValueError(f"publish_files: a file is named twice in {[str(p) for p in real]}")
+    finish_publish(directory)
+    token = secrets.token_hex(4)
+    temps = [directory / f".{p.name}.{token}.tmp" for p in real]
+    journal = directory / f".{real[0].name}{_JOURNAL_SUFFIX}"
+    try:
+        yield list(temps)
+        for tmp in temps:
+            if not tmp.is_file():
+                raise FileNotFoundError(2, "publish_files: the caller did not write this file", str(tmp))
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+            os.chmod(tmp, 0o666 & ~_umask())
+        write_text(journal, json.dumps({"files": [[t.name, p.name] for t, p in zip(temps, real, strict=True)]}) + "\n")
+    except BaseException:
+        for tmp in temps:
+            tmp.unlink(missing_ok=True)
+        raise
+    finish_publish(directory)
+
+
+def finish_publish(directory: str | Path) -> list[Path]:
+    """Complete the renames of every committed set in ``directory`` (a writer killed after its commit).
+
+    Returns:
+        The files put in place.
+    """
+    done: list[Path] = []
+    for journal in _journals(Path(directory)):
+        for tmp, target in _read_journal(journal):
+            if tmp.exists():
+                os.replace(tmp, target)
+                done.append(target)
+        _fsync_dir(Path(directory))
+        journal.unlink(missing_ok=True)
+    return done
+
+
+def resolve_published(path: str | Path) -> Path:
+    """The file a reader of ``path`` should open: the new one of a committed but unfinished set, else ``path``.
+
+    Reads only (an installed package's folder may be read-only); symbolic links are followed.
+    """
+    path = Path(path)
+    real = Path(os.path.realpath(path))
+    for journal in _journals(real.parent):
+        for tmp, target in _read_journal(journal):
+            if target.name == real.name and tmp.is_file():
+                return tmp
+    return path
+
+
+def remove_stale_temps(directory: str | Path, names: Sequence[str]) -> list[Path]:
+    """Remove temporary files a killed writer left for ``names`` in ``directory`` (committed sets finished first).
+
+    Matches the temporary files of :func:`atomic_write` and :func:`publish_files` (``.NAME.*.tmp``).
+
+    Returns:
+        The files removed.
+    """
+    directory = Path(directory)
+    finish_publish(directory)
+    removed = []
+    for name in names:
+        for tmp in directory.glob(f".{_glob_escape(name)}.*.tmp"):
+            if tmp.is_file():
+                tmp.unlink(missing_ok=True)
+                removed.append(tmp)
+    return removed
+
+
+def _glob_escape(name: str) -> str:
+    """``name`` with the glob characters ``*?[`` taken literally."""
+    return re.sub(r"([*?\[])", r"[\1]", name)
 
 
 # --------------------------------------------------------------------------------------------------- .npz

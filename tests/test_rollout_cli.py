@@ -175,5 +175,5 @@ def test_sb3_model_policy(tmp_path, monkeypatch):
     model.write_bytes(b"PK")
     out = tmp_path / "o"
     assert cli.main(["rollout", "--episodes", "2", "--face-scores", "--mode", "serial", "--quiet",
-                     "--policy", f"sb3:PPO:{model}", "--out", str(out)]) == 0  # fmt: skip
+                     "--policy", f"sb3:PPO:{model}", "--trust-pickle", "--out", str(out)]) == 0  # fmt: skip
     assert FakePPO.loaded == [str(model)]  # loaded once, used for every episode

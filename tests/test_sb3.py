@@ -89,7 +89,7 @@ def test_train_ppo_writes_policy_log_and_resumes(tmp_path, capsys, monkeypatch):
     import csv
 
     from envs import training
-    from envs.training import FINAL_MODEL, PPOConfig, train_ppo
+    from envs.training import FINAL_MODEL, FINAL_POLICY, PPOConfig, train_ppo
     from seamless_sim import cli
     from seamless_sim.errors import InvalidInputError
 
@@ -132,16 +132,22 @@ def test_train_ppo_writes_policy_log_and_resumes(tmp_path, capsys, monkeypatch):
     with open(out / "episodes.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert all(r["success"] in ("0", "1") for r in rows)
-    # The trained policy plays through the rollout plug-in.
-    assert cli.main(["rollout", "--episodes", "1", "--face-scores", "--mode", "serial", "--quiet",
-                     "--policy", f"sb3:PPO:{out / FINAL_MODEL}", "--out", str(tmp_path / "roll")]) == 0  # fmt: skip
-    assert "1 episodes, policy sb3:PPO" in capsys.readouterr().out
+    # The trained policy plays through the rollout plug-in: the safe file and SB3's own zip (trusted) alike.
+    assert cli.main(["rollout", "--episodes", "2", "--face-scores", "--mode", "serial", "--quiet",
+                     "--policy", f"ppo:{out / FINAL_POLICY}", "--out", str(tmp_path / "roll")]) == 0  # fmt: skip
+    assert "2 episodes, policy ppo:" in capsys.readouterr().out
+    assert cli.main(["rollout", "--episodes", "2", "--face-scores", "--mode", "serial", "--quiet", "--trust-pickle",
+                     "--policy", f"sb3:PPO:{out / FINAL_MODEL}", "--out", str(tmp_path / "roll_zip")]) == 0  # fmt: skip
+    assert "2 episodes, policy sb3:PPO" in capsys.readouterr().out
+    safe, pickled = ((tmp_path / d / "episodes.csv").read_text().splitlines() for d in ("roll", "roll_zip"))
+    assert safe == pickled  # the same episodes
     # Two batches of forked workers after the policy ran in this process (they hung with torch's default threads).
     import subprocess
     import sys
 
     code = ("from envs.rollout import EpisodeSpec, run_episodes\n"
-            f"specs = [EpisodeSpec(seed=s, policy='sb3:PPO:{out / FINAL_MODEL}', env_kwargs={{'face_images': False}})"
+            f"specs = [EpisodeSpec(seed=s, policy='sb3:PPO:{out / FINAL_MODEL}', env_kwargs={{'face_images': False}}, "
+            "policy_kwargs={'trust_pickle': True})"
             " for s in (1, 2)]\n"
             "for _ in range(2):\n"
             "    print([r.n_steps > 0 for r in run_episodes(specs, workers=2, mode='async', progress=False)])\n")  # fmt: skip

@@ -27,7 +27,7 @@ from envs.guessing_game_joint_v0 import ACTION_JOINTS
 from envs.guessing_game_v0 import GameConfig
 from envs.errors import EnvError
 from envs.person import PersonTraitRanges, sample_traits
-from envs.policies import make_policy
+from envs.policies import PICKLE_RISK, make_policy
 from envs.recording import record_episode
 from envs.rollout import run_episodes, summarize
 from perception.errors import PerceptionError
@@ -46,7 +46,7 @@ RESULT_FILES = ("summary.json", "episodes.csv")
 # Arguments that change how a run executes or what it records, not which episodes it plays (``verbose`` and
 # ``command`` come from the ``seamless-sim`` parser). ``workers`` and ``mode`` are kept in the summary's ``run``.
 _RUN_CONTROL = ("workers", "mode", "address", "processes", "quiet", "out", "resume", "overwrite", "video", "rrd",
-                "verbose", "command")
+                "verbose", "command", "trust_pickle")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -55,8 +55,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
     parser.add_argument("--policy", default="thesis", metavar="POLICY",
                         help="thesis, random, MODULE:CALLABLE (a class is instantiated per episode, given action_space, seed, rng if it takes them; a function "
-                             "or object is called as policy(obs, info) -> action), or sb3:ALGO:MODEL.zip "
-                             "(a saved Stable-Baselines3 model, e.g. sb3:PPO:ppo_game.zip)")  # fmt: skip
+                             "or object is called as policy(obs, info) -> action), ppo:POLICY.json (a learned policy in the safe "
+                             "format: JSON config + weights-only .pt), or sb3:ALGO:MODEL.zip (a saved Stable-Baselines3 "
+                             "model, e.g. sb3:PPO:ppo_game.zip; needs --trust-pickle)")  # fmt: skip
+    parser.add_argument("--trust-pickle", action="store_true",
+                        help=f"allow an sb3:ALGO:MODEL.zip policy. Risk: {PICKLE_RISK}; use it only for files you "
+                             "made or trust")  # fmt: skip
     parser.add_argument("--env", default=ENV_IDS[0], help=f"environment id: {', '.join(ENV_IDS)}")
     parser.add_argument("--workers", type=int, default=0,
                         help="vector-env workers, or Ray actors with --mode ray (0: one per core of the machine / cluster)")  # fmt: skip
@@ -119,8 +123,9 @@ def specs_from_args(args: argparse.Namespace) -> list[EpisodeSpec]:
     }
     if args.env == "Seamless/GuessingGame-v0":
         kwargs["config"] = GameConfig(scoring=args.scoring)
-    return [EpisodeSpec(seed=args.seed + i, policy=args.policy, env_id=args.env, env_kwargs=kwargs)
-            for i in range(args.episodes)]  # fmt: skip
+    policy_kwargs = {"trust_pickle": True} if getattr(args, "trust_pickle", False) else {}
+    return [EpisodeSpec(seed=args.seed + i, policy=args.policy, env_id=args.env, env_kwargs=kwargs,
+                        policy_kwargs=dict(policy_kwargs)) for i in range(args.episodes)]  # fmt: skip
 
 
 _FLAGS = {"expressiveness": "--expressiveness", "noise_std": "--noise", "preference": "--preference"}
@@ -239,7 +244,7 @@ def run(args: argparse.Namespace) -> int:
             raise InvalidInputError(f"{flag} {' '.join(map(str, outside))}: not a seed of this run (seeds "
                                     f"{specs[0].seed}..{specs[-1].seed})")  # fmt: skip
     # A bad --policy fails now, not in the first episode.
-    make_policy(args.policy, seed=args.seed, action_space=_action_space(args.env))
+    make_policy(args.policy, seed=args.seed, action_space=_action_space(args.env), **specs[0].policy_kwargs)
     settings = _settings(args)
     lock = DirectoryLock(prepare_output_dir(args.out), "rollout")  # a concurrent run or --resume on --out refuses
     try:
