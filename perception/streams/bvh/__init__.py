@@ -3,7 +3,8 @@
 :func:`read_bvh_arrays` parses a BVH file as a stream (:mod:`.parse`), finds the humanoid in its hierarchy by
 structure with joint names as hints (:mod:`.structure`), runs forward kinematics for the joints it needs
 (:mod:`.kinematics`) and returns Kinect joints in a camera frame (:mod:`.reader`);
-:func:`perception.read_skeleton` calls it for ``.bvh`` files. Conventions, units and limits: ``docs/body_sources_bvh.md``.
+:func:`perception.read_skeleton` calls it for ``.bvh`` files. Conventions, units and limits:
+``docs/body_sources_bvh.md``.
 """
 
 from perception.streams.bvh.kinematics import forward_kinematics, joint_positions

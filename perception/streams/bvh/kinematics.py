@@ -58,7 +58,7 @@ def joint_positions(
     for a in range(0, n_f, _FRAME_BLOCK):
         mo = bvh.motion[a : a + _FRAME_BLOCK]
         n = mo.shape[0]
-        # Axis-first (3, n) positions and (3, 3, n) rotations: the 3 x 3 products become whole-array operations.
+        # Axis-first (3, n) positions and (3, 3, n) rotations: 3 x 3 products become whole-array operations.
         g_pos: dict[int, np.ndarray] = {}
         g_rot: dict[int, np.ndarray] = {}
         for j in order:

@@ -1,4 +1,4 @@
-"""BVH parsing as a stream: the hierarchy line by line, the MOTION section in blocks of lines, within limits."""
+"""BVH parsing as a stream: the hierarchy line by line, the MOTION section in blocks, within limits."""
 
 from __future__ import annotations
 
@@ -289,7 +289,10 @@ class _MotionReader:
         self.src, self.labels, self.n_frames = src, labels, n_frames
         self.n_ch = len(labels)
         self.max_line = 64 * self.n_ch + 4096
-        self.chunks: list[np.ndarray] = []
+        # Room for the frames claimed, but never more than the rest of the file can hold (a frame line takes at
+        # least 2 bytes per value); pages are only touched as frames arrive.
+        left = max(os.fstat(src.fh.fileno()).st_size - src.fh.tell(), 0)
+        self.motion = np.empty((min(n_frames, left // max(2 * self.n_ch - 1, 1) + 1), self.n_ch))
         self.f = 0  # frames read
 
     def read(self) -> np.ndarray:
@@ -309,9 +312,7 @@ class _MotionReader:
                 raise self.src.err(self.src.n + 1, f"line longer than {self.max_line} bytes")
         if self.f < self.n_frames:
             raise self.src.err(self.src.n, f"file ends after {self.f} of {self.n_frames} frames (truncated?)")
-        if not self.chunks:
-            return np.zeros((0, self.n_ch))
-        return self.chunks[0] if len(self.chunks) == 1 else np.concatenate(self.chunks)
+        return self.motion
 
     def _block(self, buf: bytes) -> None:
         """Whole lines (``buf`` ends with a newline): count the values per line, then parse them at once."""
@@ -332,7 +333,7 @@ class _MotionReader:
         base = self.src.n  # line number before this block
         if good.size:
             vals = self._numbers(buf[: int(ends[good[-1]]) + 1], good, base)
-            self.chunks.append(vals.reshape(good.size, self.n_ch))
+            self.motion[self.f : self.f + good.size] = vals.reshape(good.size, self.n_ch)
             self.f += good.size
         if stop < ends.size:
             lineno, frame = base + int(stop) + 1, self.f
@@ -346,7 +347,9 @@ class _MotionReader:
                 detail = f"; first missing: channel {n_tok + 1} ({self.labels[n_tok]})"
             else:
                 detail = f"; {n_tok - self.n_ch} values more than the hierarchy's channels"
-            raise self.src.err(lineno, f"frame {frame}: expected {self.n_ch} channel values, got {n_tok}{detail}")
+            raise self.src.err(
+                lineno, f"frame {frame}: expected {self.n_ch} channel values, got {n_tok}{detail}"
+            )
         self.src.n = base + ends.size
 
     def _numbers(self, text: bytes, good: np.ndarray, base: int) -> np.ndarray:
@@ -365,7 +368,7 @@ class _MotionReader:
 
     def _locate(self, good: list[bytes], good_ln: list[int], f0: int) -> None:
         """Find and raise the first bad value of a block that failed the fast parse."""
-        for i, (line, ln) in enumerate(zip(good, good_ln)):
+        for i, (line, ln) in enumerate(zip(good, good_ln, strict=True)):
             for k, tok in enumerate(line.split()):
                 where = f"frame {f0 + i}, channel {k + 1} ({self.labels[k]})"
                 try:

@@ -1,4 +1,4 @@
-"""BVH to the 25 Kinect V2 joints: the humanoid found by structure, units, derived joints and a virtual sensor."""
+"""BVH to the 25 Kinect V2 joints: the humanoid by structure, units, derived joints, a virtual sensor."""
 
 from __future__ import annotations
 
@@ -68,8 +68,9 @@ def _scale(path: Path, raw_len: float, units: str | float, height: float | None)
                 return s
         scale = NOMINAL_PATH / raw_len
         warnings.warn(
-            f"{path}: the units are not m, cm, mm or inches (hips-to-head plus leg path {raw_len:.4g} file units); "
-            f"scaled by {scale:.6g} to a nominal {NOMINAL_STATURE} m adult; pass units= or height= to override",
+            f"{path}: the units are not m, cm, mm or inches (hips-to-head plus leg path {raw_len:.4g} file "
+            f"units); scaled by {scale:.6g} to a nominal {NOMINAL_STATURE} m adult; pass units= or height= to "
+            "override",
             BvhUnitsWarning,
             stacklevel=3,
         )
@@ -82,9 +83,10 @@ def _scale(path: Path, raw_len: float, units: str | float, height: float | None)
     return scale
 
 
-def _left_right(path: Path, body: Humanoid, pos: dict[int, np.ndarray], toe: dict[int, np.ndarray]) -> tuple[
-        tuple[Limb, Limb], tuple[Limb, Limb]]:  # fmt: skip
-    """(left arm, right arm), (left leg, right leg): from the names, else from the pose (the feet point forward)."""
+def _left_right(
+    path: Path, body: Humanoid, pos: dict[int, np.ndarray], toe: dict[int, np.ndarray]
+) -> tuple[tuple[Limb, Limb], tuple[Limb, Limb]]:
+    """(left arm, right arm), (left leg, right leg): by the names, else by the pose (feet point forward)."""
     left_dir: list[np.ndarray] = []
 
     def leftward() -> np.ndarray:
@@ -96,7 +98,7 @@ def _left_right(path: Path, body: Humanoid, pos: dict[int, np.ndarray], toe: dic
             v = np.cross(up, fwd)
             if not np.linalg.norm(v) > 0:
                 raise MalformedInputError(
-                    f"{path}: cannot tell left from right: the joint names do not say and the feet point nowhere"
+                    f"{path}: cannot tell left from right: the names do not say and the feet point nowhere"
                 )
             left_dir.append(v)
         return left_dir[0]
@@ -167,7 +169,10 @@ def read_bvh_arrays(
     joints = sorted(want)
     ankles = [leg.lower for leg in body.legs]
     pos_a, rot_a = joint_positions(bvh, joints, ankles)
-    pos = {j: pos_a[:, i] * scale for i, j in enumerate(joints)}
+    n_f = bvh.motion.shape[0]
+    bvh.motion = np.zeros((0, bvh.motion.shape[1]))  # not needed any more: free it before the outputs grow
+    pos_a *= scale
+    pos = {j: pos_a[:, i] for i, j in enumerate(joints)}
     ankle_rot = {j: rot_a[:, i] for i, j in enumerate(ankles)}
     body_scale = (raw_len * scale) / NOMINAL_PATH
     toe: dict[int, np.ndarray] = {}
@@ -181,9 +186,8 @@ def read_bvh_arrays(
             toe[leg.lower] = pos[leg.lower] + 0.12 * body_scale * ankle_rot[leg.lower][:, :, 2]
     (arm_l, arm_r), (leg_l, leg_r) = _left_right(path, body, pos, toe)
     fingers = {
-        id(limb): (mid, th) for limb, mid, th in zip(body.arms, body.middle, body.thumb)
+        id(limb): (mid, th) for limb, mid, th in zip(body.arms, body.middle, body.thumb, strict=True)
     }  # fmt: skip
-    n_f = bvh.motion.shape[0]
     k = {n: i for i, n in enumerate(KINECT_JOINTS)}
     out = np.zeros((n_f, len(KINECT_JOINTS), 3))
     for side, arm, leg in (("Left", arm_l, leg_l), ("Right", arm_r, leg_r)):

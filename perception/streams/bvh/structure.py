@@ -1,4 +1,4 @@
-"""A humanoid found in a BVH hierarchy by its structure (legs, spine, arms, head), joint names only as hints."""
+"""A humanoid found in a BVH hierarchy by its structure (legs, spine, arms, head), names only as hints."""
 
 from __future__ import annotations
 
@@ -14,8 +14,8 @@ from perception.streams.bvh.parse import BvhSkeleton
 __all__ = ["ALIASES", "Humanoid", "Limb", "find_humanoid", "name_side"]
 
 # Name hints (lower case, fragments of a joint name with its namespace dropped). The structure decides which
-# joint is which; these only break ties where the structure cannot (which child of the chest is the neck, which
-# joint of the neck chain is the head, twist bones inside a limb chain, the finger joints, left and right).
+# joint is which; these only break ties where the structure cannot (which child of the chest is the neck,
+# which joint of the neck chain is the head, twist bones inside a limb chain, fingers, left and right).
 ALIASES: dict[str, tuple[str, ...]] = {
     "neck": ("neck",),
     "head": ("head",),
@@ -27,8 +27,8 @@ ALIASES: dict[str, tuple[str, ...]] = {
     "right": ("right", "r"),
 }
 _MIN_LIMB = 3  # joints in a leg (hip, knee, ankle) or an arm (shoulder, elbow, wrist), at least
-# Search bounds, so that no hierarchy (up to the joint limit) makes the search slow: joints tried as the pelvis,
-# joints walked up the spine, joints of a limb's chain looked at, children of one joint paired.
+# Search bounds, so that no hierarchy (up to the joint limit) makes the search slow: joints tried as the
+# pelvis, joints walked up the spine, joints of a limb's chain looked at, children of one joint paired.
 _MAX_PELVIS_TRIES, _MAX_SPINE, _MAX_LIMB_CHAIN, _MAX_PAIR = 16, 64, 64, 8
 _TOKEN = re.compile(r"[A-Z]+(?![a-z])|[A-Z]?[a-z]+|[0-9]+")
 
@@ -43,7 +43,14 @@ def _canonical(name: str) -> str:
 
 
 def name_side(name: str) -> int:
-    """+1 if a joint name says left, -1 if right, 0 if neither (``LeftArm``, ``UpperArm_L``, ``Bip01 L Foot``)."""
+    """+1 if a joint name says left, -1 if right, 0 if neither (``LeftArm``, ``Hand_L``, ``Bip01 L Foot``).
+
+    Args:
+        name: The joint name as in the file.
+
+    Returns:
+        The side.
+    """
     bare = _bare(name)
     low = bare.lower()
     toks = [t.lower() for t in _TOKEN.findall(bare)]
@@ -126,7 +133,7 @@ class _Tree:
             self.rest[j] = bvh.offsets[j] + (self.rest[p] if p >= 0 else 0.0)
 
     def main_chain(self, j: int, limit: int = _MAX_LIMB_CHAIN) -> list[int]:
-        """``j`` and then, repeatedly, the child with the longest chain below it (ties: the larger subtree)."""
+        """``j`` and then, repeatedly, the child with the longest chain below it (ties: larger subtree)."""
         out = [j]
         while self.children[out[-1]] and len(out) < limit:
             out.append(max(self.children[out[-1]], key=lambda c: (self.height[c], self.size[c], -c)))
@@ -137,8 +144,11 @@ class _Tree:
 
 
 def _limb(tree: _Tree, start: int) -> Limb | None:
-    """Shoulder/elbow/wrist (hip/knee/ankle) of the limb beginning at ``start``: the middle joint joins the two
-    longest adjacent bones of the chain (upper arm and forearm, thigh and shin); twist bones are skipped."""
+    """Shoulder/elbow/wrist (hip/knee/ankle) of the limb beginning at ``start``.
+
+    The middle joint joins the two longest adjacent bones of the chain (upper arm and forearm, thigh and
+    shin); twist bones are skipped.
+    """
     names = tree.bvh.names
     chain = [j for j in tree.main_chain(start) if not _has(names[j], "twist")]
     if len(chain) < _MIN_LIMB:
@@ -161,11 +171,11 @@ def _limb(tree: _Tree, start: int) -> Limb | None:
 
 def _dissimilarity(tree: _Tree, a: Limb, b: Limb) -> float:
     """How far two limbs are from mirror images (bone lengths and shape); 0 for an exact mirror."""
-    la = [tree.seg(x, y) for x, y in zip((a.chain[0], a.upper, a.middle), (a.upper, a.middle, a.lower))]
-    lb = [tree.seg(x, y) for x, y in zip((b.chain[0], b.upper, b.middle), (b.upper, b.middle, b.lower))]
+    la = [tree.seg(a.chain[0], a.upper), tree.seg(a.upper, a.middle), tree.seg(a.middle, a.lower)]
+    lb = [tree.seg(b.chain[0], b.upper), tree.seg(b.upper, b.middle), tree.seg(b.middle, b.lower)]
     total = sum(la) + sum(lb) + 1e-12
     shape = abs(int(tree.height[a.chain[0]]) - int(tree.height[b.chain[0]])) + (a.side == b.side != 0)
-    return sum(abs(x - y) for x, y in zip(la, lb)) / total + 0.1 * shape
+    return sum(abs(x - y) for x, y in zip(la, lb, strict=True)) / total + 0.1 * shape
 
 
 def _pair(tree: _Tree, starts: list[int]) -> tuple[tuple[Limb, Limb], list[int]] | None:
@@ -238,19 +248,19 @@ def _describe(tree: _Tree) -> str:
     listed = ", ".join(f"{bvh.names[j]!r} ({len(tree.children[j])} children)" for j in branches[:6])
     more = f" and {len(branches) - 6} more" if len(branches) > 6 else ""
     return (
-        f"the file has {len(bvh.names)} joints under {bvh.names[0]!r}, the longest chain {int(tree.height[0])} "
-        f"joints, branching at {listed + more if branches else 'no joint'}"
+        f"the file has {len(bvh.names)} joints under {bvh.names[0]!r}, the longest chain "
+        f"{int(tree.height[0])} joints, branching at {listed + more if branches else 'no joint'}"
     )
 
 
 def find_humanoid(bvh: BvhSkeleton, path: str | Path) -> Humanoid:
     """Find the pelvis, spine, head, arms and legs of a BVH hierarchy by its structure.
 
-    The pelvis is the joint nearest the root where two mirror-image limbs of at least three joints (the legs)
-    and a spine branch; up the spine, the chest is the first joint where two more mirror-image limbs (the arms)
-    and the neck branch. In each limb the elbow (knee) joins its two longest adjacent bones, so a clavicle
-    (``LeftShoulder`` in CMU and Mixamo, ``LeftCollar`` elsewhere) or a hip joint before the limb is recognised
-    as such. Left and right come from the names where they say so (see :func:`name_side`).
+    The pelvis is the joint nearest the root where two mirror-image limbs of at least three joints (the
+    legs) and a spine branch; up the spine, the chest is the first joint where two more mirror-image limbs
+    (the arms) and the neck branch. In each limb the elbow (knee) joins its two longest adjacent bones, so a
+    clavicle (``LeftShoulder`` in CMU and Mixamo, ``LeftCollar`` elsewhere) or a hip joint before the limb
+    is recognised as such. Left and right come from the names where they say so (see :func:`name_side`).
 
     Args:
         bvh: The parsed hierarchy (motion not needed).
@@ -278,7 +288,8 @@ def find_humanoid(bvh: BvhSkeleton, path: str | Path) -> Humanoid:
         for spine_start in sorted(kids, key=lambda c: -tree.size[c]):
             chest = _chest(tree, spine_start)
             if chest is None:
-                missing = f"two arms and a neck branching from one joint up the spine from {bvh.names[j]!r} (the chest)"
+                up_from = f"up the spine from {bvh.names[j]!r}"
+                missing = f"two arms and a neck branching from one joint {up_from} (the chest)"
                 continue
             legs = _pair(tree, [c for c in tree.children[j] if c != spine_start])
             if legs is None:
