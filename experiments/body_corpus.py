@@ -1,4 +1,4 @@
-"""The labelled real-motion corpus for body mood: an index of clip ids, labels, splits and licences (no data).
+r"""The labelled real-motion corpus for body mood: an index of clip ids, labels, splits and licences (no data).
 
 Usage::
 
@@ -108,7 +108,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bandai", type=Path, required=True, help="folder with the dataset-1_*.bvh files")
     ap.add_argument("--out", type=Path, default=ROOT / "experiments/data/body_corpus.json")
-    ap.add_argument("--check", action="store_true", help="compare with the committed index instead of writing")
+    ap.add_argument(
+        "--check", action="store_true", help="compare with the committed index instead of writing"
+    )
     args = ap.parse_args()
     index = build_index(args.bandai)
     text = json.dumps(index, indent=1) + "\n"

@@ -1,4 +1,4 @@
-"""Fit the thesis' body emission table P(state | mood) on the training split of the real-motion corpus.
+r"""Fit the thesis' body emission table P(state | mood) on the training split of the real-motion corpus.
 
 Usage::
 
@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import sys
 from pathlib import Path
 
@@ -67,7 +66,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bandai", type=Path, required=True, help="folder with the dataset-1_*.bvh files")
     ap.add_argument("--corpus", type=Path, default=ROOT / "experiments/data/body_corpus.json")
-    ap.add_argument("--write", type=Path, default=None, help="write the chosen table here (emission-set JSON)")
+    ap.add_argument(
+        "--write", type=Path, default=None, help="write the chosen table here (emission-set JSON)"
+    )
     args = ap.parse_args()
     clips, index = read_corpus(args.corpus)
     use = [c for c in clips if c.split in ("train", "validation")]  # the test split is never read here
@@ -84,12 +85,16 @@ def main() -> int:
             score = val_score(table, val, states)
             candidates.append({"extras": extras, "smoothing": s, "counts": counts.tolist(), "table": table.tolist(),
                                "clips": len(fit_clips), "validation": score})  # fmt: skip
-            print(f"extras={extras!s:5} smoothing={s:<4} clips {len(fit_clips):2d} | validation log p "
-                  f"{score['mean_log_p_true']:+.4f} step acc {score['step_accuracy']:.3f} ({score['steps']} steps)")
+            print(
+                f"extras={extras!s:5} smoothing={s:<4} clips {len(fit_clips):2d} | validation log p "
+                f"{score['mean_log_p_true']:+.4f} step acc {score['step_accuracy']:.3f} ({score['steps']} steps)"
+            )
     best = max(candidates, key=lambda d: d["validation"]["mean_log_p_true"])
     thesis_val = val_score(MoodHMM().emissionprob_, val, states)
-    print(f"chosen: extras={best['extras']} smoothing={best['smoothing']}; thesis table on validation: "
-          f"log p {thesis_val['mean_log_p_true']:+.4f} step acc {thesis_val['step_accuracy']:.3f}")
+    print(
+        f"chosen: extras={best['extras']} smoothing={best['smoothing']}; thesis table on validation: "
+        f"log p {thesis_val['mean_log_p_true']:+.4f} step acc {thesis_val['step_accuracy']:.3f}"
+    )
     fit4 = [c for c in train if c.style in STYLES4]
     counts4 = count_states([states[c.id] for c in fit4], [STYLES4.index(c.style) for c in fit4], n_moods=4)
     table4 = fit_emissions(counts4, best["smoothing"])

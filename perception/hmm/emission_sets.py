@@ -19,8 +19,8 @@ from numpy.typing import ArrayLike, NDArray
 import seamless_assets
 from perception import thesis
 from perception.errors import MalformedInputError
-from perception.io import write_text
 from perception.hmm.validate import check_emissions
+from perception.io import write_text
 
 __all__ = [
     "EMISSION_SETS",
@@ -172,7 +172,8 @@ def emission_set(name: str = "thesis") -> EmissionSet:
         })  # fmt: skip
     if name == "net_odds":
         return EmissionSet("net_odds", net_odds_table(), {
-            "source": "constructed: symbols are 10 equal bins of the body-mood network's P(positive); the row "
+            "source": "constructed: symbols are 10 equal bins of the body-mood network's P(positive); "
+                "the row "
             "ratio in each bin is the odds at the bin centre",
             "date": datetime.date(2026, 12, 22).isoformat(),
         })  # fmt: skip
