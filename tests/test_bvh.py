@@ -141,7 +141,7 @@ def test_joint_names_are_only_hints(tmp_path: Path) -> None:
     p = _edit(tmp_path, CMU, "JOINT LeftForeArm", "JOINT LeftLowerThing")
     np.testing.assert_allclose(read_skeleton(p).xyz, read_skeleton(CMU).xyz, atol=1e-12)
     # units that fit no adult: scaled to a nominal adult, with a warning; a factor still overrides
-    with pytest.warns(BvhUnitsWarning, match=r"tiny.bvh: the units are not m, cm, mm or inches.*pass units="):
+    with pytest.warns(BvhUnitsWarning, match=r"tiny.bvh:2: the units are not m, cm, mm or inches.*pass units="):
         read_skeleton(_scaled(tmp_path, 0.001))
     # (only the OFFSETs were scaled, not the root's position channels: compare the body about its SpineBase)
     rel = lambda x: x - x[:, J["SpineBase"] : J["SpineBase"] + 1]  # noqa: E731

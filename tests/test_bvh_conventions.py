@@ -108,12 +108,18 @@ def test_structure_picks_the_named_joints(name: str) -> None:
 def _rescaled(tmp_path: Path, src: Path, factor: float, name: str) -> Path:
     """``src`` with every length (OFFSETs, End Sites and position channels) multiplied by ``factor``."""
     bvh = parse_bvh(src)
-    pos_cols = [k for k, c in enumerate(c for ch in bvh.channels for c in ch) if c.lower().endswith("position")]
+    pos_cols = [
+        k for k, c in enumerate(c for ch in bvh.channels for c in ch) if c.lower().endswith("position")
+    ]
     out, motion = [], False
     for line in src.read_text().splitlines():
         toks = line.split()
         if toks and toks[0] == "OFFSET":
-            line = line[: line.index("OFFSET")] + "OFFSET " + " ".join(f"{float(v) * factor:.9g}" for v in toks[1:])
+            line = (
+                line[: line.index("OFFSET")]
+                + "OFFSET "
+                + " ".join(f"{float(v) * factor:.9g}" for v in toks[1:])
+            )
         elif motion and toks and re.fullmatch(r"[-+0-9.eE]+", toks[0]):
             vals = [float(v) for v in toks]
             for k in pos_cols:
@@ -127,7 +133,9 @@ def _rescaled(tmp_path: Path, src: Path, factor: float, name: str) -> Path:
 
 
 # mixamo.bvh is in cm: times 0.1 it is in decimetres; times 0.0037 it is a body scaled by 0.37 in metres
-@pytest.mark.parametrize(("times", "to_m", "label"), [(0.1, 0.1, "decimetres"), (0.0037, 1 / 0.37, "0.37 scale")])
+@pytest.mark.parametrize(
+    ("times", "to_m", "label"), [(0.1, 0.1, "decimetres"), (0.0037, 1 / 0.37, "0.37 scale")]
+)
 def test_a_unit_that_is_none_of_m_cm_mm_inch_loads_with_a_warning(
     tmp_path: Path, times: float, to_m: float, label: str
 ) -> None:
@@ -135,7 +143,7 @@ def test_a_unit_that_is_none_of_m_cm_mm_inch_loads_with_a_warning(
     x, caught = _read(p)
     assert len(caught) == 1 and caught[0].category is BvhUnitsWarning, label
     msg = str(caught[0].message)
-    assert msg.startswith(f"{p}: the units are not m, cm, mm or inches") and "nominal 1.7 m adult" in msg
+    assert msg.startswith(f"{p}:2: the units are not m, cm, mm or inches") and "nominal 1.7 m adult" in msg
     # the fixture's body is the nominal one (its hips-to-head plus leg path is 1.45 m), so nothing changes
     ref, _ = _read(DATA / "mixamo.bvh")
     np.testing.assert_allclose(x, ref, atol=1e-6)
@@ -174,14 +182,20 @@ def _hierarchy(body: str, n_ch: int = 0) -> str:
 
 
 def _joint(name: str, off: str, inner: str = "", root: bool = False) -> str:
-    ch = "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation" if root else "CHANNELS 1 Xrotation"
+    ch = (
+        "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
+        if root
+        else "CHANNELS 1 Xrotation"
+    )
     end = "" if inner else "End Site\n{\nOFFSET 0 1 0\n}\n"
     return f"{'ROOT' if root else 'JOINT'} {name}\n{{\nOFFSET {off}\n{ch}\n{inner}{end}}}\n"
 
 
 def test_no_humanoid_is_a_clear_error(tmp_path: Path) -> None:
     # two legs and a spine, but no arms
-    leg = lambda s, x: _joint(f"{s}Hip", f"{x} -1 0", _joint(f"{s}Knee", "0 -40 0", _joint(f"{s}Ankle", "0 -40 0")))  # noqa: E731
+    leg = lambda s, x: _joint(
+        f"{s}Hip", f"{x} -1 0", _joint(f"{s}Knee", "0 -40 0", _joint(f"{s}Ankle", "0 -40 0"))
+    )  # noqa: E731
     spine = _joint("Spine", "0 10 0", _joint("Chest", "0 20 0", _joint("Head", "0 20 0")))
     p = tmp_path / "legs.bvh"
     p.write_text(_hierarchy(_joint("Hips", "0 0 0", leg("L", 9) + leg("R", -9) + spine, root=True), 6 + 8))

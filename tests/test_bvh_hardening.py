@@ -38,7 +38,9 @@ def _with(tmp_path: Path, old: str, new: str) -> Path:
 @pytest.mark.parametrize("claim", [10**9, 10**18, 10**30])
 def test_a_frame_count_beyond_the_limit_is_refused_before_reading(tmp_path: Path, claim: int) -> None:
     p = _with(tmp_path, "Frames: 3", f"Frames: {claim}")
-    with pytest.raises(MalformedInputError, match=rf"x.bvh:{FRAMES_LINE}: Frames: {claim} is more than the limit"):
+    with pytest.raises(
+        MalformedInputError, match=rf"x.bvh:{FRAMES_LINE}: Frames: {claim} is more than the limit"
+    ):
         read_skeleton(p)
 
 
@@ -70,7 +72,9 @@ def test_frame_time_must_be_a_plausible_period(tmp_path: Path, bad: str) -> None
         read_skeleton(p)
 
 
-@pytest.mark.parametrize("bad", ["1_0", "٣", "nan", "-inf", "1e999", "0x1p3", "1,5", "1-2", "1e", "--1", "1.2.3"])
+@pytest.mark.parametrize(
+    "bad", ["1_0", "٣", "nan", "-inf", "1e999", "0x1p3", "1,5", "1-2", "1e", "--1", "1.2.3"]
+)
 def test_channel_values_must_be_plain_finite_ascii_numbers(tmp_path: Path, bad: str) -> None:
     vals = LINES[-2].split()
     vals[30] = bad  # channel 31: LeftHand Zrotation
@@ -124,10 +128,15 @@ def test_hierarchy_syntax_errors_name_the_line(tmp_path: Path, old: str, new: st
 
 
 def test_trailing_and_missing_frames(tmp_path: Path) -> None:
-    with pytest.raises(MalformedInputError, match=rf"x.bvh:{len(LINES) + 1}: trailing data after the last of 3"):
+    p = _write(tmp_path, "\n".join(LINES[: FRAMES_LINE - 1] + ["Frames: 0", LINES[FRAMES_LINE]]) + "\n")
+    with pytest.raises(MalformedInputError, match=rf"x.bvh:{FRAMES_LINE}: no frames"):
+        read_skeleton(p)
+    with pytest.raises(
+        MalformedInputError, match=rf"x.bvh:{len(LINES) + 1}: trailing data after the last of 3"
+    ):
         read_skeleton(_write(tmp_path, TEXT + LINES[-1] + "\n"))
     with pytest.raises(MalformedInputError, match=r"x.bvh:\d+: file ends after 0 of 3 frames"):
-        read_skeleton(_write(tmp_path, "\n".join(LINES[:FRAMES_LINE + 1]) + "\n"))
+        read_skeleton(_write(tmp_path, "\n".join(LINES[: FRAMES_LINE + 1]) + "\n"))
     p = tmp_path / "bin.bvh"
     p.write_bytes(b"HIERARCHY\nROOT \xff\xfe\n")
     with pytest.raises(MalformedInputError, match=r"bin.bvh:2: not a text file"):
@@ -180,7 +189,9 @@ def _chain(n: int, channels: str = "CHANNELS 1 Xrotation") -> str:
 
 def test_joint_limit(tmp_path: Path) -> None:
     p = _write(tmp_path, _chain(MAX_JOINTS + 5))
-    with pytest.raises(MalformedInputError, match=rf"x.bvh:{6 + 4 * (MAX_JOINTS - 1)}: more than {MAX_JOINTS} joints"):
+    with pytest.raises(
+        MalformedInputError, match=rf"x.bvh:{6 + 4 * (MAX_JOINTS - 1)}: more than {MAX_JOINTS} joints"
+    ):
         read_skeleton(p)
     # a chain just under the limit is parsed (linear work) and then has no humanoid in it
     p = _write(tmp_path, _chain(MAX_JOINTS - 1))

@@ -53,6 +53,7 @@ class BvhSkeleton:
         frame_time: Seconds per frame.
         motion: Channel values, shape (F, C), file units and degrees.
         lines: Line number of each joint's ``ROOT`` / ``JOINT`` line (1-based).
+        motion_line: Line number of the ``Frames:`` line.
     """
 
     names: list[str]
@@ -63,6 +64,7 @@ class BvhSkeleton:
     frame_time: float = 1.0 / 30.0
     motion: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     lines: list[int] = field(default_factory=list)
+    motion_line: int = 0
 
 
 def _open_regular(path: Path) -> BinaryIO:
@@ -271,6 +273,7 @@ def _motion_header(src: _Lines, n_ch: int) -> tuple[int, float, int]:
         raise src.err(
             ln, f"Frames: {n_frames} frames of {n_ch} channels are more than the limit of {MAX_VALUES} values"
         )
+    frames_line = ln
     ln, val = _header(src, "Frame Time:", ln)
     try:
         frame_time = parse_ascii_float(val)
@@ -279,7 +282,7 @@ def _motion_header(src: _Lines, n_ch: int) -> tuple[int, float, int]:
     lo, hi = FRAME_TIME_RANGE
     if not (math.isfinite(frame_time) and lo <= frame_time <= hi):
         raise src.err(ln, f"Frame Time: {val[:40]!r} s is outside [{lo:g}, {hi:g}] s")
-    return n_frames, frame_time, ln
+    return n_frames, frame_time, frames_line
 
 
 class _MotionReader:
@@ -289,8 +292,8 @@ class _MotionReader:
         self.src, self.labels, self.n_frames = src, labels, n_frames
         self.n_ch = len(labels)
         self.max_line = 64 * self.n_ch + 4096
-        # Room for the frames claimed, but never more than the rest of the file can hold (a frame line takes at
-        # least 2 bytes per value); pages are only touched as frames arrive.
+        # Room for the frames claimed, but never more than the rest of the file can hold (a frame line takes
+        # at least 2 bytes per value); pages are only touched as frames arrive.
         left = max(os.fstat(src.fh.fileno()).st_size - src.fh.tell(), 0)
         self.motion = np.empty((min(n_frames, left // max(2 * self.n_ch - 1, 1) + 1), self.n_ch))
         self.f = 0  # frames read
@@ -408,7 +411,7 @@ def read_bvh(path: str | Path, *, on_hierarchy: Callable[[BvhSkeleton], None] | 
             raise src.err(src.n, "the hierarchy has no CHANNELS")
         if on_hierarchy is not None:
             on_hierarchy(bvh)
-        n_frames, bvh.frame_time, _ = _motion_header(src, len(labels))
+        n_frames, bvh.frame_time, bvh.motion_line = _motion_header(src, len(labels))
         bvh.motion = _MotionReader(src, labels, n_frames).read()
     return bvh
 

@@ -40,10 +40,10 @@ def _up_chain(bvh: BvhSkeleton, child: int, ancestor: int) -> list[int]:
     return out[::-1]
 
 
-def _scale(path: Path, raw_len: float, units: str | float, height: float | None) -> float:
-    """Factor from file units to metres (see :func:`read_bvh_arrays`)."""
+def _scale(where: str, raw_len: float, units: str | float, height: float | None) -> float:
+    """Factor from file units to metres (see :func:`read_bvh_arrays`); ``where`` is ``path:line``."""
     if raw_len <= 0 or not math.isfinite(raw_len):
-        raise MalformedInputError(f"{path}: the skeleton has no size (all spine and leg OFFSETs are zero)")
+        raise MalformedInputError(f"{where}: the skeleton has no size (all spine and leg OFFSETs are zero)")
     if height is not None:
         if units != "auto":
             raise PerceptionError(
@@ -68,9 +68,9 @@ def _scale(path: Path, raw_len: float, units: str | float, height: float | None)
                 return s
         scale = NOMINAL_PATH / raw_len
         warnings.warn(
-            f"{path}: the units are not m, cm, mm or inches (hips-to-head plus leg path {raw_len:.4g} file "
-            f"units); scaled by {scale:.6g} to a nominal {NOMINAL_STATURE} m adult; pass units= or height= to "
-            "override",
+            f"{where}: the units are not m, cm, mm or inches (hips-to-head plus leg path {raw_len:.4g} "
+            f"file units); scaled by {scale:.6g} to a nominal {NOMINAL_STATURE} m adult; pass units= or "
+            "height= to override",
             BvhUnitsWarning,
             stacklevel=3,
         )
@@ -84,7 +84,7 @@ def _scale(path: Path, raw_len: float, units: str | float, height: float | None)
 
 
 def _left_right(
-    path: Path, body: Humanoid, pos: dict[int, np.ndarray], toe: dict[int, np.ndarray]
+    where: str, body: Humanoid, pos: dict[int, np.ndarray], toe: dict[int, np.ndarray]
 ) -> tuple[tuple[Limb, Limb], tuple[Limb, Limb]]:
     """(left arm, right arm), (left leg, right leg): by the names, else by the pose (feet point forward)."""
     left_dir: list[np.ndarray] = []
@@ -98,7 +98,7 @@ def _left_right(
             v = np.cross(up, fwd)
             if not np.linalg.norm(v) > 0:
                 raise MalformedInputError(
-                    f"{path}: cannot tell left from right: the names do not say and the feet point nowhere"
+                    f"{where}: cannot tell left from right: the names do not say and the feet point nowhere"
                 )
             left_dir.append(v)
         return left_dir[0]
@@ -109,7 +109,7 @@ def _left_right(
         s = float(((pos[x.upper] - pos[y.upper]) @ leftward()).mean())
         if s == 0.0:
             raise MalformedInputError(
-                f"{path}: cannot tell left from right: the limbs lie on top of each other"
+                f"{where}: cannot tell left from right: the limbs lie on top of each other"
             )
         return (x, y) if s > 0 else (y, x)
 
@@ -152,13 +152,14 @@ def read_bvh_arrays(
     bvh = read_bvh(path, on_hierarchy=lambda b: found.append(find_humanoid(b, path)))  # before any frame
     body = found[0]
     if bvh.motion.shape[0] == 0:
-        raise MalformedInputError(f"{path}: no frames")
+        raise MalformedInputError(f"{path}:{bvh.motion_line}: no frames")
     # Scale from the rest pose (names decided below do not change these lengths).
     leg0 = body.legs[0]
     raw_len = _path_length(bvh, _up_chain(bvh, body.head, body.pelvis)) + _path_length(
         bvh, _up_chain(bvh, leg0.lower, leg0.upper)
     )
-    scale = _scale(path, raw_len, units, height)
+    where = f"{path}:{bvh.lines[0]}"  # the ROOT line, for errors about the whole skeleton
+    scale = _scale(where, raw_len, units, height)
     # Positions of the joints the Kinect skeleton uses (and nothing else).
     want = {body.pelvis, body.neck, body.head, *body.spine}
     for limb in (*body.arms, *body.legs):
@@ -184,7 +185,7 @@ def read_bvh_arrays(
             toe[leg.lower] = pos[leg.lower] + np.einsum("fij,j->fi", ankle_rot[leg.lower], tip)
         else:  # the ankle's own z axis, which BVH rigs point forward
             toe[leg.lower] = pos[leg.lower] + 0.12 * body_scale * ankle_rot[leg.lower][:, :, 2]
-    (arm_l, arm_r), (leg_l, leg_r) = _left_right(path, body, pos, toe)
+    (arm_l, arm_r), (leg_l, leg_r) = _left_right(where, body, pos, toe)
     fingers = {
         id(limb): (mid, th) for limb, mid, th in zip(body.arms, body.middle, body.thumb, strict=True)
     }  # fmt: skip
@@ -244,7 +245,7 @@ def read_bvh_arrays(
     world_up = np.array([0.0, 1.0, 0.0])
     fwd = np.cross(left, world_up).mean(axis=0)
     if np.linalg.norm(fwd) < 1e-9:
-        raise MalformedInputError(f"{path}: cannot tell which way the actor faces (hips collapsed)")
+        raise MalformedInputError(f"{where}: cannot tell which way the actor faces (hips collapsed)")
     fwd /= np.linalg.norm(fwd)
     z_cam = -fwd  # from the sensor toward the actor
     x_cam = np.cross(world_up, z_cam)  # the person's right
