@@ -29,12 +29,14 @@ from perception.lma import (
 )
 from perception.streams.skeleton import SkeletonSequence
 from perception.thesis import (
+    BODY_STATE_TABLE,
     BODY_STATES,
     DIRECTION_CHANGE_HIGH,
     HAND_SPEED_HIGH,
     L2_CLOSED_MAX,
     RAISED_DY_MIN,
     STATE_PERIOD,
+    BodyStateRule,
 )
 
 __all__ = [
@@ -104,17 +106,37 @@ class BodyStates:
         )
 
 
-def classify(features: LMAFeatures, *, motion_min: float = MOTION_SPEED_MIN) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. 3-1..3-4 and Table 3-10 on per-step features.
+def classify(
+    features: LMAFeatures,
+    *,
+    motion_min: float = MOTION_SPEED_MIN,
+    table: Sequence[BodyStateRule] = BODY_STATE_TABLE,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 3-1..3-4 and Table 3-10 on per-step features: each valid step gets the state whose condition it meets.
 
     Args:
         features: LMA features, N steps.
         motion_min: Hands-moving gate on :attr:`LMAFeatures.motion` [m/s] (default
             :data:`MOTION_SPEED_MIN`; other values are for calibration studies).
+        table: The states (default :data:`perception.thesis.BODY_STATE_TABLE`); a table that
+            :func:`perception.thesis.check_body_state_table` accepts gives every valid step one state.
 
     Returns:
-        ``(labels, mobile)``: labels (N,) int64 in -1..9 and the mobile flags (N,) bool.
+        ``(labels, mobile)``: labels (N,) int64, indices of ``table`` or :data:`INVALID`, and the mobile
+        flags (N,) bool.
     """
+    met, ok = _conditions(features, motion_min)
+    labels = np.full(ok.shape, INVALID, dtype=np.int64)
+    for index, rule in enumerate(table):
+        match = ok.copy()
+        for feature, value in rule.condition.items():
+            match &= met[feature][value]
+        labels[match] = index
+    return labels, met["motion"]["mobile"] & ok
+
+
+def _conditions(features: LMAFeatures, motion_min: float) -> tuple[dict[str, dict[str, np.ndarray]], np.ndarray]:
+    """Each condition value of ``BODY_STATE_CONDITIONS`` per step (N,) bool, and the steps with usable data."""
     f = features
     ok = f.valid.copy()
     with np.errstate(invalid="ignore"):
@@ -124,18 +146,15 @@ def classify(features: LMAFeatures, *, motion_min: float = MOTION_SPEED_MIN) -> 
         raised = f.dy >= RAISED_DY_MIN
         closed = f.l2 <= L2_CLOSED_MAX
         opened = ~closed & (f.l2 >= f.shoulder_width)
-    ok &= ~(mobile & ~np.isfinite(f.direction_change))
-    mobile &= ok
-    # Mobile: A (hi dc, lo v) = 0, B (hi, hi) = 1, C (lo, lo) = 2, D (lo, hi) = 3.
-    mob_label = np.where(high_dc, 0, 2) + high_v.astype(np.int64)
-    # Still: E closed+raised 4, F opened+normal 5, G neutral+raised 6, H closed+normal 7,
-    # I opened+raised 8, J neutral+normal 9.
-    still_label = np.where(
-        closed, np.where(raised, 4, 7), np.where(opened, np.where(raised, 8, 5), np.where(raised, 6, 9))
-    )
-    labels = np.where(mobile, mob_label, still_label).astype(np.int64)
-    labels[~ok] = INVALID
-    return labels, mobile
+    ok &= ~(mobile & ~np.isfinite(f.direction_change))  # a moving step needs its elbow spectrum
+    met = {
+        "motion": {"mobile": mobile, "still": ~mobile},
+        "direction_change": {"high": high_dc, "low": ~high_dc},
+        "speed": {"high": high_v, "low": ~high_v},
+        "hands": {"closed": closed, "neutral": ~closed & ~opened, "opened": opened},
+        "height": {"raised": raised, "normal": ~raised},
+    }
+    return met, ok
 
 
 def body_states(

@@ -1,11 +1,21 @@
-"""Numbers from the thesis (and SPEC.md section 3) used across the perception package: one home for each."""
+"""The thesis' numbers used across the perception package, one home for each, and its table of body states.
+
+Source: J. Inthiam, "Mood perception model for social robot based on human facial and bodily expression".
+"""
 
 from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
 __all__ = [
     "BODY_STATES",
+    "BODY_STATE_CONDITIONS",
+    "BODY_STATE_TABLE",
     "DIRECTION_CHANGE_HIGH",
     "EMISSIONS",
     "FER_CLASSES",
@@ -20,9 +30,12 @@ __all__ = [
     "START_PROB",
     "STATE_PERIOD",
     "TRIANGLE_BY_MOOD",
+    "BodyStateRule",
+    "body_state_emissions",
+    "check_body_state_table",
 ]
 
-# Kinect V2 body joints in the SDK's JointType order (SPEC.md section 3).
+# Kinect V2 body joints in the SDK's JointType order.
 KINECT_JOINTS: tuple[str, ...] = (
     "SpineBase", "SpineMid", "Neck", "Head",
     "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
@@ -33,11 +46,97 @@ KINECT_JOINTS: tuple[str, ...] = (
 )  # fmt: skip
 KINECT_FPS = 30.0
 
-# Hidden moods; index 0 = positive, 1 = negative (SPEC.md section 7).
+# Hidden moods; index 0 = positive, 1 = negative.
 MOODS: tuple[str, ...] = ("positive", "negative")
 
-# Body states of thesis Table 3-10; index 0..9 = A..J.
-BODY_STATES: tuple[str, ...] = tuple("ABCDEFGHIJ")
+# Body states of thesis Table 3-10, one row per state: its letter, the posture/motion condition that defines it
+# (Eq. 3-1..3-4 on the step's LMA features), and its Eq. 3-8 emission probabilities as printed (positive,
+# negative). Conditions: ``motion`` mobile/still (hands moving, a gate the thesis leaves open:
+# ``perception.states.MOTION_SPEED_MIN``); mobile states by ``direction_change`` high/low and ``speed``
+# high/low; still states by ``hands`` closed/neutral/opened and ``height`` raised/normal. Every reader
+# (``perception.states.classify``, the synthetic person's choice of posture, the observation sizes) takes the
+# states from here, so that adding a state means adding a row.
+@dataclass(frozen=True)
+class BodyStateRule:
+    """One body state: its letter, its condition on the step's features, its printed emissions (Eq. 3-8).
+
+    Attributes:
+        letter: The state's name (Table 3-10).
+        condition: Feature -> value that the state requires, e.g. ``{"motion": "still", "hands": "closed"}``;
+            features and values in :data:`BODY_STATE_CONDITIONS`.
+        emission: P(state | positive), P(state | negative) as printed (rows are normalised in ``EMISSIONS``).
+    """
+
+    letter: str
+    condition: Mapping[str, str]
+    emission: tuple[float, float]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "condition", MappingProxyType(dict(self.condition)))
+        for feature, value in self.condition.items():
+            if value not in BODY_STATE_CONDITIONS.get(feature, ()):
+                raise ValueError(f"body state {self.letter}: unknown condition {feature}={value!r}; "
+                                 f"valid: {BODY_STATE_CONDITIONS}")  # fmt: skip
+
+    def __getitem__(self, feature: str) -> str | None:
+        """The value the state requires of ``feature``, or None when it does not care."""
+        return self.condition.get(feature)
+
+
+# The conditions a body state may put on a step (values of each feature, in the order the thresholds split them).
+BODY_STATE_CONDITIONS: dict[str, tuple[str, ...]] = {
+    "motion": ("mobile", "still"),
+    "direction_change": ("high", "low"),
+    "speed": ("high", "low"),
+    "hands": ("closed", "neutral", "opened"),
+    "height": ("raised", "normal"),
+}
+
+
+def _rule(letter: str, emission: tuple[float, float], **condition: str) -> BodyStateRule:
+    return BodyStateRule(letter, condition, emission)
+
+
+BODY_STATE_TABLE: tuple[BodyStateRule, ...] = (
+    _rule("A", (0.087, 0.086), motion="mobile", direction_change="high", speed="low"),
+    _rule("B", (0.368, 0.068), motion="mobile", direction_change="high", speed="high"),
+    _rule("C", (0.103, 0.229), motion="mobile", direction_change="low", speed="low"),
+    _rule("D", (0.077, 0.072), motion="mobile", direction_change="low", speed="high"),
+    _rule("E", (0.062, 0.166), motion="still", hands="closed", height="raised"),
+    _rule("F", (0.064, 0.117), motion="still", hands="opened", height="normal"),
+    _rule("G", (0.030, 0.023), motion="still", hands="neutral", height="raised"),
+    _rule("H", (0.088, 0.138), motion="still", hands="closed", height="normal"),
+    _rule("I", (0.054, 0.016), motion="still", hands="opened", height="raised"),
+    _rule("J", (0.067, 0.085), motion="still", hands="neutral", height="normal"),
+)
+
+
+def check_body_state_table(table: Sequence[BodyStateRule]) -> None:
+    """Raise ``ValueError`` unless every combination of condition values matches exactly one state of ``table``.
+
+    Then each valid step has one state, whatever its features.
+    """
+    letters = [r.letter for r in table]
+    if len(set(letters)) != len(letters):
+        raise ValueError(f"body state letters must be unique, got {letters}")
+    names = list(BODY_STATE_CONDITIONS)
+    for values in itertools.product(*BODY_STATE_CONDITIONS.values()):
+        step = dict(zip(names, values, strict=True))
+        hits = [r.letter for r in table if all(step[f] == v for f, v in r.condition.items())]
+        if len(hits) != 1:
+            raise ValueError(f"body state table: a step with {step} matches {hits or 'no state'}, not one")
+
+
+def body_state_emissions(table: Sequence[BodyStateRule]) -> np.ndarray:
+    """The emission matrix (2, n_states) of a table, rows positive / negative normalised (read-only)."""
+    printed = np.ascontiguousarray(np.array([r.emission for r in table], dtype=np.float64).T)
+    em = printed / printed.sum(axis=1, keepdims=True)
+    em.setflags(write=False)
+    return em
+
+
+check_body_state_table(BODY_STATE_TABLE)
+BODY_STATES: tuple[str, ...] = tuple(r.letter for r in BODY_STATE_TABLE)  # index 0..9 = A..J
 STATE_PERIOD = 0.1  # one body state every 100 ms [s]
 
 # Eq. 3-1..3-4 thresholds.
@@ -52,16 +151,9 @@ TRIANGLE_BY_MOOD: dict[str, dict[str, float]] = {
     "negative": {"dx": -0.002, "dy": 0.122, "dz": 0.123, "l2": 0.302},
 }
 
-# Eq. 3-8 emission probabilities, rows positive / negative, columns A..J; printed rows sum to 1.0 and 1.0 up to
-# rounding, so they are normalised here.
-_EMISSIONS_PRINTED = np.array(
-    [
-        [0.087, 0.368, 0.103, 0.077, 0.062, 0.064, 0.030, 0.088, 0.054, 0.067],
-        [0.086, 0.068, 0.229, 0.072, 0.166, 0.117, 0.023, 0.138, 0.016, 0.085],
-    ]
-)
-EMISSIONS = _EMISSIONS_PRINTED / _EMISSIONS_PRINTED.sum(axis=1, keepdims=True)
-EMISSIONS.setflags(write=False)
+# Eq. 3-8 emission probabilities, rows positive / negative, columns the states of BODY_STATE_TABLE; the printed
+# rows sum to 1.0 and 1.0 up to rounding, so they are normalised.
+EMISSIONS = body_state_emissions(BODY_STATE_TABLE)
 START_PROB = np.array([0.5, 0.5])
 START_PROB.setflags(write=False)
 

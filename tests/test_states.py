@@ -241,3 +241,86 @@ def test_many_trackers_at_once_equal_each_on_its_own() -> None:
         BodyStateTracker.push_many(together[:2], [later, streams[1][0]])
     # Nothing was taken: the valid chunk can still be pushed, with the same result as on its own.
     assert _same_bits(together[0].push(later).features.as_array(), alone[0].push(later).features.as_array())
+
+
+def _step_features(**cols: list[float]) -> LMAFeatures:
+    n = len(cols["dy"])
+    zero = np.zeros(n)
+    return LMAFeatures(t=np.arange(n) * 0.1, dx=zero, dz=zero, l1=zero + 0.5, l3=zero + 0.5,
+                       shoulder_width=zero + 0.34, valid=np.ones(n, dtype=bool),
+                       **{k: np.asarray(v, dtype=float) for k, v in cols.items()})  # fmt: skip
+
+
+def test_the_table_is_a_partition_and_classify_reads_it() -> None:
+    from perception.thesis import BODY_STATE_TABLE, BodyStateRule, check_body_state_table
+
+    check_body_state_table(BODY_STATE_TABLE)
+    with pytest.raises(ValueError, match="matches"):  # a gap: J's steps have no state
+        check_body_state_table(BODY_STATE_TABLE[:-1])
+    with pytest.raises(ValueError, match="matches"):  # an overlap
+        check_body_state_table((*BODY_STATE_TABLE, BodyStateRule("K", {"hands": "closed"}, (0.1, 0.1))))
+    with pytest.raises(ValueError, match="unknown condition"):
+        BodyStateRule("K", {"hands": "crossed"}, (0.1, 0.1))
+    # classify takes the labels from the table: reversing the table reverses the labels
+    f = _step_features(dy=[0.3, 0.0, 0.3], l2=[0.1, 0.6, 0.3], speed=[0.1, 0.1, 0.1], motion=[0.0, 0.0, 0.3],
+                  direction_change=[0.0, 0.0, 0.9])  # fmt: skip
+    labels, _ = classify(f)
+    assert "".join(BODY_STATES[i] for i in labels) == "EFA"
+    rev, _ = classify(f, table=BODY_STATE_TABLE[::-1])
+    assert [BODY_STATE_TABLE[::-1][i].letter for i in rev] == ["E", "F", "A"]
+
+
+_ELEVEN_STATES = r"""
+import json, numpy as np
+import perception.thesis as th
+
+# An eleventh state: the fast circling gesture D split by height, K its raised form. Only the table changes.
+rows = list(th.BODY_STATE_TABLE)
+d = rows[3]
+rows[3] = th.BodyStateRule("D", {**d.condition, "height": "normal"}, d.emission)
+rows.append(th.BodyStateRule("K", {**d.condition, "height": "raised"}, (0.10, 0.10)))
+th.check_body_state_table(rows)
+th.BODY_STATE_TABLE, th.BODY_STATES = tuple(rows), tuple(r.letter for r in rows)
+th.EMISSIONS = th.body_state_emissions(rows)
+
+import gymnasium as gym
+import envs
+from envs.game import NO_STATE
+from perception import MoodHMM, body_states
+from perception.streams.synthetic_body import synthesize_body
+
+env = gym.make("Seamless/GuessingGame-v0", face_images=False)
+obs, _ = env.reset(seed=0)
+for _ in range(12):
+    obs, *_ = env.step(0)
+n_obs, body_state = env.observation_space["body_state"].n, int(obs["body_state"])
+moods = np.repeat([0, 1, 0, 1, 0, 1], 150)
+sk, intended = synthesize_body(moods, np.random.default_rng(5))
+dec = body_states(sk)
+ok = dec.valid
+agree = {th.BODY_STATES[s]: float((dec.labels[ok & (intended == s)] == s).mean())
+         for s in range(len(rows)) if (ok & (intended == s)).sum() >= 10}
+hmm = MoodHMM()  # its default emissions now have 11 columns: label 10 (K) is a valid observation
+path = hmm.viterbi(dec.labels)
+print(json.dumps({"n_obs": int(n_obs), "no_state": int(NO_STATE), "body_state": body_state,
+                  "intended": sorted(set(th.BODY_STATES[i] for i in intended.tolist())),
+                  "decoded": sorted(set(th.BODY_STATES[i] for i in dec.labels[ok].tolist())),
+                  "agree": agree, "path_len": int(path.size)}))
+"""
+
+
+def test_an_eleventh_state_changes_the_table_and_nothing_else() -> None:
+    # A subprocess puts an 11-state table in place before anything reads it: the classifier, the synthetic
+    # person, the mood model and the env's observation space all follow, with no other change.
+    import json
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _ELEVEN_STATES], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got["n_obs"] == 12 and got["no_state"] == 11 and 0 <= got["body_state"] <= 11
+    assert got["intended"] == sorted("ABCDEFGHIJK")  # the generator performs the new state too
+    assert {"D", "K"} <= set(got["decoded"])
+    assert got["agree"]["K"] > 0.6 and got["agree"]["D"] > 0.6, got["agree"]
+    assert got["path_len"] == 900

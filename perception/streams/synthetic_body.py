@@ -74,6 +74,8 @@ from perception.errors import PerceptionError
 from perception.streams.kinect_noise import KinectNoise, KinectNoiseProcess
 from perception.streams.skeleton import JOINT_INDEX, N_JOINTS, SkeletonSequence
 from perception.thesis import (
+    BODY_STATE_TABLE,
+    BODY_STATES,
     EMISSIONS,
     KINECT_FPS,
     L2_CLOSED_MAX,
@@ -112,19 +114,24 @@ _L2_OPENED_MARGIN = 0.06
 _DY_RAISED = ((0.28, 0.44), (0.18, 0.26))
 _NORMAL_RAISE = (0.0, 0.2)
 _L2_OPENED_EXTRA = ((0.12, 0.40), (0.06, 0.20))
-# Forward offset of the hands by still state E..J [m] (hands ahead of the pelvis).
+# Forward offset of the hands by still posture (hands, height) [m] (hands ahead of the pelvis).
 _FORWARD = {
-    4: (0.18, 0.26), 5: (0.0, 0.06), 6: (0.12, 0.22), 7: (0.08, 0.12), 8: (0.05, 0.20), 9: (0.06, 0.12),
+    ("closed", "raised"): (0.18, 0.26), ("opened", "normal"): (0.0, 0.06), ("neutral", "raised"): (0.12, 0.22),
+    ("closed", "normal"): (0.08, 0.12), ("opened", "raised"): (0.05, 0.20), ("neutral", "normal"): (0.06, 0.12),
 }  # fmt: skip
 # Gesture base pose by mood: centroid height above SpineMid dy [m], hand distance l2 [m], hands forward [m].
 _GESTURE_BASE = (
     {"dy": (0.36, 0.46), "l2": (0.60, 0.85), "fwd": (0.04, 0.12)},
     {"dy": (0.20, 0.28), "l2": (0.34, 0.50), "fwd": (0.20, 0.30)},
 )
-# Gesture motion per mobile state: A, B elbow pumping; C, D ellipses.
-_PUMP = {0: {"f": (0.90, 1.05), "a": (0.40, 0.46), "theta": (116.0, 126.0)},
-         1: {"f": (1.40, 1.90), "a": (0.40, 0.48), "theta": (62.0, 75.0)}}  # fmt: skip
-_ELLIPSE = {2: {"f": (0.40, 0.60), "v": (0.26, 0.32)}, 3: {"f": (0.80, 1.20), "v": (0.60, 0.80)}}
+# Gesture base height of a mobile state whose condition asks for normal height (no thesis state does; the thesis'
+# gestures are all raised): centroid height above SpineMid [m], hands about at the waist.
+_GESTURE_DY_NORMAL = (0.02, RAISED_DY_MIN - _DY_NORMAL_MARGIN - 0.03)
+# Gesture motion of the mobile states by speed: high direction change pumps the elbows (A, B), low circles the
+# hands on ellipses (C, D).
+_PUMP = {"low": {"f": (0.90, 1.05), "a": (0.40, 0.46), "theta": (116.0, 126.0)},
+         "high": {"f": (1.40, 1.90), "a": (0.40, 0.48), "theta": (62.0, 75.0)}}  # fmt: skip
+_ELLIPSE = {"low": {"f": (0.40, 0.60), "v": (0.26, 0.32)}, "high": {"f": (0.80, 1.20), "v": (0.60, 0.80)}}
 _ELLIPSE_ASPECT = (0.75, 1.0)
 _ELLIPSE_MIN_REACH = 0.55  # fraction of the reach: circling hands stay well away from the shoulders
 _PUMP_REACH_SPEED = 0.15  # [m/s] A: change of reach to the pumping pose
@@ -235,7 +242,7 @@ class BodyTraits:
     def feasibility_margin(self) -> float:
         """How far below the normal-form limit the hardest still posture (H: closed, normal) can go [m]."""
         geo = _Geometry(self)
-        hands = geo.hanging_hands(l2=_L2_CLOSED[1], forward=_FORWARD[7][1], raise_by=0.0)
+        hands = geo.hanging_hands(l2=_L2_CLOSED[1], forward=_FORWARD["closed", "normal"][1], raise_by=0.0)
         dy = geo.dy(hands)
         return (RAISED_DY_MIN - _DY_NORMAL_MARGIN) - dy
 
@@ -321,7 +328,7 @@ class _Geometry:
 
 @dataclass
 class _Segment:
-    state: int
+    state: int  # index of BODY_STATE_TABLE
     mood: int
     k0: int  # first frame
     k1: int  # planned end frame (exclusive)
@@ -333,6 +340,7 @@ class _Segment:
     t_reach: float  # [s] reach transition
     reach_linear: bool  # C/D: slow linear reach ramp
     kind: str  # "still", "pump", "ellipse"
+    slow: bool  # a low-speed gesture (drifts into place; a pump keeps its hands slow)
     freq: float = 0.0
     amp: np.ndarray | None = None  # (2,) elbow amplitude [rad] or ellipse radii (2, 2) [m]
     phase: np.ndarray | None = None  # (2,)
@@ -478,7 +486,9 @@ class SyntheticBody:
     # -------------------------------------------------------------------------------------------- segments
     def _new_segment(self, k0: int, mood: int) -> _Segment:
         r = self._r_seg
-        state = int(r.choice(10, p=EMISSIONS[mood]))
+        state = int(r.choice(len(BODY_STATES), p=EMISSIONS[mood]))
+        rule = BODY_STATE_TABLE[state]
+        slow = rule["speed"] == "low"
         dur = _DUR_MIN + r.gamma(_DUR_SHAPE, _DUR_SCALE)
         k1 = k0 + _FPSTEP * max(1, int(round(dur / STATE_PERIOD)))
         geo = self._geo
@@ -493,15 +503,16 @@ class SyntheticBody:
         start_d = np.linalg.norm(v, axis=1)
         start_dir = v / start_d[:, None]
         params: dict = {}
-        if state >= 4:
+        if rule["motion"] == "still":
             target = self._posture(state, mood)
             kind = "still"
             params["phase"] = r.uniform(0, 2 * np.pi, size=2)
         else:
             base = _GESTURE_BASE[mood]
-            target = geo.hands_at(r.uniform(*base["dy"]), r.uniform(*base["l2"]), r.uniform(*base["fwd"]))
-            if state <= 1:
-                p = _PUMP[state]
+            dy_range = _GESTURE_DY_NORMAL if rule["height"] == "normal" else base["dy"]
+            target = geo.hands_at(r.uniform(*dy_range), r.uniform(*base["l2"]), r.uniform(*base["fwd"]))
+            if rule["direction_change"] == "high":
+                p = _PUMP[rule["speed"]]
                 kind = "pump"
                 theta0 = np.deg2rad(r.uniform(*p["theta"]))
                 params.update(
@@ -511,7 +522,7 @@ class SyntheticBody:
                 )
                 d_target = np.full(2, float(geo.d_of_theta(theta0)))
             else:
-                p = _ELLIPSE[state]
+                p = _ELLIPSE[rule["speed"]]
                 kind = "ellipse"
                 f = r.uniform(*p["f"])
                 speed = r.uniform(*p["v"])
@@ -525,7 +536,7 @@ class SyntheticBody:
                 )
                 d_target = np.linalg.norm(target - geo.shoulders, axis=1)
                 d_target = np.clip(d_target, _ELLIPSE_MIN_REACH * geo.d_max, geo.d_max - 0.02)
-            if state in (0, 2):
+            if slow:
                 # Low-speed gestures start where the hands are and drift at most _SLOW_TRAVEL_MAX.
                 delta = target - start_hands
                 dist = np.linalg.norm(delta, axis=1, keepdims=True)
@@ -541,11 +552,11 @@ class SyntheticBody:
         t_move = float(np.clip(_TRANSITION[0] + _TRANSITION_PER_M * travel, *_TRANSITION))
         t_move = t_reach = max(t_move, 1.875 * travel / _TRANSITION_PEAK_SPEED)  # min-jerk peak = 1.875 mean
         d_change = float(np.abs(target_d - start_d).max())
-        if state in (0, 2):
+        if slow and kind != "still":
             # A low-speed gesture drifts into place rather than jumping there.
             travel_dir = float(arc.max())
             t_move = max(t_move, travel_dir / _SLOW_TRAVEL_SPEED)
-        if state == 0:
+        if slow and kind == "pump":
             t_reach = float(np.clip(d_change / _PUMP_REACH_SPEED, *_PUMP_REACH_TIME))
         reach_linear = kind == "ellipse"
         if reach_linear:
@@ -555,19 +566,18 @@ class SyntheticBody:
             prev = dataclasses.replace(prev, prev=None)
         return _Segment(
             state=state, mood=mood, k0=k0, k1=k1, start_dir=start_dir, start_d=start_d, target_dir=target_dir,
-            target_d=target_d, t_move=t_move, t_reach=t_reach, reach_linear=reach_linear, kind=kind,
+            target_d=target_d, t_move=t_move, t_reach=t_reach, reach_linear=reach_linear, kind=kind, slow=slow,
             prev=prev, **params,
         )  # fmt: skip
 
     def _posture(self, state: int, mood: int) -> np.ndarray:
-        """Hand targets (2, 3) for still state E..J that meet the thresholds with margins."""
+        """Hand targets (2, 3) for a still state that meet its thresholds with margins."""
         r = self._r_seg
         geo = self._geo
         sw = self.traits.shoulder_width
-        closed = state in (4, 7)
-        opened = state in (5, 8)
-        raised = state in (4, 6, 8)
-        fwd_lo, fwd_hi = _FORWARD[state]
+        rule = BODY_STATE_TABLE[state]
+        closed, opened, raised = rule["hands"] == "closed", rule["hands"] == "opened", rule["height"] == "raised"
+        fwd_lo, fwd_hi = _FORWARD[rule["hands"], rule["height"]]
         for attempt in range(20):
             if closed:
                 l2 = r.uniform(*_L2_CLOSED)
@@ -599,14 +609,15 @@ class SyntheticBody:
         dy = geo.dy(hands)
         l2 = float(np.linalg.norm(hands[0] - hands[1]))
         sw = self.traits.shoulder_width
-        raised = state in (4, 6, 8)
+        rule = BODY_STATE_TABLE[state]
+        raised = rule["height"] == "raised"
         if raised and dy < RAISED_DY_MIN + _DY_RAISED_MARGIN:
             return False
         if not raised and dy > RAISED_DY_MIN - _DY_NORMAL_MARGIN:
             return False
-        if state in (4, 7):
+        if rule["hands"] == "closed":
             return l2 <= L2_CLOSED_MAX - 0.035
-        if state in (5, 8):
+        if rule["hands"] == "opened":
             return l2 >= sw + _L2_OPENED_MARGIN - 1e-9
         return _L2_NEUTRAL_LO - 1e-9 <= l2 <= sw - _L2_NEUTRAL_MARGIN + 1e-9
 
@@ -645,7 +656,7 @@ class SyntheticBody:
         if seg.kind == "pump":
             theta_b = geo.theta_of_d(reach)
             amp = seg.amp
-            if seg.state == 0:
+            if seg.slow:
                 # A: while the arm is still more bent than its pumping pose (longer lever), pump less so
                 # that the hands stay slow.
                 lev_b = geo.lever(theta_b)

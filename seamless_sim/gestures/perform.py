@@ -11,6 +11,7 @@ import numpy as np
 
 from perception.lma import LMAFeatures, lma_features_from_points
 from perception.states import classify
+from perception.thesis import BODY_STATES
 from seamless_sim.errors import InvalidInputError, SeamlessError
 from seamless_sim.gestures._joints import N_JOINTS
 from seamless_sim.gestures.collision import CollisionChecker, park_ball, robot_geom_mask
@@ -307,7 +308,7 @@ def summarize_features(
         return float(np.mean(np.asarray(getattr(lma, name))[sel]))
 
     d_meas = np.stack([np.asarray(lma.dx)[sel], np.asarray(lma.dy)[sel], np.asarray(lma.dz)[sel]], axis=1)
-    counts = np.bincount(np.asarray(labels)[sel], minlength=10)[:10]
+    counts = np.bincount(np.asarray(labels)[sel], minlength=len(BODY_STATES))
     track = 0.0
     if q is not None and targets is not None:
         track = float(np.abs(targets - q).max())
