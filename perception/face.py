@@ -26,7 +26,7 @@ from torch import nn
 
 import seamless_assets
 from perception.errors import MalformedInputError, PerceptionError
-from perception.io import atomic_write, write_text
+from perception.io import atomic_write, resolve_published, write_text
 from perception.streams.face import FACE_SIZE, N_CLASSES, FaceSequence
 from perception.streams.fer2013 import (
     FER_USAGES,
@@ -223,8 +223,8 @@ def load_checkpoint(path: str | Path) -> tuple[FaceCNN, dict[str, Any]]:
     path = Path(path)
     if not path.is_file():
         raise MalformedInputError(f"{path}: no such checkpoint")
-    try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
+    try:  # the new file of a set that a killed train-face committed but had not renamed yet (perception.io)
+        payload = torch.load(resolve_published(path), map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError, ... on bad files
         raise MalformedInputError(
             f"{path}: not a readable torch checkpoint ({type(exc).__name__}: {exc})"

@@ -36,6 +36,7 @@ __all__ = [
     "publish_files",
     "remove_stale_temps",
     "resolve_published",
+    "user_data_dir",
     "write_bytes",
     "write_text",
 ]
@@ -118,6 +119,14 @@ def write_bytes(path: str | Path, data: bytes) -> Path:
     with atomic_write(path, "wb") as fh:
         fh.write(data)
     return Path(path)
+
+
+def user_data_dir(app: str = "seamless-sim") -> Path:
+    """Where commands write what they make when the user names no place: ``$XDG_DATA_HOME/APP``, else
+    ``~/.local/share/APP`` (the XDG base-directory rule; never inside the installed package). Not created here."""
+    base = os.environ.get("XDG_DATA_HOME", "")
+    root = Path(base) if os.path.isabs(base) else Path.home() / ".local" / "share"  # a relative value is ignored
+    return root / app
 
 
 # ------------------------------------------------------------------------------------------- file sets
@@ -228,7 +237,8 @@ def resolve_published(path: str | Path) -> Path:
 def remove_stale_temps(directory: str | Path, names: Sequence[str]) -> list[Path]:
     """Remove temporary files a killed writer left for ``names`` in ``directory`` (committed sets finished first).
 
-    Matches the temporary files of :func:`atomic_write` and :func:`publish_files` (``.NAME.*.tmp``).
+    Matches the temporary files of :func:`atomic_write` and :func:`publish_files` (``.NAME.*.tmp``, and those
+    of a set's journal).
 
     Returns:
         The files removed.
@@ -236,7 +246,7 @@ def remove_stale_temps(directory: str | Path, names: Sequence[str]) -> list[Path
     directory = Path(directory)
     finish_publish(directory)
     removed = []
-    for name in names:
+    for name in [*names, *(f".{n}{_JOURNAL_SUFFIX}" for n in names)]:  # and a journal cut short while written
         for tmp in directory.glob(f".{_glob_escape(name)}.*.tmp"):
             if tmp.is_file():
                 tmp.unlink(missing_ok=True)

@@ -182,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
     """Train, evaluate and write the checkpoint and report."""
     _check(args)
     out: Path = args.out
-    from perception.io import prepare_output_dir, write_text
+    from perception.io import prepare_output_dir, publish_files, remove_stale_temps
 
     prepare_output_dir(out)  # fail before loading data or training, not after
     import torch
@@ -215,6 +215,11 @@ def run(args: argparse.Namespace) -> int:
         config = TrainConfig(**{"epochs": 5, **overrides})
     ckpt = out / f"{args.name}.pt"
     state = out / f"{args.name}.state.pt"
+    record = out / f"{args.name}.json"
+    scratch = out / f".{args.name}.eval.pt"  # the weights as stored, evaluated before they are published
+    # What a killed earlier run left: its committed set completed, its temporary files removed.
+    remove_stale_temps(out, [ckpt.name, record.name, state.name, scratch.name])
+    scratch.unlink(missing_ok=True)
     if state.exists() and not args.resume:
         from seamless_sim.errors import InvalidInputError
 
@@ -264,7 +269,7 @@ def run(args: argparse.Namespace) -> int:
         val,
         config,
         progress=not args.no_progress,
-        checkpoint=ckpt,
+        checkpoint=None,  # published with its report at the end; the state file holds the best weights so far
         meta=meta,
         half=args.half,
         state=state,
@@ -290,11 +295,11 @@ def run(args: argparse.Namespace) -> int:
     }
     # Evaluate the weights as stored (float16 rounding included); test-time flip averaging is kept
     # only where it helps on the validation split (never decided on the test split).
-    save_checkpoint(ckpt, result.model, meta_final, half=args.half)
-    clf = FaceClassifier.load(ckpt, flip=False)
+    save_checkpoint(scratch, result.model, meta_final, half=args.half)
+    clf = FaceClassifier.load(scratch, flip=False)
     if val is not None:
         plain = evaluate(clf, val)
-        flipped = evaluate(FaceClassifier.load(ckpt, flip=True), val)
+        flipped = evaluate(FaceClassifier.load(scratch, flip=True), val)
         meta_final["tta_flip"] = bool(flipped["accuracy"] > plain["accuracy"])
         report["val"] = {
             k: v for k, v in (flipped if meta_final["tta_flip"] else plain).items() if k != "confusion"
@@ -305,13 +310,16 @@ def run(args: argparse.Namespace) -> int:
         meta_final["tta_flip"] = False
     report["tta_flip"] = meta_final["tta_flip"]
     if test is not None:
-        clf = FaceClassifier.load(ckpt, flip=meta_final["tta_flip"])
+        clf = FaceClassifier.load(scratch, flip=meta_final["tta_flip"])
         report["test"] = evaluate(clf, test)
         meta_final["test_accuracy"] = report["test"]["accuracy"]
         meta_final["test_group_accuracy"] = report["test"]["group_accuracy"]
         plot_confusion(report["test"], out / f"{args.name}_confusion.png", title=f"{args.name} test")
-    save_checkpoint(ckpt, result.model, meta_final, half=args.half)
-    write_text(out / f"{args.name}.json", json.dumps(report, indent=2) + "\n")
+    # The weights and their report as one set: a kill leaves the old pair or the new pair (perception.io).
+    with publish_files(ckpt, record) as (tmp_ckpt, tmp_record):
+        save_checkpoint(tmp_ckpt, result.model, meta_final, half=args.half)
+        tmp_record.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    scratch.unlink(missing_ok=True)
     _plot_history(result.history, out / f"{args.name}_training.png")
     state.unlink(missing_ok=True)  # finished: the checkpoint and report hold everything
     acc = report.get("test", {}).get("accuracy")

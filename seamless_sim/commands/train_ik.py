@@ -1,4 +1,4 @@
-"""``seamless-sim train-ik``: train the IK network from sampled FK poses and write the checkpoint."""
+"""``seamless-sim train-ik``: train the IK network from sampled FK poses and write the checkpoint and its record."""
 
 from __future__ import annotations
 
@@ -10,14 +10,22 @@ HELP = "train the neural IK network (left arm; the right arm uses it through the
 
 log = logging.getLogger(__name__)
 
+DEFAULT_NAME = "ik_left.pt"  # the file name of the shipped left-arm weights, in the user's data folder
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments (defaults: the shipped weights' settings)."""
-    from seamless_sim.ik.model import NetConfig, default_weights_path
     from seamless_sim.ik.train import TrainConfig
 
+    from perception.io import user_data_dir
+    from seamless_sim.ik.model import NetConfig
+
     t, n = TrainConfig(), NetConfig()
-    parser.add_argument("--out", default=str(default_weights_path("left")), help="checkpoint to write (.pt)")
+    parser.add_argument("--out", default=None,
+                        help=f"checkpoint to write (.pt; its record goes beside it as .json); default "
+                             f"{user_data_dir() / DEFAULT_NAME} ($XDG_DATA_HOME/seamless-sim, never the installed "
+                             "weights). A symbolic link is written through: its target gets the new files, the link "
+                             "stays")  # fmt: skip
     parser.add_argument("--seed", type=int, default=t.seed, help="seed of data, initialisation and batches")
     parser.add_argument("--samples", type=int, default=t.n_samples, help="training poses to sample")
     parser.add_argument("--steps", type=int, default=t.steps, help="Adam steps")
@@ -37,23 +45,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Train, write ``--out`` and a ``.json`` record of the run next to it, print the validation errors."""
+    """Train, write ``--out`` and a ``.json`` record of the run next to it (as one set), print where and the errors."""
+    import hashlib
+    import os
     from pathlib import Path
 
     import numpy as np
 
+    from perception.io import prepare_output_file, publish_files, remove_stale_temps, user_data_dir
     from seamless_sim.ik import data as ikdata
     from seamless_sim.ik.model import NetConfig, save_checkpoint
     from seamless_sim.ik.train import TrainConfig, train_network
 
-    from perception.io import prepare_output_file, write_text
-
-    out = Path(args.out)
+    given = Path(args.out) if args.out is not None else user_data_dir() / DEFAULT_NAME
+    if given.suffix != ".pt":
+        raise ValueError(f"--out must end in .pt, got {given}")
+    out = Path(os.path.realpath(given))  # a link is written through, never replaced by a file
     if out.suffix != ".pt":
-        raise ValueError(f"--out must end in .pt, got {out}")
+        raise ValueError(f"--out {given} is a link to {out}, which does not end in .pt")
+    record = out.with_suffix(".json")
     # Before minutes of training: every output must be writable.
-    for path in (out, out.with_suffix(".json"), *([Path(args.save_data)] if args.save_data else [])):
+    for path in (out, record, *([Path(args.save_data)] if args.save_data else [])):
         prepare_output_file(path)
+    # What a killed earlier run left: its committed set completed, its temporary files removed.
+    remove_stale_temps(out.parent, [out.name, record.name])
     config = TrainConfig(
         n_samples=args.samples, gesture_fraction=args.gesture_fraction, steps=args.steps, batch=args.batch,
         lr=args.lr, position_only_fraction=args.position_only_fraction, seed=args.seed, threads=args.threads,
@@ -72,11 +87,17 @@ def run(args: argparse.Namespace) -> int:
     module, _, meta = train_network(config, net_config, dataset, progress=not args.no_progress)
     if args.data:
         meta["data_file"] = str(args.data)
-    save_checkpoint(out, module, net_config, meta)
-    write_text(out.with_suffix(".json"), json.dumps({"config": net_config.__dict__, **meta}, indent=2) + "\n")
+    # The weights and their record as one set: a kill leaves the old pair or the new pair (perception.io).
+    with publish_files(out, record) as (tmp_weights, tmp_record):
+        save_checkpoint(tmp_weights, module, net_config, meta)
+        digest = hashlib.sha256(tmp_weights.read_bytes()).hexdigest()
+        doc = {"config": net_config.__dict__, **meta, "weights_sha256": digest}
+        tmp_record.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     v = meta["validation"]
+    through = f" (through the link {given})" if given.is_symlink() else ""
     print(
-        f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB) after {meta['train_seconds']:.0f} s training. "
+        f"wrote {out}{through} and {record.name} ({out.stat().st_size / 1e6:.2f} MB) after "
+        f"{meta['train_seconds']:.0f} s training. "
         f"Network alone on {config.n_val} held-out poses: position {v['pose_pos_mm_median']:.1f} mm median "
         f"({v['pose_pos_mm_p95']:.1f} mm 95th), orientation {v['pose_rot_deg_median']:.2f} deg median; "
         f"position-only input {v['position_pos_mm_median']:.1f} mm median"

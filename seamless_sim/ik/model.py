@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 import seamless_assets
-from perception.io import atomic_write
+from perception.io import atomic_write, resolve_published
 from seamless_sim import robot
 from seamless_sim.errors import InvalidInputError, NotFoundError
 
@@ -169,7 +169,7 @@ def save_checkpoint(path: str | Path, module, config: NetConfig, meta: dict) -> 
     # leave a truncated file in their place.
     with atomic_write(path, "wb") as fh:
         torch.save(ckpt, fh)
-    log.info("wrote IK checkpoint %s", path)
+    log.debug("wrote IK checkpoint %s", path)
     return path
 
 
@@ -189,8 +189,8 @@ def load_network(path: str | Path | None = None, arm: str = "left") -> IKNetwork
     path = Path(path) if path is not None else default_weights_path(arm)
     if not path.is_file():
         raise NotFoundError("IK checkpoint", str(path), [str(default_weights_path("left"))])
-    try:
-        ckpt = torch.load(path, map_location="cpu", weights_only=True)
+    try:  # the new file of a set that a killed train-ik committed but had not renamed yet (perception.io)
+        ckpt = torch.load(resolve_published(path), map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises pickle/zip errors of several kinds
         raise InvalidInputError(f"{path}: not a readable torch checkpoint ({exc})") from None
     if not isinstance(ckpt, dict) or ckpt.get("format") != CHECKPOINT_FORMAT:
