@@ -21,8 +21,12 @@ from perception.thesis import KINECT_JOINTS
 REAL = Path(__file__).parent / "data" / "kinect_csv" / "Ges01_wavehand.csv"
 
 
-def _line(tick: int, joint_xyz: dict[int, tuple[float, float, float]] | None = None,
-          states: dict[int, int] | None = None, trailing: str = ",") -> str:  # fmt: skip
+def _line(
+    tick: int,
+    joint_xyz: dict[int, tuple[float, float, float]] | None = None,
+    states: dict[int, int] | None = None,
+    trailing: str = ",",
+) -> str:
     """One frame: joint j at (j/100, -j/100, 2 + j/1000) unless overridden, state 2 unless overridden."""
     cells = [str(tick)]
     for j in range(25):
@@ -215,3 +219,64 @@ def test_block_parse_equals_field_by_field_parse(tmp_path: Path, monkeypatch: py
     assert fast.ticks[0] == int(first[0])
     if first[4].strip() != "0":
         assert fast.xyz[0, 0, 0] == float(first[1])
+
+
+def test_property_any_row_values_give_frames_or_one_clear_error(tmp_path: Path) -> None:
+    """Rows with any timestamps (beyond int64 too) and odd cells: valid arrays or one MalformedInputError."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    cells = st.sampled_from(
+        [
+            "0.5",
+            "1e999",
+            "-1e999",
+            "nan",
+            "inf",
+            "1_0",
+            "\u0663",
+            "-0",
+            "+.5e3",
+            "",
+            " 1 ",
+            "3",
+            "2",
+            "0x1",
+            "1e-400",
+            "9" * 400,
+        ]
+    )
+
+    @settings(
+        max_examples=80,
+        deadline=None,
+        derandomize=True,
+        database=None,
+        suppress_health_check=[HealthCheck.function_scoped_fixture],
+    )
+    @given(
+        ticks=st.one_of(
+            st.lists(st.integers(0, 2**65), min_size=1, max_size=4, unique=True).map(sorted),
+            st.lists(st.integers(-(2**70), 2**70), min_size=1, max_size=4),
+        ),
+        cell=st.one_of(st.none(), cells),
+        field=st.integers(0, 100),
+        row=st.integers(0, 3),
+    )
+    def check(ticks: list[int], cell: str | None, field: int, row: int) -> None:
+        lines = [_line(t) for t in ticks]
+        parts = lines[row % len(lines)].split(",")
+        if cell is not None:
+            parts[field] = cell
+        lines[row % len(lines)] = ",".join(parts)
+        p = _write(tmp_path, lines)
+        try:
+            rec = read_kinect_csv_arrays(p)
+        except MalformedInputError as exc:
+            assert str(exc).startswith(f"{p}:") and "\n" not in str(exc)
+            return
+        assert np.isfinite(rec.t).all() and (np.diff(rec.t) > 0).all() and rec.t[-1] <= 86_400
+        assert rec.ticks.dtype == np.int64 and (rec.ticks >= 0).all()
+        assert np.isfinite(rec.xyz[rec.state > 0]).all() and set(np.unique(rec.state)) <= {0, 1, 2}
+
+    check()

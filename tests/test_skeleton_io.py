@@ -152,7 +152,10 @@ def _csv_row(t: str, first: list[str] | None = None) -> list[str]:
         (_csv_text([_csv_row("0.0"), _csv_row("abc")]), r":4: t: not a number: 'abc'"),
         (_csv_text([_csv_row("0.0", ["nan", "0", "2", "1"])]), r":3: SpineBase_x: not finite: 'nan'"),
         (_csv_text([_csv_row("0.0", ["1", "", "2", "1"])]), r":3: SpineBase_y: not a number: ''"),
-        (_csv_text([_csv_row("0.0", ["1", "1", "2", "2"])]), r":3: SpineBase_tracked: expected 0 or 1, got '2'"),  # noqa: E501
+        (
+            _csv_text([_csv_row("0.0", ["1", "1", "2", "2"])]),
+            r":3: SpineBase_tracked: expected 0 or 1, got '2'",
+        ),  # noqa: E501
         (_csv_text([_csv_row("0.1"), _csv_row("0.1")]), r":4: t not strictly increasing"),
     ],
 )
@@ -253,7 +256,10 @@ def test_ntu_reader_keeps_one_body_and_drops_frames(tmp_path: Path) -> None:
     inferred = [2] * N_JOINTS
     inferred[JOINT_INDEX["HandLeft"]] = 1
     frames = [
-        [_body_lines(a, np.array([0.1, 0.2, 3.0]), inferred), _body_lines(b, np.array([1.0, 0.0, 4.0]), half)],  # noqa: E501
+        [
+            _body_lines(a, np.array([0.1, 0.2, 3.0]), inferred),
+            _body_lines(b, np.array([1.0, 0.0, 4.0]), half),
+        ],  # noqa: E501
         [],  # no body: a dropped frame
         [_body_lines(b, np.array([1.1, 0.0, 4.0]), half), _body_lines(a, np.array([0.2, 0.2, 3.0]))],
         [_body_lines(b, np.array([1.2, 0.0, 4.0]))],
@@ -317,7 +323,10 @@ def _edit(lines: list[str], lineno: int, new: str | None) -> list[str]:
     ("mutate", "match"),
     [
         (lambda ls: [], r":1: empty file: expected the frame count"),
-        (lambda ls: ls[:40], r":41: unexpected end of file: expected joint 8 \(ShoulderRight\) of body 0 in frame 1"),  # noqa: E501
+        (
+            lambda ls: ls[:40],
+            r":41: unexpected end of file: expected joint 8 \(ShoulderRight\) of body 0 in frame 1",
+        ),  # noqa: E501
         (lambda ls: ls[:3], r":4: unexpected end of file: expected joint count of body 0 in frame 0"),
         (lambda ls: _edit(ls, 1, "3"), r":58: unexpected end of file: expected body count of frame 2"),
         (lambda ls: _edit(ls, 1, "1"), r":30: trailing data after the last of 1 frames"),
@@ -326,19 +335,37 @@ def _edit(lines: list[str], lineno: int, new: str | None) -> list[str]:
         (lambda ls: _edit(ls, 1, "2 3"), r":1: frame count: expected 1 value, got 2"),
         (lambda ls: _edit(ls, 30, "7"), r":30: body count of frame 1: expected in 0..6, got 7"),
         (lambda ls: _edit(ls, 30, "2"), r":58: unexpected end of file: expected body 1 info line of frame 1"),
-        (lambda ls: _edit(ls, 3, "7 0 1 1 1 1 0 0.02 2"), r":3: body 0 info line of frame 0: expected 10 values, got 9"),  # noqa: E501
+        (
+            lambda ls: _edit(ls, 3, "7 0 1 1 1 1 0 0.02 2"),
+            r":3: body 0 info line of frame 0: expected 10 values, got 9",
+        ),  # noqa: E501
         (lambda ls: _edit(ls, 3, "7 0 1 1 1 1 0 nan 0.05 2"), r":3: leanX: not finite: 'nan'"),
         (lambda ls: _edit(ls, 3, "x7 0 1 1 1 1 0 0.1 0.05 2"), r":3: bodyID: not an integer: 'x7'"),
         (lambda ls: _edit(ls, 4, "24"), r":4: joint count: expected 25 \(Kinect V2\), got 24"),
         (lambda ls: _edit(ls, 4, "25.0"), r":4: joint count of body 0 in frame 0: not an integer: '25.0'"),
-        (lambda ls: _edit(ls, 9, _joint_line(0, 0, 3)[:-2]), r":9: joint 4 \(ShoulderLeft\).*expected 12 values, got 11"),  # noqa: E501
+        (
+            lambda ls: _edit(ls, 9, _joint_line(0, 0, 3)[:-2]),
+            r":9: joint 4 \(ShoulderLeft\).*expected 12 values, got 11",
+        ),  # noqa: E501
         (lambda ls: _edit(ls, 9, "0.1 abc" + _joint_line(0, 0, 3)[3:]), r":9: y: not a number: 'abc'"),
         (lambda ls: _edit(ls, 10, "NaN" + _joint_line(0, 0, 3)[1:]), r":10: x: not finite: 'NaN'"),
-        (lambda ls: _edit(ls, 11, _joint_line(0, 0, 3).replace("1036.233", "inf")), r":11: colorX: not finite: 'inf'"),  # noqa: E501
-        (lambda ls: _edit(ls, 12, _joint_line(0, 0, 3, state=3)), r":12: trackingState: expected 0, 1 or 2, got 3"),  # noqa: E501
-        (lambda ls: _edit(ls, 12, _joint_line(0, 0, 3)[:-1] + "2.0"), r":12: trackingState: not an integer: '2.0'"),  # noqa: E501
+        (
+            lambda ls: _edit(ls, 11, _joint_line(0, 0, 3).replace("1036.233", "inf")),
+            r":11: colorX: not finite: 'inf'",
+        ),  # noqa: E501
+        (
+            lambda ls: _edit(ls, 12, _joint_line(0, 0, 3, state=3)),
+            r":12: trackingState: expected 0, 1 or 2, got 3",
+        ),  # noqa: E501
+        (
+            lambda ls: _edit(ls, 12, _joint_line(0, 0, 3)[:-1] + "2.0"),
+            r":12: trackingState: not an integer: '2.0'",
+        ),  # noqa: E501
         (lambda ls: _edit(ls, 20, ""), r":20: joint 15 \(FootLeft\).*expected 12 values, got 0"),
-        (lambda ls: ls[:29] + ["1"] + ls[2:20], r":49: unexpected end of file: expected joint 16 \(HipRight\)"),  # noqa: E501
+        (
+            lambda ls: ls[:29] + ["1"] + ls[2:20],
+            r":49: unexpected end of file: expected joint 16 \(HipRight\)",
+        ),  # noqa: E501
     ],
 )
 def test_ntu_malformed_names_file_and_line(tmp_path: Path, mutate, match: str) -> None:
@@ -379,7 +406,12 @@ def test_public_names_import() -> None:
 
     import perception
 
-    mine = ("perception.streams.skeleton", "perception.lma", "perception.states", "perception.streams.synthetic_body")  # noqa: E501
+    mine = (
+        "perception.streams.skeleton",
+        "perception.lma",
+        "perception.states",
+        "perception.streams.synthetic_body",
+    )  # noqa: E501
     for module in mine:
         mod = importlib.import_module(module)
         for name in mod.__all__:
@@ -480,3 +512,83 @@ def test_open_regular_file_refuses_a_swap_to_fifo(tmp_path: Path, monkeypatch: p
         _unblock(fifo)
         pytest.fail("open_regular_file blocked on a FIFO")
     assert isinstance(box.get("error"), MalformedInputError) and "named pipe" in str(box["error"])
+
+
+# ------------------------------------------------------------------------------------------------- fuzzing
+_TOKENS = [b"1e999", b"nan", b"NaN", b"-", b",", b"\n", b"\r", b"{", b"}", b"[", b"]", b'"', b":", b"9" * 40]
+_TOKENS += [b"\xff", "\u0663".encode(), b"1_0", b"null", b"true", b"-1", b"0", b" ", b"\x00", b"#"]
+
+
+_DELIMS = b",\n\r \t:[{}]"
+
+
+def _mutate(data: bytes, edits: list[tuple[int, int, int]]) -> bytes:
+    out = bytearray(data)
+    for pos, op, arg in edits:
+        if not out:
+            break
+        i = pos % len(out)
+        if op == 0:  # replace a whole field (from a delimiter to the next) by a token
+            starts = [0] + [k + 1 for k, c in enumerate(out) if c in _DELIMS]
+            i = min(starts[pos % len(starts)], len(out) - 1)
+            j = i
+            while j < len(out) and out[j] not in _DELIMS:
+                j += 1
+            out[i : max(j, i + 1)] = _TOKENS[arg % len(_TOKENS)]
+        elif op == 1:  # delete a span
+            del out[i : i + 1 + arg % 64]
+        elif op == 2:  # duplicate a span
+            out[i:i] = out[i : i + 1 + arg % 256]
+        else:  # truncate
+            del out[i:]
+    return bytes(out)
+
+
+def _fuzz_sources(tmp_path: Path) -> dict[str, bytes]:
+    """Small valid files of every text format read_skeleton knows (BVH has its own fuzz tests)."""
+    import json
+
+    data = Path(__file__).parent / "data"
+    seq = _random_seq(np.random.default_rng(SEED), n=3, drop=0.0)
+    out = {
+        "own.csv": write_skeleton(tmp_path / "src.csv", seq).read_bytes(),
+        "ntu.skeleton": write_ntu_skeleton(tmp_path / "src.skeleton", seq).read_bytes(),
+        "kinect.csv": b"".join(
+            (data / "kinect_csv" / "Ges01_wavehand.csv").read_bytes().splitlines(True)[:3]
+        ),
+        "pose.csv": b"".join(
+            (data / "trackers" / "mediapipe_wavehand.csv").read_bytes().splitlines(True)[:3]
+        ),
+    }
+    k4 = json.loads((data / "trackers" / "k4abt_wavehand.json").read_text())
+    k4["frames"] = k4["frames"][:2]
+    out["bt.json"] = json.dumps(k4).encode()
+    mp = json.loads((data / "trackers" / "mediapipe_wavehand.json").read_text())
+    out["pose.json"] = json.dumps(mp[:2]).encode()
+    return out
+
+
+def test_fuzzed_files_give_a_sequence_or_one_clear_error(tmp_path: Path) -> None:
+    """Mutated files of every text format: a valid sequence, or one MalformedInputError naming the file."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    sources = _fuzz_sources(tmp_path)
+    edit = st.tuples(st.integers(0, 10**6), st.integers(0, 3), st.integers(0, 10**4))
+
+    @settings(max_examples=150, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+    @given(name=st.sampled_from(sorted(sources)), edits=st.lists(edit, min_size=1, max_size=4))
+    def check(name: str, edits: list[tuple[int, int, int]]) -> None:
+        p = tmp_path / name
+        p.write_bytes(_mutate(sources[name], edits))
+        try:
+            seq = read_skeleton(p)
+        except MalformedInputError as exc:
+            msg = str(exc)
+            assert msg.startswith(str(p)) and "\n" not in msg, msg
+        else:
+            assert isinstance(seq, SkeletonSequence)
+            assert np.isfinite(seq.xyz[seq.tracked]).all() and np.isfinite(seq.t).all()
+
+    check()

@@ -487,3 +487,126 @@ def test_public_names() -> None:
             assert hasattr(mod, name), name
     for name in ("read_k4abt_arrays", "read_mediapipe_arrays"):
         assert name in perception.__all__ and callable(getattr(perception, name))
+
+
+# ------------------------------------------------------------------------------------------------ properties
+_EXTREME_INTS = [2**63 - 1, 2**63, 2**64, 10**17, 10**19, 10**400, -1, -(2**63) - 1]
+
+
+def _numbers():
+    from hypothesis import strategies as st
+
+    return st.one_of(
+        st.floats(-1e4, 1e4),
+        st.floats(allow_nan=True, allow_infinity=True),
+        st.sampled_from(_EXTREME_INTS),
+        st.integers(-(10**6), 10**6),
+        st.booleans(),
+        st.text(max_size=3),
+        st.none(),
+    )
+
+
+def _stamps(scale: int):
+    """Increasing plausible stamps, extreme ones, or anything."""
+    from hypothesis import strategies as st
+
+    one = st.one_of(st.sampled_from(_EXTREME_INTS), st.integers(0, 2**65))
+    return st.one_of(
+        st.lists(st.integers(0, 10**4), min_size=1, max_size=3, unique=True).map(
+            lambda v: [scale * x for x in sorted(v)]
+        ),
+        st.lists(one, min_size=1, max_size=3),
+        st.lists(one, min_size=1, max_size=3, unique=True).map(sorted),
+    )
+
+
+def _settings():
+    from hypothesis import HealthCheck, settings
+
+    return settings(
+        max_examples=100,
+        deadline=None,
+        derandomize=True,
+        database=None,
+        suppress_health_check=[HealthCheck.function_scoped_fixture],
+    )
+
+
+def test_property_k4abt_any_values_give_frames_or_one_clear_error(tmp_path: Path) -> None:
+    """Any timestamps, coordinates, confidences and ids: a valid recording or one MalformedInputError."""
+    from hypothesis import given
+    from hypothesis import strategies as st
+
+    @_settings()
+    @given(
+        stamps=_stamps(33_333),
+        value=_numbers(),
+        joint=st.integers(0, 31),
+        axis=st.integers(0, 2),
+        level=st.one_of(st.integers(0, 3), st.integers(-2, 5)),
+        body_id=st.one_of(st.integers(0, 10), st.sampled_from(_EXTREME_INTS), st.text(max_size=2)),
+    )
+    def check(stamps, value, joint, axis, level, body_id) -> None:
+        levels = [2] * 32
+        levels[joint] = level
+        body = _k4_body(body_id=body_id, levels=levels)
+        body["joint_positions"][joint][axis] = value
+        p = tmp_path / "prop.json"
+        p.write_text(json.dumps(_k4_doc([(s, [body]) for s in stamps])), encoding="utf-8")
+        try:
+            rec = read_k4abt_arrays(p)
+        except MalformedInputError as exc:
+            assert str(exc).startswith(str(p)) and "\n" not in str(exc)
+            return
+        assert np.isfinite(rec.t).all() and (np.diff(rec.t) > 0).all() and rec.t[-1] <= 86_400
+        assert np.isfinite(rec.xyz[rec.state > 0]).all() and set(np.unique(rec.state)) <= {0, 1, 2}
+
+    check()
+
+
+def test_property_mediapipe_any_values_give_frames_or_one_clear_error(tmp_path: Path) -> None:
+    """Any times, coordinates, visibilities, JSON or CSV: a valid recording or one MalformedInputError."""
+    from hypothesis import given
+    from hypothesis import strategies as st
+
+    lm, vis = _mp_pose(np.random.default_rng(0))
+
+    @_settings()
+    @given(
+        times=st.one_of(_stamps(33), st.lists(_numbers(), min_size=1, max_size=3)),
+        value=_numbers(),
+        field=st.sampled_from(["x", "y", "z", "visibility", "presence"]),
+        landmark=st.integers(0, 32),
+        as_csv=st.booleans(),
+    )
+    def check(times, value, field, landmark, as_csv) -> None:
+        frames = []
+        for t in times:
+            pose = [
+                {"x": float(x), "y": float(y), "z": float(z), "visibility": float(v)}
+                for (x, y, z), v in zip(lm, vis, strict=True)
+            ]
+            pose[landmark][field] = value
+            frames.append({"timestamp_ms": t, "pose_world_landmarks": [pose]})
+        p = tmp_path / ("prop.csv" if as_csv else "prop.json")
+        if as_csv:
+            fields = ("x", "y", "z", "visibility", "presence")
+            header = ["timestamp_ms"] + [f"{a}_{i}" for i in range(33) for a in fields]
+            rows = [
+                [str(f["timestamp_ms"])]
+                + [str(d.get(a, "")) for d in f["pose_world_landmarks"][0] for a in fields]
+                for f in frames
+            ]
+            p.write_text("\n".join(",".join(r) for r in [header, *rows]) + "\n", encoding="utf-8")
+        else:
+            p.write_text(json.dumps(frames), encoding="utf-8")
+        try:
+            rec = read_mediapipe_arrays(p)
+        except MalformedInputError as exc:
+            assert str(exc).startswith(str(p)) and "\n" not in str(exc)
+            return
+        assert np.isfinite(rec.t).all() and (np.diff(rec.t) > 0).all() and rec.t[-1] <= 86_400
+        assert np.isfinite(rec.xyz[rec.state > 0]).all() and ((rec.score >= 0) & (rec.score <= 1)).all()
+
+    check()

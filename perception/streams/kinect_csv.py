@@ -133,7 +133,7 @@ def read_kinect_csv_arrays(path: str | Path) -> KinectCsvRecording:
 
 
 def _line_blocks(fh: BinaryIO, path: Path) -> Iterator[tuple[int, list[str]]]:
-    """Yield ``(line number of the first line, lines)`` for blocks of whole lines of about ``_BLOCK_BYTES``."""
+    """Yield ``(number of the first line, lines)`` for blocks of whole lines of about ``_BLOCK_BYTES``."""
     buf = b""
     offset = 0  # bytes of the file before buf
     lineno = 1

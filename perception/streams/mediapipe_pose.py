@@ -40,6 +40,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from perception.errors import MalformedInputError, PerceptionError
+from perception.io import parse_ascii_float
 from perception.streams.json_stream import JsonStream
 from perception.streams.source_file import open_regular_file
 from perception.thesis import KINECT_JOINTS
@@ -152,7 +153,7 @@ _W = np.zeros((len(KINECT_JOINTS), _N))
 for _j, _name in enumerate(KINECT_JOINTS):
     for _lm, _w in MEDIAPIPE_TO_KINECT[_name].items():
         _W[_j, _INDEX[_lm]] = _w
-_USES = _W != 0
+_SOURCES = [np.flatnonzero(row) for row in _W]  # landmarks each Kinect joint is built from
 _AXES = np.array([-1.0, -1.0, 1.0])
 _OFFSET = np.array([0.0, 0.0, HIP_DISTANCE_M])
 MAX_DURATION_S = 86_400
@@ -186,9 +187,10 @@ def to_kinect(landmarks: np.ndarray, score: np.ndarray) -> tuple[np.ndarray, np.
     """Map world landmarks (T, 33, 3) and scores (T, 33) onto Kinect V2 positions (T, 25, 3) and states."""
     xyz = np.einsum("jl,tlc->tjc", _W, np.nan_to_num(landmarks)) * _AXES + _OFFSET
     missing = ~np.isfinite(landmarks).all(axis=-1)  # (T, 33)
-    low = np.where(_USES[None], score[:, None, :], np.inf).min(axis=-1)  # (T, 25)
-    gone = (missing[:, None, :] & _USES[None]).any(axis=-1)
-    state = np.where(gone, 0, np.where(low >= VISIBILITY_TRACKED, 2, 1)).astype(np.int8)
+    state = np.empty(xyz.shape[:2], dtype=np.int8)
+    for j, uses in enumerate(_SOURCES):  # joint by joint: no (T, 25, 33) temporary
+        low = score[:, uses].min(axis=1)
+        state[:, j] = np.where(missing[:, uses].any(axis=1), 0, np.where(low >= VISIBILITY_TRACKED, 2, 1))
     xyz[state == 0] = np.nan
     return xyz, state
 
@@ -239,28 +241,12 @@ def read_mediapipe_arrays(path: str | Path, *, fps: float = 30.0) -> MediaPipeRe
         else:
             frames = _json_frames(fh, path)
         ts: list[float] = []
-        lms: list[np.ndarray] = []
-        scs: list[np.ndarray] = []
-        timed: bool | None = None
-        for k, (where, t, lm, sc) in enumerate(frames):
-            if timed is None:
-                timed = t is not None
-            elif timed != (t is not None):
-                raise MalformedInputError(f"{where}: a time on some frames only")
-            tt = t if t is not None else k / fps
-            if not math.isfinite(tt):
-                raise MalformedInputError(f"{where}: time not finite: {tt!r}")
-            if ts and tt <= ts[-1]:
-                raise MalformedInputError(
-                    f"{where}: time {tt!r} s not after the previous frame's {ts[-1]!r} s"
-                )
-            if ts and tt - ts[0] > MAX_DURATION_S:
-                raise MalformedInputError(
-                    f"{where}: time {tt!r} s is more than {MAX_DURATION_S} s after the first frame"
-                )
-            ts.append(tt)
-            lms.append(lm)
-            scs.append(sc)
+        lms: list[np.ndarray | None] = []
+        scs: list[np.ndarray | None] = []
+        try:
+            _collect(frames, fps, ts, lms, scs)
+        finally:
+            frames.close()  # while the file is open: the generator's cleanup needs it
     if not ts:
         raise MalformedInputError(f"{path}: no frames")
     keep = np.array([lm is not None for lm in lms])
@@ -275,6 +261,28 @@ def read_mediapipe_arrays(path: str | Path, *, fps: float = 30.0) -> MediaPipeRe
 
 
 _Frame = tuple[str, "float | None", "np.ndarray | None", "np.ndarray | None"]
+
+
+def _collect(frames: Iterator[_Frame], fps: float, ts: list[float], lms: list, scs: list) -> None:
+    """Check the frames' times and keep their landmarks (``None`` for a frame without a pose)."""
+    timed: bool | None = None
+    for k, (where, t, lm, sc) in enumerate(frames):
+        if timed is None:
+            timed = t is not None
+        elif timed != (t is not None):
+            raise MalformedInputError(f"{where}: a time on some frames only")
+        tt = t if t is not None else k / fps
+        if not math.isfinite(tt):
+            raise MalformedInputError(f"{where}: time not finite: {tt!r}")
+        if ts and tt <= ts[-1]:
+            raise MalformedInputError(f"{where}: time {tt!r} s not after the previous frame's {ts[-1]!r} s")
+        if ts and tt - ts[0] > MAX_DURATION_S:
+            raise MalformedInputError(
+                f"{where}: time {tt!r} s is more than {MAX_DURATION_S} s after the first frame"
+            )
+        ts.append(tt)
+        lms.append(lm)
+        scs.append(sc)
 
 
 # ------------------------------------------------------------------------------------------------- JSON
@@ -346,6 +354,45 @@ def _number(v: Any, where: str) -> float:
 def _landmarks(pose: list, where: str) -> tuple[np.ndarray, np.ndarray]:
     if len(pose) != _N:
         raise MalformedInputError(f"{where}: expected {_N} landmarks, got {len(pose)}")
+    fast = _landmarks_fast(pose)
+    if fast is not None:
+        return fast
+    return _landmarks_checked(pose, where)
+
+
+def _landmarks_fast(pose: list) -> tuple[np.ndarray, np.ndarray] | None:
+    """The common case (dicts of plain numbers, in range) at once; None sends the frame to the checker."""
+    if not all(type(p) is dict for p in pose):
+        return None
+    try:
+        vals = [(p["x"], p["y"], p["z"]) for p in pose]
+    except KeyError:
+        return None
+    if not all(type(v) in (float, int) for xyz in vals for v in xyz):
+        return None
+    try:
+        lm = np.array(vals, dtype=np.float64)
+    except OverflowError:
+        return None
+    if not np.isfinite(lm).all():
+        return None
+    sc = np.ones(_N)
+    for key in ("visibility", "presence"):
+        raw = [p.get(key) for p in pose]
+        given = [i for i, v in enumerate(raw) if v is not None]
+        if not given:
+            continue
+        if not all(type(raw[i]) in (float, int) for i in given):
+            return None
+        v = np.array([raw[i] for i in given], dtype=np.float64)
+        if not ((v >= 0.0) & (v <= 1.0)).all():
+            return None
+        sc[given] = np.minimum(sc[given], v)
+    return lm, sc
+
+
+def _landmarks_checked(pose: list, where: str) -> tuple[np.ndarray, np.ndarray]:
+    """Landmark by landmark, naming the first bad field."""
     lm = np.empty((_N, 3))
     sc = np.ones(_N)
     for i, p in enumerate(pose):
@@ -379,6 +426,9 @@ _TIME_COLS = {
     "time_s": 1.0,
     "timestamp_s": 1.0,
 }
+# A plain decimal number (no blanks, underscores, non-ASCII digits, nan or inf): parsed in one numpy call.
+_PLAIN = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
+_PLAIN_SEQ = re.compile(rf"{_PLAIN}(?:,{_PLAIN})*", re.ASCII)
 _FRAME_COLS = ("frame", "frame_id", "frame_index", "frame_idx")
 _ID_COLS = ("landmark", "landmark_id", "landmark_index", "lm_id", "lm", "id", "index")
 _AXIS = {"x": 0, "y": 1, "z": 2, "visibility": 3, "vis": 3, "v": 3, "presence": 4}
@@ -450,6 +500,7 @@ def _csv_frames(fh: Any, path: Path, fps: float) -> Iterator[_Frame]:
             raise MalformedInputError(
                 f"{path}:1: header lacks {len(missing)} landmark columns: {', '.join(missing[:6])}"
             )
+        layout = [[wide.get((i, c)) for c in range(5)] for i in range(_N)]  # column per landmark field
         for row in reader:
             line = reader.line_num
             if not row or all(not c.strip() for c in row):
@@ -458,10 +509,8 @@ def _csv_frames(fh: Any, path: Path, fps: float) -> Iterator[_Frame]:
             if len(row) != len(cols):
                 raise MalformedInputError(f"{where}: expected {len(cols)} columns, got {len(row)}")
             t = _row_time(row, where, cols, time_col, frame_col, fps)
-            cells = [
-                [row[wide[(i, c)]].strip() if (i, c) in wide else "" for c in range(5)] for i in range(_N)
-            ]
-            if all(not cells[i][c] for i in range(_N) for c in range(3)):
+            cells = [[row[k].strip() if k is not None else "" for k in ks] for ks in layout]
+            if not any(c[0] or c[1] or c[2] for c in cells):
                 yield where, t, None, None  # no pose in this frame
                 continue
             yield (where, t, *_landmark_cells(cells, where))
@@ -470,7 +519,8 @@ def _csv_frames(fh: Any, path: Path, fps: float) -> Iterator[_Frame]:
     except UnicodeDecodeError as exc:
         raise MalformedInputError(f"{path}: not UTF-8 text ({exc.reason})") from None
     finally:
-        text.detach()
+        if not fh.closed:
+            text.detach()  # the caller closes the file, not this wrapper
 
 
 def _row_time(
@@ -485,8 +535,6 @@ def _row_time(
 
 
 def _cell(tok: str, where: str) -> float:
-    from perception.io import parse_ascii_float
-
     try:
         v = parse_ascii_float(tok.strip())
     except ValueError:
@@ -497,6 +545,27 @@ def _cell(tok: str, where: str) -> float:
 
 
 def _landmark_cells(cells: list[list[str]], where: str) -> tuple[np.ndarray, np.ndarray]:
+    # Fast path: every coordinate a plain finite number, scores plain numbers in 0..1 or empty.
+    coords = [c for row in cells for c in row[:3]]
+    if _PLAIN_SEQ.fullmatch(",".join(coords)):
+        lm = np.array(coords, dtype=np.float64).reshape(_N, 3)
+        sc = np.ones(_N)
+        ok = bool(np.isfinite(lm).all())
+        for c in (3, 4):
+            given = [i for i in range(_N) if cells[i][c]]
+            if not ok or not given:
+                continue
+            toks = [cells[i][c] for i in given]
+            if not _PLAIN_SEQ.fullmatch(",".join(toks)):
+                ok = False
+                break
+            v = np.array(toks, dtype=np.float64)
+            if not ((v >= 0.0) & (v <= 1.0)).all():
+                ok = False
+                break
+            sc[given] = np.minimum(sc[given], v)
+        if ok:
+            return lm, sc
     lm = np.empty((_N, 3))
     sc = np.ones(_N)
     for i in range(_N):
