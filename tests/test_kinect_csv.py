@@ -207,13 +207,16 @@ def test_block_parse_equals_field_by_field_parse(tmp_path: Path, monkeypatch: py
     p.write_bytes(b"\xef\xbb\xbf" + text.encode())
     monkeypatch.setattr(kc, "_BLOCK_BYTES", 4096)
     fast = read_kinect_csv_arrays(p)
+    monkeypatch.setattr(kc, "_PLAIN_CHARS", {})  # no block is plain: row by row with the row pattern
+    rows = read_kinect_csv_arrays(p)
     monkeypatch.setattr(kc, "_ROW", re.compile(r"(?!)"))  # every row through the field-by-field parser
     slow = read_kinect_csv_arrays(p)
     assert fast.xyz.shape == (300, 25, 3)
-    np.testing.assert_array_equal(fast.xyz, slow.xyz)
-    np.testing.assert_array_equal(fast.state, slow.state)
-    np.testing.assert_array_equal(fast.ticks, slow.ticks)
-    np.testing.assert_array_equal(fast.t, slow.t)
+    for other in (rows, slow):
+        np.testing.assert_array_equal(fast.xyz, other.xyz)
+        np.testing.assert_array_equal(fast.state, other.state)
+        np.testing.assert_array_equal(fast.ticks, other.ticks)
+        np.testing.assert_array_equal(fast.t, other.t)
     # Against the numbers written, independently of both parsers.
     first = lines[0].strip().split(",")
     assert fast.ticks[0] == int(first[0])
@@ -280,3 +283,27 @@ def test_property_any_row_values_give_frames_or_one_clear_error(tmp_path: Path) 
         assert np.isfinite(rec.xyz[rec.state > 0]).all() and set(np.unique(rec.state)) <= {0, 1, 2}
 
     check()
+
+
+@pytest.mark.parametrize("plain", [True, False])
+def test_first_error_in_file_order_within_a_block(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, plain
+) -> None:
+    """Several problems in one block: the earliest line is reported, whichever parser path runs."""
+    import perception.streams.kinect_csv as kc
+
+    if not plain:
+        monkeypatch.setattr(kc, "_PLAIN_CHARS", {})
+    lines = [_line(10), _line(30), _line(20), _line(2**64), _line(40, {3: (1e999, 0.0, 0.0)})]
+    p = _write(tmp_path, lines)
+    with pytest.raises(MalformedInputError, match=r":3: timestamp 20 not after"):
+        read_kinect_csv_arrays(p)
+    p = _write(tmp_path, [_line(10), _line(2**64), _line(5)])
+    with pytest.raises(MalformedInputError, match=r":2: timestamp 18446744073709551616 outside"):
+        read_kinect_csv_arrays(p)
+    p = _write(tmp_path, [_line(10), _line(5, {3: (1e999, 0.0, 0.0)})])
+    with pytest.raises(MalformedInputError, match=r":2: Head\.x: not finite"):
+        read_kinect_csv_arrays(p)
+    p = _write(tmp_path, [_line(10), _line(20).replace(",2,", ",2.0,", 1), _line(15)])
+    with pytest.raises(MalformedInputError, match=r":2: SpineBase\.state: expected tracking state 0, 1 or 2"):
+        read_kinect_csv_arrays(p)

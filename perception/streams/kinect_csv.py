@@ -60,6 +60,10 @@ MAX_LINE_BYTES = 1 << 16  # a 101-field row is under 2 KB
 _MAX_TICK = (1 << 63) - 1
 _MAX_SPAN_TICKS = MAX_DURATION_S * TICKS_PER_SECOND
 _BLOCK_BYTES = 1 << 20
+# Characters of plain rows (digits, signs, points, exponents, commas, blanks): a block of nothing else is
+# parsed at once; any other character sends it through the row pattern and the field-by-field parser.
+_PLAIN_CHARS = dict.fromkeys(map(ord, "0123456789+-.eE, \t\n"))
+_STATE_TOKENS = frozenset(("0", "1", "2"))
 # A plain row (what KinectReader writes): checked by one pattern, then parsed block-wise. Anything else goes
 # through the field-by-field parser, which either names the bad field or accepts it.
 _NUM = r"[ \t]*[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?[ \t]*"
@@ -182,6 +186,45 @@ class _Parser:
         self.last_lineno = 0
 
     def feed(self, lineno: int, lines: list[str]) -> None:
+        """Parse one block of lines (``lineno``: number of its first line)."""
+        if not self._feed_plain(lineno, lines):
+            self._feed_rows(lineno, lines)
+
+    def _feed_plain(self, lineno: int, lines: list[str]) -> bool:
+        """The whole block at once, if it holds only plain rows; False (nothing kept) sends it row by row."""
+        text = "\n".join(lines)
+        if text.translate(_PLAIN_CHARS):  # a character no plain row has
+            return False
+        heads: list[str] = []
+        tails: list[str] = []
+        linenos: list[int] = []
+        for k, raw in enumerate(lines):
+            line = raw.strip(" \t")
+            if not line:
+                continue
+            commas = line.count(",")
+            if commas == KINECT_CSV_FIELDS and line.endswith(","):
+                line = line[:-1]
+            elif commas != KINECT_CSV_FIELDS - 1:
+                return False
+            head, tail = line.split(",", 1)
+            heads.append(head)
+            tails.append(tail)
+            linenos.append(lineno + k)
+        if not heads:
+            return True
+        toks = ",".join(tails).split(",")
+        if not _STATE_TOKENS.issuperset(toks[3::4]):
+            return False
+        try:  # within these characters, int() and float() accept exactly the plain numbers
+            ticks = [int(h) for h in heads]
+            vals = np.array(toks, dtype=np.float64).reshape(len(heads), 4 * _N_JOINTS)
+        except ValueError:
+            return False
+        self._store(ticks, vals, linenos, tails)
+        return True
+
+    def _feed_rows(self, lineno: int, lines: list[str]) -> None:
         heads: list[str] = []
         tails: list[str] = []
         linenos: list[int] = []
@@ -189,8 +232,8 @@ class _Parser:
             if _ROW.fullmatch(raw) is None:
                 if not raw.strip():
                     continue
-                # Not a plain row: flush the rows before it (their errors come first), then parse this one
-                # field by field, which names the bad field or accepts what the fast pattern does not cover.
+                # Not a plain row: keep the rows before it (their errors come first), then parse this one
+                # field by field, which names the bad field or accepts what the row pattern does not cover.
                 self._flush(heads, tails, linenos)
                 heads, tails, linenos = [], [], []
                 tick, tail = _parse_row(self.path, lineno + k, raw)
@@ -203,46 +246,58 @@ class _Parser:
         self._flush(heads, tails, linenos)
 
     def _flush(self, heads: list[str], tails: list[str], linenos: list[int]) -> None:
-        if not heads:
-            return
+        if heads:
+            vals = np.array(",".join(tails).split(","), dtype=np.float64).reshape(len(heads), 4 * _N_JOINTS)
+            self._store([int(h) for h in heads], vals, linenos, tails)
+
+    def _store(self, ticks: list[int], vals: np.ndarray, linenos: list[int], tails: list[str]) -> None:
+        """Check timestamps and values of parsed rows, raise the first problem in file order, keep them."""
         path = self.path
-        ticks = [int(h) for h in heads]  # validated: [+-]digits
-        for i, tick in enumerate(ticks):  # bounds in Python ints: no overflow whatever the file holds
-            if not 0 <= tick <= _MAX_TICK:
-                raise MalformedInputError(
-                    f"{path}:{linenos[i]}: timestamp {tick} outside 0..{_MAX_TICK} (100 ns ticks)"
-                )
-        tick_arr = np.array(ticks, dtype=np.int64)
-        prev = np.concatenate(([-1 if self.last_tick is None else self.last_tick], tick_arr[:-1]))
-        bad = np.flatnonzero(tick_arr <= prev)
-        if bad.size:
-            i = int(bad[0])
-            prev_line = linenos[i - 1] if i else self.last_lineno
-            raise MalformedInputError(
-                f"{path}:{linenos[i]}: timestamp {ticks[i]} not after the previous frame's {int(prev[i])} "
-                f"(line {prev_line})"
-            )
-        if self.first_tick is None:
-            self.first_tick = ticks[0]
-        span = tick_arr - self.first_tick  # both in 0..2**63-1 and increasing: no overflow
-        far = np.flatnonzero(span > _MAX_SPAN_TICKS)
-        if far.size:
-            i = int(far[0])
-            raise MalformedInputError(
-                f"{path}:{linenos[i]}: timestamp {ticks[i]} is {int(span[i]) / TICKS_PER_SECOND:.6g} s "
-                f"after the first frame; recordings longer than {MAX_DURATION_S} s are refused"
-            )
-        vals = np.array(",".join(tails).split(","), dtype=np.float64)
-        n = len(heads)
-        if vals.size != n * 4 * _N_JOINTS:  # only the field-by-field parser may pass odd rows here
-            raise MalformedInputError(f"{path}:{linenos[0]}: expected {KINECT_CSV_FIELDS} fields")
-        vals = vals.reshape(n, 4 * _N_JOINTS)
+        n = len(ticks)
+        errors: list[tuple[int, int, str]] = []  # (row, order within a row, message)
+        # Bounds in Python ints first: nothing beyond int64 reaches numpy, whatever the file holds.
+        ok = next((i for i, tick in enumerate(ticks) if not 0 <= tick <= _MAX_TICK), n)
+        if ok < n:
+            errors.append((ok, 0, f"timestamp {ticks[ok]} outside 0..{_MAX_TICK} (100 ns ticks)"))
+        tick_arr = np.array(ticks[:ok], dtype=np.int64)
         finite = np.isfinite(vals).all(axis=1)
         if not finite.all():  # an overflow such as 1e999
             i = int(np.flatnonzero(~finite)[0])
             j = int(np.flatnonzero(~np.isfinite(vals[i]))[0])
             field = f"{KINECT_JOINTS[j // 4]}.{'xyz'[j % 4]}"
-            raise MalformedInputError(f"{path}:{linenos[i]}: {field}: not finite: {tails[i].split(',')[j]!r}")
+            errors.append((i, 1, f"{field}: not finite: {tails[i].split(',')[j]!r}"))
+        if ok:
+            prev = np.concatenate(([-1 if self.last_tick is None else self.last_tick], tick_arr[:-1]))
+            bad = np.flatnonzero(tick_arr <= prev)
+            if bad.size:
+                i = int(bad[0])
+                prev_line = linenos[i - 1] if i else self.last_lineno
+                errors.append(
+                    (
+                        i,
+                        2,
+                        f"timestamp {ticks[i]} not after the previous frame's {int(prev[i])} "
+                        f"(line {prev_line})",
+                    )
+                )
+            first = self.first_tick if self.first_tick is not None else ticks[0]
+            span = tick_arr - first  # both in 0..2**63-1: no overflow
+            far = np.flatnonzero(span > _MAX_SPAN_TICKS)
+            if far.size:
+                i = int(far[0])
+                errors.append(
+                    (
+                        i,
+                        3,
+                        f"timestamp {ticks[i]} is {int(span[i]) / TICKS_PER_SECOND:.6g} s after "
+                        f"the first frame; recordings longer than {MAX_DURATION_S} s are refused",
+                    )
+                )
+        if errors:
+            i, _, msg = min(errors)
+            raise MalformedInputError(f"{path}:{linenos[i]}: {msg}")
+        if self.first_tick is None:
+            self.first_tick = ticks[0]
         self.ticks.append(tick_arr)
         self.values.append(vals)
         self.last_tick = ticks[-1]
