@@ -810,6 +810,8 @@ class Evolution:
                 unit="gen",
                 leave=False,
             )
+        if self.out_dir is not None:
+            _remove_temps(self.out_dir)  # what a killed earlier run left mid-write
         try:
             if self.generation < 0:
                 self.initialize()
@@ -823,6 +825,7 @@ class Evolution:
                 bar.close()
         if self.out_dir is not None:
             self.write_library(self.out_dir / "gestures.json")
+            _remove_temps(self.out_dir)
         return self
 
     # ---------------------------------------------------------------------------------- persistence
@@ -968,6 +971,17 @@ class Evolution:
             "history": [{k: h[k] for k in ("generation", "mean", "max", "min")} for h in self.history],
         }
         return G.save_library(path, self.mood, self.library_entries(), meta=meta)
+
+
+def _remove_temps(out_dir: Path) -> list[Path]:
+    """Remove the temporary files of atomic writes that a kill cut short (``.gen_NNNN.json.*.tmp`` and the like).
+
+    Runs under the folder's lock (or from the one process that owns the run), so no writer is using them.
+    """
+    gen_dir = Path(out_dir) / "generations"
+    names = [p.name[1:].split(".json.", 1)[0] + ".json" for p in gen_dir.glob(".gen_*.json.*.tmp")]
+    removed = safe_io.remove_stale_temps(gen_dir, names) if gen_dir.is_dir() else []
+    return removed + safe_io.remove_stale_temps(out_dir, [_STATE_FILE, "gestures.json"])
 
 
 def _write_json(path: Path, obj: Any) -> None:

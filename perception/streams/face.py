@@ -535,8 +535,8 @@ def read_video_faces(
             fps = float(cap.get(cv2.CAP_PROP_FPS))
             if not np.isfinite(fps) or fps <= 0:
                 raise MalformedInputError(f"{path}: the container gives no frame rate; pass fps=")
-        elif not np.isfinite(fps) or fps <= 0:
-            raise ValueError(f"fps must be a positive number, got {fps}")
+        elif not _positive_rate(fps):
+            raise MalformedInputError(f"{path}: fps must be a positive finite number, got {fps!r}")
         declared = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
         c = _Collector(detector, detect)
         while max_frames is None or len(c.images) < max_frames:
@@ -590,8 +590,8 @@ def read_image_folder_faces(
     path = Path(path)
     if not path.is_dir():
         raise MalformedInputError(f"{path}: no such image folder")
-    if not np.isfinite(fps) or fps <= 0:
-        raise ValueError(f"fps must be a positive number, got {fps}")
+    if not _positive_rate(fps):
+        raise MalformedInputError(f"{path}: fps must be a positive finite number, got {fps!r}")
     files = sorted(
         (p for p in path.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES), key=_natural_key
     )
@@ -613,6 +613,13 @@ def read_image_folder_faces(
     return c.sequence(np.arange(len(files)) / fps)
 
 
+def _positive_rate(fps: Any) -> bool:
+    """Whether ``fps`` is a real number > 0 and finite (bools and strings are not)."""
+    if isinstance(fps, bool) or not isinstance(fps, int | float | np.integer | np.floating):
+        return False
+    return bool(np.isfinite(fps) and fps > 0)
+
+
 def read_faces(
     path: str | Path,
     *,
@@ -629,12 +636,15 @@ def read_faces(
         detect: False treats every video frame/image as an already-cropped face.
 
     Raises:
-        MalformedInputError: Missing, unreadable or malformed input (the message names the file).
+        MalformedInputError: Missing, unreadable or malformed input, or an ``fps`` that is not a positive
+            finite number (the message names the file).
     """
     path = Path(path)
+    if fps is not None and not _positive_rate(fps):
+        raise MalformedInputError(f"{path}: fps must be a positive finite number, got {fps!r}")
     if path.is_dir():
         if fps is None:
-            raise ValueError(f"{path}: an image folder needs fps=")
+            raise MalformedInputError(f"{path}: an image folder needs fps=")
         return read_image_folder_faces(path, fps, detector=detector, detect=detect)
     if path.suffix.lower() == ".npz":
         return _read_npz(path)

@@ -21,12 +21,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the conversation."""
     from perception.io import prepare_output_file
-    from seamless_sim.errors import InvalidInputError
+    from seamless_sim.errors import InvalidInputError, NotFoundError
     from seamless_sim.twin import Twin, VideoWriter
-    from seamless_sim.voice import VoiceInterface
+    from seamless_sim.voice import COMMANDS, VoiceInterface, normalize
 
     if args.fps < 1:
         raise InvalidInputError(f"--fps must be >= 1, got {args.fps}")
+    known = [k.capitalize() for k in COMMANDS]
+    for text in args.say or []:  # every --say is checked before the twin starts
+        if not normalize(text):
+            raise InvalidInputError(f"--say {text!r}: an empty command; say one of {', '.join(known)}")
+        if normalize(text) not in COMMANDS:
+            raise NotFoundError("command", text, known)
     if args.video is not None:
         prepare_output_file(args.video)
     twin = Twin()
@@ -44,16 +50,22 @@ def run(args: argparse.Namespace) -> int:
     lines = args.say if args.say is not None else sys.stdin
     if interactive:
         print("Say something to the robot (Hello, Take this, Game start, Bye bye, Set home; Ctrl-D to stop).")
+    unknown: list[str] = []
     for line in lines:
         text = line.strip()
         if not text:
             continue
         if not interactive:
             print(f"you> {text}")
+        if normalize(text) not in COMMANDS:
+            unknown.append(text)
         reply = voice.hear(text)
         print(f"robot> {reply.text}" + (f"   [{reply.task}, t = {twin.time:.1f} s]" if reply.accepted else ""))
     if video is not None:
         video.close()
         print(f"wrote {args.video} ({video.n_frames} frames)")
     twin.close()
+    if unknown and not interactive:  # a script of commands with one the robot does not know failed
+        raise InvalidInputError(f"{len(unknown)} unknown command(s): {', '.join(map(repr, unknown))}; the robot "
+                                f"understands {', '.join(known)}")  # fmt: skip
     return 0

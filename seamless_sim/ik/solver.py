@@ -92,7 +92,10 @@ def rank_hypotheses(
 
 
 def _numeric(x, name: str) -> np.ndarray:
-    a = np.asarray(x)
+    try:
+        a = np.asarray(x)
+    except ValueError as exc:  # a ragged list ("inhomogeneous shape")
+        raise InvalidInputError(f"{name} must be a rectangular numeric array ({exc})") from None
     if a.dtype.kind not in "biuf":
         raise InvalidInputError(f"{name} must be a real numeric array, got dtype {a.dtype}")
     return a.astype(float)
@@ -144,6 +147,11 @@ class Solver:
             raise NotFoundError("arm", arm, robot.ARMS)
         if orientation not in ORIENTATIONS:
             raise NotFoundError("orientation mode", orientation, ORIENTATIONS)
+        if isinstance(max_starts, bool) or not isinstance(max_starts, int | np.integer):
+            raise InvalidInputError(f"max_starts must be an integer >= 1, got {max_starts!r}")
+        for name, tol in (("pos_tol", pos_tol), ("rot_tol", rot_tol)):
+            if isinstance(tol, bool) or not isinstance(tol, int | float | np.integer | np.floating):
+                raise InvalidInputError(f"{name} must be a number > 0, got {tol!r}")
         if not (pos_tol > 0 and rot_tol > 0 and max_starts >= 1):
             raise InvalidInputError(
                 f"need pos_tol > 0, rot_tol > 0, max_starts >= 1; got {pos_tol}, {rot_tol}, {max_starts}"
