@@ -49,6 +49,7 @@ __all__ = [
     "arm_limits",
     "joint",
     "transform_base_to_robot",
+    "urdf",
 ]
 
 # --- segment lengths (SPEC.md section 2; the thesis gives only the 695 mm total) -----------------------
@@ -357,3 +358,25 @@ def transform_base_to_robot(arm: str) -> np.ndarray:
     elif arm != "right":
         raise NotFoundError("arm", arm, ARMS)
     return T
+
+
+def urdf(*, load_meshes: bool = False) -> "yourdfpy.URDF":  # noqa: F821  (imported lazily)
+    """The robot as a :class:`yourdfpy.URDF`, for URDF tools (viewers, planners, other simulators).
+
+    It is the shipped ``seamless.urdf``, generated from this table like the MJCF, so its joints carry the
+    names of :data:`JOINT_NAMES` and its forward kinematics equals :func:`seamless_sim.kinematics.fk`. The
+    URDF lists the actuated joints in chain order, not in ``JOINT_NAMES`` order: set a configuration by name,
+    ``u.update_cfg(dict(zip(JOINT_NAMES, q)))``, then read a link's pose with
+    ``u.get_transform("left_hand", "world")``.
+
+    Args:
+        load_meshes: Also load visual meshes (the model uses primitive shapes only, so there are none to load).
+
+    Returns:
+        The loaded URDF, with its scene graph built (yourdfpy is imported only here).
+    """
+    import yourdfpy
+
+    from seamless_sim import assets
+
+    return yourdfpy.URDF.load(str(assets.ROBOT_URDF), build_scene_graph=True, load_meshes=load_meshes)

@@ -44,6 +44,7 @@ def test_demo_without_video(tmp_path, capsys):
     assert summary["final_error_deg"]["right_q2"] < 0.1
 
 
+@pytest.mark.smoke
 def test_every_command_has_help():
     for name in cli.COMMANDS:
         with pytest.raises(SystemExit) as exc:
@@ -61,6 +62,7 @@ def _subparsers(parser):
     return sub.choices
 
 
+@pytest.mark.smoke
 def test_every_help_shows_its_defaults():
     """Each option with a value default shows it in its help (``(default: X)`` from cli.HelpFormatter, or its text)."""
     import argparse

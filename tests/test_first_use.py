@@ -10,6 +10,7 @@ import pytest
 from seamless_sim import kinematics, model, motions, robot
 
 
+@pytest.mark.smoke
 def test_shipped_hover_poses_equal_a_fresh_ik_solution():
     shipped = motions._shipped_hover_poses(motions.HOVER_CLEARANCE)
     assert shipped is not None, "hover_poses.json is stale: run `python -m seamless_sim.motions --write`"
@@ -75,6 +76,7 @@ print("torch" in sys.modules, f"{t2 - t1:.3f}")
 """
 
 
+@pytest.mark.smoke
 def test_first_gym_make_needs_no_import_and_no_torch(tmp_path):
     """``gym.make("envs:ID")`` imports the package itself; a scores-only game never imports torch."""
     res = subprocess.run([sys.executable, "-c", _FIRST_USE], cwd=tmp_path, capture_output=True, text=True,
@@ -85,6 +87,7 @@ def test_first_gym_make_needs_no_import_and_no_torch(tmp_path):
     print("first gym.make (imports included):", seconds, "s")
 
 
+@pytest.mark.smoke
 @pytest.mark.extras
 def test_train_ppo_command_runs_briefly(tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
@@ -101,3 +104,77 @@ def test_train_ppo_command_runs_briefly(tmp_path, capsys):
     assert (out / "ppo_game.zip").is_file() and (out / "imitation.zip").is_file()
     assert "sb3:PPO:" in capsys.readouterr().out
     assert cli.main(argv) == 2  # the folder holds a run: refused with one line, not overwritten
+
+
+# The smoke subset (`pytest -m smoke`, run by `make test-min` on the lowest allowed dependency versions): both
+# envs, the demo, perceive on a real recording, rollout.
+DATA = __import__("pathlib").Path(__file__).parent / "data"
+
+
+@pytest.mark.smoke
+@pytest.mark.parametrize("env_id", ["Seamless/GuessingGame-v0", "Seamless/GuessingGameJoint-v0"])
+def test_smoke_both_envs(env_id):
+    """Each env passes Gymnasium's checker (headless: no render check) and plays steps; v0 reads faces by CNN."""
+    import gymnasium as gym
+    from gymnasium.utils.env_checker import check_env
+
+    import envs  # noqa: F401
+
+    env = gym.make(env_id)  # default settings: GuessingGame-v0 reads face images with the shipped CNN
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    for _ in range(3):
+        action = 0 if env_id.endswith("Game-v0") else np.zeros(env.action_space.shape, env.action_space.dtype)
+        obs, reward, terminated, truncated, info = env.step(action)
+        assert np.isfinite(reward) and env.observation_space.contains(obs)
+    env.close()
+
+
+@pytest.mark.smoke
+@pytest.mark.render
+def test_smoke_demo_writes_a_video_and_a_valid_replay(tmp_path, capsys):
+    from seamless_sim import cli, replay
+
+    assert cli.main(["demo", "--face-scores", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    files = [__import__("pathlib").Path(f) for f in summary["files"]]
+    assert {f.suffix for f in files} == {".mp4", ".rrd"} and all(f.stat().st_size > 1000 for f in files)
+    rrd = next(f for f in files if f.suffix == ".rrd")
+    ok, out = replay.verify_recording(rrd)  # `rerun rrd verify` of the installed rerun-sdk
+    assert ok, out
+
+
+@pytest.mark.smoke
+def test_smoke_perceive_a_real_kinect_recording(tmp_path, capsys):
+    from seamless_sim import cli
+
+    out = tmp_path / "timeline.json"
+    assert cli.main(["perceive", str(DATA / "kinect_csv" / "Ges01_wavehand.csv"), "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert len(doc["t"]) == len(doc["p_positive"]) == 52  # 5.17 s of skeleton in 100 ms steps
+    assert all(0.0 <= p <= 1.0 for p in doc["p_positive"])
+    assert "-> mood " in capsys.readouterr().out
+
+
+@pytest.mark.smoke
+def test_smoke_rollout(tmp_path, capsys):
+    from seamless_sim import cli
+
+    argv = ["rollout", "--episodes", "2", "--mode", "serial", "--face-scores", "--quiet", "--out", str(tmp_path)]
+    assert cli.main(argv) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["episodes"] == 2
+
+
+def test_robot_urdf_has_our_joint_names_and_kinematics():
+    u = robot.urdf()
+    assert set(u.actuated_joint_names) == set(robot.JOINT_NAMES)
+    rng = np.random.default_rng(3)
+    q = {name: 0.0 for name in robot.JOINT_NAMES}
+    q_left = rng.uniform(robot.arm_limits("left")[:, 0], robot.arm_limits("left")[:, 1])
+    q.update(zip(robot.arm_joint_names("left"), q_left))
+    u.update_cfg(q)
+    T_urdf = u.get_transform("left_hand", "world")
+    T_fk = robot.transform_base_to_robot("left") @ kinematics.fk("left", q_left)
+    np.testing.assert_allclose(T_urdf[:3, 3], T_fk[:3, 3], atol=1e-6)

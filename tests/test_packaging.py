@@ -22,7 +22,7 @@ CODE = ("envs", "perception", "seamless_sim")
 _DIST_OF = {"cv2": "opencv-python-headless", "rerun": "rerun-sdk", "imageio_ffmpeg": "imageio-ffmpeg",
             "stable_baselines3": "stable-baselines3"}  # fmt: skip
 # Imported only inside the function that needs them, and declared in the named extra.
-_OPTIONAL = {"stable_baselines3": "sb3", "ray": "ray"}
+_OPTIONAL = {"stable_baselines3": "rl", "ray": "ray"}
 
 
 def _requirement_names(reqs: list[str]) -> set[str]:
@@ -63,7 +63,7 @@ def test_wheel_holds_every_package_and_every_asset(wheel):
 def test_dependency_floors_and_declared_imports():
     deps = PYPROJECT["project"]["dependencies"]
     assert any(d.replace(" ", "").startswith("mujoco>=4.0") for d in deps), deps  # 3.3-3.6 reject <dcmotor>
-    assert any(d.replace(" ", "").startswith("numpy>=1.25") for d in deps), deps  # Generator.spawn
+    assert any(d.replace(" ", "").startswith("numpy>=2.0") for d in deps), deps  # rerun-sdk 0.41 needs numpy 2
     declared = _requirement_names(deps)
     stdlib = set(sys.stdlib_module_names)
     ours = set(CODE) | {"seamless_assets"}
@@ -81,6 +81,24 @@ def test_dependency_floors_and_declared_imports():
         assert _DIST_OF.get(module, module) in _requirement_names(extras[extra]), (module, extra)
     missing = {m for m in third_party - set(_OPTIONAL) if _DIST_OF.get(m, m).lower() not in declared}
     assert not missing, f"imported but not declared in [project].dependencies: {sorted(missing)}"
+
+
+def test_every_requirement_has_one_floor_for_make_test_min():
+    """``tools/min_constraints.py`` pins each ``>=`` floor with ``==`` (so a floor must be a released version)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("min_constraints", REPO / "tools" / "min_constraints.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    project = PYPROJECT["project"]
+    reqs = project["dependencies"] + [r for extra in project["optional-dependencies"].values() for r in extra]
+    pins = tool.floors(reqs)
+    assert pins["numpy"] == "2.0.0" and pins["opencv-python-headless"] == "4.10.0.84"
+    assert set(pins) == _requirement_names(reqs) - {"seamless-sim"}
+    with pytest.raises(ValueError, match="exactly one"):
+        tool.floors(["numpy"])
+    # The old name of the RL extra stays an alias of it.
+    assert project["optional-dependencies"]["sb3"] == ["seamless-sim[rl]"]
 
 
 def test_metadata():
