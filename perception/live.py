@@ -487,23 +487,46 @@ class SkeletonChannel:
 class FaceChannel:
     """Haar detection, the 48x48 crop and the face CNN, one frame at a time.
 
+    The Haar cascade's cost grows with the frame's pixels, so frames wider than ``detect_width`` are searched
+    at that width (a 640x480 camera frame at 320x240: about a quarter of the time) and the box is scaled back;
+    the crop is always cut from the full-resolution frame.
+
     Args:
         classifier: The face CNN.
         detector: Face detector; None builds one with the checkpoint's crop margin.
+        detect_width: Widest frame searched [px]; None searches every frame at full size.
     """
 
-    def __init__(self, classifier: FaceClassifier, detector: FaceDetector | None = None) -> None:
+    def __init__(self, classifier: FaceClassifier, detector: FaceDetector | None = None, *,
+                 detect_width: int | None = 320) -> None:  # fmt: skip
         self.classifier = classifier
         if detector is None:
             detector = FaceDetector(margin=float(classifier.meta.get("crop_margin", 0.0)))
+        if detect_width is not None and detect_width < 64:
+            raise ValueError(f"detect_width must be >= 64 px, got {detect_width}")
         self.detector = detector
+        self.detect_width = detect_width
         self.n_frames = 0
         self.n_detected = 0
+
+    def _detect(self, gray: np.ndarray) -> tuple[int, int, int, int] | None:
+        w = gray.shape[1]
+        if self.detect_width is None or w <= self.detect_width:
+            return self.detector.detect(gray)
+        import cv2
+
+        scale = w / self.detect_width
+        small = cv2.resize(gray, (self.detect_width, round(gray.shape[0] / scale)), interpolation=cv2.INTER_AREA)
+        box = self.detector.detect(small)
+        if box is None:
+            return None
+        x, y, bw, bh = (round(v * scale) for v in box)
+        return x, y, min(bw, w - x), min(bh, gray.shape[0] - y)
 
     def process(self, frame: np.ndarray, t: float) -> FaceSequence:
         """One frame (H, W) grey or (H, W, 3) BGR uint8 at session time t [s] -> a one-frame face sequence."""
         gray = to_gray(frame)
-        box = self.detector.detect(gray)
+        box = self._detect(gray)
         self.n_frames += 1
         if box is None:
             return FaceSequence(
@@ -587,7 +610,6 @@ class LivePerception:
         self.timing = _Timing()
         self.filler_frames = 0
         self._last_t = -math.inf  # last skeleton time pushed (real or filler)
-        self._last_real_wall = time.perf_counter()
         self._t0 = 0.0 if estimator.t0 is None else float(estimator.t0)
         self.n_steps = 0
 
@@ -619,7 +641,6 @@ class LivePerception:
         if self.body is not None:
             real = self.body.take(now, self._last_t)
             if real is not None:
-                self._last_real_wall = wall
                 for tk in np.unique(np.floor((real.t - self._t0) / STATE_PERIOD + _STEP_EPS)):
                     self._mark(self._t0 + (float(tk) + 0.5) * STATE_PERIOD, wall)
         chunk = real

@@ -95,7 +95,7 @@ def blueprint() -> Any:
                 origin=BODY,
                 name="skeleton and head-hands triangle",
                 # From beside and above the sensor, towards where a person stands (2-3 m in front of it).
-                eye_controls=rrb.EyeControls3D(position=(1.6, 0.9, -0.6), look_target=(0.0, -0.2, 2.4),
+                eye_controls=rrb.EyeControls3D(position=(1.2, 0.6, -0.1), look_target=(0.0, -0.25, 2.4),
                                                eye_up=(0.0, 1.0, 0.0)),  # fmt: skip
             ),
             rrb.Vertical(

@@ -30,7 +30,7 @@ from perception.live import (
 )
 from perception.mood import MoodHMM
 from perception.states import body_states
-from perception.streams.person import SyntheticPerson
+from perception.synthetic import SyntheticPerson
 from perception.streams.skeleton import SkeletonSequence
 from perception.thesis import KINECT_JOINTS
 from seamless_sim import cli
@@ -257,7 +257,7 @@ def test_face_only_and_silent_stream_move_the_steps_with_filler():
 def _write_video(path, expression, n_frames=60, fps=30.0, seed=SEED):
     import cv2
 
-    from perception.streams.synthetic_face import FaceTraits, render_scene
+    from perception.synthetic import FaceTraits, render_scene
 
     rng = np.random.default_rng(seed)
     traits = FaceTraits.sample(rng, expressiveness=0.9)
@@ -392,3 +392,21 @@ def test_perceive_live_refuses_a_fifo(tmp_path, capsys):
     os.mkfifo(fifo)
     code, out, err = _cli_lines(capsys, ["perceive", "--live", str(fifo), "--checkpoint", "synthetic"])
     assert code == cli.EXIT_ERROR and "a video file must be a regular file" in err, err
+
+
+def test_large_frames_are_searched_at_detect_width(synthetic_classifier):
+    # A 640x480 camera frame: the face found on the 320-wide copy lies where it was drawn, at full scale, and
+    # the crop comes from the full-resolution frame.
+    from perception.synthetic import FaceTraits, render_scene
+
+    rng = np.random.default_rng(SEED)
+    img, (x, y, w, h) = render_scene(FaceTraits.sample(rng), 3, rng, frame_size=(480, 640), face_size=200)
+    for width in (320, None):
+        ch = FaceChannel(synthetic_classifier, detect_width=width)
+        bx, by, bw, bh = ch._detect(img)
+        ix = max(0, min(x + w, bx + bw) - max(x, bx)) * max(0, min(y + h, by + bh) - max(y, by))
+        assert ix / (w * h + bw * bh - ix) > 0.5, (width, (bx, by, bw, bh), (x, y, w, h))
+        seq = ch.process(img, 0.0)
+        assert seq.detected[0] and seq.images.shape == (1, 48, 48) and seq.scores[0].argmax() == 3
+    with pytest.raises(ValueError, match="detect_width"):
+        FaceChannel(synthetic_classifier, detect_width=10)

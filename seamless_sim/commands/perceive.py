@@ -273,7 +273,7 @@ def run(args: argparse.Namespace) -> int:
         classifier = FaceClassifier.load(name) if wants_cnn else None
         estimator = MoodEstimator(MoodHMM(window=args.window), classifier)
         if args.synthetic is not None:
-            from perception.streams.person import SyntheticPerson
+            from perception.synthetic import SyntheticPerson
 
             mood = 0 if args.synthetic == "positive" else 1
             person = SyntheticPerson(np.random.default_rng(args.seed))
