@@ -79,12 +79,13 @@ def _valid(work: Path, mb: float, rng: np.random.Generator) -> Path:
     text = MIXAMO.read_text()
     head, first = text[: text.index("Frames:")], text.splitlines()[-1]
     n_ch = len(first.split())
-    row_bytes = n_ch * 10
+    base = np.array([float(v) for v in first.split()])
+    sample = base + rng.uniform(-20, 20, (100, n_ch))
+    row_bytes = np.mean([len(" ".join(f"{v:.4f}" for v in row)) + 1 for row in sample])
     n = int(mb * 1e6 / row_bytes)
     p = work / "valid.bvh"
     with open(p, "w") as fh:
         fh.write(head + f"Frames: {n}\nFrame Time: 0.033333\n")
-        base = np.array([float(v) for v in first.split()])
         for a in range(0, n, 10_000):
             m = min(10_000, n - a)
             block = base + rng.uniform(-20, 20, (m, n_ch))
@@ -135,13 +136,17 @@ def _run(impl: str, src: Path, path: Path, args: argparse.Namespace) -> dict[str
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=HERE / "results" / "readers", help="folder for bvh.json")
-    ap.add_argument("--work", type=Path, default=None, help="folder for the generated files (default: a temp dir)")
+    ap.add_argument(
+        "--work", type=Path, default=None, help="folder for the generated files (default: a temp dir)"
+    )
     ap.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES))
     ap.add_argument("--mb", type=float, default=100.0, help="size of the valid file [MB]")
     ap.add_argument("--frames-2000", type=int, default=3000, help="frames of the 2,000-extra-joint file")
     ap.add_argument("--old-rev", default=OLD_REV, help="git revision of the previous reader")
     ap.add_argument("--no-old", action="store_true", help="measure the current reader only")
-    ap.add_argument("--skip-old", nargs="*", default=["chain_20000"], help="cases not run with the old reader")
+    ap.add_argument(
+        "--skip-old", nargs="*", default=[], help="cases not run with the old reader"
+    )
     ap.add_argument("--timeout", type=float, default=900.0, help="per case and reader [s]")
     ap.add_argument("--mem-limit-gb", type=float, default=12.0, help="address-space cap of each child [GiB]")
     ap.add_argument("--seed", type=int, default=0)
@@ -151,8 +156,13 @@ def main() -> int:
     work.mkdir(parents=True, exist_ok=True)
     old_src = work / "old_bvh.py"
     old_src.write_text(
-        subprocess.run(["git", "show", f"{args.old_rev}:perception/streams/bvh.py"], cwd=ROOT, check=True,
-                       capture_output=True, text=True).stdout  # fmt: skip
+        subprocess.run(
+            ["git", "show", f"{args.old_rev}:perception/streams/bvh.py"],
+            cwd=ROOT,
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout  # fmt: skip
     )
     makers = {
         "header_1e9": lambda: _header_claim(work, 10**9),
@@ -196,8 +206,10 @@ def _fmt(r: dict[str, Any] | None) -> str:
 
 def _line(row: dict[str, Any]) -> str:
     new, old = row["new"], row["old"]
-    ratio = "" if not (old and old["s"] and new["s"]) else f"  old/new time {old['s'] / max(new['s'], 1e-9):.1f}x"
-    return (f"{row['case']:<12} {row['bytes'] / 1e6:8.2f} MB\n  new {_fmt(new)}\n  old {_fmt(old)}{ratio}")
+    ratio = (
+        "" if not (old and old["s"] and new["s"]) else f"  old/new time {old['s'] / max(new['s'], 1e-9):.1f}x"
+    )
+    return f"{row['case']:<12} {row['bytes'] / 1e6:8.2f} MB\n  new {_fmt(new)}\n  old {_fmt(old)}{ratio}"
 
 
 if __name__ == "__main__":

@@ -197,8 +197,12 @@ def main() -> None:
          (f"{p}HeadTop_End", "head_top", f"{p}Head")]  # fmt: skip
     for s in "lr":
         S = side[s]
-        fingers = {f: tuple(f"{p}{S}Hand{f.title()}{k}" for k in (1, 2)) for f in ("thumb", "index", "middle")}
-        j += _arm(s, (f"{p}{S}Shoulder", f"{p}{S}Arm", f"{p}{S}ForeArm", f"{p}{S}Hand"), f"{p}Spine2", fingers)
+        fingers = {
+            f: tuple(f"{p}{S}Hand{f.title()}{k}" for k in (1, 2)) for f in ("thumb", "index", "middle")
+        }
+        j += _arm(
+            s, (f"{p}{S}Shoulder", f"{p}{S}Arm", f"{p}{S}ForeArm", f"{p}{S}Hand"), f"{p}Spine2", fingers
+        )
     for s in "lr":
         S = side[s]
         j += _leg(s, tuple(f"{p}{S}{n}" for n in ("UpLeg", "Leg", "Foot", "ToeBase", "Toe_End")), f"{p}Hips")
@@ -238,10 +242,16 @@ def main() -> None:
         j += _leg(s, (f"{S}Hip", f"{S}Knee", f"{S}Ankle", f"{S}Toe"), "Hips")
     write("collar_shoulder_elbow_wrist", j, scale=100.0, order="ZXY", ends={"Head": "head_top"})
     # 3ds Max Biped: thighs hang from the spine, clavicles from the neck; inches
-    j = [("Bip01", "pelvis", None), ("Bip01 Pelvis", "pelvis", "Bip01"), ("Bip01 Spine", "spine_lo", "Bip01 Pelvis")]
+    j = [
+        ("Bip01", "pelvis", None),
+        ("Bip01 Pelvis", "pelvis", "Bip01"),
+        ("Bip01 Spine", "spine_lo", "Bip01 Pelvis"),
+    ]
     for s in "lr":
         S = s.upper()
-        j += _leg(s, (f"Bip01 {S} Thigh", f"Bip01 {S} Calf", f"Bip01 {S} Foot", f"Bip01 {S} Toe0"), "Bip01 Spine")
+        j += _leg(
+            s, (f"Bip01 {S} Thigh", f"Bip01 {S} Calf", f"Bip01 {S} Foot", f"Bip01 {S} Toe0"), "Bip01 Spine"
+        )
     j += [("Bip01 Spine1", "spine2", "Bip01 Spine"), ("Bip01 Spine2", "chest", "Bip01 Spine1"),
           ("Bip01 Neck", "neck", "Bip01 Spine2")]  # fmt: skip
     for s in "lr":
