@@ -31,7 +31,7 @@ import numpy as np
 
 from perception.errors import MalformedInputError, PerceptionError
 from perception.streams.json_stream import JsonStream
-from perception.streams.source_file import open_regular_file
+from perception.streams.source_file import MAX_DURATION_S, open_regular_file
 from perception.thesis import KINECT_JOINTS
 
 __all__ = [
@@ -110,7 +110,6 @@ K4ABT_TO_KINECT: dict[str, str] = {
 }
 
 MAX_BODIES = 64  # per frame; the SDK tracks a handful
-MAX_DURATION_S = 86_400  # a later timestamp is a corrupt file, not a recording
 _N = len(K4ABT_JOINTS)
 _SOURCE = np.array([K4ABT_JOINTS.index(K4ABT_TO_KINECT[name]) for name in KINECT_JOINTS])
 _STATE_OF_CONFIDENCE = np.array([0, 1, 2, 2], dtype=np.int8)  # NONE, LOW, MEDIUM, HIGH -> Kinect V2 state

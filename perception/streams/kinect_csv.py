@@ -20,10 +20,8 @@ naming ``path:line``. Only regular files are read (a FIFO is refused before it i
 in blocks of lines, so memory follows the frames read.
 
 :func:`perception.read_skeleton` reads a file as this format, whatever its extension, when its first line
-starts with ``<digits>,`` (the project's own CSV starts with ``# seamless-skeleton``). As for NTU files,
-joints with a state of at least ``min_tracking_state`` (default 1: inferred counts) are tracked.
-:func:`read_kinect_csv_arrays` also returns the raw states, which
-:class:`perception.streams.skeleton.SkeletonSequence` does not carry.
+starts with ``<digits>,``; as for NTU files, joints with a state of at least ``min_tracking_state`` (default
+1: inferred counts) are tracked. :func:`read_kinect_csv_arrays` also returns the raw states.
 """
 
 from __future__ import annotations
@@ -38,7 +36,7 @@ import numpy as np
 
 from perception.errors import MalformedInputError, PerceptionError
 from perception.io import parse_ascii_float, parse_ascii_int
-from perception.streams.source_file import open_regular_file
+from perception.streams.source_file import MAX_DURATION_S, open_regular_file
 from perception.thesis import KINECT_JOINTS
 
 __all__ = [
@@ -54,8 +52,6 @@ __all__ = [
 TICKS_PER_SECOND = 10_000_000  # Kinect sensor timestamps are in 100 ns units
 _N_JOINTS = len(KINECT_JOINTS)
 KINECT_CSV_FIELDS = 1 + 4 * _N_JOINTS  # 101
-# A day: a later timestamp is a corrupt file, not a recording (and downstream 100 ms steps would explode).
-MAX_DURATION_S = 86_400
 MAX_LINE_BYTES = 1 << 16  # a 101-field row is under 2 KB
 _MAX_TICK = (1 << 63) - 1
 _MAX_SPAN_TICKS = MAX_DURATION_S * TICKS_PER_SECOND

@@ -9,22 +9,16 @@ as MediaPipe labels them on an unmirrored image. The Kinect joints are weighted 
 given) of the landmarks it uses: tracked (2) from :data:`VISIBILITY_TRACKED` up, inferred (1) below it,
 not tracked (0) where a landmark is missing. Without visibility columns every landmark counts as visible.
 
-Accepted layouts (``docs/body_sources_trackers.md`` shows examples):
-
-- JSON: a list of frames, or an object whose ``frames`` is that list. A frame is a list of 33 landmarks (an
-  empty list or ``null``: no pose), a list of poses (the first is used), or an object holding the landmarks
-  under ``pose_world_landmarks``, ``world_landmarks``, ``landmarks`` or ``landmark`` (protobuf's
-  ``MessageToDict`` form), with an optional time ``timestamp_ms`` [ms] or ``t`` [s]. A landmark is
-  ``{"x", "y", "z", "visibility"?, "presence"?}`` or ``[x, y, z, visibility?, presence?]``.
-- CSV with a header, wide (one row per frame, columns such as ``x_0``, ``x0``, ``x1`` (1-based, when no
-  index 0 appears), ``0_x`` or ``left_shoulder_x``, for ``x``, ``y``, ``z``, ``visibility`` / ``v`` and
-  ``presence``; a ``world_`` or ``landmark_`` prefix is ignored) or long (one row per landmark: a
-  ``landmark`` / ``landmark_id`` / ``lm_id`` / ``id`` column with the index or name, and ``x, y, z`` or
-  ``world_x, world_y, world_z`` / ``wx_m, wy_m, wz_m``). Time: ``timestamp_ms`` / ``t_ms`` / ``time_ms`` /
-  ``timestamp`` [ms] or ``t`` / ``time`` / ``time_s`` [s], else ``frame`` / ``frame_id`` / ``frame_index``
-  over ``fps``, else the row order over ``fps``. A row whose landmark cells are all empty has no pose.
-
-Frames without a pose are dropped frames. Memory follows the frames read (JSON item by item, CSV row by row).
+Layouts (examples in ``docs/body_sources_trackers.md``): JSON, a list of frames or an object whose ``frames``
+is that list, a frame being 33 landmarks (``{"x", "y", "z", "visibility"?, "presence"?}`` or ``[x, y, z,
+...]``), a list of poses (the first is used) or an object with ``pose_world_landmarks`` / ``world_landmarks``
+/ ``landmarks`` / ``landmark`` and an optional ``timestamp_ms`` [ms] or ``t`` [s]; CSV with a header, wide
+(one row per frame: ``x_0``, ``x0``, 1-based ``x1``, ``0_x`` or ``left_shoulder_x`` style columns for x, y,
+z, visibility / v and presence) or long (one row per landmark: a ``landmark`` / ``lm_id`` / ``id`` column and
+``x, y, z`` or ``world_x, ...`` / ``wx_m, ...``), times from ``timestamp_ms`` / ``t_ms`` / ``timestamp`` [ms]
+or ``t`` / ``time`` [s] columns, else ``frame`` / ``frame_id`` over ``fps``, else the row order over ``fps``.
+Frames without a pose (``[]``, ``null``, empty landmark cells) are dropped frames. Memory follows the frames
+read (JSON item by item, CSV row by row).
 """
 
 from __future__ import annotations
@@ -42,7 +36,7 @@ import numpy as np
 from perception.errors import MalformedInputError, PerceptionError
 from perception.io import parse_ascii_float
 from perception.streams.json_stream import JsonStream
-from perception.streams.source_file import open_regular_file
+from perception.streams.source_file import MAX_DURATION_S, open_regular_file
 from perception.thesis import KINECT_JOINTS
 
 __all__ = [
@@ -156,7 +150,6 @@ for _j, _name in enumerate(KINECT_JOINTS):
 _SOURCES = [np.flatnonzero(row) for row in _W]  # landmarks each Kinect joint is built from
 _AXES = np.array([-1.0, -1.0, 1.0])
 _OFFSET = np.array([0.0, 0.0, HIP_DISTANCE_M])
-MAX_DURATION_S = 86_400
 
 
 class MediaPipeRecording(NamedTuple):

@@ -9,7 +9,11 @@ from typing import BinaryIO
 
 from perception.errors import MalformedInputError
 
-__all__ = ["check_regular_file", "open_regular_file", "read_head"]
+__all__ = ["MAX_DURATION_S", "check_regular_file", "open_regular_file", "read_head"]
+
+# Longest recording the readers accept [s], first to last frame: a day. A later timestamp is a corrupt file,
+# not a recording, and would otherwise become billions of 100 ms steps for the stages after the reader.
+MAX_DURATION_S = 86_400
 
 _KINDS = (
     (stat.S_ISDIR, "a directory"),
