@@ -3,7 +3,8 @@
 The replay (rerun-sdk 0.41, written offline; ``rerun FILE`` opens it) holds, on the ``time`` timeline at 10 Hz:
 
 * ``world/...``: every body of the scene as its MuJoCo geoms, posed per frame (``seamless_sim.replay``), and
-  the person's Kinect skeleton placed in front of the ``kinect`` camera (``world/person``);
+  the person's Kinect skeleton placed in front of the ``kinect`` camera (``world/person/{joints, bones,
+  triangle, centroid}``, drawn by ``perception.view``: joints, bones, head-hands triangle and its centroid);
 * ``joints/...``: joint angles and servo targets;
 * ``game/p_positive``, ``game/true_mood``, ``game/score_A``, ``game/score_B``, ``game/body_state``: what the robot
   perceived and the hidden truth, as time series;
@@ -19,6 +20,7 @@ import numpy as np
 
 from envs.episode import EpisodeResult, EpisodeSpec, make_env, run_episode
 from envs.guessing_game_v0 import GuessingGameEnv
+from perception.view import log_skeleton_frame
 from seamless_sim import replay
 from seamless_sim.twin import VideoWriter
 
@@ -89,9 +91,10 @@ class _EpisodeRecorder:
                 if pts is None:
                     continue
                 world, bones = pts
-                rec.set_time("time", duration=float(tk))
-                rec.log("world/person", rr.LineStrips3D([world[[a, b]] for a, b in bones], radii=0.02,
-                                                        colors=[[240, 190, 140]]))  # fmt: skip
+                # The person as perception's view draws it: joints, bones, head-hands triangle and centroid.
+                tracked = np.zeros(len(world), dtype=bool)
+                tracked[[j for bone in bones for j in bone]] = True  # the joints of the tracked bones
+                log_skeleton_frame(rec, float(tk), world, tracked, path="world/person")
             for tk, text in self.events:
                 rec.set_time("time", duration=float(tk))
                 rec.log("game/events", rr.TextLog(text))

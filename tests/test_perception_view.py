@@ -101,9 +101,17 @@ def test_real_recording_view_draws_tracked_joints_only(tmp_path, capsys):
 
 
 def test_live_view_of_a_video(tmp_path, capsys):
-    from tests.test_live import _write_video  # noqa: PLC0415  (the same generated video)
+    import cv2
 
-    video = _write_video(tmp_path / "v.avi", 3, n_frames=30)
+    from perception.synthetic import FaceTraits, render_scene
+
+    rng = np.random.default_rng(7)
+    traits = FaceTraits.sample(rng, expressiveness=0.9)
+    video = tmp_path / "v.avi"
+    w = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (320, 240))
+    for _ in range(30):  # 1 s of a smiling cartoon face
+        w.write(cv2.cvtColor(render_scene(traits, 3, rng)[0], cv2.COLOR_GRAY2BGR))
+    w.release()
     rrd = tmp_path / "live.rrd"
     code = cli.main(["perceive", "--live", str(video), "--checkpoint", "synthetic", "--as-fast-as-possible",
                      "--rrd", str(rrd)])  # fmt: skip
@@ -135,3 +143,23 @@ def test_rerun_and_opencv_are_imported_only_on_use():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]", out.stdout
+
+
+@pytest.mark.render
+def test_rollout_replay_draws_the_person_with_the_perception_view(tmp_path):
+    # The game replay draws the person as perception's view does: joints, bones, head-hands triangle.
+    from envs.episode import EpisodeSpec
+    from envs.recording import record_episode
+
+    _, paths = record_episode(EpisodeSpec(seed=1, env_kwargs={"face_images": False}), tmp_path, video=False,
+                              width=96, height=72)  # fmt: skip
+    (rrd,) = paths
+    _verify(rrd)
+    chunks = _chunks(rrd)
+    entities = {p for p, _ in chunks}
+    assert {"/world/person/joints", "/world/person/bones", "/world/person/triangle",
+            "/world/person/centroid"} <= entities, sorted(e for e in entities if "person" in e)  # fmt: skip
+    t, joints = _series(chunks, "/world/person/joints", "Points3D:positions")
+    assert len(t) > 10 and all(len(j) >= 20 for j in joints)  # the synthetic person is (nearly) fully tracked
+    _, tri = _series(chunks, "/world/person/triangle", "LineStrips3D:strips")
+    assert len(tri) > 10
