@@ -96,6 +96,15 @@ def test_hierarchy_numbers_are_strict(tmp_path: Path, old: str, new: str, match:
         read_skeleton(_with(tmp_path, old, new))
 
 
+def test_control_characters_and_a_byte_order_mark(tmp_path: Path) -> None:
+    p = _write(tmp_path, TEXT.replace(LINES[-1], LINES[-1].replace(" ", "\x0c ", 1)))
+    with pytest.raises(MalformedInputError, match=rf"x.bvh:{len(LINES)}: frame 2: unexpected character b'\\x0c'"):
+        read_skeleton(p)
+    bom = tmp_path / "bom.bvh"
+    bom.write_bytes(b"\xef\xbb\xbf" + CMU.read_bytes())
+    np.testing.assert_array_equal(read_skeleton(bom).xyz, read_skeleton(CMU).xyz)
+
+
 def test_many_frames_of_good_numbers_parse_exactly(tmp_path: Path) -> None:
     """The block parser against Python's float(), over block boundaries (5,000 frames, odd spacing, CRLF)."""
     rng = np.random.default_rng(7)

@@ -130,6 +130,8 @@ def _float(src: _Lines, lineno: int, tok: str, what: str) -> float:
 
 def _hierarchy(src: _Lines) -> BvhSkeleton:
     first = src.next()
+    if first is not None and first[1][0].startswith("\ufeff"):  # a byte-order mark from some Windows tools
+        first[1][0] = first[1][0][1:]
     if first is None or [t.upper() for t in first[1]] != ["HIERARCHY"]:
         raise src.err(first[0] if first else 1, "expected 'HIERARCHY' (not a BVH file?)")
     names: list[str] = []
@@ -315,7 +317,7 @@ class _MotionReader:
                 raise self.src.err(self.src.n + 1, f"line longer than {self.max_line} bytes")
         if self.f < self.n_frames:
             raise self.src.err(self.src.n, f"file ends after {self.f} of {self.n_frames} frames (truncated?)")
-        return self.motion
+        return self.motion[: self.f]
 
     def _block(self, buf: bytes) -> None:
         """Whole lines (``buf`` ends with a newline): count the values per line, then parse them at once."""
@@ -336,6 +338,10 @@ class _MotionReader:
         base = self.src.n  # line number before this block
         if good.size:
             vals = self._numbers(buf[: int(ends[good[-1]]) + 1], good, base)
+            if self.f + good.size > self.motion.shape[0]:  # the file grew while being read
+                more = np.empty((max(self.f + good.size, 2 * self.motion.shape[0]), self.n_ch))
+                more[: self.f] = self.motion[: self.f]
+                self.motion = more
             self.motion[self.f : self.f + good.size] = vals.reshape(good.size, self.n_ch)
             self.f += good.size
         if stop < ends.size:
@@ -384,7 +390,10 @@ class _MotionReader:
                     ) from None
                 if not math.isfinite(v):
                     raise self.src.err(ln, f"{where}: not finite: {tok.decode()[:40]!r}")
-        raise self.src.err(good_ln[0], "frame values could not be read")  # pragma: no cover - defensive
+            odd = line.translate(None, _NUMBER_BYTES)
+            if odd:  # a control character between the values (form feed, vertical tab)
+                raise self.src.err(ln, f"frame {f0 + i}: unexpected character {odd[:1]!r} between the values")
+        raise self.src.err(good_ln[0], "frame values could not be read")
 
 
 def read_bvh(path: str | Path, *, on_hierarchy: Callable[[BvhSkeleton], None] | None = None) -> BvhSkeleton:
