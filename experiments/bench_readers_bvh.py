@@ -2,16 +2,17 @@
 
 Cases (files generated under ``--work``, removed afterwards):
 
-* ``header_1e9`` / ``header_1e18``: the 3 KB CMU-style test fixture whose ``Frames:`` line claims 10^9 (10^18)
-  frames; 3 are present.
-* ``valid_100mb``: a valid BVH of about ``--mb`` MB (the Mixamo convention fixture's hierarchy, random angles).
+* ``header_1e9`` / ``header_1e18``: the 3 KB CMU-style test fixture whose ``Frames:`` line claims 10^9
+  (10^18) frames; 3 are present.
+* ``valid_100mb``: a valid BVH of about ``--mb`` MB (the Mixamo convention fixture's hierarchy, random
+  angles).
 * ``joints_2000``: the CMU-style fixture with 2,000 extra one-channel joints, ``--frames-2000`` frames.
 * ``chain_4000`` / ``chain_20000``: a single chain of 4,000 (20,000) one-channel joints, no humanoid in it.
 
 Each case runs in its own process (address space capped at ``--mem-limit-gb``), once per reader: ``new`` is
-``perception.streams.bvh``; ``old`` is the reader's source at a git revision (``--old-rev``, default the commit
-before the streaming reader), written to a temporary file and imported from there. Peak memory is the child's
-``ru_maxrss``; ``import`` is that after the imports alone. The ratio column is old / new time.
+``perception.streams.bvh``; ``old`` is the reader's source at a git revision (``--old-rev``, default the
+commit before the streaming reader), written to a temporary file and imported from there. Peak memory is
+the child's ``ru_maxrss``; ``import`` is that after the imports alone. The ratio column is old / new time.
 
 Usage::
 
