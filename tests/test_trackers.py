@@ -87,6 +87,9 @@ def test_k4abt_axes_units_and_mapping_known_answers(tmp_path: Path) -> None:
             np.testing.assert_allclose(rec.xyz[1, J[kin]], [-0.01 * j, 0.005 * j, 2.0 + j / 1000])
     assert sorted(K4ABT_TO_KINECT) == sorted(KINECT_JOINTS) and len(set(K4ABT_TO_KINECT.values())) == 25
     assert rec.state.min() == 2 and rec.body_id == 1  # no confidence levels: every joint counts
+    old_names = [n.replace("SPINE_NAVEL", "SPINE_NAVAL") for n in K4ABT_JOINTS]  # the SDK 1.0 spelling
+    doc = _k4_doc([(0, [_k4_body(pos=pos)])], joint_names=old_names)
+    np.testing.assert_array_equal(read_k4abt_arrays(_write_json(tmp_path, doc, "old.json")).xyz, rec.xyz[:1])
     seq = read_skeleton(p)
     np.testing.assert_array_equal(seq.xyz, rec.xyz)
 
@@ -610,3 +613,27 @@ def test_property_mediapipe_any_values_give_frames_or_one_clear_error(tmp_path: 
         assert np.isfinite(rec.xyz[rec.state > 0]).all() and ((rec.score >= 0) & (rec.score <= 1)).all()
 
     check()
+
+
+def test_perceive_on_a_fifo_stops_with_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``seamless-sim perceive FIFO`` refuses the pipe at once instead of blocking (thread deadline)."""
+    import os
+    import threading
+
+    from seamless_sim.cli import main
+
+    if not hasattr(os, "mkfifo"):
+        pytest.skip("no named pipes on this platform")
+    fifo = tmp_path / "stream.json"
+    os.mkfifo(fifo)
+    box: dict = {}
+    th = threading.Thread(target=lambda: box.update(rc=main(["perceive", str(fifo)])), daemon=True)
+    th.start()
+    th.join(20)
+    if th.is_alive():
+        fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)  # release the blocked reader, then fail
+        os.close(fd)
+        pytest.fail("perceive blocked on a FIFO")
+    assert box["rc"] != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(fifo) in err[0] and "named pipe (FIFO)" in err[0] and "regular file" in err[0]

@@ -116,6 +116,7 @@ _STATE_OF_CONFIDENCE = np.array([0, 1, 2, 2], dtype=np.int8)  # NONE, LOW, MEDIU
 # Depth camera (x right, y down, z forward, mm) -> Kinect V2 camera space (x to the sensor's left, y up, m).
 _AXES = np.array([-1.0, -1.0, 1.0]) / 1000.0
 _MAX_USEC = (1 << 63) - 1
+_SPELLINGS = {"SPINE_NAVAL": "SPINE_NAVEL"}  # the SDK's 1.0 headers spelled it so
 _SNIFF_KEYS = (b'"joint_positions"', b'"k4abt_sdk_version"', b'"bone_list"', b'"timestamp_usec"')
 
 
@@ -203,6 +204,8 @@ def read_k4abt_arrays(
             elif key == "joint_names":
                 line = js.lineno
                 names = js.value()
+                if isinstance(names, list) and all(isinstance(n, str) for n in names):
+                    names = [_SPELLINGS.get(n, n) for n in names]
                 if names != list(K4ABT_JOINTS):
                     raise MalformedInputError(
                         f"{path}:{line}: joint_names: expected the 32 k4abt joints in SDK order "
