@@ -636,4 +636,5 @@ def test_perceive_on_a_fifo_stops_with_one_line(tmp_path: Path, capsys: pytest.C
         pytest.fail("perceive blocked on a FIFO")
     assert box["rc"] != 0
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and str(fifo) in err[0] and "named pipe (FIFO)" in err[0] and "regular file" in err[0]
+    assert len(err) == 1 and str(fifo) in err[0]
+    assert "named pipe (FIFO)" in err[0] and "regular file" in err[0]
