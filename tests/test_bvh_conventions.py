@@ -177,6 +177,34 @@ def test_names_tell_sides_in_every_style() -> None:
         assert name_side(neither) == 0, neither
 
 
+def test_sides_from_the_pose_whichever_way_the_actor_faces(tmp_path: Path) -> None:
+    """No side in any name: turned by 180 degrees (root Y rotation, channel 5), the body is the same about its
+    pelvis; a reader that took +z as the front would swap left and right."""
+    src = DATA / "no_side_names.bvh"
+    lines = src.read_text().splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("Frame Time:")) + 1
+    for i in range(start, len(lines)):
+        vals = lines[i].split()
+        vals[4] = f"{float(vals[4]) + 180.0:.6f}"
+        lines[i] = " ".join(vals)
+    turned = tmp_path / "turned.bvh"
+    turned.write_text("\n".join(lines) + "\n")
+    x, _ = _read(src)
+    y, _ = _read(turned)
+    base = J["SpineBase"]
+    np.testing.assert_allclose(y - y[:, base : base + 1], x - x[:, base : base + 1], atol=1e-6)
+    assert (y[0, J["WristLeft"], 0] < y[0, J["WristRight"], 0] - 1.0) and (x[0, J["WristLeft"], 0] < -0.5)
+
+
+def test_a_very_wide_tree_is_searched_quickly(tmp_path: Path) -> None:
+    """4,000 children of the root (all leaves): refused as no humanoid; the search looks at a bounded number."""
+    kids = "".join(_joint(f"leaf{k}", "1 0 0") for k in range(4000))
+    p = tmp_path / "wide.bvh"
+    p.write_text(_hierarchy(_joint("root", "0 0 0", kids, root=True), 6 + 4000))
+    with pytest.raises(MalformedInputError, match=r"wide.bvh:2: no humanoid skeleton found.*4001 joints"):
+        read_skeleton(p)
+
+
 def _hierarchy(body: str, n_ch: int = 0) -> str:
     return f"HIERARCHY\n{body}MOTION\nFrames: 1\nFrame Time: 0.01\n" + " ".join(["0"] * n_ch) + "\n"
 

@@ -285,7 +285,7 @@ def find_humanoid(bvh: BvhSkeleton, path: str | Path) -> Humanoid:
         tries += 1
         if tries > _MAX_PELVIS_TRIES:
             break
-        for spine_start in sorted(kids, key=lambda c: -tree.size[c]):
+        for spine_start in sorted(kids, key=lambda c: -tree.size[c])[:_MAX_PAIR]:
             chest = _chest(tree, spine_start)
             if chest is None:
                 up_from = f"up the spine from {bvh.names[j]!r}"
