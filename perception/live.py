@@ -399,6 +399,7 @@ class SkeletonStats:
     gap_frames: int = 0
     resyncs: int = 0
     last_error: str = ""
+    offset_s: float | None = None  # session time minus sender time [s]
 
     def as_dict(self) -> dict[str, Any]:
         """The counters by name."""
@@ -410,14 +411,16 @@ class SkeletonChannel:
 
     The sender's clock is mapped by an offset fixed at the first message: the difference between the
     session time of its arrival and its ``t``, rounded to a whole 100 ms step (so the stream's own step
-    boundaries are kept). A message whose mapped time lies more than ``resync_after`` from its arrival
-    (the sender restarted or its clock jumped) sets the offset anew.
+    boundaries are kept). A message whose ``t`` lies more than ``resync_after`` before the last one's (the
+    sender restarted, its clock jumped back), or whose mapped time lies that much before its arrival (its
+    clock runs slow, or the stream stalled), sets the offset anew. Messages mapped ahead of their arrival are
+    kept as they are (a file replayed faster than real time).
 
     Args:
         source: A :class:`UdpSkeletonSource`, a :class:`LineSkeletonSource`, or anything with ``receive()``
             returning a list of messages (bytes) and an ``ended`` flag.
-        resync_after: [s], see above; None keeps the first offset (a sender replaying a file faster than
-            real time, a benchmark).
+        resync_after: [s], see above; None keeps the first offset (a benchmark whose video runs faster than
+            its skeleton sender).
     """
 
     def __init__(self, source: Any, *, resync_after: float | None = 2.0) -> None:
@@ -456,12 +459,14 @@ class SkeletonChannel:
         xyz_out: list[np.ndarray] = []
         tracked_out: list[np.ndarray] = []
         for m in msgs:
+            r = self.resync_after
             if self.offset is None or (
-                self.resync_after is not None and abs(m.t + self.offset - now) > self.resync_after
+                r is not None and (m.t < self._last_sender_t - r or m.t + self.offset < now - r)
             ):
                 if self.offset is not None:
                     self.stats.resyncs += 1
                 self.offset = round((now - m.t) / STATE_PERIOD) * STATE_PERIOD
+                self.stats.offset_s = self.offset
                 self._last_sender_t = -math.inf
             if m.t <= self._last_sender_t:
                 self.stats.out_of_order += 1

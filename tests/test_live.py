@@ -146,11 +146,19 @@ def test_channel_counts_and_retimes():
     # A frame at or before what the estimator already has is late, not an error.
     src.pending = [frame(4, 100.0 + 6 / 30)]
     assert ch.take(now=0.7, after=0.7) is None and ch.stats.late == 1
+    # A sender ahead of real time (a file replayed fast) keeps its offset.
+    src.pending = [frame(4, 110.0)]
+    out = ch.take(now=0.8, after=0.7)
+    assert ch.stats.resyncs == 0 and out.t[0] == pytest.approx(10.4)
     # The sender restarts its clock: the offset is set anew, frames flow again.
     src.pending = [frame(5, 3.0), frame(6, 3.0 + 1 / 30)]
     out = ch.take(now=5.02, after=0.7)
-    assert ch.stats.resyncs == 1 and ch.offset == pytest.approx(2.0)
+    assert ch.stats.resyncs == 1 and ch.offset == pytest.approx(2.0) and ch.stats.offset_s == ch.offset
     np.testing.assert_allclose(out.t, [5.0, 5.0 + 1 / 30], atol=1e-9)
+    # Its clock falls behind the session's (a stalled stream): set anew as well.
+    src.pending = [frame(7, 3.1)]
+    out = ch.take(now=9.0, after=6.0)
+    assert ch.stats.resyncs == 2 and out.t[0] == pytest.approx(9.0)
 
 
 def test_udp_stream_gives_the_batch_body_states():
@@ -410,3 +418,31 @@ def test_large_frames_are_searched_at_detect_width(synthetic_classifier):
         assert seq.detected[0] and seq.images.shape == (1, 48, 48) and seq.scores[0].argmax() == 3
     with pytest.raises(ValueError, match="detect_width"):
         FaceChannel(synthetic_classifier, detect_width=10)
+
+
+def test_perceive_skeleton_stdin_replays_a_recording(tmp_path):
+    # A recording piped in as protocol lines (all at once, faster than real time) gives the same body states
+    # as `perceive FILE` on the recording, shifted by the reported clock offset.
+    import subprocess
+    import sys
+
+    from perception.streams.skeleton import write_skeleton
+
+    seq = _skeleton(40, mood=0, seed=SEED + 5)
+    path = write_skeleton(tmp_path / "rec.npz", seq)
+    lines = b"".join(format_skeleton_message(seq.t[k], seq.xyz[k], seq.tracked[k]) for k in range(len(seq)))
+    cmd = [sys.executable, "-m", "seamless_sim", "perceive"]
+    live = subprocess.run([*cmd, "--skeleton-stdin", "--jsonl"], input=lines, capture_output=True, timeout=120)
+    assert live.returncode == 0, live.stderr.decode()
+    records = [json.loads(x) for x in live.stdout.decode().splitlines()]
+    steps, last = records[:-1], records[-1]
+    assert last["live"]["skeleton"]["accepted"] == len(seq) and last["live"]["skeleton"]["resyncs"] == 0
+    offset = last["live"]["skeleton"]["offset_s"]
+    batch = subprocess.run([*cmd, str(path), "--json", str(tmp_path / "b.json")], capture_output=True,
+                           timeout=120)  # fmt: skip
+    assert batch.returncode == 0, batch.stderr.decode()
+    doc = json.loads((tmp_path / "b.json").read_text())
+    by_t = {round(r["t"] - offset, 3): r["state"] for r in steps}
+    want = ["ABCDEFGHIJ"[s] if s >= 0 else None for s in doc["states"]]
+    assert [by_t.get(round(t, 3), "missing") for t in doc["t"]] == want
+    assert sum(s is not None for s in want) > 20
