@@ -368,6 +368,23 @@ def test_mediapipe_every_layout_reads_the_same(tmp_path: Path) -> None:
     assert read_skeleton(tmp_path / "long.csv").tracked[0, J["WristLeft"]]  # ... kept by default
 
 
+def test_json_dispatch(tmp_path: Path) -> None:
+    """Frames of bare landmark lists have no sniffed key: the .json suffix still picks the MediaPipe reader."""
+    rng = np.random.default_rng(2)
+    doc = {"frames": [[[float(v) for v in p] for p in _mp_pose(rng)[0]] for _ in range(2)]}
+    p = tmp_path / "poses.json"
+    p.write_text(json.dumps(doc))
+    assert len(read_skeleton(p)) == 2
+    q = tmp_path / "poses.dat"
+    q.write_text(json.dumps(doc))
+    with pytest.raises(MalformedInputError, match="unknown skeleton format"):
+        read_skeleton(q)
+    r = tmp_path / "other.json"
+    r.write_text('{"hello": 1}')
+    with pytest.raises(MalformedInputError, match=r"other\.json:1: expected a list of frames or an object"):
+        read_skeleton(r)
+
+
 def test_mediapipe_frames_without_times_use_fps(tmp_path: Path) -> None:
     rng = np.random.default_rng(5)
     frames = [

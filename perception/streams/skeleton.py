@@ -361,7 +361,7 @@ def read_skeleton(
     if is_k4abt_json(head):
         k4 = read_k4abt_arrays(path, body=body, min_tracking_state=min_tracking_state)
         return SkeletonSequence(k4.t, k4.xyz, k4.tracked(min_tracking_state))
-    if is_mediapipe_json(head) or is_mediapipe_csv(head):
+    if is_mediapipe_json(head) or is_mediapipe_csv(head) or suffix == ".json":
         mp = read_mediapipe_arrays(path, fps=fps)
         return SkeletonSequence(mp.t, mp.xyz, mp.tracked(min_tracking_state))
     if suffix == ".csv":
