@@ -369,7 +369,7 @@ def test_mediapipe_every_layout_reads_the_same(tmp_path: Path) -> None:
 
 
 def test_json_dispatch(tmp_path: Path) -> None:
-    """Frames of bare landmark lists have no sniffed key: the .json suffix still picks the MediaPipe reader."""
+    """Bare landmark lists have no sniffed key: the .json suffix still picks the MediaPipe reader."""
     rng = np.random.default_rng(2)
     doc = {"frames": [[[float(v) for v in p] for p in _mp_pose(rng)[0]] for _ in range(2)]}
     p = tmp_path / "poses.json"
