@@ -8,6 +8,7 @@ Cases (files generated under ``--work``, removed afterwards):
   angles).
 * ``joints_2000``: the CMU-style fixture with 2,000 extra one-channel joints, ``--frames-2000`` frames.
 * ``chain_4000`` / ``chain_20000``: a single chain of 4,000 (20,000) one-channel joints, no humanoid in it.
+* ``fifo``: a named pipe called ``take.bvh`` that nobody writes to (a reader that opens it blocks).
 
 Each case runs in its own process (address space capped at ``--mem-limit-gb``), once per reader: ``new`` is
 ``perception.streams.bvh``; ``old`` is the reader's source at a git revision (``--old-rev``, default the
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import shutil
 import subprocess
@@ -39,7 +41,8 @@ ROOT = HERE.parent
 FIXTURE = ROOT / "tests" / "data" / "bvh" / "cmu_style_inches.bvh"
 MIXAMO = ROOT / "tests" / "data" / "bvh" / "conventions" / "mixamo.bvh"
 OLD_REV = "44ac6fc"  # the last commit with the single-module reader
-CASES = ("header_1e9", "header_1e18", "valid_100mb", "joints_2000", "chain_4000", "chain_20000")
+CASES = ("header_1e9", "header_1e18", "valid_100mb", "joints_2000", "chain_4000", "chain_20000", "fifo")
+FIFO_TIMEOUT = 10.0  # [s] a reader still waiting on the named pipe after this is counted as blocked
 
 _CHILD = r"""
 import importlib.util, json, resource, sys, time, warnings
@@ -122,12 +125,19 @@ def _chain(work: Path, n: int) -> Path:
     return p
 
 
+def _fifo(work: Path) -> Path:
+    p = work / "take.bvh"
+    os.mkfifo(p)
+    return p
+
+
 def _run(impl: str, src: Path, path: Path, args: argparse.Namespace) -> dict[str, Any]:
     cmd = [sys.executable, "-c", _CHILD, impl, str(src), str(path), str(int(args.mem_limit_gb * 2**30))]
+    timeout = min(args.timeout, FIFO_TIMEOUT) if path.is_fifo() else args.timeout
     try:
-        res = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout, cwd=ROOT)
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
     except subprocess.TimeoutExpired:
-        return {"s": None, "peak_mib": None, "outcome": f"timeout after {args.timeout} s"}
+        return {"s": None, "peak_mib": None, "outcome": f"blocked: killed after {timeout:g} s"}
     if res.returncode != 0 or not res.stdout.strip():
         tail = (res.stderr or "").strip().splitlines()[-1:] or ["?"]
         return {"s": None, "peak_mib": None, "outcome": f"crashed (rc {res.returncode}): {tail[0][:200]}"}
@@ -145,9 +155,7 @@ def main() -> int:
     ap.add_argument("--frames-2000", type=int, default=3000, help="frames of the 2,000-extra-joint file")
     ap.add_argument("--old-rev", default=OLD_REV, help="git revision of the previous reader")
     ap.add_argument("--no-old", action="store_true", help="measure the current reader only")
-    ap.add_argument(
-        "--skip-old", nargs="*", default=[], help="cases not run with the old reader"
-    )
+    ap.add_argument("--skip-old", nargs="*", default=[], help="cases not run with the old reader")
     ap.add_argument("--timeout", type=float, default=900.0, help="per case and reader [s]")
     ap.add_argument("--mem-limit-gb", type=float, default=12.0, help="address-space cap of each child [GiB]")
     ap.add_argument("--seed", type=int, default=0)
@@ -172,12 +180,13 @@ def main() -> int:
         "joints_2000": lambda: _extra_joints(work, 2000, args.frames_2000),
         "chain_4000": lambda: _chain(work, 4000),
         "chain_20000": lambda: _chain(work, 20000),
+        "fifo": lambda: _fifo(work),
     }
     rows = []
     try:
         for case in args.cases:
             path = makers[case]()
-            row: dict[str, Any] = {"case": case, "bytes": path.stat().st_size}
+            row: dict[str, Any] = {"case": case, "bytes": 0 if path.is_fifo() else path.stat().st_size}
             row["new"] = _run("new", old_src, path, args)
             skip = args.no_old or case in args.skip_old
             row["old"] = None if skip else _run("old", old_src, path, args)
