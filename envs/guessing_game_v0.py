@@ -31,8 +31,8 @@ from envs.game.view import GameView, person_in_world
 from envs.person import BOXES, GamePerson, GamePersonTraits, PersonTraitRanges, sample_traits
 from envs.physics import CpuPhysics
 from perception.estimator import FaceScorer, MoodEstimate
-from perception.streams.person import PersonChunk
-from perception.streams.synthetic_face import RealFaceBank
+from perception.synthetic.person import PersonChunk
+from perception.synthetic import RealFaceBank
 from perception.thesis import BODY_STATES, MOODS
 from seamless_sim import motions, robot
 from seamless_sim.twin import Twin

@@ -2,7 +2,7 @@
 
 The person watches the robot's hand. While the ball is over their preferred box their mood drifts positive,
 over the other box negative (thesis 4.2.2). The robot never sees the preference or the mood: it sees only the
-person's Kinect skeleton and face streams, rendered by ``perception.streams.person.SyntheticPerson`` from the
+person's Kinect skeleton and face streams, rendered by ``perception.synthetic.SyntheticPerson`` from the
 mood, and must infer the mood with the HMM like it would with a real person.
 
 Mood dynamics, per 100 ms step (all knobs are ``PersonTraits``):
@@ -25,9 +25,9 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from envs.errors import EnvError
-from perception.streams.person import PersonChunk, SyntheticPerson, mood_timeline
-from perception.streams.person import PersonTraits as StreamTraits
-from perception.streams.synthetic_face import RealFaceBank
+from perception.synthetic import RealFaceBank
+from perception.synthetic.person import PersonChunk, SyntheticPerson, mood_timeline
+from perception.synthetic.person import PersonTraits as StreamTraits
 from perception.thesis import STATE_PERIOD
 
 __all__ = ["BOXES", "GamePerson", "GamePersonTraits", "PersonTraitRanges", "sample_traits", "with_preference"]
@@ -44,7 +44,7 @@ class GamePersonTraits:
     Attributes:
         expressiveness: Face expressiveness in [0, 1].
         noise_std: Extra white Kinect joint noise [m], on top of the noise model fitted to real recordings
-            (``perception.streams.kinect_noise``).
+            (``perception.synthetic.kinect_noise``).
         drop_rate: Share of dropped skeleton frames.
         reaction_delay: Delay between the ball's position and the person's reaction [s].
         mood_inertia: Time constant of the mood's drift [s].

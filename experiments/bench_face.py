@@ -51,7 +51,7 @@ def main() -> int:
 
     from perception.face import FaceClassifier
     from perception.streams.face import FaceDetector
-    from perception.streams.synthetic_face import (
+    from perception.synthetic import (
         FaceTraits,
         SyntheticFace,
         render_scene,

@@ -3,7 +3,7 @@
 Every figure is the best of ``--repeat`` runs, measured in this process, on one core (the script pins numpy,
 BLAS and torch to one thread before importing them, unless ``--threads`` says otherwise). Parts:
 
-* ``pipeline``: a synthetic recording (``perception.streams.person.SyntheticPerson``, skeleton only) through
+* ``pipeline``: a synthetic recording (``perception.synthetic.SyntheticPerson``, skeleton only) through
   ``body_states`` (LMA features + Table 3-10) and the mood HMM (filter + Viterbi); frames/s and the factor
   over real time (30 frames/s). Also the online path: 100 ms chunks through ``BodyStateTracker`` and
   ``MoodOnlineFilter``. Target: >= 1000x real time, i.e. >= 30,000 frames/s.
@@ -58,7 +58,7 @@ def bench_pipeline(args: argparse.Namespace) -> dict[str, Any]:
 
     from perception.mood import MoodHMM
     from perception.states import BodyStateTracker, body_states
-    from perception.streams.person import SyntheticPerson
+    from perception.synthetic.person import SyntheticPerson
 
     rng = np.random.default_rng(args.seed)
     n_steps = int(round(args.duration / 0.1))
@@ -296,7 +296,7 @@ def bench_face(args: argparse.Namespace) -> dict[str, Any]:
     import torch
 
     from perception.face import FaceClassifier
-    from perception.streams.synthetic_face import synthetic_face_dataset
+    from perception.synthetic import synthetic_face_dataset
 
     clf = FaceClassifier.load("synthetic")
     images, _ = synthetic_face_dataset(256, np.random.default_rng(args.seed))

@@ -16,7 +16,7 @@ Per clip: ``read_skeleton`` (the BVH reader maps the Bandai hierarchy onto the 2
 virtual Kinect 2.5 m in front of the actor), ``body_states`` with the shipped defaults, and the thesis' HMM on
 the body states alone (no face: 0.5/0.5 transitions, so filter and Viterbi reduce to a per-step choice by
 the emission rows). Two sensor conditions: the clean mocap, and the mocap with the Kinect noise model fitted
-to real recordings (``perception.streams.kinect_noise``, seeded). Per style: the state distribution, the Table
+to real recordings (``perception.synthetic.kinect_noise``, seeded). Per style: the state distribution, the Table
 3-9 features (dx, dy, dz, l2; mean over valid steps) against the thesis' positive and negative means, the
 share of steps decoded positive, and per-clip verdicts (majority of Viterbi steps, and mean filtered
 P(positive) > 0.5). Pairs: happy (positive) vs sad (negative), happy vs angry (negative): the share of clips
@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from perception import MoodHMM, SkeletonSequence, body_states, read_skeleton  # noqa: E402
-from perception.streams.kinect_noise import KinectNoise, KinectNoiseProcess  # noqa: E402
+from perception.synthetic.kinect_noise import KinectNoise, KinectNoiseProcess  # noqa: E402
 from perception.thesis import BODY_STATES, TRIANGLE_BY_MOOD  # noqa: E402
 
 STYLES = ("happy", "sad", "angry", "normal")

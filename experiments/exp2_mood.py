@@ -7,7 +7,7 @@ Parts (``--part``), each writing ``OUT/<part>.json`` and its PNG plots:
   audits every printed column, sum and statistic, and checks the p-values against the thesis' t table
   (Appendix B).
 
-* ``synthetic``: the same protocol on synthetic narrators (``perception.streams.person.SyntheticPerson``):
+* ``synthetic``: the same protocol on synthetic narrators (``perception.synthetic.SyntheticPerson``):
   per clip (one narrator telling a positive or a negative story), the model's score (share of the clip's
   100 ms steps whose Viterbi mood is right, face crops through the shipped CNN) against simulated human
   judges' score (share of judges who name the mood; :class:`JudgeModel`, calibrated to the thesis' judges),
@@ -443,7 +443,7 @@ def run_synthetic(args: argparse.Namespace, out_dir: Path) -> dict:
     from tqdm import tqdm
 
     from perception.estimator import MoodEstimator
-    from perception.streams.person import PersonTraits
+    from perception.synthetic.person import PersonTraits
     from seamless_sim.tasks import map_tasks
 
     t_start = time.perf_counter()
@@ -573,7 +573,7 @@ def _summarize_synthetic(
     sweep_x: dict,
     expressiveness: np.ndarray,
 ) -> dict:
-    from perception.streams.person import DEFAULT_EXPRESSIVENESS, PersonTraits
+    from perception.synthetic.person import DEFAULT_EXPRESSIVENESS, PersonTraits
 
     n_rep = args.replicates
     per = args.positive_clips + args.negative_clips

@@ -3,7 +3,7 @@ r"""Sim-to-real faces: the simulated person shows real FER2013 photographs inste
 The same seeded persons (same body, same expression process, same moods) are run twice: once with the
 cartoon faces read by the CNN trained on cartoons (``FaceClassifier.load("synthetic")``, what every other
 experiment uses), once with real FER2013 **PrivateTest** photographs of the same shown expressions
-(:class:`perception.streams.synthetic_face.RealFaceBank`; one photo held per expression episode) read by the
+(:class:`perception.synthetic.RealFaceBank`; one photo held per expression episode) read by the
 real-camera CNN (``"fer2013"``, never trained or selected on PrivateTest). Only the pixels and the CNN differ,
 so every difference below is the gap between reading cartoons and reading real faces.
 
@@ -46,8 +46,8 @@ from perception.face import FaceClassifier  # noqa: E402
 from perception.io import write_text  # noqa: E402
 from perception.mood import MoodHMM  # noqa: E402
 from perception.states import body_states  # noqa: E402
-from perception.streams.person import SyntheticPerson  # noqa: E402
-from perception.streams.synthetic_face import RealFaceBank  # noqa: E402
+from perception.synthetic.person import SyntheticPerson  # noqa: E402
+from perception.synthetic import RealFaceBank  # noqa: E402
 from perception.thesis import NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS, STATE_PERIOD  # noqa: E402
 from seamless_sim.provenance import source_state  # noqa: E402
 

@@ -7,7 +7,7 @@ Usage::
 
 Still joints: a joint is still in a frame when its heavily smoothed speed (15-frame running median, then a
 0.25 s Gaussian, central differences; the same smoothing as ``experiments/ntu_real.py``) is below 0.05 m/s.
-Over the still frames of each joint group (``perception.streams.kinect_noise.JOINT_GROUPS``) the script
+Over the still frames of each joint group (``perception.synthetic.kinect_noise.JOINT_GROUPS``) the script
 measures the raw frame-to-frame speed (|x[k+1] - x[k]| x 30 Hz; inferred joints included, as the NTU reader
 counts them by default), its median and 90th percentile, the lag-one correlation of the residual (raw minus
 smoothed), the share of inferred frames (NTU tracking state 1) and the mean length of the inferred runs.
@@ -37,8 +37,8 @@ sys.path.insert(0, str(ROOT))
 
 from perception import read_skeleton  # noqa: E402
 from perception.smoothing import fill_gaps, gaussian_filter, median_filter  # noqa: E402
-from perception.streams.kinect_noise import JOINT_GROUPS, GroupNoise, KinectNoise, KinectNoiseProcess  # noqa: E402
-from perception.streams.synthetic_body import SyntheticBody  # noqa: E402
+from perception.synthetic.kinect_noise import JOINT_GROUPS, GroupNoise, KinectNoise, KinectNoiseProcess  # noqa: E402
+from perception.synthetic import SyntheticBody  # noqa: E402
 from perception.thesis import KINECT_JOINTS  # noqa: E402
 
 STILL_SPEED = 0.05  # [m/s]

@@ -1,6 +1,6 @@
 """Mood accuracy on held-out synthetic persons: the thesis HMM and the evidence-fusion option.
 
-Held-out persons (``perception.streams.person.SyntheticPerson``, fresh random bodies and faces drawn from
+Held-out persons (``perception.synthetic.SyntheticPerson``, fresh random bodies and faces drawn from
 ``--seed``, expressiveness from the person's default distribution; the shipped face CNN was trained on other
 random faces) give a skeleton stream and a stream of 48x48 face images. The body states are decoded from
 the skeleton frames (``perception.states.body_states``) and the face images are classified by the shipped
@@ -61,7 +61,7 @@ from perception.estimator import MoodEstimate, MoodEstimator  # noqa: E402
 from perception.face import FaceClassifier  # noqa: E402
 from perception.mood import MoodFusionHMM, MoodHMM  # noqa: E402
 from perception.states import BodyStates, body_states  # noqa: E402
-from perception.streams.person import SyntheticPerson  # noqa: E402
+from perception.synthetic.person import SyntheticPerson  # noqa: E402
 from perception.thesis import NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS  # noqa: E402
 
 HERE = Path(__file__).resolve().parent

@@ -53,7 +53,7 @@ def profile(steps: int, seed: int) -> tuple[str, float]:
     parts = {
         "physics: mj_step": own("<built-in method mujoco._functions.mj_step>"),
         "physics: mj_forward": own("<built-in method mujoco._functions.mj_forward>"),
-        "person streams (skeleton + face synthesis)": cum("perception/streams/person.py", "record"),
+        "person streams (skeleton + face synthesis)": cum("perception/synthetic/person.py", "record"),
         "face CNN (FaceClassifier.predict_proba)": cum("perception/face.py", "predict_proba"),
         "estimator push (all, CNN included)": cum("perception/estimator.py", "push"),
         "body-state tracker (BodyStateTracker.push)": cum("perception/states.py", "push"),

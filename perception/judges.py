@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from perception.streams.person import DEFAULT_EXPRESSIVENESS, PersonChunk, PersonTraits, SyntheticPerson
+from perception.synthetic.person import DEFAULT_EXPRESSIVENESS, PersonChunk, PersonTraits, SyntheticPerson
 from perception.thesis import BODY_STATES, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS, STATE_PERIOD
 
 __all__ = [

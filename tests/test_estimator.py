@@ -9,7 +9,7 @@ from perception.estimator import MoodEstimate, MoodEstimator, face_rows
 from perception.mood import MISSING, MoodFusionHMM, MoodHMM
 from perception.states import body_states
 from perception.streams.face import FaceSequence
-from perception.streams.person import SyntheticPerson, mood_timeline
+from perception.synthetic.person import SyntheticPerson, mood_timeline
 
 SEED = 20261213
 
@@ -95,7 +95,7 @@ def test_online_equals_batch(recording):
     p = SyntheticPerson(np.random.default_rng(SEED + 1), face_images=False)
     moods = mood_timeline(np.random.default_rng(SEED), 120, switch_s=(3.0, 6.0))
     chunks = [p.step(int(m)) for m in moods]
-    from perception.streams.person import PersonChunk
+    from perception.synthetic.person import PersonChunk
 
     whole = PersonChunk.concatenate(chunks)
     batch = MoodEstimator().estimate(whole.skeleton, whole.faces)
@@ -144,7 +144,7 @@ def test_fusion_model_batch_online_and_ablations():
     p = SyntheticPerson(np.random.default_rng(SEED + 2), face_images=False)
     moods = mood_timeline(np.random.default_rng(SEED + 3), 150, switch_s=(4.0, 8.0))
     chunks = [p.step(int(m)) for m in moods]
-    from perception.streams.person import PersonChunk
+    from perception.synthetic.person import PersonChunk
 
     whole = PersonChunk.concatenate(chunks)
     est = MoodEstimator(model="fusion")

@@ -79,7 +79,7 @@ def test_exp2_synthetic_sweeps_share_the_narrators(synthetic_run):
 
 def test_exp2_synthetic_narrators_are_the_default_population(synthetic_run):
     """Narrators' expressiveness is SyntheticPerson's own default draw (uniform 0.4..1 since dfdde1a)."""
-    from perception.streams.person import DEFAULT_EXPRESSIVENESS
+    from perception.synthetic.person import DEFAULT_EXPRESSIVENESS
 
     _, _, doc = synthetic_run
     res = doc["results"]

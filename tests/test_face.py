@@ -25,7 +25,7 @@ from perception.face import (
     write_fer2013,
 )
 from perception.streams.face import NEUTRAL_SCORES, FaceDetector, FaceSequence
-from perception.streams.synthetic_face import FaceTraits, SyntheticFace, render_scene, synthetic_face_dataset
+from perception.synthetic import FaceTraits, SyntheticFace, render_scene, synthetic_face_dataset
 from perception.thesis import NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
 
 SEED = 4242

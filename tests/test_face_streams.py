@@ -17,7 +17,7 @@ from perception.streams.face import (
     read_video_faces,
     write_faces,
 )
-from perception.streams.synthetic_face import FaceTraits, render_scene
+from perception.synthetic import FaceTraits, render_scene
 
 SEED = 20261213
 

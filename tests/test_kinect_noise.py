@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from perception import PerceptionError
-from perception.streams.kinect_noise import JOINT_GROUPS, GroupNoise, KinectNoise, KinectNoiseProcess
+from perception.synthetic.kinect_noise import JOINT_GROUPS, GroupNoise, KinectNoise, KinectNoiseProcess
 from perception.thesis import KINECT_JOINTS
 
 SEED = 12

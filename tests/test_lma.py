@@ -21,7 +21,7 @@ from perception.lma import (
 )
 from perception.streams.skeleton import JOINT_INDEX as J
 from perception.streams.skeleton import N_JOINTS
-from perception.streams.synthetic_body import synthesize_body
+from perception.synthetic import synthesize_body
 
 SEED = 31
 

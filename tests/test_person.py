@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from perception.errors import MalformedInputError
-from perception.streams.person import PersonChunk, PersonTraits, SyntheticPerson, mood_timeline
+from perception.synthetic.person import PersonChunk, PersonTraits, SyntheticPerson, mood_timeline
 from perception.thesis import NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
 
 SEED = 20261213

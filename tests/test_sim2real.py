@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from perception.face import FER2013_CHECKPOINT, SYNTHETIC_CHECKPOINT
-from perception.streams.synthetic_face import RealFaceBank
+from perception.synthetic import RealFaceBank
 
 
 def _bank() -> RealFaceBank:

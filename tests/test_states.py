@@ -10,7 +10,7 @@ from perception.lma import LMAFeatures
 from perception.states import INVALID, LATENCY, MOTION_SPEED_MIN, classify
 from perception.streams.skeleton import JOINT_INDEX as J
 from perception.streams.skeleton import N_JOINTS
-from perception.streams.synthetic_body import SyntheticBody
+from perception.synthetic import SyntheticBody
 from perception.thesis import (
     BODY_STATES,
     DIRECTION_CHANGE_HIGH,
@@ -287,7 +287,7 @@ import gymnasium as gym
 import envs
 from envs.game import NO_STATE
 from perception import MoodHMM, body_states
-from perception.streams.synthetic_body import synthesize_body
+from perception.synthetic import synthesize_body
 
 env = gym.make("Seamless/GuessingGame-v0", face_images=False)
 obs, _ = env.reset(seed=0)

@@ -8,7 +8,7 @@ import pytest
 from perception import PerceptionError, SkeletonSequence, SyntheticBody, body_states, synthesize_body
 from perception.lma import elbow_angle
 from perception.streams.skeleton import JOINT_INDEX as J
-from perception.streams.synthetic_body import BodyTraits
+from perception.synthetic import BodyTraits
 from perception.thesis import EMISSIONS, KINECT_FPS, MOODS, STATE_PERIOD, TRIANGLE_BY_MOOD
 
 SEED = 2026
@@ -128,7 +128,7 @@ def test_state_frequencies_follow_the_emission_rows() -> None:
     # Segments last D = min + Gamma(shape, scale) seconds independent of the state; so the steps' state
     # frequencies are the emission row, with a variance inflated by the segment lengths:
     # N_eff = N E[D] / E[D^2] (D in steps).
-    from perception.streams.synthetic_body import _DUR_MIN, _DUR_SCALE, _DUR_SHAPE
+    from perception.synthetic.state_process import _DUR_MIN, _DUR_SCALE, _DUR_SHAPE
 
     n = 20_000
     mean_d = _DUR_MIN + _DUR_SHAPE * _DUR_SCALE

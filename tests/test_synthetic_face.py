@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from perception.streams.face import FaceDetector, FaceSequence
-from perception.streams.synthetic_face import (
+from perception.synthetic import (
     FaceTraits,
     SyntheticFace,
     render_face,
@@ -195,7 +195,7 @@ def test_frame_stride_delivers_every_kth_frame_of_the_same_stream():
 
 
 def test_episode_lengths_and_neutral_share_follow_expressiveness():
-    from perception.streams.synthetic_face import neutral_share
+    from perception.synthetic import neutral_share
 
     assert neutral_share(0.0) == pytest.approx(0.6) and neutral_share(1.0) == pytest.approx(0.2)
 
@@ -227,7 +227,7 @@ def test_episode_lengths_and_neutral_share_follow_expressiveness():
 
 
 def test_real_face_bank_replaces_only_the_pixels():
-    from perception.streams.synthetic_face import RealFaceBank
+    from perception.synthetic import RealFaceBank
 
     rng = np.random.default_rng(77)
     labels = np.repeat(np.arange(7), 3)

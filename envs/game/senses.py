@@ -13,8 +13,8 @@ import numpy as np
 from envs.errors import EnvError
 from envs.person import GamePerson, GamePersonTraits
 from perception.estimator import FaceScorer, MoodEstimate, MoodEstimator
-from perception.streams.person import PersonChunk
-from perception.streams.synthetic_face import RealFaceBank
+from perception.synthetic import RealFaceBank
+from perception.synthetic.person import PersonChunk
 from perception.thesis import KINECT_JOINTS
 
 __all__ = ["BONES", "Senses"]
@@ -56,7 +56,7 @@ class Senses:
     def __init__(self, *, face_images: bool, use_body: bool, use_face: bool, face_stride: int,
                  real_faces: RealFaceBank | None, face_classifier: FaceScorer | None) -> None:  # fmt: skip
         if real_faces is not None and not isinstance(real_faces, RealFaceBank):
-            raise EnvError("real_faces must be a RealFaceBank (perception.streams.synthetic_face) or None")
+            raise EnvError("real_faces must be a perception.synthetic.RealFaceBank or None")
         if face_classifier is not None and not callable(getattr(face_classifier, "predict_proba", None)):
             raise EnvError(f"face_classifier must have a predict_proba(images) method, got "
                            f"{type(face_classifier).__name__}")  # fmt: skip

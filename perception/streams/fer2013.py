@@ -1,7 +1,7 @@
 """FER2013 readers and writer: ``fer2013.csv`` and the Kaggle image-folder layout, as :class:`LabeledFaces`.
 
 No torch here, so that the simulated person can show real FER2013 faces
-(:class:`~perception.streams.synthetic_face.RealFaceBank`) without the CNN's dependencies;
+(:class:`~perception.synthetic.RealFaceBank`) without the CNN's dependencies;
 :mod:`perception.face` re-exports every name.
 """
 

@@ -109,7 +109,7 @@ def _data(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any]]:
     import numpy as np
 
     from perception.face import LabeledFaces, read_fer2013
-    from perception.streams.synthetic_face import synthetic_face_dataset
+    from perception.synthetic import synthetic_face_dataset
 
     if args.data is not None:
         from perception.errors import MalformedInputError
@@ -146,7 +146,7 @@ def _data(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any]]:
     )
     info = {
         "source": "synthetic",
-        "generator": "perception.streams.synthetic_face.synthetic_face_dataset",
+        "generator": "perception.synthetic.synthetic_face_dataset",
         "seed": args.seed,
         "streams": "numpy SeedSequence(seed).spawn(3): train, val, test",
         "train": args.synthetic,

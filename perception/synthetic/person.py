@@ -14,8 +14,11 @@ from numpy.typing import NDArray
 from perception.errors import MalformedInputError
 from perception.streams.face import FaceSequence
 from perception.streams.skeleton import SkeletonSequence
-from perception.streams.synthetic_body import DEFAULT_DROP_RATE, DEFAULT_NOISE_STD, BodyTraits, SyntheticBody
-from perception.streams.synthetic_face import FaceTraits, RealFaceBank, SyntheticFace
+from perception.synthetic.anatomy import BodyTraits
+from perception.synthetic.body import DEFAULT_DROP_RATE, DEFAULT_NOISE_STD, SyntheticBody
+from perception.synthetic.face import SyntheticFace
+from perception.synthetic.face_render import FaceTraits
+from perception.synthetic.photos import RealFaceBank
 from perception.thesis import KINECT_FPS, STATE_PERIOD
 
 __all__ = ["DEFAULT_EXPRESSIVENESS", "PersonChunk", "PersonTraits", "SyntheticPerson", "mood_timeline"]
@@ -132,13 +135,13 @@ class SyntheticPerson:
         face_scores: Produce "upstream classifier" FER scores as well.
         face_fps: Face camera rate [Hz].
         face_frame_stride: Deliver only every k-th face camera frame (see
-            :class:`~perception.streams.synthetic_face.SyntheticFace`): render just the faces that will be
+            :class:`~perception.synthetic.SyntheticFace`): render just the faces that will be
             classified.
         t0: Time of the first frame [s].
         real_faces: Show real face photographs of the shown expressions instead of cartoons (see
-            :class:`~perception.streams.synthetic_face.RealFaceBank`); every other stream is unchanged.
+            :class:`~perception.synthetic.RealFaceBank`); every other stream is unchanged.
         face_image_stride: Draw cartoon faces only on every k-th delivered face frame (``image_stride`` of
-            :class:`~perception.streams.synthetic_face.SyntheticFace`; needs ``face_scores=False``).
+            :class:`~perception.synthetic.SyntheticFace`; needs ``face_scores=False``).
     """
 
     def __init__(

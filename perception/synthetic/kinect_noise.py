@@ -30,9 +30,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from perception.errors import PerceptionError
-from perception.thesis import KINECT_JOINTS
+from perception.streams.skeleton import JOINT_INDEX, N_JOINTS
+from perception.thesis import KINECT_FPS, KINECT_JOINTS
 
-__all__ = ["JOINT_GROUPS", "GroupNoise", "KinectNoise", "KinectNoiseProcess"]
+__all__ = ["JOINT_GROUPS", "GroupNoise", "KinectNoise", "KinectNoiseProcess", "KinectTracking"]
+
+# Tracking dropouts.
+_HAND_GROUPS = (
+    ("WristLeft", "HandLeft", "HandTipLeft", "ThumbLeft"),
+    ("WristRight", "HandRight", "HandTipRight", "ThumbRight"),
+)
+_LIMB_JOINTS = (
+    "ElbowLeft", "ElbowRight", "KneeLeft", "KneeRight", "AnkleLeft", "AnkleRight", "FootLeft", "FootRight",
+)  # fmt: skip
+_FLAKY_JOINTS = ("HandTipLeft", "ThumbLeft", "HandTipRight", "ThumbRight")
 
 JOINT_GROUPS: dict[str, tuple[str, ...]] = {
     "torso": ("SpineBase", "SpineMid", "Neck", "Head", "SpineShoulder", "ShoulderLeft", "ShoulderRight",
@@ -200,3 +211,57 @@ class KinectNoiseProcess:
             err[k], offs[k], ons[k] = e, off, on
         self._e, self._on, self._off = e, on, off
         return err + np.where(ons[..., None], offs, 0.0)
+
+
+class KinectTracking:
+    """Untracked joints of a Kinect V2 skeleton: episodes per joint group, and single flaky frames.
+
+    Each hand group (Wrist, Hand, HandTip, Thumb) drops out for 0.1..0.4 s at ``hand_dropout_rate`` episodes
+    per second, each other limb joint for 0.1..1 s at ``limb_dropout_rate``; hand tips and thumbs also miss
+    single frames with probability ``flaky_rate``. One draw per frame, in frame order, so that chunks of any
+    size give the same flags.
+
+    Args:
+        rng: Random source.
+        hand_dropout_rate: Untracked episodes per second of each hand group.
+        limb_dropout_rate: Untracked episodes per second of each elbow/knee/ankle/foot.
+        flaky_rate: Extra single-frame untracked probability of hand tips and thumbs.
+        fps: Frame rate [Hz].
+    """
+
+    def __init__(self, rng: np.random.Generator, hand_dropout_rate: float, limb_dropout_rate: float,
+                 flaky_rate: float, fps: float = KINECT_FPS) -> None:  # fmt: skip
+        self._r_track = rng
+        groups = [np.array([JOINT_INDEX[n] for n in g]) for g in _HAND_GROUPS]
+        groups += [np.array([JOINT_INDEX[n]]) for n in _LIMB_JOINTS]
+        self._groups = groups
+        self._group_p = np.array([hand_dropout_rate] * 2 + [limb_dropout_rate] * len(_LIMB_JOINTS)) / fps
+        self._group_dur = np.array([(0.1, 0.4)] * 2 + [(0.1, 1.0)] * len(_LIMB_JOINTS))
+        self._group_left = np.zeros(len(groups), dtype=np.int64)  # frames left in the current episode
+        self._flaky = np.array([JOINT_INDEX[n] for n in _FLAKY_JOINTS])
+        self._flaky_rate = float(flaky_rate)
+        self._fps = fps
+
+    def sample(self, n: int) -> np.ndarray:
+        """Tracked flags (n, 25) of the next ``n`` frames."""
+        tracked = np.ones((n, N_JOINTS), dtype=bool)
+        g = len(self._groups)
+        # One draw per frame, in frame order, so that chunking does not change the stream.
+        draws = self._r_track.random((n, 2 * g + self._flaky.size))
+        u = draws[:, : 2 * g].reshape(n, g, 2)
+        flaky = draws[:, 2 * g :] < self._flaky_rate
+        tracked[:, self._flaky] &= ~flaky
+        left = self._group_left
+        lo, hi = self._group_dur[:, 0], self._group_dur[:, 1]
+        for i in range(n):
+            start = (left == 0) & (u[i, :, 0] < self._group_p)
+            if start.any():
+                dur = lo + (hi - lo) * u[i, :, 1]
+                left = np.where(start, np.maximum(1, np.rint(dur * self._fps).astype(np.int64)), left)
+            off = left > 0
+            if off.any():
+                for gi in np.flatnonzero(off):
+                    tracked[i, self._groups[gi]] = False
+                left = left - off
+        self._group_left = left
+        return tracked
