@@ -11,6 +11,7 @@ import argparse
 import csv
 import io
 import json
+import math
 import os
 import sys
 import time
@@ -100,6 +101,8 @@ def specs_from_args(args: argparse.Namespace) -> list[EpisodeSpec]:
     """The episode specs an argument namespace asks for."""
     if args.episodes < 1:
         raise InvalidInputError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.seed < 0:
+        raise InvalidInputError(f"--seed must be >= 0 (a Gymnasium seed), got {args.seed}")
     if args.env not in ENV_IDS:
         raise NotFoundError("environment", args.env, ENV_IDS)
     ranges: dict[str, tuple[float, float]] = {}
@@ -112,7 +115,7 @@ def specs_from_args(args: argparse.Namespace) -> list[EpisodeSpec]:
     if args.noise is not None:
         ranges["noise_std"] = tuple(args.noise)
     person_ranges = PersonTraitRanges(**ranges)
-    _check_ranges(person_ranges, ranges)
+    _check_ranges(ranges)
     if args.no_body and args.no_face:
         raise InvalidInputError("--no-body and --no-face together leave the robot no perception channel; drop one")
     kwargs: dict[str, Any] = {
@@ -131,17 +134,17 @@ def specs_from_args(args: argparse.Namespace) -> list[EpisodeSpec]:
 _FLAGS = {"expressiveness": "--expressiveness", "noise_std": "--noise", "preference": "--preference"}
 
 
-def _check_ranges(person_ranges: PersonTraitRanges, given: dict[str, tuple[float, float]]) -> None:
+def _check_ranges(given: dict[str, tuple[float, float]]) -> None:
     """Refuse a trait range no person can be drawn from, here rather than in the env's worker processes."""
     for name, (lo, hi) in given.items():
-        flag = _FLAGS[name]
-        if not lo <= hi:
-            raise InvalidInputError(f"{flag} {lo:g} {hi:g}: LO must be <= HI")
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+            raise InvalidInputError(f"{_FLAGS[name]} {lo:g} {hi:g}: LO and HI must be finite numbers with LO <= HI")
+    for name, (lo, hi) in given.items():
         for end in (lo, hi):  # the range's ends are the extreme persons: both must be valid traits
             try:
-                sample_traits(np.random.default_rng(0), PersonTraitRanges(**{**person_ranges.__dict__, name: (end, end)}))
+                sample_traits(np.random.default_rng(0), PersonTraitRanges(**{name: (end, end)}))
             except (EnvError, PerceptionError, ValueError) as exc:
-                raise InvalidInputError(f"{flag} {lo:g} {hi:g}: {exc}") from None
+                raise InvalidInputError(f"{_FLAGS[name]} {lo:g} {hi:g}: {exc}") from None
 
 
 def _action_space(env_id: str) -> Any:
