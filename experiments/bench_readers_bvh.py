@@ -164,15 +164,16 @@ def main() -> int:
     work = Path(tempfile.mkdtemp(prefix="bench_bvh_")) if args.work is None else args.work
     work.mkdir(parents=True, exist_ok=True)
     old_src = work / "old_bvh.py"
-    old_src.write_text(
-        subprocess.run(
-            ["git", "show", f"{args.old_rev}:perception/streams/bvh.py"],
-            cwd=ROOT,
-            check=True,
-            capture_output=True,
-            text=True,
-        ).stdout  # fmt: skip
-    )
+    if not args.no_old:
+        old_src.write_text(
+            subprocess.run(
+                ["git", "show", f"{args.old_rev}:perception/streams/bvh.py"],
+                cwd=ROOT,
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout
+        )
     makers = {
         "header_1e9": lambda: _header_claim(work, 10**9),
         "header_1e18": lambda: _header_claim(work, 10**18),
