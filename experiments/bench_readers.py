@@ -8,6 +8,8 @@ memory above the resident memory it had just before the call (``ru_maxrss`` minu
   and through the current one; ratios old / new.
 * ``kinect_csv_read_skeleton``: the same file through ``read_skeleton`` (the reader plus the validated
   ``SkeletonSequence``).
+* ``ntu_old`` / ``ntu_new``: a ``--size-mb`` NTU RGB+D file (one body) through the NTU reader of ``--old-ref``
+  (the whole file as a list of lines) and the current one (blocks of lines).
 * ``k4abt_json`` / ``mediapipe_json`` / ``mediapipe_csv``: ``--size-mb`` files of those formats through
   ``read_skeleton``.
 * ``ntu_claims_1e9_frames``: a 3 KB NTU file whose header claims 10^9 frames.
@@ -72,6 +74,37 @@ def run_case(setup: str, timeout: float) -> dict[str, Any]:
     if proc.returncode != 0:
         return {"error": f"exit {proc.returncode}: {proc.stderr.strip().splitlines()[-1:]}"}
     return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def git_show(ref: str, path: str) -> str:
+    """A file as it was at git revision ``ref``."""
+    return subprocess.run(
+        ["git", "show", f"{ref}:{path}"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout
+
+
+def write_ntu(path: Path, size_mb: float, seed: int) -> int:
+    """An NTU RGB+D .skeleton file of about ``size_mb`` MB, one body; returns the frame count."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    target = int(size_mb * 1e6)
+    frames = []
+    n = 0
+    written = 0
+    rest = "277.419 191.8218 1036.233 519.1677 -0.2285648 0.0199474 0.9705397 -0.07139592 2"
+    while written < target:
+        xyz = rng.normal(0.0, 0.5, (25, 3)) + [0.0, 0.0, 2.5]
+        lines = ["1", "72057594037931101 0 1 1 1 1 0 0.02764709 0.05745083 2", "25"]
+        lines += [f"{x:.7g} {y:.7g} {z:.7g} {rest}" for x, y, z in xyz]
+        text = "\r\n".join(lines) + "\r\n"
+        frames.append(text)
+        written += len(text)
+        n += 1
+    with path.open("w", encoding="ascii", newline="") as fh:
+        fh.write(f"{n}\r\n")
+        fh.writelines(frames)
+    return n
 
 
 def write_kinect_csv(path: Path, size_mb: float, seed: int) -> int:
@@ -189,10 +222,7 @@ def main() -> int:
     from perception.io import prepare_output_dir, write_text
 
     out_dir = prepare_output_dir(args.out)
-    old_src = subprocess.run(
-        ["git", "show", f"{args.old_ref}:perception/streams/kinect_csv.py"],
-        cwd=ROOT, capture_output=True, text=True, check=True,
-    ).stdout  # fmt: skip
+    old_src = git_show(args.old_ref, "perception/streams/kinect_csv.py")  # fmt: skip
     started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     cases: dict[str, Any] = {}
     with tempfile.TemporaryDirectory(dir=args.work_dir) as tmp:
@@ -238,6 +268,24 @@ def main() -> int:
                 args.timeout,
             )
             p.unlink()
+        big_ntu = work / "big.skeleton"
+        n_ntu = write_ntu(big_ntu, args.size_mb, args.seed)
+        size["ntu"] = big_ntu.stat().st_size
+        old_skel = work / "old_skeleton.py"
+        old_skel.write_text(git_show(args.old_ref, "perception/streams/skeleton.py"), encoding="utf-8")
+        cases["ntu_old"] = run_case(
+            "import importlib.util\n"
+            f"spec = importlib.util.spec_from_file_location('old_skeleton', {str(old_skel)!r})\n"
+            "old = importlib.util.module_from_spec(spec); spec.loader.exec_module(old)\n"
+            f"CALL = lambda: old.read_ntu_skeleton({str(big_ntu)!r})\n{shape}",
+            args.timeout,
+        )
+        cases["ntu_new"] = run_case(
+            "from perception.streams.skeleton import read_ntu_skeleton\n"
+            f"CALL = lambda: read_ntu_skeleton({str(big_ntu)!r})\n{shape}",
+            args.timeout,
+        )
+        big_ntu.unlink()
         ntu = work / "claims.skeleton"
         joint = "0.1 0.2 2.5 0 0 0 0 1 0 0 0 2"
         ntu.write_text("\n".join(["1000000000", "1", "1 0 0 0 0 0 0 0 0 2", "25"] + [joint] * 25) + "\n")
@@ -252,13 +300,14 @@ def main() -> int:
             f"from perception import read_skeleton\nCALL = lambda: read_skeleton({str(fifo)!r})\n{shape}",
             60.0,
         )
-    old, new = cases["kinect_csv_old"], cases["kinect_csv_new"]
     ratios = {}
-    if "wall_s" in old and "wall_s" in new:
-        ratios = {
-            "kinect_csv_time_old_over_new": old["wall_s"] / new["wall_s"],
-            "kinect_csv_peak_memory_old_over_new": old["peak_above_start_mib"] / new["peak_above_start_mib"],
-        }
+    for name in ("kinect_csv", "ntu"):
+        old, new = cases[f"{name}_old"], cases[f"{name}_new"]
+        if "wall_s" in old and "wall_s" in new:
+            ratios[f"{name}_time_old_over_new"] = old["wall_s"] / new["wall_s"]
+            ratios[f"{name}_peak_memory_old_over_new"] = (
+                old["peak_above_start_mib"] / new["peak_above_start_mib"]
+            )
     doc = {
         "started_utc": started,
         "config": vars(args) | {"out": str(args.out), "work_dir": str(args.work_dir)},
@@ -268,7 +317,13 @@ def main() -> int:
             "cpus": os.cpu_count(),
             "platform": platform.platform(),
         },  # fmt: skip
-        "frames": {"kinect_csv": n_csv, "k4abt_json": n_k4, "mediapipe_json": n_mj, "mediapipe_csv": n_mc},
+        "frames": {
+            "kinect_csv": n_csv,
+            "ntu": n_ntu,
+            "k4abt_json": n_k4,
+            "mediapipe_json": n_mj,
+            "mediapipe_csv": n_mc,
+        },
         "file_bytes": size,
         "cases": cases,
         "ratios": ratios,

@@ -410,7 +410,7 @@ def test_public_names_import() -> None:
         "perception.streams.skeleton",
         "perception.lma",
         "perception.states",
-        "perception.streams.synthetic_body",
+        "perception.synthetic.body",
     )  # noqa: E501
     for module in mine:
         mod = importlib.import_module(module)
@@ -592,3 +592,33 @@ def test_fuzzed_files_give_a_sequence_or_one_clear_error(tmp_path: Path) -> None
             assert np.isfinite(seq.xyz[seq.tracked]).all() and np.isfinite(seq.t).all()
 
     check()
+
+
+def test_ntu_fast_path_equals_line_by_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Bodies parsed all at once give what the field-by-field parser gives (random file, small blocks)."""
+    import perception.streams.skeleton as sk
+    import perception.streams.source_file as sf
+
+    rng = np.random.default_rng(SEED)
+    frames = []
+    for f in range(40):
+        bodies = [_body_lines(7, rng.normal([0, 0, 3], 0.5), rng.integers(0, 3, N_JOINTS).tolist())]
+        if f % 3 == 0:
+            bodies.append(_body_lines(9, rng.normal([1, 0, 3], 0.5)))
+        frames.append(bodies if f % 11 else [])
+    path = tmp_path / "many.skeleton"
+    path.write_text(_ntu(frames))
+    fast = read_ntu_skeleton(path)
+    monkeypatch.setattr(sk, "_NTU_PLAIN_CHARS", {})  # no body is plain: field by field
+    real_blocks = sf.iter_line_blocks
+    monkeypatch.setattr(sk, "iter_line_blocks", lambda fh, p: real_blocks(fh, p, block_bytes=333))
+    slow = read_ntu_skeleton(path)
+    assert len(fast) == 36
+    np.testing.assert_array_equal(fast.t, slow.t)
+    np.testing.assert_array_equal(fast.xyz, slow.xyz)
+    np.testing.assert_array_equal(fast.tracked, slow.tracked)
+    text = _ntu([[_body_lines(7, np.array([1e999, 0.0, 3.0]))]])
+    for name, token in (("inf", "inf"), ("big", "1e999")):  # the second passes the plain characters
+        (tmp_path / f"{name}.skeleton").write_text(text.replace("inf", token))
+        with pytest.raises(MalformedInputError, match=rf"{name}\.skeleton:5: x: not finite: '{token}'"):
+            read_ntu_skeleton(tmp_path / f"{name}.skeleton")

@@ -28,15 +28,14 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterator
 from pathlib import Path
-from typing import BinaryIO, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
 from perception.errors import MalformedInputError, PerceptionError
 from perception.io import parse_ascii_float, parse_ascii_int
-from perception.streams.source_file import MAX_DURATION_S, open_regular_file
+from perception.streams.source_file import MAX_DURATION_S, iter_line_blocks, open_regular_file
 from perception.thesis import KINECT_JOINTS
 
 __all__ = [
@@ -127,47 +126,11 @@ def read_kinect_csv_arrays(path: str | Path) -> KinectCsvRecording:
     path = Path(path)
     parser = _Parser(path)
     with open_regular_file(path) as fh:
-        for lineno, lines in _line_blocks(fh, path):
+        for lineno, lines in iter_line_blocks(
+            fh, path, block_bytes=_BLOCK_BYTES, max_line_bytes=MAX_LINE_BYTES
+        ):
             parser.feed(lineno, lines)
     return parser.result()
-
-
-def _line_blocks(fh: BinaryIO, path: Path) -> Iterator[tuple[int, list[str]]]:
-    """Yield ``(number of the first line, lines)`` for blocks of whole lines of about ``_BLOCK_BYTES``."""
-    buf = b""
-    offset = 0  # bytes of the file before buf
-    lineno = 1
-    first = True
-    while True:
-        data = fh.read(_BLOCK_BYTES)
-        eof = not data
-        buf += data
-        if eof:
-            cut = len(buf)
-        else:
-            # Cut after the last line break; a CR at the very end may be half of a CR LF, so it waits.
-            cut = max(buf.rfind(b"\n"), buf.rfind(b"\r", 0, len(buf) - 1)) + 1
-            if cut == 0:
-                if len(buf) > MAX_LINE_BYTES:
-                    raise MalformedInputError(f"{path}:{lineno}: line longer than {MAX_LINE_BYTES} bytes")
-                continue
-        block, buf = buf[:cut], buf[cut:]
-        if len(buf) > MAX_LINE_BYTES:
-            at = lineno + len(block.splitlines())
-            raise MalformedInputError(f"{path}:{at}: line longer than {MAX_LINE_BYTES} bytes")
-        try:
-            text = block.decode("utf-8-sig" if first else "utf-8")
-        except UnicodeDecodeError as exc:
-            at = offset + exc.start + (3 if first and block.startswith(b"\xef\xbb\xbf") else 0)
-            raise MalformedInputError(f"{path}: not a text file ({exc.reason} at byte {at})") from None
-        lines = text.splitlines()
-        if lines:
-            yield lineno, lines
-        lineno += len(lines)
-        offset += cut
-        first = False
-        if eof:
-            return
 
 
 class _Parser:

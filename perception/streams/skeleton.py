@@ -84,7 +84,7 @@ from perception.streams.bvh import read_bvh_arrays
 from perception.streams.k4abt import is_k4abt_json, read_k4abt_arrays
 from perception.streams.kinect_csv import is_kinect_csv, read_kinect_csv_arrays
 from perception.streams.mediapipe_pose import is_mediapipe_csv, is_mediapipe_json, read_mediapipe_arrays
-from perception.streams.source_file import check_regular_file, open_regular_file, read_head
+from perception.streams.source_file import check_regular_file, iter_line_blocks, open_regular_file, read_head
 from perception.thesis import KINECT_FPS, KINECT_JOINTS
 
 __all__ = [
@@ -115,6 +115,8 @@ _CSV_HEADER = ",".join(
 _NTU_BODY_FIELDS = 10
 _NTU_JOINT_FIELDS = 12
 _NTU_GRID_TOL = 1e-3  # [s] how far a timestamp may sit off the 30 Hz grid when writing NTU files
+_NTU_PLAIN_CHARS = dict.fromkeys(map(ord, "0123456789+-.eE \t"))  # characters of plain joint lines
+_STATE_TOKENS = frozenset(("0", "1", "2"))
 _SNIFF_BYTES = 1 << 16  # how much of a file read_skeleton looks at to tell the formats apart
 
 
@@ -573,25 +575,45 @@ _NTU_JOINT_NAMES = (
 
 
 class _NtuCursor:
-    """Line cursor over an NTU file with line-numbered errors."""
+    """Line cursor over an NTU file read in blocks (memory: one block), with line-numbered errors."""
 
-    def __init__(self, path: Path, lines: list[str]) -> None:
+    def __init__(self, path: Path, blocks: Iterator[tuple[int, list[str]]]) -> None:
         self.path = path
-        self.lines = lines
-        self.i = 0  # index of the next line
+        self._blocks = blocks
+        self._lines: list[str] = []
+        self._k = 0
+        self._first = 1
+        self.lineno = 0  # the line last read
+
+    def line(self) -> str | None:
+        """The next line, or None at the end of the file."""
+        while self._k >= len(self._lines):
+            block = next(self._blocks, None)
+            if block is None:
+                return None
+            self._first, self._lines = block
+            self._k = 0
+        self.lineno = self._first + self._k
+        self._k += 1
+        return self._lines[self._k - 1]
+
+    def unread(self) -> None:
+        """Step back over the line just read (once)."""
+        self._k -= 1
+        self.lineno -= 1
 
     def next(self, what: str, n_fields: int) -> tuple[list[str], int]:
-        if self.i >= len(self.lines):
-            raise MalformedInputError(f"{self.path}:{self.i + 1}: unexpected end of file: expected {what}")
-        lineno = self.i + 1
-        toks = self.lines[self.i].split()
-        self.i += 1
+        line = self.line()
+        if line is None:
+            at = self.lineno + 1
+            raise MalformedInputError(f"{self.path}:{at}: unexpected end of file: expected {what}")
+        toks = line.split()
         if len(toks) != n_fields:
             raise MalformedInputError(
-                f"{self.path}:{lineno}: {what}: expected {n_fields} value{'s' * (n_fields != 1)}, "
+                f"{self.path}:{self.lineno}: {what}: expected {n_fields} value{'s' * (n_fields != 1)}, "
                 f"got {len(toks)}"
             )
-        return toks, lineno
+        return toks, self.lineno
 
     def count(self, what: str, lo: int, hi: int | None) -> tuple[int, int]:
         toks, lineno = self.next(what, 1)
@@ -624,13 +646,27 @@ def read_ntu_skeleton(
     path = Path(path)
     if min_tracking_state not in (1, 2):
         raise PerceptionError(f"min_tracking_state must be 1 or 2, got {min_tracking_state!r}")
-    lines = _read_lines(path)
-    if not any(line.strip() for line in lines):
-        raise MalformedInputError(f"{path}:1: empty file: expected the frame count")
-    cur = _NtuCursor(path, lines)
+    with open_regular_file(path) as fh:
+        cur = _NtuCursor(path, iter_line_blocks(fh, path))
+        bodies, n_frames = _read_ntu_frames(cur)
+    return _ntu_sequence(path, bodies, n_frames, min_tracking_state, body)
+
+
+_Bodies = dict[int, tuple[list[int], list[np.ndarray], list[np.ndarray]]]
+
+
+def _read_ntu_frames(cur: _NtuCursor) -> tuple[_Bodies, int]:
+    path = cur.path
+    first = cur.line()
+    if first is None or not first.strip():
+        while first is not None and not first.strip():
+            first = cur.line()
+        if first is None:
+            raise MalformedInputError(f"{path}:1: empty file: expected the frame count")
+        raise MalformedInputError(f"{path}:1: frame count: expected 1 value, got 0")
+    cur.unread()  # the first line is the frame count
     n_frames, _ = cur.count("frame count", 0, None)
-    # bodyID -> (frame indices, positions (25, 3) per frame, states (25,) per frame)
-    bodies: dict[int, tuple[list[int], list[list[float]], list[list[int]]]] = {}
+    bodies: _Bodies = {}  # bodyID -> (frame indices, positions (75,) and states (25,) per frame)
     for f in range(n_frames):
         n_bodies, _ = cur.count(f"body count of frame {f}", 0, NTU_MAX_BODIES)
         seen: set[int] = set()
@@ -650,27 +686,62 @@ def read_ntu_skeleton(
                 raise MalformedInputError(
                     f"{path}:{jlineno}: joint count: expected {N_JOINTS} (Kinect V2), got {n_joints}"
                 )
-            pos: list[float] = []
-            states: list[int] = []
+            joint_lines: list[tuple[int, str]] = []
             for j in range(N_JOINTS):
-                what = f"joint {j} ({KINECT_JOINTS[j]}) of body {b} in frame {f}"
-                jt, jl = cur.next(what, _NTU_JOINT_FIELDS)
-                vals = [_parse_float(jt[k], path, jl, _NTU_JOINT_NAMES[k]) for k in range(11)]
-                state = _parse_int(jt[11], path, jl, "trackingState")
-                if state not in (0, 1, 2):
-                    raise MalformedInputError(f"{path}:{jl}: trackingState: expected 0, 1 or 2, got {state}")
-                pos += vals[:3]
-                states.append(state)
+                line = cur.line()
+                if line is None:
+                    raise MalformedInputError(
+                        f"{path}:{cur.lineno + 1}: unexpected end of file: expected joint {j} "
+                        f"({KINECT_JOINTS[j]}) of body {b} in frame {f}"
+                    )
+                joint_lines.append((cur.lineno, line))
+            pos, states = _ntu_joints(path, joint_lines, b, f)
             rec = bodies.setdefault(body_id, ([], [], []))
             rec[0].append(f)
             rec[1].append(pos)
             rec[2].append(states)
-    for k in range(cur.i, len(lines)):
-        if lines[k].strip():
+    while (line := cur.line()) is not None:
+        if line.strip():
             raise MalformedInputError(
-                f"{path}:{k + 1}: trailing data after the last of {n_frames} frames (wrong frame count?)"
+                f"{path}:{cur.lineno}: trailing data after the last of {n_frames} frames (wrong frame count?)"
             )
+    return bodies, n_frames
 
+
+def _ntu_joints(path: Path, lines: list[tuple[int, str]], b: int, f: int) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (75,) and tracking states (25,) of one body's 25 joint lines."""
+    text = " ".join(line for _, line in lines)
+    if not text.translate(_NTU_PLAIN_CHARS):  # plain numbers only: all 25 lines at once
+        toks = text.split()
+        if len(toks) == N_JOINTS * _NTU_JOINT_FIELDS and _STATE_TOKENS.issuperset(toks[11::12]):
+            if all(len(line.split()) == _NTU_JOINT_FIELDS for _, line in lines):
+                try:  # within these characters, float() accepts exactly the plain numbers
+                    vals = np.array(toks, dtype=np.float64).reshape(N_JOINTS, _NTU_JOINT_FIELDS)
+                except ValueError:
+                    vals = None
+                if vals is not None and np.isfinite(vals).all():
+                    return vals[:, :3].ravel(), vals[:, 11].astype(np.int8)
+    pos: list[float] = []  # line by line, naming the first bad field
+    states: list[int] = []
+    for j, (jl, line) in enumerate(lines):
+        jt = line.split()
+        if len(jt) != _NTU_JOINT_FIELDS:
+            raise MalformedInputError(
+                f"{path}:{jl}: joint {j} ({KINECT_JOINTS[j]}) of body {b} in frame {f}: expected "
+                f"{_NTU_JOINT_FIELDS} values, got {len(jt)}"
+            )
+        vals_j = [_parse_float(jt[k], path, jl, _NTU_JOINT_NAMES[k]) for k in range(11)]
+        state = _parse_int(jt[11], path, jl, "trackingState")
+        if state not in (0, 1, 2):
+            raise MalformedInputError(f"{path}:{jl}: trackingState: expected 0, 1 or 2, got {state}")
+        pos += vals_j[:3]
+        states.append(state)
+    return np.array(pos, dtype=np.float64), np.array(states, dtype=np.int8)
+
+
+def _ntu_sequence(
+    path: Path, bodies: _Bodies, n_frames: int, min_tracking_state: int, body: int | None
+) -> SkeletonSequence:
     if body is not None:
         if body not in bodies:
             raise MalformedInputError(f"{path}: bodyID {body} not in the file; bodies: {sorted(bodies)}")
@@ -687,9 +758,6 @@ def read_ntu_skeleton(
     xyz = np.asarray(pos, dtype=np.float64).reshape(len(frames), N_JOINTS, 3)
     tracked = np.asarray(states, dtype=np.int64).reshape(len(frames), N_JOINTS) >= min_tracking_state
     return SkeletonSequence(t, xyz, tracked)
-
-
-_Bodies = dict[int, tuple[list[int], list[list[float]], list[list[int]]]]
 
 
 def _pick_body(bodies: _Bodies, min_state: int) -> int:
