@@ -68,7 +68,7 @@ def make_video(path: Path, kind: str, seconds: float, size: tuple[int, int], see
 
 
 class _Sender:
-    """Sends a synthetic person's skeleton over UDP: at 30 Hz of wall time, or frame k once video frame k was read."""
+    """A synthetic person's skeleton over UDP: at 30 Hz wall time, or frame k once video frame k was read."""
 
     def __init__(self, port: int, n_frames: int, seed: int, *, follow_video: bool) -> None:
         from perception.synthetic import SyntheticPerson
@@ -113,8 +113,15 @@ def run_once(video: Path, checkpoint: str, *, pace: bool, seed: int) -> dict[str
     """One live session over ``video`` with a UDP skeleton stream; the session's stats and final mood."""
     from perception.estimator import MoodEstimator
     from perception.face import FaceClassifier
-    from perception.live import FaceChannel, LivePerception, SkeletonChannel, UdpSkeletonSource, VideoSource, run_live
-    from perception.mood import MoodHMM
+    from perception.live import (
+        FaceChannel,
+        LivePerception,
+        SkeletonChannel,
+        UdpSkeletonSource,
+        VideoSource,
+        run_live,
+    )
+    from perception.hmm import MoodHMM
 
     clf = FaceClassifier.load(checkpoint, num_threads=1)
     src = VideoSource(str(video))
@@ -145,7 +152,7 @@ def run_once(video: Path, checkpoint: str, *, pace: bool, seed: int) -> dict[str
 
 
 def reference_stages(video: Path, checkpoint: str) -> dict[str, float]:
-    """Rate of each stage alone on the same video, per CPU second: decoding, the Haar search, the CNN on a crop."""
+    """Rate of each stage alone on the same video, per CPU second: decoding, the Haar search, the CNN."""
     import cv2
 
     from perception.face import FaceClassifier
@@ -183,6 +190,22 @@ def reference_stages(video: Path, checkpoint: str) -> dict[str, float]:
             "cnn_crops_per_cpu_s": cnn}  # fmt: skip
 
 
+def _summary(run: dict[str, Any]) -> str:
+    """One line of a run: rates, the same run's stage rates, latencies, counters."""
+    ref, fp, lat, sk = run["reference"], run["frame_processing_s"], run["evidence_to_mood_s"], run["skeleton"]
+    return (
+        f"{run['video']:9s} {run['mode']:19s} {run['fps']:5.1f} frames/s wall, "
+        f"{run['frames_per_cpu_s']:5.1f} per CPU second = {run['cpu_rate_vs_decode']:.3f} x decoding alone "
+        f"({ref['decode_per_cpu_s']:.0f}/s; "
+        f"Haar {ref['haar_per_cpu_s']:.1f}/s, at full size {ref['haar_full_size_per_cpu_s']:.1f}/s; "
+        f"CNN {ref['cnn_crops_per_cpu_s']:.0f} crops/s); frame processing p50 {_ms(fp, 'p50')} ms p95 "
+        f"{_ms(fp, 'p95')} ms; frame to mood p50 {lat['p50']:.2f} s p95 {lat['p95']:.2f} s; "
+        f"skipped {run['video_frames_skipped']}; skeleton sent {run['skeleton_sent']}, used "
+        f"{sk['accepted']}, late {sk['late']}; faces {run['faces_detected']}/{run['frames']}; "
+        f"positive {run['filtered_positive_share']:.0%}"
+    )
+
+
 def _rel(path: Path) -> str:
     """A path relative to the repository where it lies inside it."""
     try:
@@ -205,13 +228,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--videos", default="photo,synthetic", help="photo (a real face) and/or synthetic")
     ap.add_argument("--cpu", type=int, default=0, help="core to pin the run to")
     args = ap.parse_args(argv)
-    size = tuple(int(v) for v in args.size.lower().split("x"))
+    w, h = (int(v) for v in args.size.lower().split("x"))
+    size = (w, h)
     pinned = _pin(args.cpu)
     from perception.io import write_text
     from perception.states import LATENCY
 
     results: dict[str, Any] = {
-        "config": {**{k: _rel(v) if isinstance(v, Path) else v for k, v in vars(args).items()}, "pinned": pinned},
+        "config": {
+            **{k: _rel(v) if isinstance(v, Path) else v for k, v in vars(args).items()},
+            "pinned": pinned,
+        },
         "host": {"machine": platform.machine(), "python": platform.python_version(), "cpus": os.cpu_count()},
         "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
         "load_average_at_start": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
@@ -221,23 +248,15 @@ def main(argv: list[str] | None = None) -> int:
     checkpoints = {"photo": "fer2013", "synthetic": "synthetic"}
     with tempfile.TemporaryDirectory() as tmp:
         for kind in args.videos.split(","):
-            video = make_video(Path(tmp) / f"{kind}.avi", kind, args.seconds, size, args.seed)  # type: ignore[arg-type]
+            video = make_video(Path(tmp) / f"{kind}.avi", kind, args.seconds, size, args.seed)
             ref = reference_stages(video, checkpoints[kind])
             for pace in (False, True):
                 res = run_once(video, checkpoints[kind], pace=pace, seed=args.seed)
-                run = {"video": kind, "checkpoint": checkpoints[kind], "mode": "native rate" if pace else "as fast as possible",
-                       "reference": ref, **res}  # fmt: skip
+                mode = "native rate" if pace else "as fast as possible"
+                run = {"video": kind, "checkpoint": checkpoints[kind], "mode": mode, "reference": ref, **res}
                 run["cpu_rate_vs_decode"] = res["frames_per_cpu_s"] / ref["decode_per_cpu_s"]
                 results["runs"].append(run)
-                fp, lat, sk = res["frame_processing_s"], res["evidence_to_mood_s"], res["skeleton"]
-                print(f"{kind:9s} {run['mode']:19s} {res['fps']:5.1f} frames/s wall, {res['frames_per_cpu_s']:5.1f} per "
-                      f"CPU second = {run['cpu_rate_vs_decode']:.3f} x decoding alone ({ref['decode_per_cpu_s']:.0f}/s; "
-                      f"Haar {ref['haar_per_cpu_s']:.1f}/s, at full size {ref['haar_full_size_per_cpu_s']:.1f}/s; "
-                      f"CNN {ref['cnn_crops_per_cpu_s']:.0f} crops/s); frame processing p50 {_ms(fp, 'p50')} ms p95 "
-                      f"{_ms(fp, 'p95')} ms; frame to mood p50 {lat['p50']:.2f} s p95 {lat['p95']:.2f} s; "
-                      f"skipped {res['video_frames_skipped']}; skeleton sent {res['skeleton_sent']}, used "
-                      f"{sk['accepted']}, late {sk['late']}; faces {res['faces_detected']}/{res['frames']}; "
-                      f"positive {res['filtered_positive_share']:.0%}", flush=True)  # fmt: skip
+                print(_summary(run), flush=True)
     results["finished"] = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
     results["load_average_at_end"] = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     args.out.mkdir(parents=True, exist_ok=True)

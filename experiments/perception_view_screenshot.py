@@ -41,13 +41,27 @@ def main(argv: list[str] | None = None) -> int:
         rrd = args.rrd
         if rrd is None:
             rrd = Path(tmp) / "perceive.rrd"
-            subprocess.run([sys.executable, "-m", "seamless_sim", "perceive", "--synthetic", "positive", "--seed",
+            cmd = [sys.executable, "-m", "seamless_sim", "perceive", "--synthetic", "positive"]
+            subprocess.run([*cmd, "--seed",
                             str(args.seed), "--duration", "10", "--rrd", str(rrd)], check=True)  # fmt: skip
         port = _free_port()
         env = {**os.environ, "XDG_RUNTIME_DIR": os.environ.get("XDG_RUNTIME_DIR", tmp)}
-        viewer = subprocess.Popen([rerun, "--headless", "--bind", "127.0.0.1", "--port", str(port),
-                                   "--window-size", args.size, str(rrd)],  # fmt: skip
-                                  env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        viewer = subprocess.Popen(
+            [
+                rerun,
+                "--headless",
+                "--bind",
+                "127.0.0.1",
+                "--port",
+                str(port),
+                "--window-size",
+                args.size,
+                str(rrd),
+            ],  # fmt: skip
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+        )
         try:
             client = None
             for _ in range(120):
@@ -59,7 +73,9 @@ def main(argv: list[str] | None = None) -> int:
                     client = None
                     time.sleep(0.5)
             if client is None:
-                raise SystemExit(f"the headless viewer did not answer: {viewer.stderr.read().decode()[-2000:]}")
+                raise SystemExit(
+                    f"the headless viewer did not answer: {viewer.stderr.read().decode()[-2000:]}"
+                )
             time.sleep(args.settle)
             client.set_time("time", duration=args.time)
             time.sleep(2.0)

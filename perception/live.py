@@ -169,7 +169,7 @@ def parse_skeleton_message(data: bytes | str) -> SkeletonMessage:
 
 
 def format_skeleton_message(t: float, xyz: np.ndarray, tracked: np.ndarray | None = None) -> bytes:
-    """One protocol message (a JSON line ending in ``\\n``) for a frame: t [s], xyz (25, 3) [m], tracked (25,)."""
+    """One protocol message (a JSON line) for a frame: t [s], xyz (25, 3) [m], tracked (25,) or None."""
     xyz = np.asarray(xyz, dtype=np.float64)
     ok = np.isfinite(xyz).all(axis=1) if tracked is None else np.asarray(tracked, dtype=bool)
     joints = [[round(float(v), 6) for v in p] if k else None for p, k in zip(xyz, ok, strict=True)]
@@ -521,7 +521,9 @@ class FaceChannel:
         import cv2
 
         scale = w / self.detect_width
-        small = cv2.resize(gray, (self.detect_width, round(gray.shape[0] / scale)), interpolation=cv2.INTER_AREA)
+        small = cv2.resize(
+            gray, (self.detect_width, round(gray.shape[0] / scale)), interpolation=cv2.INTER_AREA
+        )
         box = self.detector.detect(small)
         if box is None:
             return None
@@ -727,7 +729,8 @@ def run_live(
         on_frame: Called after each video frame with the number of frames read so far.
 
     Returns:
-        ``{"wall_s", "session_s", "fps", "interrupted", **live.stats()}``; the steps went to ``live.on_update``
+        ``{"wall_s", "session_s", "fps", "interrupted", **live.stats()}``; the steps went to
+        ``live.on_update``
         and remain in ``live.estimator.history()``.
     """
     start = time.perf_counter()

@@ -65,7 +65,8 @@ _BONE_NAMES = (
     ("SpineShoulder", "ShoulderRight"), ("ShoulderRight", "ElbowRight"), ("ElbowRight", "WristRight"),
     ("WristRight", "HandRight"), ("HandRight", "HandTipRight"), ("WristRight", "ThumbRight"),
     ("SpineBase", "HipLeft"), ("HipLeft", "KneeLeft"), ("KneeLeft", "AnkleLeft"), ("AnkleLeft", "FootLeft"),
-    ("SpineBase", "HipRight"), ("HipRight", "KneeRight"), ("KneeRight", "AnkleRight"), ("AnkleRight", "FootRight"),
+    ("SpineBase", "HipRight"), ("HipRight", "KneeRight"), ("KneeRight", "AnkleRight"),
+    ("AnkleRight", "FootRight"),
 )  # fmt: skip
 KINECT_BONES: tuple[tuple[int, int], ...] = tuple(
     (KINECT_JOINTS.index(a), KINECT_JOINTS.index(b)) for a, b in _BONE_NAMES
@@ -75,7 +76,11 @@ _SPINE_MID = KINECT_JOINTS.index("SpineMid")
 _JOINT_COLOUR = (240, 190, 140)
 _TRIANGLE_COLOUR = (250, 200, 40)
 _COLOURS = {P_POSITIVE: (140, 80, 200), VITERBI: (90, 90, 90), TRUE_MOOD: (40, 170, 70)}
-_NAMES = {P_POSITIVE: "filtered P(positive)", VITERBI: "Viterbi (1 = positive)", TRUE_MOOD: "true mood (1 = positive)"}
+_NAMES = {
+    P_POSITIVE: "filtered P(positive)",
+    VITERBI: "Viterbi (1 = positive)",
+    TRUE_MOOD: "true mood (1 = positive)",
+}
 _NO_DATA = "no data"
 
 
@@ -95,14 +100,17 @@ def blueprint() -> Any:
                 origin=BODY,
                 name="skeleton and head-hands triangle",
                 # From beside and above the sensor, towards where a person stands (2-3 m in front of it).
-                eye_controls=rrb.EyeControls3D(position=(1.2, 0.6, -0.1), look_target=(0.0, -0.25, 2.4),
-                                               eye_up=(0.0, 1.0, 0.0)),  # fmt: skip
+                eye_controls=rrb.EyeControls3D(
+                    position=(1.2, 0.6, -0.1), look_target=(0.0, -0.25, 2.4), eye_up=(0.0, 1.0, 0.0)
+                ),  # fmt: skip
             ),
             rrb.Vertical(
                 rrb.Horizontal(
                     rrb.Spatial2DView(origin=FACE_CROP, name="face crop"),
-                    rrb.BarChartView(origin=FACE_SCORES, name="face scores: " + ", ".join(
-                        f"{i} {c}" for i, c in enumerate(FER_CLASSES))),
+                    rrb.BarChartView(
+                        origin=FACE_SCORES,
+                        name="face scores: " + ", ".join(f"{i} {c}" for i, c in enumerate(FER_CLASSES)),
+                    ),
                     column_shares=[1, 2],
                 ),
                 rrb.StateTimelineView(origin=BODY_STATE, name="body state per 100 ms"),
@@ -186,16 +194,22 @@ def _skeleton_parts(xyz: np.ndarray, tracked: np.ndarray) -> dict[str, Any]:
     rr = _rr()
     parts: dict[str, Any] = {
         "joints": rr.Points3D(xyz[tracked], radii=0.025, colors=[_JOINT_COLOUR]),
-        "bones": rr.LineStrips3D([xyz[[a, b]] for a, b in KINECT_BONES if tracked[a] and tracked[b]],
-                                 radii=0.012, colors=[_JOINT_COLOUR]),  # fmt: skip
+        "bones": rr.LineStrips3D(
+            [xyz[[a, b]] for a, b in KINECT_BONES if tracked[a] and tracked[b]],
+            radii=0.012,
+            colors=[_JOINT_COLOUR],
+        ),  # fmt: skip
     }
     if tracked[list(_TRIANGLE)].all():
         tri = xyz[list(_TRIANGLE)]
-        parts["triangle"] = rr.LineStrips3D([np.vstack([tri, tri[:1]])], radii=0.01, colors=[_TRIANGLE_COLOUR])
+        parts["triangle"] = rr.LineStrips3D(
+            [np.vstack([tri, tri[:1]])], radii=0.01, colors=[_TRIANGLE_COLOUR]
+        )
         pts = [tri.mean(axis=0)]
         if tracked[_SPINE_MID]:
             pts.append(xyz[_SPINE_MID])  # the reference point of the centroid offsets (dx, dy, dz)
-        parts["centroid"] = rr.Points3D(pts, radii=0.03, colors=[_TRIANGLE_COLOUR, (60, 160, 230)][: len(pts)],
+        colours = [_TRIANGLE_COLOUR, (60, 160, 230)][: len(pts)]
+        parts["centroid"] = rr.Points3D(pts, radii=0.03, colors=colours,
                                         labels=["centroid", "SpineMid"][: len(pts)])  # fmt: skip
     else:
         parts["triangle"] = rr.Clear(recursive=False)
@@ -203,7 +217,9 @@ def _skeleton_parts(xyz: np.ndarray, tracked: np.ndarray) -> dict[str, Any]:
     return parts
 
 
-def log_skeleton_frame(rec: Any, t: float, xyz: np.ndarray, tracked: np.ndarray, *, path: str = SKELETON) -> None:
+def log_skeleton_frame(
+    rec: Any, t: float, xyz: np.ndarray, tracked: np.ndarray, *, path: str = SKELETON
+) -> None:
     """One skeleton frame: xyz (25, 3) [m] (any frame, e.g. the world), tracked (25,), at time t [s]."""
     rec.set_time(TIMELINE, duration=float(t))
     xyz = np.nan_to_num(np.asarray(xyz, dtype=np.float64))
@@ -235,7 +251,7 @@ def _series(rec: Any, path: str, t: np.ndarray, values: np.ndarray) -> None:
     rr = _rr()
     if len(t):
         rec.send_columns(path, indexes=[rr.TimeColumn(TIMELINE, duration=t)],
-                         columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=np.float64)))  # fmt: skip
+                         columns=rr.Scalars.columns(scalars=np.asarray(values, float)))  # fmt: skip
 
 
 def log_steps(rec: Any, est: MoodEstimate, *, truth: Sequence[int] | np.ndarray | None = None,
@@ -284,7 +300,7 @@ def log_text(rec: Any, t: float, text: str) -> None:
 def log_estimate(rec: Any, est: MoodEstimate, *, skeleton: SkeletonSequence | None = None,
                  faces: FaceSequence | None = None, truth: Sequence[int] | np.ndarray | None = None,
                  title: str = "", stride: int = 1) -> None:  # fmt: skip
-    """A whole perceived recording: skeleton, face crops, the steps (with their face scores) and a title line."""
+    """A whole perceived recording: skeleton, face crops, the steps (with their face scores), a title."""
     if title:
         log_text(rec, float(est.t[0]) if len(est) else 0.0, title)
     if skeleton is not None:

@@ -28,10 +28,10 @@ from perception.live import (
     parse_skeleton_message,
     run_live,
 )
-from perception.mood import MoodHMM
+from perception.hmm import MoodHMM
 from perception.states import body_states
-from perception.synthetic import SyntheticPerson
 from perception.streams.skeleton import SkeletonSequence
+from perception.synthetic import SyntheticPerson
 from perception.thesis import KINECT_JOINTS
 from seamless_sim import cli
 
@@ -67,13 +67,18 @@ def test_message_round_trip_and_both_joint_forms():
     seq = _skeleton(5)
     xyz, tracked = seq.xyz[3].copy(), seq.tracked[3].copy()
     tracked[[7, 11]] = False  # both hands untracked in this frame
-    msg = parse_skeleton_message(format_skeleton_message(1.25, np.where(tracked[:, None], xyz, np.nan), tracked))
+    msg = parse_skeleton_message(
+        format_skeleton_message(1.25, np.where(tracked[:, None], xyz, np.nan), tracked)
+    )
     assert msg.t == 1.25
     np.testing.assert_array_equal(msg.tracked, tracked)
     np.testing.assert_allclose(msg.xyz[tracked], xyz[tracked], atol=5e-7)  # 6 decimals on the wire
     assert np.isnan(msg.xyz[~tracked]).all()
     # Named joints: the ones not named are untracked; a tracked list can untrack a joint that has a position.
-    named = {"t": 2, "joints": {"Head": [0.1, 0.5, 2.0], "HandLeft": [0.3, 0.1, 1.9], "HandRight": [-0.3, 0.1, 1.9]}}
+    named = {
+        "t": 2,
+        "joints": {"Head": [0.1, 0.5, 2.0], "HandLeft": [0.3, 0.1, 1.9], "HandRight": [-0.3, 0.1, 1.9]},
+    }
     m = parse_skeleton_message(json.dumps(named))
     assert m.tracked.sum() == 3 and m.tracked[KINECT_JOINTS.index("HandLeft")]
     np.testing.assert_array_equal(m.xyz[KINECT_JOINTS.index("Head")], [0.1, 0.5, 2.0])
@@ -97,8 +102,10 @@ GOOD = {"t": 0.5, "joints": [[0.0, 0.0, 2.0]] * 25}
         ({"t": 0, "joints": {"Hed": [0, 0, 1]}}, "unknown joint 'Hed'"),
         ({"t": 0, "joints": [[0, 0]] + GOOD["joints"][1:]}, "joint SpineBase: expected [x, y, z]"),
         ({"t": 0, "joints": [[0, 0, 1e9]] + GOOD["joints"][1:]}, "joint SpineBase: coordinate beyond"),
-        ({"t": 0, "joints": [None] + GOOD["joints"][1:], "tracked": [True] * 25}, "SpineBase: tracked but no position"),
-        ({"t": 0, "joints": GOOD["joints"], "tracked": [2] * 25}, "field 'tracked', joint SpineBase: expected true"),
+        ({"t": 0, "joints": [None] + GOOD["joints"][1:], "tracked": [True] * 25},
+         "SpineBase: tracked but no position"),
+        ({"t": 0, "joints": GOOD["joints"], "tracked": [2] * 25},
+         "field 'tracked', joint SpineBase: expected true"),
         (b"{" + b" " * MAX_MESSAGE_BYTES + b"}", "exceeds"),
     ],
 )  # fmt: skip
@@ -336,7 +343,8 @@ def test_perceive_live_on_video_files(tmp_path, capsys):
         assert all(r["state"] is None for r in steps)  # no skeleton stream: no body state
     # The status-line form ends with the usual summary line and the live counters.
     code, out, err = _cli_lines(capsys, ["perceive", "--live", str(video), "--checkpoint", "synthetic",
-                                         "--as-fast-as-possible", "--json", str(tmp_path / "t.json")])  # fmt: skip
+                                         "--as-fast-as-possible", "--json",
+                                         str(tmp_path / "t.json")])  # fmt: skip
     assert code == 0, err
     assert "-> mood negative" in out and "live: 60 frames (" in out and "frames/s" in out
     doc = json.loads((tmp_path / "t.json").read_text())
@@ -432,7 +440,9 @@ def test_perceive_skeleton_stdin_replays_a_recording(tmp_path):
     path = write_skeleton(tmp_path / "rec.npz", seq)
     lines = b"".join(format_skeleton_message(seq.t[k], seq.xyz[k], seq.tracked[k]) for k in range(len(seq)))
     cmd = [sys.executable, "-m", "seamless_sim", "perceive"]
-    live = subprocess.run([*cmd, "--skeleton-stdin", "--jsonl"], input=lines, capture_output=True, timeout=120)
+    live = subprocess.run(
+        [*cmd, "--skeleton-stdin", "--jsonl"], input=lines, capture_output=True, timeout=120
+    )
     assert live.returncode == 0, live.stderr.decode()
     records = [json.loads(x) for x in live.stdout.decode().splitlines()]
     steps, last = records[:-1], records[-1]

@@ -64,8 +64,12 @@ def test_named_pipes_are_refused_without_opening(tmp_path, capsys):
     code = _with_deadline(lambda: cli.main(["perceive", str(REAL_CSV), "--face", str(face)]))
     err = capsys.readouterr().err
     assert code == cli.EXIT_ERROR and err.count("\n") == 1, err
-    assert f"{face}: face stream must be a regular file or an image folder, this is a named pipe (FIFO)" in err
+    assert (
+        f"{face}: face stream must be a regular file or an image folder, this is a named pipe (FIFO)" in err
+    )
 
 
 def test_folder_as_skeleton_file_is_refused(tmp_path, capsys):
-    _one_line_error(capsys, ["perceive", str(tmp_path)], "skeleton recording must be a regular file, this is a folder")
+    _one_line_error(
+        capsys, ["perceive", str(tmp_path)], "skeleton recording must be a regular file, this is a folder"
+    )

@@ -1,4 +1,4 @@
-"""The rerun view of perception: ``perceive --rrd`` files pass ``rerun rrd verify`` and hold what was perceived."""
+"""The rerun view of perception: ``perceive --rrd`` files pass ``rerun rrd verify``, hold what was seen."""
 
 import json
 import re
@@ -49,7 +49,8 @@ def _series(chunks, entity, column):
 
 def test_synthetic_person_view(tmp_path, capsys):
     rrd, js = tmp_path / "view.rrd", tmp_path / "view.json"
-    code = cli.main(["perceive", "--synthetic", "positive", "--duration", "3", "--seed", "2", "--rrd", str(rrd),
+    code = cli.main(["perceive", "--synthetic", "positive", "--duration", "3", "--seed", "2",
+                     "--rrd", str(rrd),
                      "--json", str(js)])  # fmt: skip
     assert code == 0, capsys.readouterr().err
     assert f"rrd: {rrd}" in capsys.readouterr().out
@@ -59,7 +60,8 @@ def test_synthetic_person_view(tmp_path, capsys):
     chunks = _chunks(rrd)
     entities = {p for p, _ in chunks}
     for e in ("/perception/body", "/perception/body/skeleton/joints", "/perception/body/skeleton/bones",
-              "/perception/body/skeleton/triangle", "/perception/body/skeleton/centroid", "/perception/face/crop",
+              "/perception/body/skeleton/triangle", "/perception/body/skeleton/centroid",
+              "/perception/face/crop",
               "/perception/face/scores", "/perception/state", "/perception/mood/p_positive",
               "/perception/mood/viterbi", "/perception/mood/true", "/perception/log"):  # fmt: skip
         assert e in entities, e
@@ -97,7 +99,9 @@ def test_real_recording_view_draws_tracked_joints_only(tmp_path, capsys):
     t, joints = _series(_chunks(rrd), "/perception/body/skeleton/joints", "Points3D:positions")
     np.testing.assert_allclose(t, seq.t - 0.0, atol=1e-6)
     assert [len(j) for j in joints] == seq.tracked.sum(axis=1).tolist()
-    np.testing.assert_allclose(np.asarray(joints[0]), seq.xyz[0][seq.tracked[0]], atol=1e-6)  # float32 in rerun
+    np.testing.assert_allclose(
+        np.asarray(joints[0]), seq.xyz[0][seq.tracked[0]], atol=1e-6
+    )  # float32 in rerun
 
 
 def test_live_view_of_a_video(tmp_path, capsys):

@@ -38,7 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--duration",
         type=float,
-        help="--synthetic: length [s] (default 10); live: stop after this long [s] (default: at the end of the "
+        help="--synthetic: length [s] (default 10); live: stop after this long [s] (default: at the end of "
+        "the "
         "video or pipe, or Ctrl-C)",
     )
     parser.add_argument("--seed", type=int, default=0, help="--synthetic: random seed (default 0)")
@@ -52,7 +53,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--plot", type=Path, metavar="PNG", help="also save the timeline as a PNG plot")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also save the per-step timeline as JSON")
-    parser.add_argument("--rrd", type=Path, metavar="FILE", help="also write a rerun view of perception (.rrd)")
+    parser.add_argument(
+        "--rrd", type=Path, metavar="FILE", help="also write a rerun view of perception (.rrd)"
+    )
     parser.add_argument("--spawn", action="store_true", help="also show the rerun view in a new viewer")
     live = parser.add_argument_group("live perception (instead of FILE; the protocol: docs/live_and_view.md)")
     live.add_argument(
@@ -68,7 +71,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "machine only; port 0 picks one and prints it)",
     )
     live.add_argument(
-        "--skeleton-stdin", action="store_true", help="body channel: JSON-lines skeleton messages on standard input"
+        "--skeleton-stdin",
+        action="store_true",
+        help="body channel: JSON-lines skeleton messages on standard input",
     )
     live.add_argument(
         "--as-fast-as-possible",
@@ -217,8 +222,6 @@ def _check_input(path: Path, what: str, *, folder_ok: bool = False) -> None:
 
 def _check_evidence(est: Any, source: str) -> None:
     """Refuse to report a mood that no evidence supports: no usable body step and no face in the recording."""
-    import numpy as np
-
     from seamless_sim.errors import InvalidInputError
 
     if len(est) and not (est.states >= 0).any() and not est.face.any():
@@ -239,7 +242,8 @@ def run(args: argparse.Namespace) -> int:
     live = args.live is not None or args.skeleton_udp is not None or args.skeleton_stdin
     if live:
         if args.file is not None or args.synthetic is not None or args.face is not None:
-            raise InvalidInputError("live perception (--live, --skeleton-udp, --skeleton-stdin) takes no FILE, "
+            raise InvalidInputError("live perception (--live, --skeleton-udp, --skeleton-stdin) takes no "
+                                    "FILE, "
                                     "--synthetic or --face")  # fmt: skip
         if args.skeleton_udp is not None and args.skeleton_stdin:
             raise InvalidInputError("give one skeleton stream: --skeleton-udp or --skeleton-stdin")
@@ -265,7 +269,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         from perception.estimator import MoodEstimator
         from perception.face import FaceClassifier
-        from perception.mood import MoodHMM
+        from perception.hmm import MoodHMM
 
         truth = None
         name = args.checkpoint or ("synthetic" if args.synthetic is not None else "fer2013")
@@ -396,7 +400,7 @@ def _run_live(args: argparse.Namespace) -> int:
     try:
         from perception import live as lv
         from perception.estimator import MoodEstimator
-        from perception.mood import MoodHMM
+        from perception.hmm import MoodHMM
 
         classifier = None
         if args.live is not None:
@@ -497,8 +501,10 @@ def _live_line(result: dict[str, Any]) -> str:
         parts.append(f"evidence to mood p50 {lat['p50']:.2f} s, p95 {lat['p95']:.2f} s")
     sk = result.get("skeleton")
     if sk is not None:
-        parts.append(f"skeleton: {sk['received']} received, {sk['accepted']} used, {sk['malformed']} malformed, "
-                     f"{sk['out_of_order']} out of order, {sk['late']} late, {sk['gap_frames']} missing")  # fmt: skip
+        parts.append(
+            f"skeleton: {sk['received']} received, {sk['accepted']} used, {sk['malformed']} malformed, "
+            f"{sk['out_of_order']} out of order, {sk['late']} late, {sk['gap_frames']} missing"
+        )
     return "live: " + "; ".join(parts)
 
 
