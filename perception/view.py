@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -43,6 +44,8 @@ __all__ = [
     "log_text",
     "log_viterbi",
 ]
+
+_log = logging.getLogger(__name__)
 
 APPLICATION_ID = "seamless_sim_perception"
 TIMELINE = "time"  # a duration timeline [s] on the recording's (or session's) clock
@@ -170,8 +173,15 @@ class PerceptionView:
         _static(self.rec)
 
     def close(self, *, keep: bool = True) -> Path | None:
-        """Flush and close; rename the file onto ``path`` (``keep=False``: remove it). Returns the path."""
-        self.rec.flush()
+        """Flush and close; rename the file onto ``path`` (``keep=False``: remove it). Returns the path.
+
+        A spawned viewer that cannot be reached (it failed to start, or was closed) is reported in the log;
+        the file is still finished.
+        """
+        try:
+            self.rec.flush()
+        except RuntimeError as exc:  # rerun: "gRPC has been unable to connect ..."
+            _log.warning("rerun viewer not reached: %s", " ".join(str(exc).split())[:200])
         self.rec.disconnect()
         if self._tmp is None:
             return None
