@@ -622,3 +622,22 @@ def test_ntu_fast_path_equals_line_by_line(tmp_path: Path, monkeypatch: pytest.M
         (tmp_path / f"{name}.skeleton").write_text(text.replace("inf", token))
         with pytest.raises(MalformedInputError, match=rf"{name}\.skeleton:5: x: not finite: '{token}'"):
             read_ntu_skeleton(tmp_path / f"{name}.skeleton")
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".csv", ".skeleton"])
+def test_writers_replace_files_atomically(tmp_path: Path, suffix: str, monkeypatch: pytest.MonkeyPatch):
+    """A write that fails half-way leaves the old file whole and no temporary file behind."""
+    import perception.io as pio
+
+    seq = _random_seq(np.random.default_rng(SEED), n=5, drop=0.0)
+    path = write_skeleton(tmp_path / f"take{suffix}", seq)
+    before = path.read_bytes()
+
+    def broken_fsync(fd: int) -> None:
+        raise OSError("disk full")
+
+    monkeypatch.setattr(pio.os, "fsync", broken_fsync)
+    with pytest.raises(OSError, match="disk full"):
+        write_skeleton(path, seq.translated([1.0, 0.0, 0.0]))
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]

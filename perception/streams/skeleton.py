@@ -79,7 +79,7 @@ from typing import NamedTuple, overload
 import numpy as np
 
 from perception.errors import MalformedInputError, PerceptionError
-from perception.io import load_npz, parse_ascii_float, parse_ascii_int
+from perception.io import atomic_write, load_npz, parse_ascii_float, parse_ascii_int, write_text
 from perception.streams.bvh import read_bvh_arrays
 from perception.streams.k4abt import is_k4abt_json, read_k4abt_arrays
 from perception.streams.kinect_csv import is_kinect_csv, read_kinect_csv_arrays
@@ -409,7 +409,7 @@ def write_skeleton(path: str | Path, seq: SkeletonSequence) -> Path:
 # ------------------------------------------------------------------------------------------------ own .npz
 def _write_npz(path: Path, seq: SkeletonSequence) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "wb") as f:
+    with atomic_write(path, "wb") as f:  # a reader sees the old file or the whole new one
         np.savez_compressed(
             f,
             format=np.array(FORMAT_NAME),
@@ -467,86 +467,73 @@ def _write_csv(path: Path, seq: SkeletonSequence) -> None:
             else:
                 fields += ["", "", "", "0"]
         buf.write(",".join(fields) + "\n")
-    path.write_text(buf.getvalue(), encoding="utf-8")
+    write_text(path, buf.getvalue())
 
 
 def _read_csv(path: Path) -> SkeletonSequence:
-    lines = _read_lines(path)
-    if not lines or lines[0].strip() != _CSV_MAGIC:
-        raise MalformedInputError(f"{path}:1: expected first line {_CSV_MAGIC!r}")
     n_cols = 1 + 4 * N_JOINTS
     header_seen = False
     ts: list[float] = []
-    rows: list[list[float]] = []
-    flags: list[list[bool]] = []
+    rows: list[np.ndarray] = []
+    flags: list[np.ndarray] = []
     nan = math.nan
-    for lineno, raw in enumerate(lines[1:], start=2):
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
-        if not header_seen:
-            if line.replace(" ", "") != _CSV_HEADER:
-                raise MalformedInputError(f"{path}:{lineno}: expected the column header 't,SpineBase_x,...'")
-            header_seen = True
-            continue
-        cells = line.split(",")
-        if len(cells) != n_cols:
-            raise MalformedInputError(f"{path}:{lineno}: expected {n_cols} columns, got {len(cells)}")
-        t = _parse_float(cells[0], path, lineno, "t")
-        coords: list[float] = []
-        tr: list[bool] = []
-        for j in range(N_JOINTS):
-            name = KINECT_JOINTS[j]
-            flag = cells[1 + 4 * j + 3].strip()
-            if flag not in ("0", "1"):
-                raise MalformedInputError(f"{path}:{lineno}: {name}_tracked: expected 0 or 1, got {flag!r}")
-            if flag == "1":
-                for c, axis in enumerate("xyz"):
-                    coords.append(_parse_float(cells[1 + 4 * j + c], path, lineno, f"{name}_{axis}"))
-                tr.append(True)
-            else:
-                coords += [nan, nan, nan]
-                tr.append(False)
-        ts.append(t)
-        rows.append(coords)
-        flags.append(tr)
+    last_line = 0
+    with open_regular_file(path) as fh:
+        for first, lines in iter_line_blocks(fh, path):
+            for lineno, raw in enumerate(lines, start=first):
+                last_line = lineno
+                if lineno == 1:
+                    if raw.strip() != _CSV_MAGIC:
+                        raise MalformedInputError(f"{path}:1: expected first line {_CSV_MAGIC!r}")
+                    continue
+                line = raw.strip()
+                if not line or line.startswith("#"):
+                    continue
+                if not header_seen:
+                    if line.replace(" ", "") != _CSV_HEADER:
+                        raise MalformedInputError(
+                            f"{path}:{lineno}: expected the column header 't,SpineBase_x,...'"
+                        )
+                    header_seen = True
+                    continue
+                cells = line.split(",")
+                if len(cells) != n_cols:
+                    raise MalformedInputError(f"{path}:{lineno}: expected {n_cols} columns, got {len(cells)}")
+                t = _parse_float(cells[0], path, lineno, "t")
+                coords: list[float] = []
+                tr: list[bool] = []
+                for j in range(N_JOINTS):
+                    name = KINECT_JOINTS[j]
+                    flag = cells[1 + 4 * j + 3].strip()
+                    if flag not in ("0", "1"):
+                        raise MalformedInputError(
+                            f"{path}:{lineno}: {name}_tracked: expected 0 or 1, got {flag!r}"
+                        )
+                    if flag == "1":
+                        for c, axis in enumerate("xyz"):
+                            coords.append(_parse_float(cells[1 + 4 * j + c], path, lineno, f"{name}_{axis}"))
+                        tr.append(True)
+                    else:
+                        coords += [nan, nan, nan]
+                        tr.append(False)
+                if ts and t <= ts[-1]:
+                    raise MalformedInputError(
+                        f"{path}:{lineno}: t not strictly increasing ({ts[-1]!r} -> {t!r})"
+                    )
+                ts.append(t)
+                rows.append(np.array(coords, dtype=np.float64))
+                flags.append(np.array(tr, dtype=bool))
+    if last_line == 0:
+        raise MalformedInputError(f"{path}:1: expected first line {_CSV_MAGIC!r}")
     if not header_seen:
-        raise MalformedInputError(f"{path}:{len(lines) + 1}: unexpected end of file: no column header")
-    t_arr = np.array(ts, dtype=np.float64)
-    bad = np.flatnonzero(np.diff(t_arr) <= 0)
-    if bad.size:
-        # Report the offending data line, not the frame index: count non-comment lines.
-        i = int(bad[0]) + 1
-        raise MalformedInputError(
-            f"{path}:{_csv_data_lineno(lines, i)}: t not strictly increasing ({ts[i - 1]!r} -> {ts[i]!r})"
-        )
-    xyz = np.array(rows, dtype=np.float64).reshape(len(ts), N_JOINTS, 3)
-    return SkeletonSequence(t_arr, xyz, np.array(flags, dtype=bool).reshape(len(ts), N_JOINTS))
-
-
-def _csv_data_lineno(lines: list[str], frame: int) -> int:
-    seen = -1  # the header is the first non-comment line after the magic
-    for lineno, raw in enumerate(lines[1:], start=2):
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
-        if seen == frame:
-            return lineno
-        seen += 1
-    return len(lines)
+        raise MalformedInputError(f"{path}:{last_line + 1}: unexpected end of file: no column header")
+    n = len(ts)
+    xyz = np.array(rows, dtype=np.float64).reshape(n, N_JOINTS, 3)
+    tracked = np.array(flags, dtype=bool).reshape(n, N_JOINTS)
+    return SkeletonSequence(np.array(ts, dtype=np.float64), xyz, tracked)
 
 
 # ----------------------------------------------------------------------------------------------------- NTU
-def _read_lines(path: Path) -> list[str]:
-    with open_regular_file(path) as fh:
-        data = fh.read()
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise MalformedInputError(f"{path}: not a text file ({exc.reason} at byte {exc.start})") from None
-    return text.splitlines()
-
-
 def _parse_float(tok: str, path: Path, lineno: int, field: str) -> float:
     try:
         v = parse_ascii_float(tok.strip(" \t"))  # plain ASCII only: no "1_0", no Unicode digits
@@ -829,5 +816,5 @@ def write_ntu_skeleton(path: str | Path, seq: SkeletonSequence, *, body_id: int 
             else:
                 out.append("0 0 0 0 0 0 0 1 0 0 0 0")
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(out) + "\n", encoding="utf-8")
+    write_text(path, "\n".join(out) + "\n")
     return path
