@@ -625,7 +625,9 @@ def test_ntu_fast_path_equals_line_by_line(tmp_path: Path, monkeypatch: pytest.M
 
 
 @pytest.mark.parametrize("suffix", [".npz", ".csv", ".skeleton"])
-def test_writers_replace_files_atomically(tmp_path: Path, suffix: str, monkeypatch: pytest.MonkeyPatch):
+def test_writers_replace_files_atomically(
+    tmp_path: Path, suffix: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """A write that fails half-way leaves the old file whole and no temporary file behind."""
     import perception.io as pio
 
