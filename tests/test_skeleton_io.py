@@ -285,7 +285,7 @@ def test_ntu_ties_broken_by_motion(tmp_path: Path) -> None:
     still = [_body_lines(1, np.array([0.0, 0.0, 3.0])) for _ in range(3)]
     moving = [_body_lines(2, np.array([0.1 * i, 0.0, 3.0])) for i in range(3)]
     path = tmp_path / "two.skeleton"
-    path.write_text(_ntu([[s, m] for s, m in zip(still, moving)]))
+    path.write_text(_ntu([[s, m] for s, m in zip(still, moving, strict=True)]))
     np.testing.assert_allclose(read_skeleton(path).xyz[:, 0, 0], [0.0, 0.1, 0.2])
 
 
