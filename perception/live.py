@@ -320,9 +320,24 @@ class VideoSource:
     """
 
     def __init__(self, spec: str, *, fps: float | None = None) -> None:
+        # OpenCV and FFmpeg print their own lines when a source does not open; our error says it in one.
+        os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # AV_LOG_QUIET, read when FFmpeg starts
         import cv2
 
-        self.spec = str(spec)
+        level = cv2.utils.logging.getLogLevel()
+        cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+        try:
+            self._open(cv2, str(spec), fps)
+        finally:
+            cv2.utils.logging.setLogLevel(level)
+        self.n_read = 0  # frames read or skipped
+        self.n_skipped = 0  # frames of a paced file skipped to keep up with its rate
+        self._start = time.perf_counter()
+
+    def _open(self, cv2: Any, spec: str, fps: float | None) -> None:
+        if fps is not None and not (math.isfinite(fps) and fps > 0):
+            raise MalformedInputError(f"fps must be a positive number, got {fps}")
+        self.spec = spec
         self.is_file = not (self.spec.isascii() and self.spec.isdigit()) and "://" not in self.spec
         if self.is_file:
             path = Path(self.spec)
@@ -340,16 +355,11 @@ class VideoSource:
             raise MalformedInputError(f"{self.spec}: cannot open as a camera, stream or video")
         rate = float(self._cap.get(cv2.CAP_PROP_FPS) or 0.0)
         if fps is not None:
-            if not (math.isfinite(fps) and fps > 0):
-                raise MalformedInputError(f"fps must be a positive number, got {fps}")
             rate = float(fps)
         if self.is_file and not (math.isfinite(rate) and rate > 0):
             self._cap.release()
-            raise MalformedInputError(f"{self.spec}: the container gives no frame rate; give one")
+            raise MalformedInputError(f"{self.spec}: the container gives no frame rate; give fps (--face-fps)")
         self.fps = rate if math.isfinite(rate) and rate > 0 else None
-        self.n_read = 0  # frames read or skipped
-        self.n_skipped = 0  # frames of a paced file skipped to keep up with its rate
-        self._start = time.perf_counter()
 
     def start(self, wall: float | None = None) -> None:
         """Set the session clock's zero (wall time [s] of ``time.perf_counter``; default now)."""

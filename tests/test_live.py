@@ -15,6 +15,7 @@ import pytest
 
 from perception.errors import MalformedInputError
 from perception.estimator import MoodEstimator
+from perception.hmm import MoodHMM
 from perception.live import (
     MAX_MESSAGE_BYTES,
     FaceChannel,
@@ -28,7 +29,6 @@ from perception.live import (
     parse_skeleton_message,
     run_live,
 )
-from perception.hmm import MoodHMM
 from perception.states import body_states
 from perception.streams.skeleton import SkeletonSequence
 from perception.synthetic import SyntheticPerson
@@ -389,6 +389,8 @@ def test_perceive_live_with_a_udp_skeleton_stream(tmp_path, capsys):
     [
         (["--live", "0", "rec.npz"], "takes no FILE"),
         (["--live", "nope.mp4"], "nope.mp4: no such video file"),
+        (["--live", "rtsp://127.0.0.1:1/x"], "rtsp://127.0.0.1:1/x: cannot open as a camera, stream"),
+        (["--live", "v.avi", "--face-fps", "0"], "fps must be a positive number, got 0.0"),
         (["--skeleton-udp", "nohost"], "--skeleton-udp: 'nohost': expected HOST:PORT"),
         (["--skeleton-udp", ":0", "--skeleton-stdin"], "give one skeleton stream"),
         (["--skeleton-stdin", "--duration", "-1"], "--duration must be a positive number"),
@@ -397,6 +399,7 @@ def test_perceive_live_with_a_udp_skeleton_stream(tmp_path, capsys):
 )
 def test_perceive_live_usage_errors(tmp_path, capsys, monkeypatch, argv, match):
     monkeypatch.chdir(tmp_path)
+    (tmp_path / "v.avi").write_bytes(b"")  # exists: the frame rate is checked first
     code, out, err = _cli_lines(capsys, ["perceive", *argv, "--checkpoint", "synthetic"])
     assert code == cli.EXIT_ERROR and err.count("\n") == 1 and "Traceback" not in err, err
     assert match in err, err
