@@ -358,7 +358,7 @@ class VideoSource:
             rate = float(fps)
         if self.is_file and not (math.isfinite(rate) and rate > 0):
             self._cap.release()
-            raise MalformedInputError(f"{self.spec}: the container gives no frame rate; give fps (--face-fps)")
+            raise MalformedInputError(f"{self.spec}: no frame rate in the container; give fps (--face-fps)")
         self.fps = rate if math.isfinite(rate) and rate > 0 else None
 
     def start(self, wall: float | None = None) -> None:
