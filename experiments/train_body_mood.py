@@ -43,7 +43,10 @@ from perception.body_mood import (  # noqa: E402
     windows,
 )
 from perception.io import write_text  # noqa: E402
-from perception.streams.kinect_noise import KinectNoise, KinectNoiseProcess  # noqa: E402
+try:  # the noise model's module moved between releases
+    from perception.synthetic.kinect_noise import KinectNoise, KinectNoiseProcess
+except ImportError:  # pragma: no cover
+    from perception.synthetic.kinect_noise import KinectNoise, KinectNoiseProcess  # noqa: E402
 from seamless_sim.provenance import source_state  # noqa: E402
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from perception import MoodFusionHMM, MoodHMM, SkeletonSequence, synthesize_body
+from perception import MoodFusionHMM, MoodHMM, SkeletonSequence
 from perception.errors import MalformedInputError
 from perception.hmm import EMISSION_SETS, MISSING, emission_set
 from perception.hmm.emission_sets import (
@@ -154,10 +154,30 @@ def test_read_corpus_errors(tmp_path: Path) -> None:
 
 # ------------------------------------------------------------------ features and network
 def _body(seed: int = 0, n_steps: int = 40) -> SkeletonSequence:
-    moods = np.zeros(n_steps, dtype=int)
-    seq, _ = synthesize_body(moods, np.random.default_rng(seed), drop_rate=0.0, hand_dropout_rate=0.0,
-                             limb_dropout_rate=0.0, flaky_rate=0.0)  # fmt: skip
-    return seq
+    """A hand-built 30 Hz skeleton: a standing pose 2.5 m from the camera, arms swinging, small jitter."""
+    from perception.thesis import KINECT_JOINTS
+
+    pose = {
+        "SpineBase": (0, 0.0, 0), "SpineMid": (0, 0.3, 0), "SpineShoulder": (0, 0.5, 0), "Neck": (0, 0.55, 0),
+        "Head": (0, 0.7, 0), "ShoulderLeft": (-0.18, 0.48, 0), "ElbowLeft": (-0.22, 0.22, 0),
+        "WristLeft": (-0.24, 0.0, 0), "HandLeft": (-0.24, -0.05, 0), "HandTipLeft": (-0.24, -0.12, 0),
+        "ThumbLeft": (-0.2, -0.07, 0), "ShoulderRight": (0.18, 0.48, 0), "ElbowRight": (0.22, 0.22, 0),
+        "WristRight": (0.24, 0.0, 0), "HandRight": (0.24, -0.05, 0), "HandTipRight": (0.24, -0.12, 0),
+        "ThumbRight": (0.2, -0.07, 0), "HipLeft": (-0.1, -0.02, 0), "KneeLeft": (-0.1, -0.45, 0),
+        "AnkleLeft": (-0.1, -0.85, 0), "FootLeft": (-0.1, -0.9, -0.1), "HipRight": (0.1, -0.02, 0),
+        "KneeRight": (0.1, -0.45, 0), "AnkleRight": (0.1, -0.85, 0), "FootRight": (0.1, -0.9, -0.1),
+    }  # fmt: skip
+    base = np.array([pose[j] for j in KINECT_JOINTS], dtype=np.float64) + (0.0, 0.2, 2.5)
+    n = 3 * n_steps
+    t = np.arange(n) / 30.0
+    rng = np.random.default_rng(seed)
+    xyz = np.repeat(base[None], n, axis=0) + rng.normal(0, 0.003, (n, 25, 3))
+    swing = 0.15 * np.sin(2 * np.pi * 0.8 * t + seed)
+    for side, sign in (("Left", 1.0), ("Right", -1.0)):
+        for j, k in (("Elbow", 0.5), ("Wrist", 1.0), ("Hand", 1.0), ("HandTip", 1.0), ("Thumb", 1.0)):
+            xyz[:, KINECT_JOINTS.index(j + side), 1] += k * sign * swing
+            xyz[:, KINECT_JOINTS.index(j + side), 2] -= k * sign * swing
+    return SkeletonSequence(t, xyz)
 
 
 def _turn(seq: SkeletonSequence, angle: float, shift: np.ndarray) -> SkeletonSequence:
