@@ -17,7 +17,10 @@ __all__ = ["EPISODES_CSV", "FINAL_MODEL", "FINAL_POLICY", "IMITATION_MODEL", "IM
            "GameFeatures", "PPOConfig", "plot_curves", "train_ppo"]
 
 EPISODES_CSV = "episodes.csv"  # one finished training episode per row, appended as it ends
-STATE_MODEL = "ppo_state.zip"  # the latest checkpoint (resume point)
+# The latest checkpoint (resume point): the policy's and the optimiser's tensors and the step count, read back
+# with torch's weights-only loader (SB3's own zip would unpickle whatever the file holds).
+STATE_MODEL = "ppo_state.pt"
+_STATE_FORMAT = "seamless-sim-ppo-state"
 FINAL_MODEL = "ppo_game.zip"  # the trained model as SB3 saves it (pickled: `--policy sb3:PPO:... --trust-pickle`)
 IMITATION_MODEL = "imitation.zip"  # the policy after imitation, before PPO (with a teacher only)
 # The same policies in the safe format (JSON + weights-only .pt): `rollout --policy ppo:OUT/ppo_game.json`.
@@ -246,6 +249,42 @@ def _save_model(model: Any, *paths: Path) -> None:
             fh.write(buf.getvalue())
 
 
+def _save_state(model: Any, path: Path) -> None:
+    """The resume point: tensors and plain numbers only (``torch.load(..., weights_only=True)`` reads it)."""
+    import torch
+
+    from perception.io import atomic_write
+
+    payload = {"format": _STATE_FORMAT, "version": 1, "params": model.get_parameters(),
+               "num_timesteps": int(model.num_timesteps), "n_updates": int(model._n_updates)}  # fmt: skip
+    with atomic_write(path, "wb") as fh:
+        torch.save(payload, fh)
+
+
+def _load_state(model: Any, path: Path) -> None:
+    """Put a :func:`_save_state` file's policy, optimiser and step count into ``model`` (built from the config).
+
+    Raises:
+        InvalidInputError: Not a readable resume point of this format, or tensors that do not fit the model.
+    """
+    import torch
+
+    from seamless_sim.errors import InvalidInputError
+
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises UnpicklingError, RuntimeError, ... on foreign files
+        raise InvalidInputError(f"{path}: not a weights-only resume point ({type(exc).__name__}: {exc})") from None
+    if not isinstance(payload, dict) or payload.get("format") != _STATE_FORMAT or payload.get("version") != 1:
+        raise InvalidInputError(f"{path}: not a {_STATE_FORMAT} file (version 1)")
+    try:
+        model.set_parameters(payload["params"], exact_match=True, device="cpu")
+        model.num_timesteps = int(payload["num_timesteps"])
+        model._n_updates = int(payload["n_updates"])
+    except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+        raise InvalidInputError(f"{path}: does not fit this run's model ({exc})") from None
+
+
 def _callback(config: PPOConfig, out: Path, progress: bool, episodes_done: int) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
     from tqdm import tqdm
@@ -279,7 +318,7 @@ def _callback(config: PPOConfig, out: Path, progress: bool, episodes_done: int) 
             self.fh.flush()
             self.bar.update(config.n_envs)
             if self.num_timesteps - self.last_save >= config.checkpoint_every:
-                _save_model(self.model, out / STATE_MODEL)
+                _save_state(self.model, out / STATE_MODEL)
                 self.last_save = self.num_timesteps
             return True
 
@@ -295,16 +334,16 @@ def train_ppo(
 ) -> dict[str, Any]:
     """Train PPO on the native vector game; write the policy, the episode log, the curves and a record.
 
-    The run is seeded. ``resume`` continues from ``OUT/ppo_state.zip`` (saved every ``checkpoint_every``
+    The run is seeded. ``resume`` continues from ``OUT/ppo_state.pt`` (saved every ``checkpoint_every``
     steps; the episode log is cut back to that point) with the same settings: the policy and optimiser
     continue exactly, the games start new episodes, so a resumed run is not bit-identical to an unbroken one.
 
     Args:
         config: Settings.
         out: Output folder: ``ppo_game.json`` + ``ppo_game.pt`` (the policy in the safe format,
-            ``--policy ppo:OUT/ppo_game.json``), ``ppo_game.zip`` (SB3's own file of it), ``ppo_state.zip``,
-            ``episodes.csv``, ``ppo_curves.png``, ``ppo_record.json``, and with a teacher ``imitation.json`` /
-            ``.pt`` / ``.zip`` (the policy before PPO).
+            ``--policy ppo:OUT/ppo_game.json``), ``ppo_game.zip`` (SB3's own file of it), ``ppo_state.pt``
+            (the resume point, weights only), ``episodes.csv``, ``ppo_curves.png``, ``ppo_record.json``, and
+            with a teacher ``imitation.json`` / ``.pt`` / ``.zip`` (the policy before PPO).
         resume: Continue an interrupted run in ``out``.
         progress: Show a tqdm bar.
         env_workers: Processes the games are spread over (the native vector env's ``n_workers``, at most
@@ -342,21 +381,22 @@ def train_ppo(
         venv.seed(config.seed)
         t0 = time.perf_counter()
         imitation = None
+        model = PPO("MultiInputPolicy", venv, n_steps=config.n_steps, batch_size=config.batch_size,
+                    n_epochs=config.n_epochs, learning_rate=config.learning_rate, gamma=config.gamma,
+                    gae_lambda=config.gae_lambda, ent_coef=config.ent_coef, seed=config.seed, device="cpu",
+                    policy_kwargs={"net_arch": list(config.net_arch), "features_extractor_class": GameFeatures},
+                    verbose=0)  # fmt: skip
         if resume and (out / STATE_MODEL).is_file():
-            model = PPO.load(out / STATE_MODEL, env=venv, device="cpu")
+            _load_state(model, out / STATE_MODEL)
             episodes_done = _truncate_log(out / EPISODES_CSV, model.num_timesteps)
             imitation = json.loads(record_path.read_text()).get("imitation")
         else:
             write_text(record_path, json.dumps({"config": settings}, indent=2) + "\n")
-            model = PPO("MultiInputPolicy", venv, n_steps=config.n_steps, batch_size=config.batch_size,
-                        n_epochs=config.n_epochs, learning_rate=config.learning_rate, gamma=config.gamma,
-                        gae_lambda=config.gae_lambda, ent_coef=config.ent_coef, seed=config.seed, device="cpu",
-                        policy_kwargs={"net_arch": list(config.net_arch), "features_extractor_class": GameFeatures},
-                        verbose=0)  # fmt: skip
             if config.teacher_threshold is not None:
                 imitation = _imitate(model, _teacher_steps(config, venv, progress), config, progress)
                 imitation["wall_s"] = time.perf_counter() - t0
-                _save_model(model, out / IMITATION_MODEL, out / STATE_MODEL)  # a resume starts after imitation
+                _save_model(model, out / IMITATION_MODEL)
+                _save_state(model, out / STATE_MODEL)  # a resume starts after imitation
                 save_sb3_policy(model, out / IMITATION_POLICY)
                 write_text(record_path, json.dumps({"config": settings, "imitation": imitation}, indent=2) + "\n")
         remaining = config.total_steps - model.num_timesteps
@@ -365,7 +405,8 @@ def train_ppo(
         wall = time.perf_counter() - t0
     finally:
         venv.close()
-    _save_model(model, out / STATE_MODEL, out / FINAL_MODEL)  # the final policy is also the resume point
+    _save_model(model, out / FINAL_MODEL)
+    _save_state(model, out / STATE_MODEL)  # the final policy is also the resume point
     save_sb3_policy(model, out / FINAL_POLICY)
     rows = _read_log(out / EPISODES_CSV)
     plot_curves(rows, out / "ppo_curves.png")

@@ -178,3 +178,31 @@ def test_the_safe_format_acts_as_sb3_does_on_many_observations(tmp_path):
             obs = model.observation_space.sample()
             want = int(model.predict(obs, deterministic=True)[0])
             assert shipped(obs) == want and fresh(obs) == want
+
+
+@pytest.mark.extras
+def test_a_ppo_resume_point_runs_no_code_and_a_real_one_resumes(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import torch
+
+    from envs.training import FINAL_POLICY, STATE_MODEL, PPOConfig, train_ppo
+
+    config = PPOConfig(total_steps=64, n_envs=2, n_steps=16, batch_size=16, n_epochs=1, checkpoint_every=32)
+    out = tmp_path / "ppo"
+    train_ppo(PPOConfig(**{**config.__dict__, "total_steps": 32}), out, progress=False)
+    state = torch.load(out / STATE_MODEL, weights_only=True)  # tensors and numbers only
+    assert state["num_timesteps"] == 32
+    make_policy(f"ppo:{out / FINAL_POLICY}", action_space=spaces.Discrete(3))
+    import json as _json
+
+    record = _json.loads((out / "ppo_record.json").read_text())
+    record["config"]["total_steps"] = 64  # the same run, asked to go on to 64 steps
+    (out / "ppo_record.json").write_text(_json.dumps(record))
+    assert train_ppo(config, out, resume=True, progress=False)["timesteps"] == 64
+    marker = tmp_path / "ran"
+    buf = io.BytesIO()
+    torch.save({"format": "seamless-sim-ppo-state", "version": 1, "params": _Marker(marker)}, buf)
+    (out / STATE_MODEL).write_bytes(buf.getvalue())
+    with pytest.raises(InvalidInputError, match="not a weights-only resume point"):
+        train_ppo(config, out, resume=True, progress=False)
+    assert not marker.exists()
