@@ -10,11 +10,13 @@ import logging
 import math
 import os
 import queue
+import signal
 import socket
 import stat
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
@@ -717,6 +719,19 @@ class LivePerception:
         return out
 
 
+@contextmanager
+def _sigint_sets(flag: threading.Event) -> Iterator[None]:
+    """While inside, Ctrl-C (SIGINT) sets ``flag`` instead of raising, so a session stops between frames."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: flag.set())
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def run_live(
     live: LivePerception,
     video: VideoSource | None = None,
@@ -728,6 +743,9 @@ def run_live(
     on_frame: Callable[[int], None] | None = None,
 ) -> dict[str, Any]:
     """Run a live session until the video ends, the pipe ends, ``duration`` passes, ``stop`` is set or Ctrl-C.
+
+    Ctrl-C (in the main thread) ends the session after the frame in hand, as a normal end: the steps still
+    waiting are flushed and ``interrupted`` is True in the result.
 
     Args:
         live: The session.
@@ -747,9 +765,9 @@ def run_live(
     if video is not None:
         video.start(start)
     now = 0.0
-    interrupted = False
-    try:
-        while not (stop is not None and stop.is_set()):
+    interrupted = threading.Event()
+    with _sigint_sets(interrupted):
+        while not (interrupted.is_set() or (stop is not None and stop.is_set())):
             if video is not None:
                 got = video.read(pace=pace)
                 if got is None:
@@ -772,15 +790,13 @@ def run_live(
                     wait(poll_interval)
                 else:
                     time.sleep(poll_interval)
-    except KeyboardInterrupt:
-        interrupted = True  # Ctrl-C ends a live session normally: what was perceived is kept
     if live.body is not None and video is not None:
         live.poll(now)  # the stream's last frames
     live.finish()
     wall = time.perf_counter() - start
     frames = video.n_read - video.n_skipped if video is not None else 0
     out = {"wall_s": wall, "session_s": now, "fps": frames / wall if wall > 0 and frames else None,
-           "interrupted": interrupted, **live.stats()}  # fmt: skip
+           "interrupted": interrupted.is_set(), **live.stats()}  # fmt: skip
     if video is not None:
         out["video_frames_skipped"] = video.n_skipped
     return out

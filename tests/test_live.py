@@ -459,3 +459,33 @@ def test_perceive_skeleton_stdin_replays_a_recording(tmp_path):
     want = ["ABCDEFGHIJ"[s] if s >= 0 else None for s in doc["states"]]
     assert [by_t.get(round(t, 3), "missing") for t in doc["t"]] == want
     assert sum(s is not None for s in want) > 20
+
+
+@pytest.mark.skipif(os.name != "posix", reason="sends SIGINT")
+def test_ctrl_c_ends_a_live_session_normally(tmp_path):
+    # A skeleton stream over UDP, then Ctrl-C: the session stops between polls, flushes its steps, prints the
+    # summary and exits 0.
+    import signal
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "seamless_sim", "perceive", "--skeleton-udp", "127.0.0.1:0",
+                             "--jsonl"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    try:
+        line = _deadline(proc.stderr.readline, 120).decode()
+        port = int(line.rsplit(":", 1)[1])
+        seq = _skeleton(30)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as out:
+            for k in range(len(seq)):
+                out.sendto(format_skeleton_message(seq.t[k], seq.xyz[k], seq.tracked[k]), ("127.0.0.1", port))
+                time.sleep(1 / 60)
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err.decode()
+    last = json.loads(out.decode().splitlines()[-1])
+    assert last["live"]["interrupted"] is True
+    assert last["live"]["skeleton"]["accepted"] == len(seq)
+    assert last["summary"]["steps"] >= 30 and last["summary"]["body_valid_share"] > 0.5

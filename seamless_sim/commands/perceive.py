@@ -505,6 +505,8 @@ def _live_line(result: dict[str, Any]) -> str:
             f"skeleton: {sk['received']} received, {sk['accepted']} used, {sk['malformed']} malformed, "
             f"{sk['out_of_order']} out of order, {sk['late']} late, {sk['gap_frames']} missing"
         )
+    if result.get("interrupted"):
+        parts.append("stopped by Ctrl-C")
     return "live: " + "; ".join(parts)
 
 
