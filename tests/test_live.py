@@ -469,8 +469,8 @@ def test_ctrl_c_ends_a_live_session_normally(tmp_path):
     import subprocess
     import sys
 
-    proc = subprocess.Popen([sys.executable, "-m", "seamless_sim", "perceive", "--skeleton-udp", "127.0.0.1:0",
-                             "--jsonl"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    cmd = [sys.executable, "-m", "seamless_sim", "perceive", "--skeleton-udp", "127.0.0.1:0", "--jsonl"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         line = _deadline(proc.stderr.readline, 120).decode()
         port = int(line.rsplit(":", 1)[1])
