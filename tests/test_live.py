@@ -405,6 +405,15 @@ def test_perceive_live_usage_errors(tmp_path, capsys, monkeypatch, argv, match):
     assert match in err, err
 
 
+def test_perceive_skeleton_udp_port_in_use(capsys):
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as busy:
+        busy.bind(("127.0.0.1", 0))
+        port = busy.getsockname()[1]
+        code, out, err = _cli_lines(capsys, ["perceive", "--skeleton-udp", f"127.0.0.1:{port}"])
+    assert code == cli.EXIT_ERROR and err.count("\n") == 1, err
+    assert f"--skeleton-udp 127.0.0.1:{port}: cannot listen there (Address already in use)" in err
+
+
 @pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes")
 def test_perceive_live_refuses_a_fifo(tmp_path, capsys):
     fifo = tmp_path / "cam.mp4"

@@ -417,7 +417,13 @@ def _run_live(args: argparse.Namespace) -> int:
                 host, port = lv.parse_address(args.skeleton_udp)
             except PerceptionError as exc:
                 raise InvalidInputError(f"--skeleton-udp: {exc}") from None
-            source = lv.UdpSkeletonSource(host, port)
+            try:
+                source = lv.UdpSkeletonSource(host, port)
+            except OSError as exc:  # in use, not an address of this machine, unknown host name
+                reason = exc.strerror or str(exc)
+                raise InvalidInputError(
+                    f"--skeleton-udp {args.skeleton_udp}: cannot listen there ({reason})"
+                ) from None
             bound = source.address
             print(f"listening for skeleton datagrams on {bound[0]}:{bound[1]}", file=sys.stderr, flush=True)
         elif args.skeleton_stdin:
