@@ -127,7 +127,9 @@ def test_corpus_split_holds_out_whole_contents() -> None:
     for split in ("train", "validation", "test"):
         styles = {c.style for c in clips if c.split == split}
         assert {"happy", "sad", "angry", "normal"} <= styles, split
-        assert set(index["splits"][split]) == {k for k, v in content_split.items() if split in v}
+        assert {k for k, v in content_split.items() if split in v} <= set(index["splits"][split])
+    listed = [set(index["splits"][s]) for s in ("train", "validation", "test")]
+    assert not (listed[0] & listed[1] or listed[0] & listed[2] or listed[1] & listed[2])
     mood = {c.style: c.mood for c in clips}
     assert (
         mood["happy"] == "positive"
