@@ -1,4 +1,4 @@
-"""``seamless-sim perceive``: body-state and mood timeline of a skeleton recording (and a face stream)."""
+"""``seamless-sim perceive``: body-state and mood timeline of recordings, synthetic people or live input."""
 
 from __future__ import annotations
 
@@ -8,7 +8,10 @@ import logging
 from pathlib import Path
 from typing import Any
 
-HELP = "print (and optionally plot) the body-state and mood timeline of a recording or a synthetic person"
+HELP = (
+    "print (and optionally plot, or show in rerun) the body-state and mood timeline of a recording, a "
+    "synthetic person, or live: a camera, stream or video and a skeleton stream (docs/live_and_view.md)"
+)
 
 _log = logging.getLogger(__name__)
 
@@ -19,7 +22,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "file",
         nargs="?",
         type=Path,
-        help="skeleton recording: NTU RGB+D .skeleton, or the project's own .npz / .csv",
+        help="skeleton recording: NTU RGB+D .skeleton, Kinect V2 CSV, BVH, Azure Kinect / Orbbec body "
+        "tracking JSON, MediaPipe Pose JSON/CSV, or the project's own .npz / .csv",
     )
     parser.add_argument(
         "--face",
