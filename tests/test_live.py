@@ -9,6 +9,7 @@ import os
 import socket
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -498,3 +499,28 @@ def test_ctrl_c_ends_a_live_session_normally(tmp_path):
     assert last["live"]["interrupted"] is True
     assert last["live"]["skeleton"]["accepted"] == len(seq)
     assert last["summary"]["steps"] >= 30 and last["summary"]["body_valid_share"] > 0.5
+
+
+def test_perceive_live_reads_a_real_smile_as_positive(tmp_path, capsys):
+    # A real photograph (public domain, tests/data/faces) moving across a 640x480 frame, through the default
+    # real-camera checkpoint: searched at 320 px width, found in every frame, read as happy -> positive.
+    import cv2
+
+    face = cv2.imread(str(Path(__file__).parent / "data" / "faces" / "astronaut.png"), cv2.IMREAD_GRAYSCALE)
+    face = cv2.resize(face, (200, 200), interpolation=cv2.INTER_AREA)
+    video = tmp_path / "photo.avi"
+    w = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (640, 480))
+    for i in range(30):
+        frame = np.full((480, 640), 110, np.uint8)
+        x = 150 + 6 * i
+        frame[140:340, x : x + 200] = face
+        w.write(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR))
+    w.release()
+    code, out, err = _cli_lines(
+        capsys, ["perceive", "--live", str(video), "--as-fast-as-possible", "--jsonl"]
+    )
+    assert code == 0, err
+    records = [json.loads(line) for line in out.splitlines()]
+    last = records[-1]
+    assert last["live"]["faces_detected"] == 30 and last["summary"]["mood"] == "positive"
+    assert all(r["face"] is not None and int(np.argmax(r["face"])) == 3 for r in records[:-1])  # happy
