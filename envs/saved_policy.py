@@ -84,7 +84,8 @@ class SavedPolicy:
                 one_hot = np.zeros(entry["n"], dtype=np.float32)
                 index = int(value.reshape(-1)[0]) - entry.get("start", 0)
                 if not 0 <= index < entry["n"]:
-                    raise InvalidInputError(f"{self.source}: observation {key!r} = {value} outside Discrete({entry['n']})")
+                    raise InvalidInputError(f"{self.source}: observation {key!r} = {value} outside "
+                                            f"Discrete({entry['n']})")  # fmt: skip
                 one_hot[index] = 1.0
                 vec = one_hot
             else:
@@ -102,6 +103,7 @@ class SavedPolicy:
         return torch.from_numpy(np.concatenate(parts).astype(np.float32))[None]
 
     def __call__(self, obs: Mapping[str, Any], info: Mapping[str, Any] | None = None) -> Any:
+        """The deterministic action for one observation (``info`` is not used)."""
         import torch
 
         with torch.no_grad():
@@ -231,7 +233,8 @@ def _check_config(config: Any, where: str) -> dict[str, Any]:
     else:
         raise InvalidInputError(f"{where}: action type {action.get('type')!r} not Discrete or Box")
     if Path(config["weights"]).name != config["weights"]:
-        raise InvalidInputError(f"{where}: field 'weights' must name a file beside the config, got {config['weights']!r}")
+        raise InvalidInputError(f"{where}: field 'weights' must name a file beside the config, got "
+                                f"{config['weights']!r}")  # fmt: skip
     return config
 
 
@@ -268,8 +271,8 @@ def load_policy(path: str | Path) -> SavedPolicy:
     if weights.stat().st_size > _MAX_WEIGHTS_BYTES:
         raise InvalidInputError(f"{weights}: {weights.stat().st_size} bytes is too large for a policy")
     if _sha256(weights) != config["weights_sha256"]:
-        raise InvalidInputError(f"{path}: the weights in {path.parent / config['weights']} are not the ones this config "
-                                "was saved with (SHA-256 differs)")  # fmt: skip
+        raise InvalidInputError(f"{path}: the weights in {path.parent / config['weights']} are not the ones this "
+                                "config was saved with (SHA-256 differs)")  # fmt: skip
     try:
         state = torch.load(weights, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises UnpicklingError, RuntimeError, ... on foreign files

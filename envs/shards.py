@@ -9,7 +9,6 @@ exception or death into an exception in the caller.
 from __future__ import annotations
 
 import multiprocessing as mp
-import os
 import pickle
 import signal
 import time

@@ -122,8 +122,11 @@ def write_bytes(path: str | Path, data: bytes) -> Path:
 
 
 def user_data_dir(app: str = "seamless-sim") -> Path:
-    """Where commands write what they make when the user names no place: ``$XDG_DATA_HOME/APP``, else
-    ``~/.local/share/APP`` (the XDG base-directory rule; never inside the installed package). Not created here."""
+    """Where commands write what they make when the user names no place (not created here).
+
+    ``$XDG_DATA_HOME/APP``, else ``~/.local/share/APP`` (the XDG base-directory rule); never inside the
+    installed package.
+    """
     base = os.environ.get("XDG_DATA_HOME", "")
     root = Path(base) if os.path.isabs(base) else Path.home() / ".local" / "share"  # a relative value is ignored
     return root / app

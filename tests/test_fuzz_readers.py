@@ -151,8 +151,12 @@ def test_arbitrary_bytes_give_a_sequence_or_the_projects_error(data, kind):
     _check(_write(kind, data))
 
 
+_MUTATED = test_mutated_files_give_a_sequence_or_the_projects_error_naming_the_file
+
+
 # ---------------------------------------------------------------------------- what a format forbids
-_DIGITS = {"arabic": str.maketrans("0123456789", "٠١٢٣٤٥٦٧٨٩"), "fullwidth": str.maketrans("0123456789", "０１２３４５６７８９")}
+_DIGITS = {"arabic": str.maketrans("0123456789", "٠١٢٣٤٥٦٧٨٩"),
+           "fullwidth": str.maketrans("0123456789", "０１２３４５６７８９")}  # fmt: skip
 
 
 def _odd_count(n: int, style: str) -> str:
@@ -204,7 +208,8 @@ def test_read_faces_on_generated_npz_arrays():
     arrays = st.fixed_dictionaries({}, optional={
         "format": st.sampled_from([np.array(FORMAT_NAME), np.array("other"), np.array(3)]),
         "version": st.sampled_from([np.array(FORMAT_VERSION), np.array(99), np.array("1")]),
-        "t": st.sampled_from([np.arange(3) / 10.0, np.array([0.0, 0.0, 0.1]), np.array([np.nan, 1, 2]), np.zeros((3, 2))]),
+        "t": st.sampled_from([np.arange(3) / 10.0, np.array([0.0, 0.0, 0.1]), np.array([np.nan, 1, 2]),
+                              np.zeros((3, 2))]),
         "detected": st.sampled_from([np.ones(3, bool), np.ones(2, bool), np.array([1, 0, 2])]),
         "images": st.sampled_from([np.zeros((3, 48, 48), np.uint8), np.zeros((3, 48, 40), np.uint8),
                                    np.zeros((3, 48, 48), np.float64)]),
@@ -276,7 +281,7 @@ def test_the_suite_catches_an_error_that_does_not_name_the_file(monkeypatch):
             raise MalformedInputError(str(exc).replace(str(path), "input")) from None
 
     monkeypatch.setattr(skeleton, "read_ntu_skeleton", nameless)
-    assert _fails(lambda: test_mutated_files_give_a_sequence_or_the_projects_error_naming_the_file(".skeleton", NO_SHRINK))
+    assert _fails(lambda: _MUTATED(".skeleton", NO_SHRINK))
 
 
 def test_the_suite_catches_a_bare_exception_escaping_a_reader(monkeypatch):
@@ -291,7 +296,7 @@ def test_the_suite_catches_a_bare_exception_escaping_a_reader(monkeypatch):
         return seq
 
     monkeypatch.setattr(skeleton, "_read_csv", crashing)
-    assert _fails(lambda: test_mutated_files_give_a_sequence_or_the_projects_error_naming_the_file("own.csv", NO_SHRINK))
+    assert _fails(lambda: _MUTATED("own.csv", NO_SHRINK))
 
 
 def test_the_suite_catches_a_reader_that_hangs(monkeypatch):

@@ -36,7 +36,8 @@ class _Marker:
 def _evil_data(marker: Path, data: dict | None = None) -> bytes:
     """An SB3 ``data`` member whose serialised field runs code when SB3 deserialises it (cloudpickle = pickle)."""
     data = dict(data or {})
-    data["evil"] = {":type:": "<class 'object'>", ":serialized:": base64.b64encode(pickle.dumps(_Marker(marker))).decode()}
+    payload = base64.b64encode(pickle.dumps(_Marker(marker))).decode()
+    data["evil"] = {":type:": "<class 'object'>", ":serialized:": payload}
     return json.dumps(data).encode()
 
 

@@ -24,9 +24,9 @@ import numpy as np
 from gymnasium import spaces
 
 from envs.episode import EpisodeResult, EpisodeSpec
+from envs.errors import EnvError
 from envs.guessing_game_joint_v0 import ACTION_JOINTS
 from envs.guessing_game_v0 import GameConfig
-from envs.errors import EnvError
 from envs.person import PersonTraitRanges, sample_traits
 from envs.policies import PICKLE_RISK, make_policy
 from envs.recording import record_episode

@@ -15,10 +15,9 @@ DEFAULT_NAME = "ik_left.pt"  # the file name of the shipped left-arm weights, in
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the command's arguments (defaults: the shipped weights' settings)."""
-    from seamless_sim.ik.train import TrainConfig
-
     from perception.io import user_data_dir
     from seamless_sim.ik.model import NetConfig
+    from seamless_sim.ik.train import TrainConfig
 
     t, n = TrainConfig(), NetConfig()
     parser.add_argument("--out", default=None,
