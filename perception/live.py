@@ -41,6 +41,7 @@ __all__ = [
     "LineSkeletonSource",
     "SkeletonChannel",
     "SkeletonMessage",
+    "SkeletonStats",
     "UdpSkeletonSource",
     "VideoSource",
     "format_skeleton_message",

@@ -167,3 +167,18 @@ def test_rollout_replay_draws_the_person_with_the_perception_view(tmp_path):
     assert len(t) > 10 and all(len(j) >= 20 for j in joints)  # the synthetic person is (nearly) fully tracked
     _, tri = _series(chunks, "/world/person/triangle", "LineStrips3D:strips")
     assert len(tri) > 10
+
+
+def test_public_names_import():
+    import perception.live
+    import perception.view
+
+    for module in (perception.live, perception.view):
+        missing = [n for n in module.__all__ if not hasattr(module, n)]
+        assert not missing, (module.__name__, missing)
+        public = {
+            n
+            for n, v in vars(module).items()
+            if not n.startswith("_") and getattr(v, "__module__", "") == module.__name__
+        }
+        assert public <= set(module.__all__), (module.__name__, sorted(public - set(module.__all__)))
