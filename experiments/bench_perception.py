@@ -56,7 +56,7 @@ def best_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
 def bench_pipeline(args: argparse.Namespace) -> dict[str, Any]:
     import numpy as np
 
-    from perception.mood import MoodHMM
+    from perception.hmm import MoodHMM
     from perception.states import BodyStateTracker, body_states
     from perception.synthetic.person import SyntheticPerson
 
@@ -195,7 +195,7 @@ def bench_viterbi(args: argparse.Namespace) -> dict[str, Any]:
     from hmmlearn.hmm import CategoricalHMM
 
     import hmmlearn
-    from perception.mood import MoodHMM
+    from perception.hmm import MoodHMM
 
     rng = np.random.default_rng(args.seed)
     a = np.array([[0.95, 0.05], [0.1, 0.9]])

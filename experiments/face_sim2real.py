@@ -44,7 +44,7 @@ from envs.rollout import wilson_interval  # noqa: E402
 from perception.estimator import MoodEstimator  # noqa: E402
 from perception.face import FaceClassifier  # noqa: E402
 from perception.io import write_text  # noqa: E402
-from perception.mood import MoodHMM  # noqa: E402
+from perception.hmm import MoodHMM  # noqa: E402
 from perception.states import body_states  # noqa: E402
 from perception.synthetic.person import SyntheticPerson  # noqa: E402
 from perception.synthetic import RealFaceBank  # noqa: E402

@@ -59,7 +59,7 @@ from tqdm import tqdm  # noqa: E402
 
 from perception.estimator import MoodEstimate, MoodEstimator  # noqa: E402
 from perception.face import FaceClassifier  # noqa: E402
-from perception.mood import MoodFusionHMM, MoodHMM  # noqa: E402
+from perception.hmm import MoodFusionHMM, MoodHMM  # noqa: E402
 from perception.states import BodyStates, body_states  # noqa: E402
 from perception.synthetic.person import SyntheticPerson  # noqa: E402
 from perception.thesis import NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS  # noqa: E402

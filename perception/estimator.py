@@ -123,12 +123,12 @@ class MoodEstimator:
     """Mood from a skeleton stream and a face stream (how the streams are lined up: docs/mood.md, "The estimator").
 
     Args:
-        hmm: The mood model, a :class:`~perception.mood.MoodHMM` or a
-            :class:`~perception.mood.MoodFusionHMM`; default the ``model``'s with its default parameters.
+        hmm: The mood model, a :class:`~perception.hmm.MoodHMM` or a
+            :class:`~perception.hmm.MoodFusionHMM`; default the ``model``'s with its default parameters.
         classifier: Reads the face images (a :class:`FaceScorer`, e.g. a ``FaceClassifier``); None loads the
             shipped real-camera checkpoint on first need.
-        model: ``"thesis"`` (default: :class:`~perception.mood.MoodHMM`, face -> transitions, Eq. 3-5..3-8)
-            or ``"fusion"`` (:class:`~perception.mood.MoodFusionHMM`, face as a second observation); must
+        model: ``"thesis"`` (default: :class:`~perception.hmm.MoodHMM`, face -> transitions, Eq. 3-5..3-8)
+            or ``"fusion"`` (:class:`~perception.hmm.MoodFusionHMM`, face as a second observation); must
             agree with ``hmm`` when both are given.
         use_body: Use the body states (False: face only).
         use_face: Use the face (False: body only, with ``fallback_transitions``).

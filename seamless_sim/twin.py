@@ -12,7 +12,7 @@ import numpy as np
 
 from seamless_sim import assets, gl, robot
 from seamless_sim.errors import InvalidInputError, NotFoundError, SeamlessError
-from seamless_sim.profiles import min_jerk
+from perception.profiles import MIN_JERK_PEAK_SPEED, min_jerk
 
 gl.select_backend()
 import mujoco  # noqa: E402  (after the GL backend is chosen)
@@ -273,9 +273,9 @@ class Twin:
         idx, goal = self._parse(targets, named)
         goal = self._check_values(idx, goal, clip=False)
         start = self.targets[idx]
-        # A minimum-jerk move peaks at 1.875 x its mean speed: stretch it so that no joint's peak exceeds its
-        # servo's setpoint rate limit, or the servo would lag behind the path.
-        fastest = 1.875 * np.abs(goal - start) / self.slew_limit[idx]
+        # A minimum-jerk move peaks at MIN_JERK_PEAK_SPEED x its mean speed: stretch it so that no joint's peak
+        # exceeds its servo's setpoint rate limit, or the servo would lag behind the path.
+        fastest = MIN_JERK_PEAK_SPEED * np.abs(goal - start) / self.slew_limit[idx]
         duration = max(duration, float(fastest.max(initial=0.0)))
         n = max(1, int(math.ceil(duration / self.dt - 1e-9)))
         names = [self.joint_names[i] for i in idx]

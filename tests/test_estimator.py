@@ -6,7 +6,7 @@ import pytest
 
 from perception.errors import MalformedInputError
 from perception.estimator import MoodEstimate, MoodEstimator, face_rows
-from perception.mood import MISSING, MoodFusionHMM, MoodHMM
+from perception.hmm import MISSING, MoodFusionHMM, MoodHMM
 from perception.states import body_states
 from perception.streams.face import FaceSequence
 from perception.synthetic.person import SyntheticPerson, mood_timeline

@@ -7,7 +7,7 @@ from envs.errors import EnvError
 from envs.game import NO_MOOD, NO_STATE, Arm, Ball, GameConfig, Scoreboard, Senses, Trajectory
 from perception.estimator import MoodEstimate
 from perception.thesis import BODY_STATES, MOODS
-from seamless_sim.profiles import MIN_JERK_PEAK_SPEED
+from perception.profiles import MIN_JERK_PEAK_SPEED
 from seamless_sim.twin import Twin
 
 

@@ -135,7 +135,9 @@ def test_trajectory_respects_limits_speeds_and_starts_and_ends_home(executed):
         np.testing.assert_array_equal(q[0], 0.0)
         np.testing.assert_array_equal(q[-1], 0.0)
         speed = np.abs(np.diff(q, axis=0)) * cfg.control_rate
-        slew = G._slew_limits()
+        from seamless_sim.gestures.plan import _slew_limits
+
+        slew = _slew_limits()
         loop = (plan.segment[1:] == 1) & (plan.segment[:-1] == 1)
         assert (speed[loop] <= cfg.speed_margin * slew * (1 + 1e-6)).all()
         assert (speed[~loop] <= max(cfg.lead_speed_margin, cfg.speed_margin) * slew * (1 + 1e-6)).all()

@@ -5,7 +5,7 @@ import pytest
 
 from perception import thesis
 from perception.errors import MalformedInputError
-from perception.mood import (
+from perception.hmm import (
     MISSING,
     DiscreteHMM,
     MoodFusionHMM,

@@ -7,7 +7,7 @@ import numpy as np
 from envs.physics import control_start_times
 from perception.thesis import STATE_PERIOD
 from seamless_sim import motions
-from seamless_sim.profiles import MIN_JERK_PEAK_SPEED, min_jerk
+from perception.profiles import MIN_JERK_PEAK_SPEED, min_jerk
 from seamless_sim.twin import Twin
 
 __all__ = ["Arm", "Trajectory"]

@@ -121,6 +121,29 @@ def _p(x: float, y: float) -> tuple[int, int]:
     return round(x * _ONE), round(y * _ONE)
 
 
+class _Box:
+    """A face box on the canvas: ``(cx, cy)`` centre and side ``s`` [px]; face-box units span [-0.5, 0.5]."""
+
+    def __init__(self, box: tuple[float, float, float]) -> None:
+        self.cx, self.cy, self.s = box
+
+    def x(self, u: float) -> float:
+        """Face-box units -> canvas px (horizontal)."""
+        return self.cx + u * self.s
+
+    def y(self, v: float) -> float:
+        """Face-box units -> canvas px (vertical)."""
+        return self.cy + v * self.s
+
+    def length(self, d: float) -> int:
+        """A length in face-box units -> shifted px."""
+        return max(round(d * self.s * _ONE), 1)
+
+    def thickness(self, d: float) -> int:
+        """A line thickness in face-box units -> integer px (no shift)."""
+        return max(round(d * self.s), 1)
+
+
 def _draw_face(
     canvas: np.ndarray,
     box: tuple[float, float, float],
@@ -134,34 +157,28 @@ def _draw_face(
         canvas: Grey image (H, W) uint8.
         box: Face box ``(cx, cy, s)``: centre and side [px of canvas]; the oval spans about 0.84 s x 1.1 s.
         traits: The person.
-        expr: Expression parameters (8,), see ``_PARAM_NAMES``.
+        expr: Expression parameters (8,), see ``PARAM_NAMES``.
         eye_open_scale: Blink factor in [0, 1].
     """
+    brow_raise, brow_tilt, eye_open, mouth_curve, mouth_open, mouth_width, wrinkle, cheek = expr
+    b = _Box(box)
+    _draw_head(canvas, b, traits)
+    ex, ey = 0.165 * traits.eye_spacing, -0.06
+    _draw_eyes(canvas, b, traits, ex, ey, eye_open, eye_open_scale)
+    _draw_brows(canvas, b, traits, ex, ey, brow_raise, brow_tilt)
+    _draw_nose(canvas, b, traits, ey, wrinkle)
+    if cheek > 0.05:
+        _draw_cheeks(canvas, b, traits, cheek)
+    _draw_mouth(canvas, b, traits, mouth_curve, mouth_open, mouth_width, wrinkle)
+
+
+def _draw_head(canvas: np.ndarray, b: _Box, traits: FaceTraits) -> None:
+    """Hair: an oval around the whole head; the face (skin) oval spans hair line to chin inside it."""
     import cv2
 
-    cx, cy, s = box
-    brow_raise, brow_tilt, eye_open, mouth_curve, mouth_open, mouth_width, wrinkle, cheek = expr
-    skin = int(round(traits.skin))
-    hair = int(round(traits.hair))
-    aa = cv2.LINE_AA
-    dark = max(int(traits.skin * 0.25), 0)
-    mid = int(traits.skin * 0.6)
-
-    def X(u: float) -> float:  # face-box units -> canvas px (u, v in [-0.5, 0.5] across the box)
-        return cx + u * s
-
-    def Y(v: float) -> float:
-        return cy + v * s
-
-    def L(d: float) -> int:  # length in face-box units -> shifted px
-        return max(round(d * s * _ONE), 1)
-
-    def T(d: float) -> int:  # line thickness (integer px, no shift)
-        return max(round(d * s), 1)
-
+    skin, hair, aa = int(round(traits.skin)), int(round(traits.hair)), cv2.LINE_AA
+    X, Y, L = b.x, b.y, b.length
     fw, fh = 0.42 * traits.face_width, 0.56 * traits.face_height
-    # Hair: a bigger dark oval behind the top of the head, then the face oval over it.
-    # Hair: an oval around the whole head; the face (skin) oval spans hair line to chin inside it.
     chin = 0.04 + fh
     top = -0.31 + traits.hair_line
     cv2.ellipse(canvas, _p(X(0), Y(0.0)), (L(fw * 1.1), L(fh * 1.06)), 0, 180, 360, hair, -1, aa, _SHIFT)
@@ -170,17 +187,22 @@ def _draw_face(
         canvas, _p(X(0), Y((top + chin) / 2)), (L(fw), L((chin - top) / 2)), 0, 0, 360, skin, -1, aa, _SHIFT
     )
 
-    # Eye sockets: a soft darker band that also gives the Haar cascade its eye/cheek contrast.
-    ex = 0.165 * traits.eye_spacing
-    ey = -0.06
+
+def _draw_eyes(canvas: np.ndarray, b: _Box, traits: FaceTraits, ex: float, ey: float, eye_open: float,
+               blink: float) -> None:  # fmt: skip
+    """Eye sockets (a soft darker band: the Haar cascade's eye/cheek contrast), whites and pupils."""
+    import cv2
+
+    aa, X, Y, L = cv2.LINE_AA, b.x, b.y, b.length
+    dark = max(int(traits.skin * 0.25), 0)
     esz = 0.075 * traits.eye_size
     sock = int(traits.skin * 0.82)
     for sx in (-1, 1):
         cv2.ellipse(
             canvas, _p(X(sx * ex), Y(ey)), (L(esz * 1.5), L(esz * 0.95)), 0, 0, 360, sock, -1, aa, _SHIFT
         )
-    # Eyes: white of the eye and pupil; height follows eye_open (and blinks).
-    open_h = max(esz * 0.55 * eye_open * eye_open_scale, 0.004)
+    # Height of the white follows eye_open (and blinks).
+    open_h = max(esz * 0.55 * eye_open * blink, 0.004)
     white = min(int(traits.skin * 0.35 + 150), 255)
     for sx in (-1, 1):
         c = _p(X(sx * ex), Y(ey))
@@ -188,15 +210,27 @@ def _draw_face(
         pr = min(esz * 0.5, open_h)
         cv2.circle(canvas, c, L(pr), dark, -1, aa, _SHIFT)
 
-    # Brows: inner ends move down with brow_tilt (> 0: angry), both ends with brow_raise.
+
+def _draw_brows(canvas: np.ndarray, b: _Box, traits: FaceTraits, ex: float, ey: float, brow_raise: float,
+                brow_tilt: float) -> None:  # fmt: skip
+    """Brows: inner ends move down with ``brow_tilt`` (> 0: angry), both ends with ``brow_raise``."""
+    import cv2
+
+    hair, X, Y = int(round(traits.hair)), b.x, b.y
     by = ey - 0.105 - 0.075 * brow_raise
-    bt = T(0.035 * traits.brow_thickness)
+    bt = b.thickness(0.035 * traits.brow_thickness)
     for sx in (-1, 1):
         inner = (X(sx * (ex - 0.075)), Y(by + 0.055 * brow_tilt))
         outer = (X(sx * (ex + 0.085)), Y(by - 0.01 * brow_tilt))
-        cv2.line(canvas, _p(*inner), _p(*outer), hair, bt, aa, _SHIFT)
+        cv2.line(canvas, _p(*inner), _p(*outer), hair, bt, cv2.LINE_AA, _SHIFT)
 
-    # Nose: bridge shadow and nostrils.
+
+def _draw_nose(canvas: np.ndarray, b: _Box, traits: FaceTraits, ey: float, wrinkle: float) -> None:
+    """Nose: bridge shadow and nostrils; disgust's wrinkles beside it."""
+    import cv2
+
+    aa, X, Y, L, T = cv2.LINE_AA, b.x, b.y, b.length, b.thickness
+    mid = int(traits.skin * 0.6)
     cv2.line(canvas, _p(X(0.03), Y(ey + 0.04)), _p(X(0.035), Y(0.12)), mid, T(0.018), aa, _SHIFT)
     for sx in (-1, 1):
         cv2.circle(canvas, _p(X(sx * 0.035), Y(0.14)), L(0.018), mid, -1, aa, _SHIFT)
@@ -205,36 +239,36 @@ def _draw_face(
         g = int(traits.skin * (1 - 0.3 * min(wrinkle, 1.0)))
         for sx in (-1, 1):
             for k in (0, 1):
-                a = (X(sx * (0.055 + 0.02 * k)), Y(0.02 + 0.035 * k))
-                b = (X(sx * (0.1 + 0.02 * k)), Y(0.05 + 0.035 * k))
-                cv2.line(canvas, _p(*a), _p(*b), g, wt, aa, _SHIFT)
+                p0 = (X(sx * (0.055 + 0.02 * k)), Y(0.02 + 0.035 * k))
+                p1 = (X(sx * (0.1 + 0.02 * k)), Y(0.05 + 0.035 * k))
+                cv2.line(canvas, _p(*p0), _p(*p1), g, wt, aa, _SHIFT)
 
-    # Cheek/smile lines.
-    if cheek > 0.05:
-        g = int(traits.skin * (1 - 0.25 * min(cheek, 1.0)))
-        for sx in (-1, 1):
-            cv2.ellipse(
-                canvas,
-                _p(X(sx * 0.17), Y(0.2)),
-                (L(0.06), L(0.1)),
-                0,
-                90 - sx * 70,
-                90 + sx * 10,
-                g,
-                T(0.015),
-                aa,
-                _SHIFT,
-            )
 
-    # Mouth: upper and lower lip curves between the corners; the opening between them is filled dark.
+def _draw_cheeks(canvas: np.ndarray, b: _Box, traits: FaceTraits, cheek: float) -> None:
+    """Cheek/smile lines."""
+    import cv2
+
+    g = int(traits.skin * (1 - 0.25 * min(cheek, 1.0)))
+    for sx in (-1, 1):
+        cv2.ellipse(canvas, _p(b.x(sx * 0.17), b.y(0.2)), (b.length(0.06), b.length(0.1)), 0, 90 - sx * 70,
+                    90 + sx * 10, g, b.thickness(0.015), cv2.LINE_AA, _SHIFT)  # fmt: skip
+
+
+def _draw_mouth(canvas: np.ndarray, b: _Box, traits: FaceTraits, mouth_curve: float, mouth_open: float,
+                mouth_width: float, wrinkle: float) -> None:  # fmt: skip
+    """Mouth: upper and lower lip curves between the corners; the opening between them is filled dark."""
+    import cv2
+
+    aa, s, T = cv2.LINE_AA, b.s, b.thickness
+    dark = max(int(traits.skin * 0.25), 0)
     my = 0.29 + traits.mouth_y
     mw = 0.13 * mouth_width
     curve = 0.075 * mouth_curve  # corner lift (+ up)
     asym = 0.05 * wrinkle  # disgust: right corner raised, left lowered
     gap = 0.13 * mouth_open
     u = _MOUTH_U
-    base = Y(my) - curve * s * _MOUTH_U2 + asym * s * u  # corners lifted by `curve`, centre at my
-    xs = X(0) + u * mw * s
+    base = b.y(my) - curve * s * _MOUTH_U2 + asym * s * u  # corners lifted by `curve`, centre at my
+    xs = b.x(0) + u * mw * s
     upper = base - gap * s * 0.35 * _MOUTH_1MU2
     lower = base + gap * s * 0.65 * _MOUTH_1MU2
     # Upper lip left to right, then lower lip right to left, in shifted px (rounding is per coordinate, so

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from perception.profiles import MIN_JERK_PEAK_SPEED, min_jerk
 from perception.synthetic.anatomy import (
     DY_NORMAL_MARGIN,
     BodyGeometry,
@@ -21,7 +22,7 @@ from perception.synthetic.anatomy import (
 )
 from perception.thesis import BODY_STATE_TABLE, KINECT_FPS, RAISED_DY_MIN
 
-__all__ = ["HandMotion", "Segment", "min_jerk"]
+__all__ = ["HandMotion", "Segment"]
 
 _FPS = KINECT_FPS
 
@@ -51,12 +52,6 @@ _SLOW_TRAVEL_SPEED = 0.1  # [m/s] mean travel speed into the low-speed gestures 
 _SLOW_TRAVEL_MAX = 0.3  # [m] longest travel into A and C (they start where the hands are)
 _FADE = 0.15  # [s] old oscillation fade-out / new fade-in
 _STILL_SWAY = 0.004  # [m] hand sway amplitude while still
-
-
-def min_jerk(s: np.ndarray) -> np.ndarray:
-    """Minimum-jerk time scaling ``10 s^3 - 15 s^4 + 6 s^5`` of a phase ``s`` (clipped to [0, 1])."""
-    s = np.clip(s, 0.0, 1.0)
-    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
 
 
 @dataclass
@@ -172,7 +167,7 @@ class HandMotion:
         arc = np.arccos(np.clip((start_dir * target_dir).sum(-1), -1.0, 1.0)) * 0.5 * (start_d + target_d)
         travel = float(np.hypot(arc, target_d - start_d).max())
         t_move = float(np.clip(_TRANSITION[0] + _TRANSITION_PER_M * travel, *_TRANSITION))
-        t_move = t_reach = max(t_move, 1.875 * travel / _TRANSITION_PEAK_SPEED)  # min-jerk peak = 1.875 mean
+        t_move = t_reach = max(t_move, MIN_JERK_PEAK_SPEED * travel / _TRANSITION_PEAK_SPEED)
         d_change = float(np.abs(target_d - start_d).max())
         if slow and kind != "still":
             # A low-speed gesture drifts into place rather than jumping there.

@@ -33,7 +33,6 @@ from seamless_sim.gestures.plan import (
     InfeasibleGestureError,
     plan_gesture,
 )
-from seamless_sim.gestures.plan import _slew_limits as _slew_limits
 from seamless_sim.gestures.render import render_gesture, render_segments
 from seamless_sim.gestures.sampling import random_genome, symmetric_genome
 from seamless_sim.gestures.style import MOOD_STYLES, MoodStyle

@@ -29,7 +29,7 @@ from seamless_sim.gestures.genome import (
 )
 from seamless_sim.gestures.style import MOOD_STYLES, REST_EYES, MoodStyle
 from seamless_sim.ik import IKResult
-from seamless_sim.profiles import min_jerk
+from perception.profiles import MIN_JERK_PEAK_SPEED, min_jerk
 
 __all__ = ["GestureConfig", "GesturePlan", "InfeasibleGestureError", "plan_gesture"]
 
@@ -541,7 +541,7 @@ def _timeline(
     parts_eyes: list[np.ndarray] = []
 
     def add_move(a: np.ndarray, b: np.ndarray, seg: int, eyes_a: np.ndarray, eyes_b: np.ndarray) -> None:
-        peak = 1.875 * np.abs(b - a) / (cfg.lead_speed_margin * slew)
+        peak = MIN_JERK_PEAK_SPEED * np.abs(b - a) / (cfg.lead_speed_margin * slew)
         n = max(1, int(math.ceil(max(cfg.lead_min_duration, float(peak.max())) / dt - 1e-9)))
         s = min_jerk(np.arange(1, n + 1) / n)[:, None]
         parts_q.append(a + s * (b - a))

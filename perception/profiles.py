@@ -1,4 +1,4 @@
-"""Time-scaling profiles of point-to-point moves."""
+"""Time-scaling profiles of point-to-point moves: the robot's trajectories and the synthetic person's motion."""
 
 from __future__ import annotations
 
@@ -13,4 +13,4 @@ MIN_JERK_PEAK_SPEED = 1.875
 def min_jerk(s: np.ndarray) -> np.ndarray:
     """Minimum-jerk time scaling ``10 s^3 - 15 s^4 + 6 s^5`` of a phase ``s`` in [0, 1] (clipped)."""
     s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
-    return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
