@@ -101,8 +101,12 @@ def test_train_ppo_command_runs_briefly(tmp_path, capsys):
     record = json.loads((out / "ppo_record.json").read_text())
     assert record["timesteps"] >= 64 and record["config"]["teacher_threshold"] == 60.0
     assert record["imitation"]["steps"] == 64
-    assert (out / "ppo_game.zip").is_file() and (out / "imitation.zip").is_file()
-    assert "sb3:PPO:" in capsys.readouterr().out
+    assert (out / "ppo_game.json").is_file() and (out / "imitation.json").is_file()
+    printed = capsys.readouterr().out
+    assert f"--policy ppo:{out / 'ppo_game.json'}" in printed
+    # The printed command plays the policy (the safe format: no pickle).
+    assert cli.main(["rollout", "--policy", f"ppo:{out / 'ppo_game.json'}", "--episodes", "1", "--mode", "serial",
+                     "--face-scores", "--quiet", "--out", str(tmp_path / "eval")]) == 0  # fmt: skip
     assert cli.main(argv) == 2  # the folder holds a run: refused with one line, not overwritten
 
 

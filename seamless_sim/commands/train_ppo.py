@@ -10,9 +10,10 @@ from seamless_sim.errors import SeamlessError
 
 HELP = (
     "train a PPO agent (Stable-Baselines3, the [rl] extra) on the guessing game in the native vector env; by "
-    "default the policy first imitates the thesis' rule (ThesisPolicy at --teacher-threshold), then PPO continues. "
-    "Writes OUT/ppo_game.zip (play it with `seamless-sim rollout --policy sb3:PPO:OUT/ppo_game.zip`), the resume "
-    "point ppo_state.zip, imitation.zip, episodes.csv, ppo_curves.png and ppo_record.json"
+    "default the policy first imitates the thesis' rule (ThesisPolicy at --teacher-threshold), then PPO "
+    "continues. Writes OUT/ppo_game.json + .pt (the policy in the safe format: play it with `seamless-sim "
+    "rollout --policy ppo:OUT/ppo_game.json`), ppo_game.zip (SB3's own pickled file), the resume point "
+    "ppo_state.pt, imitation.json/.pt/.zip, episodes.csv, ppo_curves.png and ppo_record.json"
 )
 DEFAULT_OUT = Path("out/ppo")
 # The teacher's drop threshold [points]: the lowest at which ThesisPolicy still won every game on training
@@ -53,7 +54,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="teacher steps recorded, summed over the games")  # fmt: skip
     parser.add_argument("--imitation-epochs", type=int, default=d.imitation_epochs,
                         help="passes over the teacher's steps")  # fmt: skip
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (must not hold a run, unless --resume)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                        help="output folder (must not hold a run, unless --resume)")  # fmt: skip
     parser.add_argument("--resume", action="store_true", help="continue the run in --out from its resume point")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -84,5 +86,8 @@ def run(args: argparse.Namespace) -> int:
     decision = "n/a" if last["decision_time_mean_s"] is None else f"{last['decision_time_mean_s']:.1f} s"
     print(f"{record['timesteps']} PPO steps, {record['episodes']} episodes in {record['wall_s_this_call']:.0f} s; "
           f"last 200 episodes: success {success}, mean decision time {decision}")  # fmt: skip
-    print(f"wrote {args.out / 'ppo_game.zip'} (play it: seamless-sim rollout --policy sb3:PPO:{args.out / 'ppo_game.zip'})")
+    from envs.training import FINAL_POLICY
+
+    policy = args.out / FINAL_POLICY
+    print(f"wrote {policy} (play it: seamless-sim rollout --policy ppo:{policy})")
     return 0
