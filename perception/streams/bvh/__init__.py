@@ -9,7 +9,13 @@ structure with joint names as hints (:mod:`.structure`), runs forward kinematics
 
 from perception.streams.bvh.kinematics import forward_kinematics, joint_positions
 from perception.streams.bvh.parse import MAX_FRAMES, MAX_JOINTS, MAX_VALUES, BvhSkeleton, parse_bvh, read_bvh
-from perception.streams.bvh.reader import NOMINAL_STATURE, UNITS, BvhUnitsWarning, read_bvh_arrays
+from perception.streams.bvh.reader import (
+    NOMINAL_LEG,
+    NOMINAL_STATURE,
+    UNITS,
+    BvhUnitsWarning,
+    read_bvh_arrays,
+)
 from perception.streams.bvh.structure import ALIASES, Humanoid, Limb, find_humanoid
 
 __all__ = [
@@ -17,6 +23,7 @@ __all__ = [
     "MAX_FRAMES",
     "MAX_JOINTS",
     "MAX_VALUES",
+    "NOMINAL_LEG",
     "NOMINAL_STATURE",
     "UNITS",
     "BvhSkeleton",

@@ -14,13 +14,18 @@ from perception.streams.bvh.parse import BvhSkeleton, read_bvh
 from perception.streams.bvh.structure import Humanoid, Limb, find_humanoid
 from perception.thesis import KINECT_JOINTS
 
-__all__ = ["NOMINAL_PATH", "NOMINAL_STATURE", "UNITS", "BvhUnitsWarning", "read_bvh_arrays"]
+__all__ = ["NOMINAL_LEG", "NOMINAL_PATH", "NOMINAL_STATURE", "UNITS", "BvhUnitsWarning", "read_bvh_arrays"]
 
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": 0.0254}
 # Auto units: the hips-to-head path plus the hip-to-ankle path of an adult is 1.0..2.2 m; NOMINAL_PATH is that
-# path of a nominal adult of NOMINAL_STATURE standing height, used when no unit above fits.
+# path of a nominal adult of NOMINAL_STATURE standing height.
 _PATH_RANGE = (1.0, 2.2)
 NOMINAL_PATH = 1.45  # [m]
+# Scale without a unit (and height=): from the leg (hip-knee-ankle), the most constant length of real rigs
+# (0.77..0.88 m in the files of docs/body_sources_bvh.md, against 1.21..1.54 m for the path above, whose
+# spine and head joints sit differently in every rig). 0.85 m is 0.5 of the nominal stature (Winter's
+# segment table gives 0.49).
+NOMINAL_LEG = 0.85  # [m]
 NOMINAL_STATURE = 1.70  # [m]
 _HEIGHT_RANGE = (0.5, 2.5)  # [m] accepted for height=
 
@@ -40,9 +45,12 @@ def _up_chain(bvh: BvhSkeleton, child: int, ancestor: int) -> list[int]:
     return out[::-1]
 
 
-def _scale(where: str, raw_len: float, units: str | float, height: float | None) -> float:
-    """Factor from file units to metres (see :func:`read_bvh_arrays`); ``where`` is ``path:line``."""
-    if raw_len <= 0 or not math.isfinite(raw_len):
+def _scale(where: str, raw_len: float, raw_leg: float, units: str | float, height: float | None) -> float:
+    """Factor from file units to metres (see :func:`read_bvh_arrays`); ``where`` is ``path:line``.
+
+    ``raw_len`` (hips-to-head plus leg path) picks the unit; ``raw_leg`` (hip-knee-ankle) scales otherwise.
+    """
+    if raw_len <= 0 or raw_leg <= 0 or not math.isfinite(raw_len + raw_leg):
         raise MalformedInputError(f"{where}: the skeleton has no size (all spine and leg OFFSETs are zero)")
     if height is not None:
         if units != "auto":
@@ -55,7 +63,7 @@ def _scale(where: str, raw_len: float, units: str | float, height: float | None)
             raise PerceptionError(
                 f"height must be in [{_HEIGHT_RANGE[0]}, {_HEIGHT_RANGE[1]}] m, got {height!r}"
             )
-        return height * (NOMINAL_PATH / NOMINAL_STATURE) / raw_len
+        return height * (NOMINAL_LEG / NOMINAL_STATURE) / raw_leg
     if isinstance(units, str):
         if units in UNITS:
             return UNITS[units]
@@ -66,11 +74,11 @@ def _scale(where: str, raw_len: float, units: str | float, height: float | None)
         for s in UNITS.values():
             if _PATH_RANGE[0] <= raw_len * s <= _PATH_RANGE[1]:
                 return s
-        scale = NOMINAL_PATH / raw_len
+        scale = NOMINAL_LEG / raw_leg
         warnings.warn(
             f"{where}: the units are not m, cm, mm or inches (hips-to-head plus leg path {raw_len:.4g} "
-            f"file units); scaled by {scale:.6g} to a nominal {NOMINAL_STATURE} m adult; pass units= or "
-            "height= to override",
+            f"file units); scaled by {scale:.6g} to a nominal {NOMINAL_STATURE} m adult (hip to ankle "
+            f"{NOMINAL_LEG} m); pass units= or height= to override",
             BvhUnitsWarning,
             stacklevel=3,
         )
@@ -81,6 +89,28 @@ def _scale(where: str, raw_len: float, units: str | float, height: float | None)
     if not (math.isfinite(scale) and scale > 0):
         raise PerceptionError(f"units factor must be positive, got {units!r}")
     return scale
+
+
+# Proper rotations that take the file's up axis (+x, -x, +y, -y, +z, -z) to +y.
+_TO_Y_UP = {
+    (0, 1): np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+    (0, -1): np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+    (1, 1): np.eye(3),
+    (1, -1): np.diag([1.0, -1.0, -1.0]),
+    (2, 1): np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]),
+    (2, -1): np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]),
+}
+
+
+def _up_rotation(head: np.ndarray, pelvis: np.ndarray) -> np.ndarray:
+    """Rotation to y up: the file axis along which the head is, on average over the clip, above the pelvis.
+
+    Most BVH files are y up; exports from z-up tools (Blender, 3ds Max) are z up.
+    """
+    v = head - pelvis
+    v = (v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)).mean(axis=0)
+    a = int(np.argmax(np.abs(v)))
+    return _TO_Y_UP[(a, 1 if v[a] >= 0 else -1)]
 
 
 def _left_right(
@@ -158,8 +188,9 @@ def read_bvh_arrays(
     raw_len = _path_length(bvh, _up_chain(bvh, body.head, body.pelvis)) + _path_length(
         bvh, _up_chain(bvh, leg0.lower, leg0.upper)
     )
+    raw_leg = 0.5 * sum(_path_length(bvh, _up_chain(bvh, g.lower, g.upper)) for g in body.legs)
     where = f"{path}:{bvh.lines[0]}"  # the ROOT line, for errors about the whole skeleton
-    scale = _scale(where, raw_len, units, height)
+    scale = _scale(where, raw_len, raw_leg, units, height)
     # Positions of the joints the Kinect skeleton uses (and nothing else).
     want = {body.pelvis, body.neck, body.head, *body.spine}
     for limb in (*body.arms, *body.legs):
@@ -173,9 +204,12 @@ def read_bvh_arrays(
     n_f = bvh.motion.shape[0]
     bvh.motion = np.zeros((0, bvh.motion.shape[1]))  # not needed any more: free it before the outputs grow
     pos_a *= scale
+    up_rot = _up_rotation(pos_a[:, joints.index(body.head)], pos_a[:, joints.index(body.pelvis)])
+    pos_a = pos_a @ up_rot.T
+    rot_a = np.einsum("ij,fajk->faik", up_rot, rot_a)
     pos = {j: pos_a[:, i] for i, j in enumerate(joints)}
     ankle_rot = {j: rot_a[:, i] for i, j in enumerate(ankles)}
-    body_scale = (raw_len * scale) / NOMINAL_PATH
+    body_scale = (raw_leg * scale) / NOMINAL_LEG
     toe: dict[int, np.ndarray] = {}
     for leg in body.legs:
         if leg.end is not None:

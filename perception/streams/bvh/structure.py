@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +23,8 @@ ALIASES: dict[str, tuple[str, ...]] = {
     "twist": ("twist", "roll"),
     "middle": ("middle", "mid"),
     "thumb": ("thumb",),
+    "elbow": ("elbow", "forearm", "lowerarm", "lowarm", "radius"),
+    "knee": ("knee", "shin", "calf", "lowerleg", "lowleg", "tibia"),
     "left": ("left", "l"),
     "right": ("right", "r"),
 }
@@ -143,30 +145,90 @@ class _Tree:
         return float(np.linalg.norm(self.rest[b] - self.rest[a]))
 
 
-def _limb(tree: _Tree, start: int) -> Limb | None:
-    """Shoulder/elbow/wrist (hip/knee/ankle) of the limb beginning at ``start``.
+def _middle_named(names: list[str], chain: list[int]) -> int | None:
+    """Index in ``chain`` of the one inner joint whose name says elbow or knee (``LeftForeArm``, ``lknee``).
 
-    The middle joint joins the two longest adjacent bones of the chain (upper arm and forearm, thigh and
-    shin); twist bones are skipped.
+    A bare ``Leg`` (``LeftLeg``, ``mixamorig:RightLeg``) is the knee of the CMU, Mixamo and HumanIK rigs.
+    None where no joint, or more than one, is named so.
+    """
+    hits = []
+    for k in range(1, len(chain) - 1):
+        c = _canonical(names[chain[k]])
+        core = re.sub(r"^(left|right|l|r)|(left|right|l|r)$", "", c)
+        if _has(names[chain[k]], "elbow") or _has(names[chain[k]], "knee") or core == "leg":
+            hits.append(k)
+    return hits[0] if len(hits) == 1 else None
+
+
+def _limb_options(tree: _Tree, start: int) -> tuple[list[Limb], bool]:
+    """Readings of the limb beginning at ``start`` (shoulder/elbow/wrist or hip/knee/ankle), best first.
+
+    The middle joint is the one a name calls elbow or knee if exactly one does; otherwise the joint that
+    joins the two longest adjacent bones of the chain (upper arm and forearm, thigh and shin), then the
+    other inner joints by the same measure (the caller may reject a reading, see :func:`_pair`). Twist bones
+    are skipped. Also whether a name chose the first reading.
     """
     names = tree.bvh.names
     chain = [j for j in tree.main_chain(start) if not _has(names[j], "twist")]
     if len(chain) < _MIN_LIMB:
-        return None
+        return [], False
     base = tree.bvh.parents[start]
     pts = [base, *chain]
     seg = [tree.seg(pts[k], pts[k + 1]) for k in range(len(chain))]  # seg[k]: into chain[k]
-    best, e = -1.0, -1
-    for k in range(1, len(chain) - 1):
-        score = min(seg[k], seg[k + 1])
-        if score > best * (1 + 1e-9):
-            best, e = score, k
-    if best <= 0:
-        return None
-    votes = sum(name_side(names[j]) for j in chain[: e + 2])
-    side = int(np.sign(votes))
-    end = chain[e + 2] if e + 2 < len(chain) else None
-    return Limb(tuple(chain), chain[e - 1], chain[e], chain[e + 1], end, side)
+    scored = [(min(seg[k], seg[k + 1]), -k, k) for k in range(1, len(chain) - 1)]
+    scored = [x for x in scored if x[0] > 0]
+    scored.sort(reverse=True)
+    order = [k for _, _, k in scored]
+    named = _middle_named(names, chain)
+    if named is not None and named in order:
+        order.remove(named)
+        order.insert(0, named)
+    out = []
+    for e in order:
+        votes = sum(name_side(names[j]) for j in chain[: e + 2])
+        side = int(np.sign(votes))
+        end = chain[e + 2] if e + 2 < len(chain) else None
+        out.append(Limb(tuple(chain), chain[e - 1], chain[e], chain[e + 1], end, side))
+    return out, bool(out) and named == order[0]
+
+
+def _mirror_side(a: str, b: str) -> int:
+    """+1 if joint name ``a`` is the left one of the pair ``a``/``b``, -1 if the right one, 0 if unknown.
+
+    The names must be the same but for one ``l``/``r`` (``left``/``right``) in the same place:
+    ``lshoulder``/``rshoulder``, ``hand.l``/``hand.r``.
+    """
+    x, y = _bare(a).lower(), _bare(b).lower()
+    i = 0
+    while i < min(len(x), len(y)) and x[i] == y[i]:
+        i += 1
+    k = 0
+    while k < min(len(x), len(y)) - i and x[len(x) - 1 - k] == y[len(y) - 1 - k]:
+        k += 1
+    pair = (x[i : len(x) - k], y[i : len(y) - k])
+    return {("l", "r"): 1, ("r", "l"): -1, ("left", "right"): 1, ("right", "left"): -1}.get(pair, 0)
+
+
+def _sided(tree: _Tree, a: Limb, b: Limb) -> tuple[Limb, Limb]:
+    """The pair with sides from names that differ only by l/r where the names alone did not tell."""
+    if a.side * b.side == -1:
+        return a, b
+    names = tree.bvh.names
+    votes = sum(_mirror_side(names[x], names[y]) for x, y in zip(a.chain, b.chain, strict=False))
+    if votes == 0:
+        return a, b
+    s = int(np.sign(votes))
+    return replace(a, side=s), replace(b, side=-s)
+
+
+def _apart(tree: _Tree, a: Limb, b: Limb) -> bool:
+    """Whether the upper joints of two limbs are apart in the rest pose (not both at the midline).
+
+    The clavicles of a CMU rig (``LeftShoulder``, ``RightShoulder``) start at the same point; a shoulder
+    (hip) joint never coincides with its mirror image, so such a reading of the pair is wrong.
+    """
+    gap = float(np.linalg.norm(tree.rest[a.upper] - tree.rest[b.upper]))
+    return gap > 0.2 * min(tree.seg(a.upper, a.middle), tree.seg(b.upper, b.middle))
 
 
 def _dissimilarity(tree: _Tree, a: Limb, b: Limb) -> float:
@@ -179,20 +241,36 @@ def _dissimilarity(tree: _Tree, a: Limb, b: Limb) -> float:
 
 
 def _pair(tree: _Tree, starts: list[int]) -> tuple[tuple[Limb, Limb], list[int]] | None:
-    """The most mirror-like pair of limbs among children ``starts``, and the children left over."""
+    """The most mirror-like pair of limbs among children ``starts``, and the children left over.
+
+    Each limb is read as its best reading (see :func:`_limb_options`) unless the two upper joints of the
+    pair then coincide (clavicles read as shoulders) and names did not choose both; then the best reading
+    with the middle joint at the same place in both chains that keeps them apart is taken.
+    """
     tall = sorted((s for s in starts if tree.height[s] >= _MIN_LIMB), key=lambda s: -tree.height[s])
-    limbs = {s: _limb(tree, s) for s in tall[:_MAX_PAIR]}
-    cands = [(s, lb) for s, lb in limbs.items() if lb is not None]
+    options = {s: _limb_options(tree, s) for s in tall[:_MAX_PAIR]}
+    cands = [(s, op, named) for s, (op, named) in options.items() if op]
     best = None
     for i in range(len(cands)):
         for k in range(i + 1, len(cands)):
-            d = _dissimilarity(tree, cands[i][1], cands[k][1])
+            (sa, oa, na), (sb, ob, nb) = cands[i], cands[k]
+            a, b = oa[0], ob[0]
+            if not (na and nb) and not _apart(tree, a, b):
+                fixed = [
+                    (x, y)
+                    for x in oa[:3]
+                    for y in ob[:3]
+                    if x.chain.index(x.middle) == y.chain.index(y.middle) and _apart(tree, x, y)
+                ]
+                if fixed:
+                    a, b = fixed[0]
+            d = _dissimilarity(tree, a, b)
             if best is None or d < best[0]:
-                best = (d, cands[i], cands[k])
+                best = (d, (sa, a), (sb, b))
     if best is None:
         return None
     used = {best[1][0], best[2][0]}
-    return (best[1][1], best[2][1]), [s for s in starts if s not in used]
+    return _sided(tree, best[1][1], best[2][1]), [s for s in starts if s not in used]
 
 
 def _chest(tree: _Tree, start: int) -> tuple[int, tuple[Limb, Limb], int] | None:

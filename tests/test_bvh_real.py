@@ -1,0 +1,128 @@
+"""BVH from real motion-capture files: a CMU conversion, and the habits of real files found on other rigs.
+
+``tests/data/bvh/real/`` holds a few frames of a public CMU conversion (see its README). The other tests
+write small files by hand in the shape that real files showed: clavicles that start at one point and are
+longer than the forearm (CMU), a z-up world (Blender and MotionBuilder exports), all-lower-case ``l``/``r``
+names (MakeHuman rigs).
+"""
+
+from __future__ import annotations
+
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from perception import read_skeleton
+from perception.streams.bvh import BvhUnitsWarning, find_humanoid, parse_bvh
+from perception.streams.skeleton import JOINT_INDEX as J
+
+DATA = Path(__file__).parent / "data" / "bvh"
+CMU = DATA / "real" / "cmu_12_01_walk_5frames.bvh"
+
+
+def _dist(x: np.ndarray, a: str, b: str) -> np.ndarray:
+    return np.linalg.norm(x[:, J[a]] - x[:, J[b]], axis=-1)
+
+
+def _left_joints(path: Path) -> tuple[str, ...]:
+    """File joints of the left arm and leg (upper, middle, lower) as the structure search reads them."""
+    bvh = parse_bvh(path)
+    body = find_humanoid(bvh, path)
+    arm = next(a for a in body.arms if a.side == 1)
+    leg = next(g for g in body.legs if g.side == 1)
+    return tuple(bvh.names[j] for j in (arm.upper, arm.middle, arm.lower, leg.upper, leg.middle, leg.lower))
+
+
+def test_cmu_conversion_reads_as_an_adult() -> None:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        x = read_skeleton(CMU).xyz
+    assert [w.category for w in caught] == [BvhUnitsWarning]  # its unit is 1/0.45 inch
+    assert x.shape == (5, 25, 3)
+    # LeftShoulder (offset 0 from Spine1) is the clavicle; the clavicle (3.6) is longer than the forearm (2.7)
+    assert _left_joints(CMU) == ("LeftArm", "LeftForeArm", "LeftHand", "LeftUpLeg", "LeftLeg", "LeftFoot")
+    width = _dist(x, "ShoulderLeft", "ShoulderRight")
+    assert np.all((width > 0.25) & (width < 0.50))  # 0.46 m: this actor's LeftArm joints are 7.5 units apart
+    arm = _dist(x, "ShoulderLeft", "ElbowLeft") + _dist(x, "ElbowLeft", "WristLeft")
+    assert np.all((arm > 0.40) & (arm < 0.70))
+    leg = _dist(x, "HipLeft", "KneeLeft") + _dist(x, "KneeLeft", "AnkleLeft")
+    assert np.all((leg > 0.65) & (leg < 1.05))
+    assert np.all(x[:, J["Head"], 1] > x[:, J["Neck"], 1])
+    assert np.all(x[:, J["Neck"], 1] > x[:, J["SpineMid"], 1])
+
+
+def test_cmu_clavicles_found_without_names(tmp_path: Path) -> None:
+    # The same file with every joint renamed j0, j1, ...: the clavicles, which start at one point, cannot
+    # be the shoulders, so the arm is read one joint further out by its structure alone.
+    text = CMU.read_text()
+    names = re.findall(r"(?m)^\s*(?:ROOT|JOINT)\s+(\S+)", text)
+    count = iter(range(len(names)))
+    plain = re.sub(r"(?m)^(\s*(?:ROOT|JOINT)\s+)\S+", lambda m: f"{m.group(1)}j{next(count)}", text)
+    path = tmp_path / "cmu_plain.bvh"
+    path.write_text(plain)
+    bvh = parse_bvh(path)
+    body = find_humanoid(bvh, path)
+    uppers = {names[a.upper] for a in body.arms}
+    middles = {names[a.middle] for a in body.arms}
+    assert uppers == {"LeftArm", "RightArm"}
+    assert middles == {"LeftForeArm", "RightForeArm"}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BvhUnitsWarning)
+        x, x0 = read_skeleton(path).xyz, read_skeleton(CMU).xyz
+    # sides from the pose agree with the names; only the thumbs (named LThumb, RThumb) are now estimated
+    keep = [J[n] for n in J if not n.startswith("Thumb")]
+    np.testing.assert_allclose(x[:, keep], x0[:, keep], atol=1e-9)
+
+
+@pytest.mark.parametrize(("rot", "axis"), [("90 0 0", "+z"), ("-90 0 0", "-z"), ("0 0 -90", "+x")])
+def test_world_up_other_than_y(tmp_path: Path, rot: str, axis: str) -> None:
+    # A y-up file put under a root turned so that the body's up is another axis of the file: the same
+    # Kinect skeleton comes out (the sensor is placed relative to the actor).
+    src = DATA / "conventions" / "mixamo.bvh"
+    head, motion = src.read_text().split("MOTION", 1)
+    body = head.split("HIERARCHY", 1)[1].replace("ROOT ", "JOINT ", 1)
+    lines = motion.strip().splitlines()
+    frames = [f"{rot} {ln}" for ln in lines[2:]]
+    out = (
+        "HIERARCHY\nROOT World\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Xrotation Yrotation Zrotation\n"
+        + body
+        + "}\nMOTION\n"
+        + "\n".join(lines[:2] + frames)
+        + "\n"
+    )
+    path = tmp_path / f"up_{axis}.bvh"
+    path.write_text(out)
+    x, x0 = read_skeleton(path).xyz, read_skeleton(src).xyz
+    np.testing.assert_allclose(x, x0, atol=1e-6)
+    assert np.all(x[:, J["Head"], 1] > x[:, J["SpineBase"], 1] + 0.4)
+
+
+def test_lower_case_l_r_prefixes_give_the_sides(tmp_path: Path) -> None:
+    # MakeHuman-style names: lcollar/rcollar, lshoulder/rshoulder, lhip/rhip (one letter, no case change);
+    # which limb is left comes from the l/r that alone tells the pair apart, not from the pose.
+    src = DATA / "conventions" / "no_side_names.bvh"
+    rename = {
+        "j13": "lcollar", "j14": "lshoulder", "j15": "lelbow", "j16": "lhand",
+        "j17": "rcollar", "j18": "rshoulder", "j19": "relbow", "j20": "rhand",
+        "j1": "rhip", "j2": "rknee", "j3": "rfoot", "j4": "rtoe",
+        "j5": "lhip", "j6": "lknee", "j7": "lfoot", "j8": "ltoe",
+    }  # fmt: skip
+
+    def renamed(names: dict[str, str]) -> Path:
+        sub = lambda m: m.group(1) + names.get(m.group(2), m.group(2))  # noqa: E731
+        text = re.sub(r"(?m)^(\s*JOINT\s+)(j\d+)\s*$", sub, src.read_text())
+        path = tmp_path / f"{names['j13']}.bvh"
+        path.write_text(text)
+        return path
+
+    assert _left_joints(renamed(rename)) == ("lshoulder", "lelbow", "lhand", "lhip", "lknee", "lfoot")
+    # the same limbs with the letters swapped: now the other limbs are the left ones, the names decide
+    swap = {k: {"l": "r", "r": "l"}[v[0]] + v[1:] for k, v in rename.items()}
+    assert _left_joints(renamed(swap)) == ("lshoulder", "lelbow", "lhand", "lhip", "lknee", "lfoot")
+    bvh = parse_bvh(renamed(swap))
+    body = find_humanoid(bvh, "x")
+    left_arm = next(a for a in body.arms if a.side == 1)
+    assert bvh.names[left_arm.upper] == "lshoulder" and left_arm.chain[0] == bvh.names.index("lcollar")
