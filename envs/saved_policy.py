@@ -177,9 +177,7 @@ def save_sb3_policy(model: Any, path: str | Path) -> Path:
     scale: dict[str, float] = {}
     hovered = False
     if extractor == "GameFeatures":
-        from envs.training import _OBS_SCALE
-
-        scale = {k: float(v) for k, v in _OBS_SCALE.items() if k in obs_space.spaces}
+        scale = {k: float(v) for k, v in policy.features_extractor.obs_scale.items() if k in obs_space.spaces}
         hovered = bool(policy.features_extractor._hovered)
     weights = path.with_suffix(".pt")
     with publish_files(weights, path) as (tmp_weights, tmp_config):

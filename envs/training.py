@@ -107,6 +107,8 @@ def _extractor_class() -> type:
         plus the score of the box the hand is over and of the other box (0 over no box): the thesis' rule
         reads exactly these, and an MLP would otherwise have to learn the product of hover and scores."""
 
+        obs_scale = dict(_OBS_SCALE)  # what each Box entry is divided by (saved with a policy's config)
+
         def __init__(self, observation_space: Any, **kwargs: Any) -> None:
             super().__init__(observation_space, **kwargs)
             self._hovered = {"hover", "scores"} <= set(observation_space.spaces)
