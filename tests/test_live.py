@@ -331,25 +331,24 @@ def _cli_lines(capsys, argv):
 
 
 def test_perceive_live_on_video_files(tmp_path, capsys):
-    for expression, mood in ((3, "positive"), (4, "negative")):  # happy, sad
-        video = _write_video(tmp_path / f"e{expression}.avi", expression)
-        code, out, err = _cli_lines(capsys, ["perceive", "--live", str(video), "--checkpoint", "synthetic",
-                                             "--as-fast-as-possible", "--jsonl"])  # fmt: skip
-        assert code == 0, err
-        records = [json.loads(line) for line in out.splitlines()]
-        steps, last = records[:-1], records[-1]
-        assert len(steps) == last["summary"]["steps"] == 20
-        assert [r["t"] for r in steps] == pytest.approx(np.arange(20) * 0.1)
-        assert last["summary"]["mood"] == mood and last["live"]["frames"] == 60
-        assert all(r["state"] is None for r in steps)  # no skeleton stream: no body state
-    # The status-line form ends with the usual summary line and the live counters.
-    code, out, err = _cli_lines(capsys, ["perceive", "--live", str(video), "--checkpoint", "synthetic",
-                                         "--as-fast-as-possible", "--json",
-                                         str(tmp_path / "t.json")])  # fmt: skip
+    # A smiling face in --jsonl form, a sad one in the status-line form with --json.
+    video = _write_video(tmp_path / "happy.avi", 3, n_frames=30)
+    argv = ["perceive", "--live", str(video), "--checkpoint", "synthetic", "--as-fast-as-possible"]
+    code, out, err = _cli_lines(capsys, [*argv, "--jsonl"])
     assert code == 0, err
-    assert "-> mood negative" in out and "live: 60 frames (" in out and "frames/s" in out
+    records = [json.loads(line) for line in out.splitlines()]
+    steps, last = records[:-1], records[-1]
+    assert len(steps) == last["summary"]["steps"] == 10
+    assert [r["t"] for r in steps] == pytest.approx(np.arange(10) * 0.1)
+    assert last["summary"]["mood"] == "positive" and last["live"]["frames"] == 30
+    assert all(r["state"] is None for r in steps)  # no skeleton stream: no body state
+    argv[2] = str(_write_video(tmp_path / "sad.avi", 4, n_frames=30))
+    code, out, err = _cli_lines(capsys, [*argv, "--json", str(tmp_path / "t.json")])
+    assert code == 0, err
+    assert "-> mood negative" in out and "live: 30 frames (" in out and "frames/s" in out
     doc = json.loads((tmp_path / "t.json").read_text())
-    assert len(doc["p_positive"]) == 20 and doc["live"]["frames"] == 60
+    assert len(doc["p_positive"]) == 10 and doc["live"]["frames"] == 30
+    assert doc["summary"]["mood"] == "negative"
 
 
 def test_perceive_live_with_a_udp_skeleton_stream(tmp_path, capsys):
@@ -461,9 +460,7 @@ def test_perceive_skeleton_stdin_replays_a_recording(tmp_path):
     steps, last = records[:-1], records[-1]
     assert last["live"]["skeleton"]["accepted"] == len(seq) and last["live"]["skeleton"]["resyncs"] == 0
     offset = last["live"]["skeleton"]["offset_s"]
-    batch = subprocess.run([*cmd, str(path), "--json", str(tmp_path / "b.json")], capture_output=True,
-                           timeout=120)  # fmt: skip
-    assert batch.returncode == 0, batch.stderr.decode()
+    assert cli.main(["perceive", str(path), "--json", str(tmp_path / "b.json")]) == 0
     doc = json.loads((tmp_path / "b.json").read_text())
     by_t = {round(r["t"] - offset, 3): r["state"] for r in steps}
     want = ["ABCDEFGHIJ"[s] if s >= 0 else None for s in doc["states"]]
