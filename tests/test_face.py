@@ -472,7 +472,7 @@ def test_train_face_init_names_the_architecture_to_pass(tmp_path, capsys):
 
 
 def test_affine_augmentation_stays_within_the_image_range():
-    from perception.face import _augment
+    from perception.face.augment import _augment
 
     config = TrainConfig.fer2013()
     x = torch.rand(64, 1, 48, 48) * 100 + 50
