@@ -1,7 +1,7 @@
 """Skeleton readers on large and hostile files: time and peak memory, the old Kinect CSV reader as reference.
 
 Every case runs in a fresh Python process (one thread), which reports its wall time and its peak resident
-memory above the resident memory it had just before the call (``ru_maxrss`` minus ``VmRSS``). Cases:
+memory above the resident memory it had just before the call (``VmHWM`` minus ``VmRSS``). Cases:
 
 * ``kinect_csv_old`` / ``kinect_csv_new``: a ``--size-mb`` Kinect V2 body data CSV (KinectReader layout,
   seeded random joints) through the Kinect CSV reader of git revision ``--old-ref`` (the line-by-line parser)
@@ -26,6 +26,7 @@ import argparse
 import json
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -40,16 +41,16 @@ DEFAULT_OUT = HERE / "results" / "readers"
 DEFAULT_OLD_REF = "b1e145c"
 
 _CHILD = r"""
-import json, os, resource, sys, time
+import json, os, sys, time
 sys.path.insert(0, {root!r})
-def rss_kib():
+def status_kib(key):
     with open("/proc/self/status") as fh:
         for line in fh:
-            if line.startswith("VmRSS:"):
+            if line.startswith(key + ":"):
                 return int(line.split()[1])
     return 0
 {setup}
-base = rss_kib()
+base = status_kib("VmRSS")
 t0 = time.perf_counter()
 err = None
 try:
@@ -58,7 +59,7 @@ except Exception as exc:
     err = f"{{type(exc).__name__}}: {{exc}}"
     out = None
 wall = time.perf_counter() - t0
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+peak = status_kib("VmHWM")  # this address space's peak (ru_maxrss would include the parent's at fork)
 print(json.dumps({{"wall_s": wall, "peak_above_start_mib": (peak - base) / 1024, "start_rss_mib": base / 1024,
                   "result": RESULT(out) if out is not None else None, "error": err}}))
 """
@@ -89,21 +90,23 @@ def write_ntu(path: Path, size_mb: float, seed: int) -> int:
 
     rng = np.random.default_rng(seed)
     target = int(size_mb * 1e6)
-    frames = []
     n = 0
     written = 0
     rest = "277.419 191.8218 1036.233 519.1677 -0.2285648 0.0199474 0.9705397 -0.07139592 2"
-    while written < target:
-        xyz = rng.normal(0.0, 0.5, (25, 3)) + [0.0, 0.0, 2.5]
-        lines = ["1", "72057594037931101 0 1 1 1 1 0 0.02764709 0.05745083 2", "25"]
-        lines += [f"{x:.7g} {y:.7g} {z:.7g} {rest}" for x, y, z in xyz]
-        text = "\r\n".join(lines) + "\r\n"
-        frames.append(text)
-        written += len(text)
-        n += 1
-    with path.open("w", encoding="ascii", newline="") as fh:
-        fh.write(f"{n}\r\n")
-        fh.writelines(frames)
+    body = path.with_suffix(".frames")
+    with body.open("w", encoding="ascii", newline="") as fh:  # frames first, streamed: the count goes on top
+        while written < target:
+            xyz = rng.normal(0.0, 0.5, (25, 3)) + [0.0, 0.0, 2.5]
+            lines = ["1", "72057594037931101 0 1 1 1 1 0 0.02764709 0.05745083 2", "25"]
+            lines += [f"{x:.7g} {y:.7g} {z:.7g} {rest}" for x, y, z in xyz]
+            text = "\r\n".join(lines) + "\r\n"
+            fh.write(text)
+            written += len(text)
+            n += 1
+    with path.open("wb") as out, body.open("rb") as src:
+        out.write(f"{n}\r\n".encode())
+        shutil.copyfileobj(src, out)
+    body.unlink()
     return n
 
 
