@@ -149,6 +149,7 @@ _IK_KILLER = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_a_train_ik_killed_between_its_two_renames_still_reads_as_the_new_set(tmp_path):
     from seamless_sim.ik.model import load_network
 
@@ -184,6 +185,7 @@ _FACE_KILLER = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_train_face_publishes_weights_and_report_as_a_set_and_cleans_up(tmp_path):
     from perception.face import load_checkpoint
 

@@ -98,6 +98,7 @@ def test_the_default_reply_timeout_is_bounded():
         pool.close()
 
 
+@pytest.mark.slow
 def test_a_stopped_worker_of_the_native_vector_env_does_not_hang_step():
     from envs.vector import GuessingGameVectorEnv
 
