@@ -213,46 +213,86 @@ def _median(values: list[float]) -> float:
     return float(statistics.median(values))
 
 
-def plot(summary: dict[str, object], path: Path) -> None:
-    """Env-steps/s vs N of the native vector env (medians over rounds), single env and AsyncVectorEnv as lines."""
+def _spread(rounds: list[dict[str, object]] | None, values) -> tuple[float, float] | None:
+    """(min, max) over the rounds of ``values(round)`` (None without rounds or when a round lacks it)."""
+    if not rounds:
+        return None
+    try:
+        got = [v for r in rounds for v in values(r)]
+    except (KeyError, TypeError, IndexError):
+        return None
+    return (min(got), max(got)) if got else None
+
+
+def plot(summary: dict[str, object], path: Path, rounds: list[dict[str, object]] | None = None) -> None:
+    """Env-steps/s vs N of the native vector env, single env and AsyncVectorEnv as lines.
+
+    Markers and lines are medians over the rounds; with ``rounds`` each marker gets a bar and each horizontal
+    line's legend entry its range, from the slowest to the fastest round (the run-to-run spread, not a
+    confidence interval).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(9.6, 4.6))
+    fig, ax = plt.subplots(figsize=(10.4, 5.0))
+    n_rounds = len(rounds) if rounds else None
     # One colour per face mode (C0 CNN, C1 one batched CNN call, C2 scores); dashed: over worker processes.
-    for key, label, style, color in (
-        ("native_cnn_per_env", "native, face CNN per game (bit-identical)", "o-", "C0"),
-        ("native_cnn_batched", "native, one face-CNN call per step", "s-", "C1"),
-        ("native_scores", "native, FER scores given", "^-", "C2"),
-        ("native_cnn_workers", "native over worker processes, face CNN per game", "o--", "C0"),
-        ("native_scores_workers", "native over worker processes, FER scores", "^--", "C2"),
-    ):
+    # Each series is drawn a little to the side of its N (x 1.0, 1.04, ...) so that the bars do not overlap.
+    for shift, (key, label, style, color) in enumerate((
+        ("native_cnn_per_env", "native env, 1 process, face CNN per game (bit-identical)", "o-", "C0"),
+        ("native_cnn_batched", "native env, 1 process, one face-CNN call per step", "s-", "C1"),
+        ("native_scores", "native env, 1 process, FER scores given", "^-", "C2"),
+        ("native_cnn_workers", "native env over worker processes, face CNN per game", "o--", "C0"),
+        ("native_scores_workers", "native env over worker processes, FER scores", "^--", "C2"),
+    )):
         rows = summary.get(key) or {}
-        if rows:
-            ns = sorted(rows, key=int)
-            ax.plot([int(n) for n in ns], [rows[n] for n in ns], style, color=color, label=label,
+        if not rows:
+            continue
+        ns = sorted(rows, key=int)
+        x, y = [int(n) * 1.04**shift for n in ns], [rows[n] for n in ns]
+        spreads = [_spread(rounds, lambda r, i=i: [r[key][i]["env_steps_per_s"]]) for i in range(len(ns))]
+        yerr = None
+        if all(sp is not None for sp in spreads):
+            yerr = [[v - sp[0] for v, sp in zip(y, spreads)], [sp[1] - v for v, sp in zip(y, spreads)]]
+        ax.errorbar(x, y, yerr=yerr, fmt=style, color=color, label=label, capsize=3,
                     mfc="white" if "workers" in key else color)  # fmt: skip
     colors = {"cnn": "C0", "scores": "C2"}
+    names = {"cnn": "face CNN", "scores": "FER scores"}
+
+    def hline(value: float, spread, label: str, **kw) -> None:
+        rng = "" if spread is None else f" ({spread[0]:.0f}-{spread[1]:.0f})"
+        ax.axhline(value, label=f"{label}: {value:.0f}{rng}", **kw)
+
     for kind in ("cnn", "scores"):
         if f"single_{kind}" in summary:
-            ax.axhline(summary[f"single_{kind}"], color=colors[kind], ls=":", lw=1, label=f"single env ({kind})")
+            hline(summary[f"single_{kind}"], _spread(rounds, lambda r: [r[f"single_{kind}"]["env_steps_per_s"]]),
+                  f"single env (gym.make), {names[kind]}", color=colors[kind], ls=":", lw=1.2)  # fmt: skip
         if f"async2_{kind}" in summary:
-            ax.axhline(summary[f"async2_{kind}"], color=colors[kind], ls="--", lw=1.5, alpha=0.6,
-                       label=f"AsyncVectorEnv(2) ({kind})")  # fmt: skip
+            hline(summary[f"async2_{kind}"], _spread(rounds, lambda r: [r[f"async2_{kind}"]["env_steps_per_s"]]),
+                  f"AsyncVectorEnv, 2 workers, {names[kind]}", color=colors[kind], ls="--", lw=1.5,
+                  alpha=0.6)  # fmt: skip
         if f"bound_{kind}" in summary and f"async2_{kind}" in summary:
             top = summary[f"bound_{kind}"]["max_native_over_async2"] * summary[f"async2_{kind}"]  # type: ignore[index]
             ax.axhline(top, color=colors[kind], ls="-.", lw=1,
-                       label=f"bound: zero cost but physics, 2 threads ({kind})")  # fmt: skip
+                       label=f"bound: all but physics free, 2 threads, {names[kind]}")  # fmt: skip
     if "bare_physics_env_steps_per_s" in summary:
-        ax.axhline(summary["bare_physics_env_steps_per_s"], color="k", lw=1, label="bare physics (0.5 s steps)")
+        hline(summary["bare_physics_env_steps_per_s"],
+              _spread(rounds, lambda r: [b["real_time_factor"] / 0.5 for b in r["bare_physics"]]),
+              "bare physics only (reference)", color="k", lw=1)  # fmt: skip
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
-    ax.set_xlabel("games in the native vector env (N)")
-    ax.set_ylabel("env steps / s (0.5 s of game each)")
-    ax.set_title("GuessingGame-v0 throughput, one run (medians of rounds)", fontsize=10)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    sizes = sorted({int(n) for key in _NATIVE_RUNS for n in (summary.get(key) or {})})
+    if sizes:
+        ax.set_xticks(sizes, [str(n) for n in sizes])
+    ax.set_xlabel("games in the native vector env, N (log scale)")
+    ax.set_ylabel("env steps / s, log scale (one step = 0.5 s of game)")
+    spread_note = f"\nbars, (ranges): slowest to fastest of the {n_rounds} rounds" if n_rounds else ""
+    ax.set_title(f"GuessingGame-v0 throughput, one run: medians of interleaved rounds{spread_note}",
+                 fontsize=9)  # fmt: skip
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0,
+              title="horizontal lines: settings without N, env steps / s", title_fontsize=7)  # fmt: skip
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -371,7 +411,17 @@ def main() -> int:
     parser.add_argument("--skip", nargs="*", default=[], choices=["async", "batched", "scores", "bound"],
                         help="leave measurements out (quick runs)")  # fmt: skip
     parser.add_argument("--out", type=Path, default=_ROOT / "results" / "bench_game" / "bench_game.json")
+    parser.add_argument("--plot-only", action="store_true",
+                        help="redraw the PNG next to --out from the results in --out (no measurement)")  # fmt: skip
     args = parser.parse_args()
+    if args.plot_only:
+        try:
+            res = json.loads(args.out.read_text())
+            plot(res["summary"], args.out.with_suffix(".png"), res.get("rounds"))
+        except (OSError, ValueError, KeyError) as exc:
+            parser.error(f"cannot redraw from {args.out}: {exc}")
+        print(f"redrew {args.out.with_suffix('.png')} from {args.out}")
+        return 0
     if (args.steps < 2 or args.vector_env_steps < 2 or min(args.sizes) < 1 or args.threads < 1 or args.rounds < 1
             or args.workers < 1):  # fmt: skip
         parser.error("--steps and --vector-env-steps must be >= 2; --sizes, --threads, --workers and --rounds >= 1")
@@ -403,7 +453,7 @@ def main() -> int:
     with atomic_write(args.out) as fh:
         fh.write(json.dumps(res, indent=2) + "\n")
     png = args.out.with_suffix(".png")
-    plot(summary, png)
+    plot(summary, png, rounds)
     print(f"wrote {args.out} and {png}")
     return 0
 

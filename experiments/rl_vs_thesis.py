@@ -96,7 +96,12 @@ def table(doc: dict[str, Any]) -> str:
 
 
 def plot(doc: dict[str, Any], path: Path) -> None:
-    """Success against mean decision time: the rule's thresholds as a curve, the learned policy as a star."""
+    """Success against mean decision time: the rule's thresholds as a curve, each learned policy as a star.
+
+    Vertical bars are the 95 % Wilson intervals of success. The success axis is cut below the lowest interval
+    (marked on the axis and in its label). The results file keeps no
+    per-game decision times, so the means carry no interval; the median and 90th percentile are in the table.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -104,25 +109,62 @@ def plot(doc: dict[str, Any], path: Path) -> None:
 
     from perception.io import atomic_write
 
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    rule = [c for c in doc["cells"] if c["policy"] == "thesis" and not c["control"]]
-    ax.plot([c["decision_time_mean_s"] for c in rule], [100 * c["success_rate"] for c in rule], "o-",
-            label="ThesisPolicy, drop threshold")  # fmt: skip
+    cells = [c for c in doc["cells"] if not c["control"] and c["decision_time_mean_s"] is not None]
+    rule = [c for c in cells if c["policy"] == "thesis"]
+    learned = [c for c in cells if c["policy"] != "thesis"]
+    n = sorted({c["episodes"] for c in cells})
+
+    def errorbar(ax, group, fmt, **kw):
+        x = [c["decision_time_mean_s"] for c in group]
+        y = [100 * c["success_rate"] for c in group]
+        lo = [100 * (c["success_rate"] - c["success_ci95"][0]) for c in group]
+        hi = [100 * (c["success_ci95"][1] - c["success_rate"]) for c in group]
+        ax.errorbar(x, y, yerr=[lo, hi], fmt=fmt, capsize=3, **kw)
+
+    fig, ax = plt.subplots(figsize=(7.0, 4.8))
+    errorbar(ax, rule, "o-", color="tab:blue", label="ThesisPolicy; number = its drop threshold [points]")
     for c in rule:
         ax.annotate(f"{c['policy_kwargs']['threshold']:g}", (c["decision_time_mean_s"], 100 * c["success_rate"]),
-                    textcoords="offset points", xytext=(4, 4), fontsize=8)  # fmt: skip
-    for c in doc["cells"]:
-        if c["policy"] != "thesis" and not c["control"] and c["decision_time_mean_s"] is not None:
-            ax.plot(c["decision_time_mean_s"], 100 * c["success_rate"], "*", ms=14, label=c["name"])
+                    textcoords="offset points", xytext=(5, -11), fontsize=8, color="tab:blue")  # fmt: skip
+    styles = iter(zip(["*", "P", "X", "D", "s"], ["tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]))
+    for c in learned:
+        marker, colour = next(styles, ("*", "tab:gray"))
+        errorbar(ax, [c], marker, ms=12, color=colour, label=f"learned policy {c['name']!r}")
+    bottom = min(100 * c["success_ci95"][0] for c in cells)
+    cut = max(0.0, 5.0 * (bottom // 5.0) - 5.0)
+    ax.set_ylim(cut, 101.0)
+    if cut > 0:  # a broken-axis mark at the bottom of the y axis: the axis does not start at 0
+        kw = {"transform": ax.transAxes, "color": "k", "clip_on": False, "lw": 1}
+        for dy in (0.0, 0.025):
+            ax.plot([-0.015, 0.015], [0.01 + dy, 0.03 + dy], **kw)
     ax.set_xlabel("mean decision time [s]")
-    ax.set_ylabel("success [%]")
-    ax.set_title("same held-out persons")
+    ax.set_ylabel(f"success (ball in the preferred box) [%]{f', axis cut at {cut:g}' if cut > 0 else ''}")
+    persons = " / ".join(str(k) for k in n)
+    ax.set_title(f"Learned policies against the thesis' rule on the same {persons} held-out persons\n"
+                 "bars: 95 % Wilson interval of success", fontsize=10)  # fmt: skip
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     with atomic_write(path, "wb") as fh:
         fig.savefig(fh, format="png", dpi=120)
     plt.close(fig)
+
+
+def _plot_only(out: Path) -> int:
+    import json
+
+    from perception.io import write_text
+
+    source = out / "rl_vs_thesis.json"
+    try:
+        results = json.loads(source.read_text())["results"]
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"rl_vs_thesis.py: error: cannot read {source}: {exc}", file=sys.stderr)
+        return 2
+    write_text(out / "rl_vs_thesis.md", table(results))
+    plot(results, out / "rl_vs_thesis.png")
+    print(f"redrew {out / 'rl_vs_thesis.png'} and {out / 'rl_vs_thesis.md'} from {source}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -141,7 +183,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--address", default=None, help="with --mode ray: the cluster to join")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     parser.add_argument("--quiet", action="store_true")
+    parser.add_argument("--plot-only", action="store_true",
+                        help="redraw OUT/rl_vs_thesis.png and .md from OUT/rl_vs_thesis.json (no games played)")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.plot_only:
+        return _plot_only(args.out)
     if args.episodes < 1 or args.control_episodes < 0:
         parser.error("--episodes must be >= 1 and --control-episodes >= 0")
     if any(not 0 < t <= 1000 for t in args.thresholds):
