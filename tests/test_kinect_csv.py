@@ -251,7 +251,7 @@ def test_property_any_row_values_give_frames_or_one_clear_error(tmp_path: Path) 
     )
 
     @settings(
-        max_examples=80,
+        max_examples=150,
         deadline=None,
         derandomize=True,
         database=None,

@@ -576,7 +576,7 @@ def test_fuzzed_files_give_a_sequence_or_one_clear_error(tmp_path: Path) -> None
     sources = _fuzz_sources(tmp_path)
     edit = st.tuples(st.integers(0, 10**6), st.integers(0, 3), st.integers(0, 10**4))
 
-    @settings(max_examples=150, deadline=None, derandomize=True, database=None,
+    @settings(max_examples=300, deadline=None, derandomize=True, database=None,
               suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
     @given(name=st.sampled_from(sorted(sources)), edits=st.lists(edit, min_size=1, max_size=4))
     def check(name: str, edits: list[tuple[int, int, int]]) -> None:

@@ -545,7 +545,7 @@ def _settings():
     from hypothesis import HealthCheck, settings
 
     return settings(
-        max_examples=100,
+        max_examples=150,
         deadline=None,
         derandomize=True,
         database=None,

@@ -377,7 +377,10 @@ def _landmarks_fast(pose: list) -> tuple[np.ndarray, np.ndarray] | None:
             continue
         if not all(type(raw[i]) in (float, int) for i in given):
             return None
-        v = np.array([raw[i] for i in given], dtype=np.float64)
+        try:
+            v = np.array([raw[i] for i in given], dtype=np.float64)
+        except OverflowError:  # an integer beyond float range: the checker names it
+            return None
         if not ((v >= 0.0) & (v <= 1.0)).all():
             return None
         sc[given] = np.minimum(sc[given], v)
