@@ -7,12 +7,15 @@ from __future__ import annotations
 
 import logging
 import os
+import shutil
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from perception.errors import PerceptionError
 from perception.thesis import BODY_STATES, FER_CLASSES, KINECT_JOINTS
 
 if TYPE_CHECKING:
@@ -142,15 +145,17 @@ class PerceptionView:
 
     Args:
         path: ``.rrd`` file to write, or None.
-        spawn: Also start a rerun viewer and stream to it.
+        spawn: Also start a rerun viewer (the ``rerun`` command of the installed rerun-sdk) and stream to it.
+        port: The spawned viewer's gRPC port on this machine.
         application_id: Rerun application id.
         recording_id: Rerun recording id (None: a random one).
 
     Raises:
         ValueError: Neither ``path`` nor ``spawn``.
+        PerceptionError: ``spawn`` but no rerun viewer can be found.
     """
 
-    def __init__(self, path: str | Path | None = None, *, spawn: bool = False,
+    def __init__(self, path: str | Path | None = None, *, spawn: bool = False, port: int = 9876,
                  application_id: str = APPLICATION_ID, recording_id: str | None = None) -> None:  # fmt: skip
         if path is None and not spawn:
             raise ValueError("a view needs an .rrd path, spawn=True, or both")
@@ -158,12 +163,21 @@ class PerceptionView:
         self.path = None if path is None else Path(path)
         self._tmp = None
         self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        self.closed = False
         bp = blueprint()
         if self.path is not None:
             self._tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         if spawn:
-            rr.spawn(connect=False)
-            sinks = [rr.GrpcSink()]
+            # The viewer of the installed rerun-sdk: next to this interpreter (a venv that is not activated
+            # has no rerun on PATH), else on PATH.
+            exe = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
+            try:
+                rr.spawn(port=port, connect=False, executable_path=exe, recording=self.rec)
+            except RuntimeError as exc:  # no viewer executable
+                raise PerceptionError(
+                    f"cannot start the rerun viewer: {str(exc).strip().splitlines()[0]}"
+                ) from None
+            sinks = [rr.GrpcSink(f"rerun+http://127.0.0.1:{port}/proxy")]
             if self._tmp is not None:
                 sinks.append(rr.FileSink(str(self._tmp)))
             self.rec.set_sinks(*sinks, default_blueprint=bp)
@@ -173,11 +187,14 @@ class PerceptionView:
         _static(self.rec)
 
     def close(self, *, keep: bool = True) -> Path | None:
-        """Flush and close; rename the file onto ``path`` (``keep=False``: remove it). Returns the path.
+        """Flush and close (once); rename the file onto ``path`` (``keep=False``: remove it); the path.
 
         A spawned viewer that cannot be reached (it failed to start, or was closed) is reported in the log;
         the file is still finished.
         """
+        if self.closed:
+            return self.path if keep and self.path is not None and self.path.exists() else None
+        self.closed = True
         try:
             self.rec.flush()
         except RuntimeError as exc:  # rerun: "gRPC has been unable to connect ..."

@@ -182,3 +182,14 @@ def test_public_names_import():
             if not n.startswith("_") and getattr(v, "__module__", "") == module.__name__
         }
         assert public <= set(module.__all__), (module.__name__, sorted(public - set(module.__all__)))
+
+
+def test_spawn_without_a_viewer_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    import perception.view as pv
+
+    monkeypatch.setattr(pv.shutil, "which", lambda *a, **k: None)
+    monkeypatch.setenv("PATH", str(tmp_path))  # no rerun executable anywhere
+    code = cli.main(["perceive", "--synthetic", "positive", "--duration", "1", "--spawn"])
+    err = capsys.readouterr().err
+    assert code == cli.EXIT_ERROR and err.count("\n") == 1, err
+    assert "cannot start the rerun viewer: Failed to find Rerun Viewer executable" in err

@@ -239,7 +239,6 @@ def run(args: argparse.Namespace) -> int:
     """Estimate and print the timeline."""
     import numpy as np
 
-    from perception.errors import PerceptionError
     from perception.io import prepare_output_file
     from seamless_sim.errors import InvalidInputError
 
@@ -270,6 +269,36 @@ def run(args: argparse.Namespace) -> int:
             prepare_output_file(target)
     if live:
         return _run_live(args)
+    view = _open_view(args)  # a viewer that cannot start is an error before any work
+    try:
+        return _perceive(args, view)
+    except BaseException:
+        if view is not None:
+            view.close(keep=False)
+        raise
+
+
+def _open_view(args: argparse.Namespace) -> Any:
+    """The rerun view that --rrd / --spawn ask for, or None."""
+    if args.rrd is None and not args.spawn:
+        return None
+    from perception.errors import PerceptionError
+    from perception.view import PerceptionView
+    from seamless_sim.errors import InvalidInputError
+
+    try:
+        return PerceptionView(args.rrd, spawn=args.spawn)
+    except PerceptionError as exc:
+        raise InvalidInputError(f"--spawn: {exc}") from None
+
+
+def _perceive(args: argparse.Namespace, view: Any) -> int:
+    """A recording or a synthetic person: estimate, print, write the outputs and the view."""
+    import numpy as np
+
+    from perception.errors import PerceptionError
+    from seamless_sim.errors import InvalidInputError
+
     try:
         from perception.estimator import MoodEstimator
         from perception.face import FaceClassifier
@@ -319,11 +348,11 @@ def run(args: argparse.Namespace) -> int:
     info = summary(est, truth)
     print(summary_line(info))
     write_outputs(args, est, title, info, truth)
-    if args.rrd is not None or args.spawn:
-        from perception.view import PerceptionView, log_estimate
+    if view is not None:
+        from perception.view import log_estimate
 
-        with PerceptionView(args.rrd, spawn=args.spawn) as view:
-            log_estimate(view.rec, est, skeleton=skeleton, faces=faces, truth=truth, title=title)
+        log_estimate(view.rec, est, skeleton=skeleton, faces=faces, truth=truth, title=title)
+        view.close()
         if args.rrd is not None:
             print(f"rrd: {args.rrd}")
     return 0
@@ -415,6 +444,7 @@ def _run_live(args: argparse.Namespace) -> int:
     except PerceptionError as exc:
         raise InvalidInputError(str(exc)) from exc
     source: Any = None
+    view: Any = None
     try:
         if args.skeleton_udp is not None:
             try:
@@ -433,11 +463,7 @@ def _run_live(args: argparse.Namespace) -> int:
         elif args.skeleton_stdin:
             source = lv.LineSkeletonSource(sys.stdin.buffer)
         estimator = MoodEstimator(MoodHMM(window=args.window), classifier, t0=0.0)
-        view = None
-        if args.rrd is not None or args.spawn:
-            from perception.view import PerceptionView
-
-            view = PerceptionView(args.rrd, spawn=args.spawn)
+        view = _open_view(args)
         tty = sys.stdout.isatty() and not args.jsonl
         shown = {"steps": 0}
 
@@ -481,6 +507,8 @@ def _run_live(args: argparse.Namespace) -> int:
             video.close()
         if source is not None:
             source.close()
+        if view is not None and not view.closed:  # an error: no half-written view under the final name
+            view.close(keep=False)
     if len(est) == 0:
         raise InvalidInputError(f"{title}: the session ended before its first 100 ms step was final")
     _check_evidence(est, title)
