@@ -377,6 +377,7 @@ def urdf(*, load_meshes: bool = False) -> "yourdfpy.URDF":  # noqa: F821  (impor
     """
     import yourdfpy
 
-    from seamless_sim import assets
+    import seamless_assets  # the data package, not seamless_sim.assets (which imports the generators above us)
 
-    return yourdfpy.URDF.load(str(assets.ROBOT_URDF), build_scene_graph=True, load_meshes=load_meshes)
+    path = seamless_assets.path("seamless") / "seamless.urdf"
+    return yourdfpy.URDF.load(str(path), build_scene_graph=True, load_meshes=load_meshes)
