@@ -115,7 +115,7 @@ def test_operators_keep_genomes_within_bounds():
 
 def test_mutation_reflects_at_the_bounds():
     lo, hi = np.zeros(3), np.ones(3)
-    np.testing.assert_allclose(E._reflect(np.array([1.25, -0.25, 2.5]), lo, hi), [0.75, 0.25, 0.5])
+    np.testing.assert_allclose(E.operators._reflect(np.array([1.25, -0.25, 2.5]), lo, hi), [0.75, 0.25, 0.5])
 
 
 def test_tournament_selection():
@@ -374,8 +374,8 @@ def test_human_rater_writes_replay_clips(tmp_path):
 # ------------------------------------------------------------------------------------- crash safety
 def test_generation_snapshot_is_written_before_state(tmp_path, monkeypatch):
     written = []
-    real = E._write_json
-    monkeypatch.setattr(E, "_write_json", lambda path, obj: (written.append(path.name), real(path, obj)))
+    real = E.resume._write_json
+    monkeypatch.setattr(E.resume, "_write_json", lambda path, obj: (written.append(path.name), real(path, obj)))
     _panel_run(tmp_path, 2)
     states = [i for i, n in enumerate(written) if n == "state.json"]
     assert states and all(i > 0 and written[i - 1].startswith("gen_") for i in states), written
