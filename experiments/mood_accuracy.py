@@ -151,12 +151,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--use-calibrated", action="store_true", help="evaluate the refit with calibrated tempering weights"
     )
+    parser.add_argument("--plot-only", action="store_true",
+                        help="redraw OUT/mood_accuracy.png from OUT/mood_accuracy.json (no accuracy is re-measured)")  # fmt: skip
     parser.add_argument(
         "--confidence-bins",
         default="0.9,0.99",
         help="comma-separated top-class score edges of the fusion_confidence refit (symbol = group, bin)",
     )
     args = parser.parse_args(argv)
+    if args.plot_only:
+        return _plot_only(args.out)
     try:
         conf_edges = tuple(float(x) for x in args.confidence_bins.split(",") if x.strip())
     except ValueError:
@@ -225,7 +229,8 @@ def main(argv: list[str] | None = None) -> int:
             sw[m]["pos"].append(float(right[keep & (moods == 0)].mean()))
             sw[m]["neg"].append(float(right[keep & (moods == 1)].mean()))
         if i == 0:
-            example = (outs["thesis"], outs["fusion"], r["moods"][: len(outs["thesis"])], r["expressiveness"])
+            example = _example_doc(outs["thesis"], outs["fusion"], r["moods"][: len(outs["thesis"])],
+                                   r["expressiveness"])  # fmt: skip
 
     clips: dict[str, dict[str, list[float]]] = {m: {"viterbi": [], "filtered": [], "mood": []} for m in modes}
     expr_clips = []
@@ -305,12 +310,14 @@ def main(argv: list[str] | None = None) -> int:
         "diagnosis": diagnosis,
         "per_person": {m: sw[m] for m in modes},
         "per_clip_viterbi_majority": {m: [int(v) for v in clips[m]["viterbi"]] for m in modes},
+        "example": example,
         "machine": {"python": platform.python_version()},
         "seconds": time.perf_counter() - t_start,
     }
+    results["intervals_95"] = intervals(results)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "mood_accuracy.json").write_text(json.dumps(results, indent=2))
-    _plot(summary, example, args.out / "mood_accuracy.png")
+    _plot(results, example, args.out / "mood_accuracy.png")
 
     print(f"held-out: {args.persons} switching persons x {args.duration:.0f} s, {args.clips} clips of 3 s")
     print(f"{'mode':<24} {'filtered':>9} {'(min)':>6} {'viterbi':>8} {'pos':>6} {'neg':>6} {'clips':>6}")
@@ -363,37 +370,124 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _plot(summary: dict[str, Any], example: Any, path: Path) -> None:
-    fig, axes = plt.subplots(2, 1, figsize=(12, 7.5), gridspec_kw={"height_ratios": [1.2, 1]})
+def intervals(results: dict[str, Any]) -> dict[str, dict[str, list[float]]]:
+    """95 % intervals of each mode's accuracies, from the per-person and per-clip values of a results file.
+
+    Switching (filtered and Viterbi): Student-t interval of the mean over the persons (each person one value).
+    Clips: Wilson score interval of the share of clips right.
+    """
+    from envs.rollout import wilson_interval
+    from seamless_sim.stats import t_ppf
+
+    out: dict[str, dict[str, list[float]]] = {}
+    for m in results["summary"]:
+        cells: dict[str, list[float]] = {}
+        for key in ("filtered", "viterbi"):
+            v = np.asarray(results["per_person"][m][key], dtype=float)
+            half = float(t_ppf(0.975, len(v) - 1) * v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else np.nan
+            cells[f"switching_{key}"] = [float(v.mean()) - half, float(v.mean()) + half]
+        clips = results["per_clip_viterbi_majority"][m]
+        cells["clips_viterbi_majority"] = wilson_interval(int(sum(clips)), len(clips))
+        out[m] = cells
+    return out
+
+
+def example_timeline(results: dict[str, Any]) -> dict[str, Any] | None:
+    """The first held-out switching person's timeline under the thesis and fusion models.
+
+    Recomputed from the results file's seed for files that predate storing it; None when the file's fusion
+    model was a refit (``--use-fit`` / ``--use-calibrated``), which only a full run reproduces.
+    """
+    if "example" in results:
+        return results["example"]
+    cfg = results["config"]
+    if cfg.get("use_fit") or cfg.get("use_calibrated"):
+        return None
+    clf = FaceClassifier.load("synthetic", num_threads=1)
+    _, s_test, _ = np.random.SeedSequence(cfg["seed"]).spawn(3)
+    r = record_person(s_test.spawn(cfg["persons"])[0], None, int(round(cfg["duration"] / 0.1)), clf)
+    est_t = MoodEstimator(MoodHMM(window=cfg["window"])).estimate(states=r["states"], faces=r["cnn_faces"])
+    est_f = MoodEstimator(MoodFusionHMM()).estimate(states=r["states"], faces=r["cnn_faces"])
+    return _example_doc(est_t, est_f, r["moods"][: len(est_t)], r["expressiveness"])
+
+
+def _example_doc(est_t: MoodEstimate, est_f: MoodEstimate, moods: np.ndarray, expr: float) -> dict[str, Any]:
+    return {
+        "t": np.round(est_f.t, 4).tolist(),
+        "p_positive_thesis": np.round(est_t.p_positive, 5).tolist(),
+        "p_positive_fusion": np.round(est_f.p_positive, 5).tolist(),
+        "true_mood": [int(v) for v in moods],
+        "expressiveness": float(expr),
+    }
+
+
+def _plot(results: dict[str, Any], example: dict[str, Any] | None, path: Path) -> None:
+    """Accuracies with 95 % intervals against the targets (axis from 0), and one person's timeline."""
+    summary = results["summary"]
+    ci = intervals(results)
+    n_persons = len(next(iter(results["per_person"].values()))["filtered"])
+    n_clips = len(next(iter(results["per_clip_viterbi_majority"].values())))
+    fig, axes = plt.subplots(2, 1, figsize=(12, 8.2), gridspec_kw={"height_ratios": [1.35, 1]})
     modes = list(summary)
     x = np.arange(len(modes))
     w = 0.27
     ax = axes[0]
-    ax.bar(x - w, [summary[m]["switching_filtered"] for m in modes], w, label="switching: filtered")
-    ax.bar(x, [summary[m]["switching_viterbi"] for m in modes], w, label="switching: Viterbi")
-    ax.bar(x + w, [summary[m]["clips_viterbi_majority"] for m in modes], w, label="3 s clips: Viterbi majority")
-    ax.axhline(TARGET_FILTERED, color="tab:blue", ls="--", lw=1, label="target filtered 0.90")
-    ax.axhline(TARGET_CLIPS, color="tab:green", ls="--", lw=1, label="target clips 0.97")
-    ax.axhline(0.5, color="k", lw=0.5)
+    for dx, key, label in (
+        (-w, "switching_filtered", f"switching persons ({n_persons}): online filter right"),
+        (0.0, "switching_viterbi", f"switching persons ({n_persons}): Viterbi path right"),
+        (w, "clips_viterbi_majority", f"3 s fixed-mood clips ({n_clips}): Viterbi right on most steps"),
+    ):
+        y = np.array([summary[m][key] for m in modes])
+        lo = y - np.array([ci[m][key][0] for m in modes])
+        hi = np.array([ci[m][key][1] for m in modes]) - y
+        ax.bar(x + dx, y, w, yerr=[lo, hi], capsize=2, error_kw={"lw": 0.8}, label=label)
+    ax.axhline(TARGET_FILTERED, color="tab:blue", ls="--", lw=1, label=f"target, online filter: {TARGET_FILTERED}")
+    ax.axhline(TARGET_CLIPS, color="tab:green", ls="--", lw=1, label=f"target, clips: {TARGET_CLIPS}")
+    ax.axhline(0.5, color="k", lw=0.8, ls=":", label="chance: 0.5")
     ax.set_xticks(x, [m.replace("_", "\n") for m in modes], fontsize=7)
-    ax.set_ylim(0.4, 1.0)
-    ax.set_ylabel("accuracy")
-    ax.legend(fontsize=7, ncol=3, loc="lower right")
-    ax.set_title("Mood accuracy on held-out synthetic persons (skeleton frames, face images through the CNN)")
+    ax.set_xlabel("mood model (thesis: face sets the transitions; fusion: face as a second observation) and input",
+                  fontsize=8)  # fmt: skip
+    ax.set_ylim(0.0, 1.05)
+    ax.set_ylabel("share right (accuracy)")
+    ax.legend(fontsize=7, ncol=2, loc="lower right", framealpha=0.95)
+    ax.set_title("Mood accuracy on held-out synthetic persons (skeleton frames, face images through the CNN)\n"
+                 "bars: 95 % intervals (Student t over persons; Wilson over clips); switching: the first second "
+                 "after each switch is left out", fontsize=9)  # fmt: skip
+    ax = axes[1]
     if example is not None:
-        est_t, est_f, moods, expr = example
-        ax = axes[1]
-        ax.plot(est_t.t, est_t.p_positive, color="tab:purple", lw=0.8, alpha=0.8, label="thesis: P(positive)")
-        ax.plot(est_f.t, est_f.p_positive, color="tab:orange", lw=1.2, label="fusion: P(positive)")
-        ax.step(est_f.t, 1 - moods, where="post", color="tab:green", lw=2, alpha=0.4, label="true mood")
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("P(positive)")
+        t = np.asarray(example["t"])
+        ax.plot(t, example["p_positive_thesis"], color="tab:purple", lw=0.8, alpha=0.8,
+                label="thesis model: P(positive)")  # fmt: skip
+        ax.plot(t, example["p_positive_fusion"], color="tab:orange", lw=1.2, label="fusion model: P(positive)")
+        ax.step(t, 1 - np.asarray(example["true_mood"]), where="post", color="tab:green", lw=2, alpha=0.4,
+                label="true mood (1 = positive, 0 = negative)")  # fmt: skip
         ax.set_ylim(-0.05, 1.05)
-        ax.legend(fontsize=7, loc="upper right")
-        ax.set_title(f"first held-out person (both channels, expressiveness {expr:.2f})")
+        ax.legend(fontsize=7, loc="upper right", framealpha=0.95)
+        ax.set_title(f"first held-out switching person (both channels, expressiveness "
+                     f"{example['expressiveness']:.2f})", fontsize=9)  # fmt: skip
+    else:
+        ax.text(0.5, 0.5, "example timeline not available for a refitted fusion model", ha="center",
+                transform=ax.transAxes)  # fmt: skip
+    ax.set_xlabel("time in the recording [s]")
+    ax.set_ylabel("P(positive mood)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    from perception.io import atomic_write
+
+    with atomic_write(path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=110)
     plt.close(fig)
+
+
+def _plot_only(out: Path) -> int:
+    source = out / "mood_accuracy.json"
+    try:
+        results = json.loads(source.read_text())
+    except (OSError, ValueError) as exc:
+        print(f"mood_accuracy.py: error: cannot read {source}: {exc}", file=sys.stderr)
+        return 2
+    _plot(results, example_timeline(results), out / "mood_accuracy.png")
+    print(f"redrew {out / 'mood_accuracy.png'} from {source}")
+    return 0
 
 
 if __name__ == "__main__":
