@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from perception import read_skeleton
+from perception import MalformedInputError, read_skeleton
 from perception.streams.bvh import BvhUnitsWarning, find_humanoid, parse_bvh
 from perception.streams.skeleton import JOINT_INDEX as J
 
@@ -126,3 +126,53 @@ def test_lower_case_l_r_prefixes_give_the_sides(tmp_path: Path) -> None:
     body = find_humanoid(bvh, "x")
     left_arm = next(a for a in body.arms if a.side == 1)
     assert bvh.names[left_arm.upper] == "lshoulder" and left_arm.chain[0] == bvh.names.index("lcollar")
+
+
+def _dog() -> str:
+    """A four-legged rig with human joint names: the spine runs forward (+z), the four legs hang down."""
+
+    def chain(names: list[str], offsets: list[str], tip: str, depth: int) -> str:
+        out, pad = [], "  " * depth
+        for k, (n, o) in enumerate(zip(names, offsets, strict=True)):
+            p = pad + "  " * k
+            out.append(f"{p}JOINT {n}\n{p}{{\n{p}  OFFSET {o}\n{p}  CHANNELS 3 Zrotation Xrotation Yrotation")
+        p = pad + "  " * len(names)
+        out.append(f"{p}End Site\n{p}{{\n{p}  OFFSET {tip}\n{p}}}")
+        out += [pad + "  " * k + "}" for k in reversed(range(len(names)))]
+        return "\n".join(out)
+
+    def limbs(side: str, x: float, up: str, mid: str, low: str, start: str, depth: int) -> str:
+        return chain(
+            [f"{side}{up}", f"{side}{mid}", f"{side}{low}"], [start, "0 -28 0", "0 -28 0"], "0 0 8", depth
+        )
+
+    legs = [limbs(s, x, "UpLeg", "Leg", "Foot", f"{x} 0 0", 1) for s, x in (("Left", 8), ("Right", -8))]
+    arms = [limbs(s, x, "Arm", "ForeArm", "Hand", f"{x} -5 3", 3) for s, x in (("Left", 9), ("Right", -9))]
+    head = chain(["Neck", "Head"], ["0 2 12", "0 4 8"], "0 0 8", 3)
+    spine = (
+        "  JOINT Spine\n  {\n    OFFSET 0 0 25\n    CHANNELS 3 Zrotation Xrotation Yrotation\n"
+        "    JOINT Spine1\n    {\n      OFFSET 0 0 25\n      CHANNELS 3 Zrotation Xrotation Yrotation\n"
+        + "\n".join([head, *arms])
+        + "\n    }\n  }"
+    )
+    n_joints = 1 + 6 + 2 + 2 + 6
+    frame = " ".join(["0 60 0"] + ["0"] * (3 * n_joints))
+    return (
+        "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation "
+        "Xrotation Yrotation\n"
+        + "\n".join([*legs, spine])
+        + f"\n}}\nMOTION\nFrames: 2\nFrame Time: 0.0333333\n{frame}\n{frame}\n"
+    )
+
+
+def test_four_legged_rig_with_human_names_is_refused(tmp_path: Path) -> None:
+    # Its structure is a humanoid's (legs and a spine at the pelvis, arms and a neck up the spine), but the
+    # head is ahead of the pelvis, not above it, while the legs hang down: no upright body to show.
+    path = tmp_path / "dog.bvh"
+    path.write_text(_dog())
+    body = find_humanoid(parse_bvh(path), path)  # the structure alone accepts it
+    assert len(body.arms) == 2
+    with pytest.raises(
+        MalformedInputError, match=r"dog.bvh:2: the body is not upright: .* (8\d|9\d) degrees"
+    ):
+        read_skeleton(path)

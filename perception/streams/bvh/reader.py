@@ -102,13 +102,28 @@ _TO_Y_UP = {
 }
 
 
-def _up_rotation(head: np.ndarray, pelvis: np.ndarray) -> np.ndarray:
-    """Rotation to y up: the file axis along which the head is, on average over the clip, above the pelvis.
+def _mean_dir(v: np.ndarray) -> np.ndarray:
+    return (v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)).mean(axis=0)
 
-    Most BVH files are y up; exports from z-up tools (Blender, 3ds Max) are z up.
+
+def _up_rotation(where: str, head: np.ndarray, pelvis: np.ndarray, ankles: np.ndarray) -> np.ndarray:
+    """Rotation to y up: the file axis along which the head is above the pelvis and the pelvis above the
+    ankles, on average over the clip.
+
+    Most BVH files are y up; exports from z-up tools (Blender, 3ds Max) are z up. A body whose spine and
+    legs do not point the same way (more than 60 degrees apart on average: a quadruped rig, or an actor
+    lying down all through the clip) is refused: no sensor placement would show it as the Kinect does.
     """
-    v = head - pelvis
-    v = (v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)).mean(axis=0)
+    spine = _mean_dir(head - pelvis)
+    legs = _mean_dir(pelvis - ankles)
+    cos = float(spine @ legs) / max(float(np.linalg.norm(spine) * np.linalg.norm(legs)), 1e-12)
+    if not cos > 0.5:
+        raise MalformedInputError(
+            f"{where}: the body is not upright: on average the pelvis-to-head direction is "
+            f"{math.degrees(math.acos(max(-1.0, min(1.0, cos)))):.0f} degrees from the ankle-to-pelvis "
+            "direction (a four-legged rig, or an actor lying down throughout?)"
+        )
+    v = spine + legs
     a = int(np.argmax(np.abs(v)))
     return _TO_Y_UP[(a, 1 if v[a] >= 0 else -1)]
 
@@ -204,7 +219,10 @@ def read_bvh_arrays(
     n_f = bvh.motion.shape[0]
     bvh.motion = np.zeros((0, bvh.motion.shape[1]))  # not needed any more: free it before the outputs grow
     pos_a *= scale
-    up_rot = _up_rotation(pos_a[:, joints.index(body.head)], pos_a[:, joints.index(body.pelvis)])
+    ankle_mid = 0.5 * sum(pos_a[:, joints.index(g.lower)] for g in body.legs)
+    up_rot = _up_rotation(
+        where, pos_a[:, joints.index(body.head)], pos_a[:, joints.index(body.pelvis)], ankle_mid
+    )
     pos_a = pos_a @ up_rot.T
     rot_a = np.einsum("ij,fajk->faik", up_rot, rot_a)
     pos = {j: pos_a[:, i] for i, j in enumerate(joints)}
