@@ -35,6 +35,7 @@ if TYPE_CHECKING:
 __all__ = [
     "MAX_COORDINATE",
     "MAX_MESSAGE_BYTES",
+    "MAX_TIME",
     "FaceChannel",
     "LiveFrame",
     "LivePerception",
@@ -54,6 +55,7 @@ _log = logging.getLogger(__name__)
 
 MAX_MESSAGE_BYTES = 1 << 15  # one message (datagram or line) [bytes]; 25 joints in JSON take about 1.5 kB
 MAX_COORDINATE = 100.0  # |x|, |y|, |z| above this [m] is no Kinect measurement
+MAX_TIME = 1e11  # |t| [s]: Unix time (1.8e9) fits with sub-microsecond resolution; beyond, precision goes
 _JOINT_INDEX = {name: j for j, name in enumerate(KINECT_JOINTS)}
 _STEP_EPS = 1e-6  # fraction of a step: float slack when assigning times to steps (as the estimator)
 
@@ -152,6 +154,8 @@ def parse_skeleton_message(data: bytes | str) -> SkeletonMessage:
         if key not in doc:
             raise MalformedInputError(f"missing field {key!r}")
     t = _number(doc["t"], "field 't'")
+    if abs(t) > MAX_TIME:
+        raise MalformedInputError(f"field 't': beyond {MAX_TIME:g} s: {doc['t']!r}")
     xyz = np.full((N_JOINTS, 3), np.nan)
     for j, entry in _by_joint(doc["joints"], "joints"):
         p = _point(entry, f"field 'joints', joint {KINECT_JOINTS[j]}")

@@ -6,6 +6,7 @@ hanging the suite.
 
 import json
 import os
+import re
 import socket
 import threading
 import time
@@ -99,6 +100,7 @@ GOOD = {"t": 0.5, "joints": [[0.0, 0.0, 2.0]] * 25}
         ({"joints": GOOD["joints"]}, "missing field 't'"),
         ({"t": True, "joints": GOOD["joints"]}, "field 't': expected a number"),
         (b'{"t": NaN, "joints": []}', "field 't': not finite"),
+        ({"t": 1e300, "joints": GOOD["joints"]}, "field 't': beyond 1e+11 s"),
         ({"t": 0, "joints": GOOD["joints"][:24]}, "expected 25 entries, got 24"),
         ({"t": 0, "joints": {"Hed": [0, 0, 1]}}, "unknown joint 'Hed'"),
         ({"t": 0, "joints": [[0, 0]] + GOOD["joints"][1:]}, "joint SpineBase: expected [x, y, z]"),
@@ -112,7 +114,7 @@ GOOD = {"t": 0.5, "joints": [[0.0, 0.0, 2.0]] * 25}
 )  # fmt: skip
 def test_malformed_messages_name_the_field(doc, match):
     data = doc if isinstance(doc, bytes) else json.dumps(doc)
-    with pytest.raises(MalformedInputError, match=match.replace("[", r"\[").replace("(", r"\(")):
+    with pytest.raises(MalformedInputError, match=re.escape(match)):
         parse_skeleton_message(data)
 
 
