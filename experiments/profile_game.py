@@ -54,7 +54,7 @@ def profile(steps: int, seed: int) -> tuple[str, float]:
         "physics: mj_step": own("<built-in method mujoco._functions.mj_step>"),
         "physics: mj_forward": own("<built-in method mujoco._functions.mj_forward>"),
         "person streams (skeleton + face synthesis)": cum("perception/synthetic/person.py", "record"),
-        "face CNN (FaceClassifier.predict_proba)": cum("perception/face.py", "predict_proba"),
+        "face CNN (FaceClassifier.predict_proba)": cum("perception/face/inference.py", "predict_proba"),
         "estimator push (all, CNN included)": cum("perception/estimator.py", "push"),
         "body-state tracker (BodyStateTracker.push)": cum("perception/states.py", "push"),
         "servo targets (Twin.set_targets / tick_controls)": cum("seamless_sim/twin.py", "set_targets")
