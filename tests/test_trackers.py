@@ -655,3 +655,41 @@ def test_perceive_on_a_fifo_stops_with_one_line(tmp_path: Path, capsys: pytest.C
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(fifo) in err[0]
     assert "named pipe (FIFO)" in err[0] and "regular file" in err[0]
+
+
+def test_mediapipe_nan_cells_mean_missing(tmp_path: Path) -> None:
+    """Exporters write nan for frames without a pose (dropped) and missing landmarks (joints untracked)."""
+    lm, vis = _mp_pose(np.random.default_rng(4))
+    fields = ("x", "y", "z", "visibility")
+    header = ["frame", "lm_id", "x", "y", "z", "visibility"]
+    rows = []
+    for f in range(3):
+        for i in range(33):
+            cells = [repr(float(v)) for v in (*lm[i], vis[i])]
+            if f == 1 or (f == 2 and i == M["left_ear"]):
+                cells = ["nan"] * 4
+            rows.append([str(f), str(i), *cells])
+    p = tmp_path / "long_nan.csv"
+    p.write_text("\n".join(",".join(r) for r in [header, *rows]) + "\n")
+    seq = read_skeleton(p)
+    np.testing.assert_allclose(seq.t, [0.0, 2 / 30])  # frame 1 dropped
+    untracked = {KINECT_JOINTS[j] for j in np.flatnonzero(~seq.tracked[1])}
+    assert untracked == {"Head", "Neck"} and seq.tracked[0].all()
+    rows[5][3] = "nan"  # only y of one landmark: an error, not a missing landmark
+    p.write_text("\n".join(",".join(r) for r in [header, *rows]) + "\n")
+    with pytest.raises(MalformedInputError, match=r"long_nan\.csv:7: right_eye\.y: not a number: ''"):
+        read_skeleton(p)
+    pose = [dict(zip(fields, (*map(float, lm[i]), float(vis[i])), strict=True)) for i in range(33)]
+    gone = [dict.fromkeys(fields, float("nan")) for _ in range(33)]
+    one = [dict(d) for d in pose]
+    one[M["right_wrist"]] = {"x": None, "y": None, "z": None}
+    q = tmp_path / "nan.json"
+    q.write_text(
+        json.dumps(
+            [{"t": 0.0, "landmarks": pose}, {"t": 0.1, "landmarks": gone}, {"t": 0.2, "landmarks": one}]
+        )
+    )
+    seq = read_skeleton(q)
+    np.testing.assert_allclose(seq.t, [0.0, 0.2])
+    untracked = {KINECT_JOINTS[j] for j in np.flatnonzero(~seq.tracked[1])}
+    assert untracked == {"WristRight", "HandRight", "HandTipRight"}

@@ -17,7 +17,8 @@ is that list, a frame being 33 landmarks (``{"x", "y", "z", "visibility"?, "pres
 z, visibility / v and presence) or long (one row per landmark: a ``landmark`` / ``lm_id`` / ``id`` column and
 ``x, y, z`` or ``world_x, ...`` / ``wx_m, ...``), times from ``timestamp_ms`` / ``t_ms`` / ``timestamp`` [ms]
 or ``t`` / ``time`` [s] columns, else ``frame`` / ``frame_id`` over ``fps``, else the row order over ``fps``.
-Frames without a pose (``[]``, ``null``, empty landmark cells) are dropped frames. Memory follows the frames
+Frames without a pose (``[]``, ``null``, all landmark cells empty or ``nan``) are dropped frames; one landmark
+empty, ``nan`` or ``null`` is missing (its joints untracked). Memory follows the frames
 read (JSON item by item, CSV row by row).
 """
 
@@ -329,6 +330,9 @@ def _json_frame_list(js: JsonStream, path: Path) -> Iterator[_Frame]:
         if pose and isinstance(pose[0], list) and pose[0] and isinstance(pose[0][0], (dict, list)):
             pose, where = pose[0], f"{where}[0]"  # a list of poses: the first one
         lm, sc = _landmarks(pose, where)
+        if np.isnan(lm).all():
+            yield where, t, None, None  # every landmark missing: no pose
+            continue
         yield where, t, lm, sc
 
 
@@ -400,6 +404,9 @@ def _landmarks_checked(pose: list, where: str) -> tuple[np.ndarray, np.ndarray]:
             vals, extra = p[:3], (p[3:] + [None, None])[:2]
         else:
             raise MalformedInputError(f"{w}: expected {{x, y, z, visibility}} or [x, y, z, ...], got {p!r}")
+        if all(v is None or (type(v) is float and math.isnan(v)) for v in vals):
+            lm[i] = np.nan  # a missing landmark (null or NaN): the joints built from it are not tracked
+            continue
         for c, axis in enumerate("xyz"):
             lm[i, c] = _number(vals[c], f"{w}.{axis}")
         for name, v in zip(("visibility", "presence"), extra, strict=True):
@@ -505,7 +512,7 @@ def _csv_frames(fh: Any, path: Path, fps: float) -> Iterator[_Frame]:
             if len(row) != len(cols):
                 raise MalformedInputError(f"{where}: expected {len(cols)} columns, got {len(row)}")
             t = _row_time(row, where, cols, time_col, frame_col, fps)
-            cells = [[row[k].strip() if k is not None else "" for k in ks] for ks in layout]
+            cells = [[_blank_nan(row[k]) if k is not None else "" for k in ks] for ks in layout]
             if not any(c[0] or c[1] or c[2] for c in cells):
                 yield where, t, None, None  # no pose in this frame
                 continue
@@ -530,6 +537,12 @@ def _row_time(
     return None
 
 
+def _blank_nan(tok: str) -> str:
+    """A cell's text; ``nan`` (what exporters write for a landmark MediaPipe did not give) counts as empty."""
+    tok = tok.strip()
+    return "" if tok.lower() == "nan" else tok
+
+
 def _cell(tok: str, where: str) -> float:
     try:
         v = parse_ascii_float(tok.strip())
@@ -540,7 +553,13 @@ def _cell(tok: str, where: str) -> float:
     return v
 
 
-def _landmark_cells(cells: list[list[str]], where: str) -> tuple[np.ndarray, np.ndarray]:
+def _landmark_cells(
+    cells: list[list[str]], where: str, wheres: list[str] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Landmarks (33, 3) and scores (33,) from text cells (x, y, z, visibility, presence per landmark).
+
+    ``wheres``: per landmark, the ``path:line`` of its row (one row per landmark); else ``where`` for all.
+    """
     # Fast path: every coordinate a plain finite number, scores plain numbers in 0..1 or empty.
     coords = [c for row in cells for c in row[:3]]
     if _PLAIN_SEQ.fullmatch(",".join(coords)):
@@ -566,13 +585,17 @@ def _landmark_cells(cells: list[list[str]], where: str) -> tuple[np.ndarray, np.
     sc = np.ones(_N)
     for i in range(_N):
         name = MEDIAPIPE_LANDMARKS[i]
+        w = wheres[i] if wheres else where
+        if not (cells[i][0] or cells[i][1] or cells[i][2]):
+            lm[i] = np.nan  # a missing landmark: the joints built from it are not tracked
+            continue
         for c in range(3):
-            lm[i, c] = _cell(cells[i][c], f"{where}: {name}.{'xyz'[c]}")
+            lm[i, c] = _cell(cells[i][c], f"{w}: {name}.{'xyz'[c]}")
         for c in (3, 4):
             if cells[i][c]:
-                s = _cell(cells[i][c], f"{where}: {name}.{('visibility', 'presence')[c - 3]}")
+                s = _cell(cells[i][c], f"{w}: {name}.{('visibility', 'presence')[c - 3]}")
                 if not 0.0 <= s <= 1.0:
-                    raise MalformedInputError(f"{where}: {name}: visibility/presence outside 0..1: {s!r}")
+                    raise MalformedInputError(f"{w}: {name}: visibility/presence outside 0..1: {s!r}")
                 sc[i] = min(sc[i], s)
     return lm, sc
 
@@ -594,6 +617,7 @@ def _long_rows(
         raise MalformedInputError(f"{path}:1: one row per landmark needs a frame or time column")
     cur_key: str | None = None
     cells: list[list[str]] = []
+    wheres: list[str] = []
     start = ""
     first_row: list[str] = []
 
@@ -605,7 +629,7 @@ def _long_rows(
         t = _row_time(first_row, where, cols, time_col, frame_col, fps)
         if all(not c[k] for c in cells for k in range(3)):
             return where, t, None, None
-        return (where, t, *_landmark_cells(cells, where))
+        return (where, t, *_landmark_cells(cells, where, wheres))
 
     for row in reader:
         line = reader.line_num
@@ -619,6 +643,7 @@ def _long_rows(
             if cur_key is not None:
                 yield flush()
             cur_key, cells, start, first_row = key, [[] for _ in range(_N)], where, row
+            wheres = [where] * _N
         ident = _norm(row[id_col])
         if ident in _INDEX:
             i = _INDEX[ident]
@@ -630,12 +655,13 @@ def _long_rows(
             )
         if cells[i]:
             raise MalformedInputError(f"{where}: landmark {i} twice in frame {key!r}")
+        wheres[i] = where
         cells[i] = [
-            row[coord[0]].strip(),
-            row[coord[1]].strip(),
-            row[coord[2]].strip(),
-            row[vis].strip() if vis is not None else "",
-            row[pres].strip() if pres is not None else "",
+            _blank_nan(row[coord[0]]),
+            _blank_nan(row[coord[1]]),
+            _blank_nan(row[coord[2]]),
+            _blank_nan(row[vis]) if vis is not None else "",
+            _blank_nan(row[pres]) if pres is not None else "",
         ]
     if cur_key is not None:
         yield flush()
