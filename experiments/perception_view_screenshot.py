@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -61,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
             env=env,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
+            start_new_session=True,  # its own process group: the wrapper and the viewer binary end together
         )
         try:
             client = None
@@ -83,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
             client.save_screenshot(str(args.out.resolve()))
             print(f"screenshot: {args.out}")
         finally:
-            viewer.terminate()
+            os.killpg(viewer.pid, signal.SIGTERM)  # the rerun command runs the viewer binary as a child
             viewer.wait(10)
     return 0
 
