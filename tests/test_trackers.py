@@ -693,3 +693,24 @@ def test_mediapipe_nan_cells_mean_missing(tmp_path: Path) -> None:
     np.testing.assert_allclose(seq.t, [0.0, 0.2])
     untracked = {KINECT_JOINTS[j] for j in np.flatnonzero(~seq.tracked[1])}
     assert untracked == {"WristRight", "HandRight", "HandTipRight"}
+
+
+def test_mediapipe_long_csv_with_image_and_world_columns(tmp_path: Path) -> None:
+    """A long export with image columns beside the world ones (x_px, ..., wx_m, ...): world ones are read."""
+    lm, vis = _mp_pose(np.random.default_rng(8))
+    header = "frame,t_ms,lm_id,x_px,y_px,z_norm,visibility,presence,wx_m,wy_m,wz_m"
+    rows = [header]
+    for f, t in enumerate((0, 33, 66)):
+        for i in range(33):
+            if f == 1:  # no pose: the export writes nan everywhere
+                rows.append(f"{f},{t},{i},nan,nan,nan,nan,nan,nan,nan,nan")
+            else:
+                x, y, z = lm[i].tolist()
+                v = float(vis[i])
+                rows.append(f"{f},{t},{i},{640 * x:.1f},{480 * y:.1f},0.1,{v!r},0.99,{x!r},{y!r},{z!r}")
+    p = tmp_path / "pose_export.csv"
+    p.write_text("\n".join(rows) + "\n")
+    rec = read_mediapipe_arrays(p)
+    np.testing.assert_allclose(rec.t, [0.0, 0.066])
+    np.testing.assert_array_equal(rec.landmarks[0], lm)
+    np.testing.assert_allclose(rec.score[0], np.minimum(vis, 0.99))
