@@ -83,4 +83,4 @@ class GuessingGameJointEnv(GuessingGameEnv):
         self.action_to_targets(action)
 
     def _apply_action(self, action: Any) -> None:
-        self.arm.hold(self.action_to_targets(action))
+        self.game.arm.hold(self.action_to_targets(action))

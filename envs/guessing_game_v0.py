@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from dataclasses import fields
 from typing import Any
 
 import gymnasium as gym
@@ -11,8 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from envs.errors import EnvError
-from envs.game.arm import Arm
-from envs.game.ball import Ball
+from envs.game.game import Game
 from envs.game.rules import (
     ACTION_A,
     ACTION_B,
@@ -24,17 +22,15 @@ from envs.game.rules import (
     NO_STATE,
     GameConfig,
     GameSnapshot,
-    Scoreboard,
 )
 from envs.game.senses import BONES, Senses
 from envs.game.view import GameView, person_in_world
-from envs.person import BOXES, GamePerson, GamePersonTraits, PersonTraitRanges, sample_traits
+from envs.person import BOXES, GamePersonTraits, PersonTraitRanges, sample_traits
 from envs.physics import CpuPhysics
-from perception.estimator import FaceScorer, MoodEstimate
-from perception.synthetic.person import PersonChunk
+from perception.estimator import FaceScorer
 from perception.synthetic import RealFaceBank
 from perception.thesis import BODY_STATES, MOODS
-from seamless_sim import motions, robot
+from seamless_sim import robot
 from seamless_sim.twin import Twin
 
 __all__ = ["ACTION_A", "ACTION_B", "ACTION_RELEASE", "BONES", "HOVER_A", "HOVER_B", "HOVER_NONE", "NO_MOOD",
@@ -173,14 +169,10 @@ class GuessingGameEnv(gym.Env):
         self.metadata = {**type(self).metadata, "render_fps": round(fps) if math.isclose(fps, round(fps)) else fps}
         # The physics of this one game; a vector env steps many games' physics together instead.
         self.physics = CpuPhysics([(self.twin.model, self.twin.data)], self.twin.n_substeps)
-        self.arm = Arm(self.twin, self.config.hover_clearance)
-        self.ball = Ball(self.twin, self.config.settle_ball_time)
-        self.board = Scoreboard(self.config)
-        self._gripped_state: np.ndarray | None = None
+        self.game = Game(self.twin, self.config, self.senses)
         self._closed = False
         self.action_space = spaces.Discrete(3)
         self.observation_space = self._observation_space()
-        self.person: GamePerson | None = None
         # Called as tick_callback(env) after every 100 ms of game time (recorders use it for 10 Hz replays).
         self.tick_callback: Any = None
 
@@ -207,56 +199,22 @@ class GuessingGameEnv(gym.Env):
         self._check_open("reset")
         _check_seed(seed)
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"preferred_box", "traits", "start"}
-        if unknown:
-            raise EnvError(f"unknown reset options {sorted(unknown)}; valid: preferred_box, traits, start")
-        start = options.get("start", "gripped")
-        if start not in ("gripped", "take_this"):
-            raise EnvError(f"options['start'] must be 'gripped' or 'take_this', got {start!r}")
         rng = self.np_random
-        preferred = options.get("preferred_box")
-        if preferred is None:
-            preferred = BOXES[int(rng.integers(2))]
-        elif preferred not in BOXES:  # "" or "a" is a mistake, not "pick one at random"
-            raise EnvError(f"options['preferred_box'] must be 'A', 'B' or None (random), got {preferred!r}")
-        traits = options.get("traits")
-        if traits is None:
-            traits = sample_traits(rng, self.person_ranges)
-        if not isinstance(traits, GamePersonTraits):
-            raise EnvError("options['traits'] must be an envs.person.GamePersonTraits")
-        self.senses.reset(rng.spawn(1)[0], preferred, traits)
-        self.person = self.senses.person
-        from seamless_sim.voice import VoiceInterface
+        start, preferred, traits = _episode_options(options, rng, self.person_ranges)
+        self.game.reset(rng.spawn(1)[0], preferred, traits, start)
+        return self._get_obs(), self.game.info()
 
-        self.voice = VoiceInterface(self.twin)
-        if start == "gripped":
-            self.twin.set_state(self._gripped())
-            self.voice.state = "holding"
-        else:  # the episode includes the hand-over: "Hello", "Take this" from the home pose
-            self.twin.reset()
-            for utterance in ("Hello", "Take this"):
-                self.voice.hear(utterance)
-        self.arm.reset()
-        self.ball.reset()
-        self.board.reset()
-        self._game_t0 = self.twin.time
-        self._n_steps = 0
-        self._ended = False
-        return self._get_obs(), self._info()
-
-    # Step phases: ``step`` is ``begin_step``, then per tick ``tick_controls`` -> physics -> ``tick_react`` (until
-    # ``outcome`` is set), then ``perceive`` (= ``take_chunk``, the estimator's push, ``score_steps``) and
-    # ``finish_step``. A vector env that steps many games' physics in one call (``envs.vector``) runs the same
-    # phases, so its games stay bit-identical to this env.
+    # Step phases (``envs.game.Game``): ``begin_step``, per tick the arm's controls -> physics -> ``tick_react``
+    # (until ``outcome`` is set), the game's ``perceive`` and ``finish_step``. The vector env (``envs.vector``)
+    # runs the same phases with one physics call for all its games, so each stays bit-identical to this env.
     def step(self, action):
         self.begin_step(action)
         for _ in range(self.ticks_per_step):
-            self.physics.step(self.tick_controls()[None])
+            self.physics.step(self.game.arm.tick_controls()[None])
             self.tick_react()
             if self.outcome is not None:
                 break
-        self.perceive()
+        self.game.perceive()
         return self.finish_step()
 
     def begin_step(self, action: Any) -> None:
@@ -264,48 +222,22 @@ class GuessingGameEnv(gym.Env):
         self._check_open("step")
         if self.person is None:
             raise RuntimeError("call reset() before step()")
-        if self._ended:
+        if self.game.ended:
             raise RuntimeError("step() after the episode ended (terminated or truncated); call reset() first")
         self._apply_action(action)
 
-    def tick_controls(self) -> np.ndarray:
-        """Actuator controls (n_controls, nu) of the next 100 ms tick (:meth:`Arm.tick_controls`)."""
-        return self.arm.tick_controls()
-
     def tick_react(self) -> None:
-        """After a tick's physics: settling over a box, the person's reaction, the ball's outcome."""
-        self.board.log_tick(self.ball.resting_over(), self.twin.time)
-        self.senses.react(self.ball.over_box() if self.ball.released_at is None else None,
-                          render_now=self.tick_callback is not None)  # a recorder sees the streams tick by tick
-        self.ball.check()
+        """After a tick's physics (:meth:`Game.tick_react`); then ``tick_callback(env)``, if set."""
+        self.game.tick_react(render_now=self.tick_callback is not None)  # a recorder sees every tick's streams
         if self.tick_callback is not None:
             self.tick_callback(self)
 
-    def take_chunk(self) -> PersonChunk | None:
-        """The person's streams not yet given to the estimator (one ``PersonChunk``), or None."""
-        return self.senses.take_chunk()
-
-    def perceive(self) -> None:
-        """Feed the person's streams of the step to the mood estimator and score its decided steps."""
-        decided = self.senses.perceive()
-        if decided is not None:
-            self.board.credit(*decided)
-
-    def score_steps(self, est: MoodEstimate) -> None:
-        """Score the steps the estimator has just decided (``est``: the ``MoodEstimate`` of its push)."""
-        self.board.credit(est, self.estimator.n_steps - len(est))
-
     def finish_step(self):
         """The step's return value, once its ticks are simulated and perceived."""
-        self._n_steps += 1
-        reward, reward_info = self.board.reward(self.outcome, self.person.preferred_box)
-        terminated = self.outcome is not None
-        # The registered TimeLimit gives the same step count for the default config; this honours any config.
-        truncated = not terminated and self.twin.time - self._game_t0 >= self.config.max_game_time - 1e-6
-        self._ended = terminated or truncated
+        reward, terminated, truncated, terms = self.game.finish_step()
         if self.render_mode == "human":
             self.render()
-        return self._get_obs(), reward, terminated, truncated, {**self._info(), **reward_info}
+        return self._get_obs(), reward, terminated, truncated, {**self.game.info(), **terms}
 
     def validate_action(self, action: Any) -> None:
         """Raise ``EnvError`` (a ``ValueError``) for an action ``step`` would refuse (changes nothing)."""
@@ -316,23 +248,16 @@ class GuessingGameEnv(gym.Env):
         """High-level action: start the move to a box, or open the gripper."""
         self.validate_action(action)
         action = int(action)
-        if self.ball.released_at is not None:
+        if self.game.ball.released_at is not None:
             return
         if action == ACTION_RELEASE:
-            self.ball.release()
-            self.arm.open_hand()
+            self.game.release()
         else:
-            self.arm.move_to(BOXES[action])
+            self.game.arm.move_to(BOXES[action])
 
     def end_episode(self) -> None:
         """Mark the episode as ended by the caller (a time limit outside the env): ``step`` raises until reset."""
-        self._ended = True
-
-    def _gripped(self) -> np.ndarray:
-        """The physics state with the ball gripped at the start pose (computed once, then reused)."""
-        if self._gripped_state is None:
-            self._gripped_state = motions.gripped_state(self.config.hover_clearance, self.config.physics_timestep)
-        return self._gripped_state
+        self.game.ended = True
 
     def _check_open(self, what: str) -> None:
         if self._closed:
@@ -347,10 +272,11 @@ class GuessingGameEnv(gym.Env):
     model = property(lambda self: self.twin.model, doc="The MuJoCo model (``mujoco.MjModel``), as ``MujocoEnv``.")
     data = property(lambda self: self.twin.data, doc="The MuJoCo data (``mujoco.MjData``), as ``MujocoEnv``.")
     ticks_per_step = property(lambda self: self.config.ticks_per_step, doc="100 ms ticks per ``step``.")
-    controls_per_tick = property(lambda self: self.arm.controls_per_tick, doc="Control periods per tick.")
-    outcome = property(lambda self: self.ball.outcome, doc='"A", "B", "missed" once the ball rests, else None.')
-    ended = property(lambda self: self._ended, doc="The episode has ended: ``step`` raises until ``reset``.")
-    scores = property(lambda self: self.board.scores, doc="The points of box A and box B.")
+    controls_per_tick = property(lambda self: self.game.arm.controls_per_tick, doc="Control periods per tick.")
+    outcome = property(lambda self: self.game.outcome, doc='"A", "B", "missed" once the ball rests, else None.')
+    ended = property(lambda self: self.game.ended, doc="The episode has ended: ``step`` raises until ``reset``.")
+    scores = property(lambda self: self.game.board.scores, doc="The points of box A and box B.")
+    person = property(lambda self: self.senses.person, doc="This episode's person (None before ``reset``).")
     estimator = property(lambda self: self.senses.estimator, doc="The mood estimator of this episode.")
     face_classifier = property(lambda self: self.senses.face_classifier, doc="The classifier of the face crops.")
     face_images = property(lambda self: self.senses.face_images, doc="The person shows face crops.")
@@ -360,7 +286,7 @@ class GuessingGameEnv(gym.Env):
     real_faces = property(lambda self: self.senses.real_faces, doc="Real photographs instead of cartoons.")
 
     def _get_obs(self) -> dict[str, Any]:
-        twin, board = self.twin, self.board
+        twin, board = self.twin, self.game.board
         over = board.settled_over
         obs: dict[str, Any] = {
             "p_positive": np.array([board.p_positive]),
@@ -370,8 +296,8 @@ class GuessingGameEnv(gym.Env):
             "dwell": np.array([board.dwell(twin.time)]),
             "scores": np.array([board.scores["A"], board.scores["B"]]),
             "hand_pos": twin.site_pose("left_hand")[:3, 3].copy(),
-            "holding": int(self.ball.holding()),
-            "time": np.array([twin.time - self._game_t0]),
+            "holding": int(self.game.ball.holding()),
+            "time": np.array([self.game.time]),
         }
         if self.obs_mode == "full":
             space = self.observation_space
@@ -379,29 +305,11 @@ class GuessingGameEnv(gym.Env):
             obs["qvel"] = np.clip(twin.joint_velocities(), space["qvel"].low, space["qvel"].high)
         return obs
 
-    def _info(self) -> dict[str, Any]:
-        p = self.person
-        return {
-            "preferred_box": p.preferred_box if p else None,
-            "outcome": self.outcome,
-            "decision_time": self._game_time(self.ball.released_at),
-            "true_mood": p.mood if p else None,
-            "scores": dict(self.scores),
-            "traits": {f.name: float(getattr(p.traits, f.name)) for f in fields(p.traits)} if p else {},
-        }
-
-    def _game_time(self, t: float | None) -> float | None:
-        return None if t is None else t - self._game_t0
-
     def snapshot(self) -> GameSnapshot:
         """The game's state now, for recorders and viewers (read-only: changing it changes nothing)."""
         if self.person is None:
             raise RuntimeError("call reset() before snapshot()")
-        b = self.board
-        return GameSnapshot(game_time=self.twin.time - self._game_t0, p_positive=b.p_positive,
-                            body_state=b.body_state, scores=dict(b.scores),
-                            decision_time=self._game_time(self.ball.released_at), outcome=self.outcome,
-                            preferred_box=self.person.preferred_box, true_mood=self.person.mood)  # fmt: skip
+        return self.game.snapshot()
 
     def command(self, utterance: str):
         """A voice command (thesis Appendix A) as an env-level event; returns the robot's ``Reply``.
@@ -413,15 +321,11 @@ class GuessingGameEnv(gym.Env):
         Raises:
             EnvError: ``utterance`` is not a string.
         """
-        from seamless_sim.voice import Reply
-
         if not isinstance(utterance, str):
             raise EnvError(f"command() takes the utterance as a string, got {type(utterance).__name__}")
         if self.person is None:
             raise RuntimeError("call reset() before command()")
-        if self._n_steps > 0 and self.outcome is None:
-            return Reply("I am playing the guessing game; let me finish first.", None, False)
-        return self.voice.hear(utterance)
+        return self.game.command(utterance)
 
     # ------------------------------------------------------------------ render
     def render(self):
@@ -443,6 +347,29 @@ class GuessingGameEnv(gym.Env):
         self.view.close()
         self.twin.close()
         self._closed = True
+
+
+def _episode_options(options: dict[str, Any] | None, rng: np.random.Generator,
+                     ranges: PersonTraitRanges) -> tuple[str, str, GamePersonTraits]:  # fmt: skip
+    """``reset``'s options checked, the person drawn where they leave it open: (start, preferred box, traits)."""
+    options = dict(options or {})
+    unknown = set(options) - {"preferred_box", "traits", "start"}
+    if unknown:
+        raise EnvError(f"unknown reset options {sorted(unknown)}; valid: preferred_box, traits, start")
+    start = options.get("start", "gripped")
+    if start not in ("gripped", "take_this"):
+        raise EnvError(f"options['start'] must be 'gripped' or 'take_this', got {start!r}")
+    preferred = options.get("preferred_box")
+    if preferred is None:
+        preferred = BOXES[int(rng.integers(2))]
+    elif preferred not in BOXES:  # "" or "a" is a mistake, not "pick one at random"
+        raise EnvError(f"options['preferred_box'] must be 'A', 'B' or None (random), got {preferred!r}")
+    traits = options.get("traits")
+    if traits is None:
+        traits = sample_traits(rng, ranges)
+    if not isinstance(traits, GamePersonTraits):
+        raise EnvError("options['traits'] must be an envs.person.GamePersonTraits")
+    return start, preferred, traits
 
 
 def _check_seed(seed: Any) -> None:

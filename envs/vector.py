@@ -323,7 +323,7 @@ class _Games:
             if not running.any():
                 break
             for i in np.flatnonzero(running):
-                ctrl[i] = self.envs[i].tick_controls()
+                ctrl[i] = self.envs[i].game.arm.tick_controls()
             self.physics.step(ctrl, running)  # type: ignore[union-attr]
             for i in np.flatnonzero(running):
                 env = self.envs[i]
@@ -338,7 +338,7 @@ class _Games:
         each game's mood filter and scoring.
         """
         idx = np.flatnonzero(stepping)
-        chunks = [self.envs[i].take_chunk() for i in idx]
+        chunks = [self.envs[i].senses.take_chunk() for i in idx]
         live = [(i, c) for i, c in zip(idx, chunks, strict=True) if c is not None]
         if not live:
             return
@@ -350,7 +350,7 @@ class _Games:
             scores = self._batched_scores(estimators, faces, head.face_classifier)
         ests = MoodEstimator.push_many(estimators, [c.skeleton for _, c in live], faces, scores)
         for (i, _), est in zip(live, ests, strict=True):
-            self.envs[i].score_steps(est)
+            self.envs[i].game.score_steps(est)
 
     @staticmethod
     def _batched_scores(estimators: list[MoodEstimator], faces: list[Any], classifier: Any) -> list[np.ndarray]:
