@@ -176,3 +176,44 @@ def test_four_legged_rig_with_human_names_is_refused(tmp_path: Path) -> None:
         MalformedInputError, match=r"dog.bvh:2: the body is not upright: .* (8\d|9\d) degrees"
     ):
         read_skeleton(path)
+
+
+def _unnamed(path: Path, out: Path) -> Path:
+    """The file with every ROOT and JOINT renamed j0, j1, ... (same order, so the same joint indices)."""
+    count = iter(range(10**6))
+    text = re.sub(
+        r"(?m)^(\s*(?:ROOT|JOINT)\s+).+?\s*$", lambda m: f"{m.group(1)}j{next(count)}", path.read_text()
+    )
+    out.write_text(text)
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (DATA / "conventions").glob("*.bvh")) + ["real_cmu"])
+def test_structure_alone_finds_the_same_joints(tmp_path: Path, name: str) -> None:
+    # Names only break ties: without any, every convention's shoulders, elbows, wrists, hips, knees and
+    # ankles are the same joints (LAFAN1's bones all lie along x in the rest pose; CMU's clavicles start at
+    # the chest joint and are longer than its forearms).
+    src = CMU if name == "real_cmu" else DATA / "conventions" / f"{name}.bvh"
+    plain = _unnamed(src, tmp_path / "plain.bvh")
+
+    def joints(path: Path) -> set[tuple[int, int, int]]:
+        body = find_humanoid(parse_bvh(path), path)
+        return {(g.upper, g.middle, g.lower) for g in (*body.arms, *body.legs)}
+
+    assert joints(plain) == joints(src)
+
+
+def test_elbow_named_where_bone_lengths_mislead(tmp_path: Path) -> None:
+    # The CMU clavicles moved off the chest joint (so they no longer start on the trunk): by bone lengths
+    # alone the clavicle (3.6) and upper arm (4.9) would be read as upper arm and forearm; LeftForeArm
+    # names the elbow.
+    text = CMU.read_text()
+    for side, x in (("Left", "1.0"), ("Right", "-1.0")):
+        text = re.sub(rf"(JOINT {side}Shoulder\s*\{{\s*OFFSET)[^\n]*", rf"\g<1> {x} 0.5 0", text)
+    path = tmp_path / "cmu_offset_clavicles.bvh"
+    path.write_text(text)
+    assert _left_joints(path)[:3] == ("LeftArm", "LeftForeArm", "LeftHand")
+    plain = _unnamed(path, tmp_path / "plain.bvh")
+    body = find_humanoid(parse_bvh(plain), plain)
+    names = re.findall(r"(?m)^\s*(?:ROOT|JOINT)\s+(\S+)", text)
+    assert {names[a.middle] for a in body.arms} == {"LeftArm", "RightArm"}  # what the lengths alone say

@@ -107,12 +107,12 @@ def _mean_dir(v: np.ndarray) -> np.ndarray:
 
 
 def _up_rotation(where: str, head: np.ndarray, pelvis: np.ndarray, ankles: np.ndarray) -> np.ndarray:
-    """Rotation to y up: the file axis along which the head is above the pelvis and the pelvis above the
-    ankles, on average over the clip.
+    """Rotation to y up: the file axis along which the head is above the pelvis and the pelvis the ankles.
 
-    Most BVH files are y up; exports from z-up tools (Blender, 3ds Max) are z up. A body whose spine and
-    legs do not point the same way (more than 60 degrees apart on average: a quadruped rig, or an actor
-    lying down all through the clip) is refused: no sensor placement would show it as the Kinect does.
+    Both directions are averaged over the clip. Most BVH files are y up; exports from z-up tools are z up.
+    A body whose spine and legs do not point the same way (more than 60 degrees apart on average: a
+    quadruped rig, or an actor lying down all through the clip) is refused: no sensor placement would show
+    it as the Kinect does.
     """
     spine = _mean_dir(head - pelvis)
     legs = _mean_dir(pelvis - ankles)

@@ -160,18 +160,18 @@ def _middle_named(names: list[str], chain: list[int]) -> int | None:
     return hits[0] if len(hits) == 1 else None
 
 
-def _limb_options(tree: _Tree, start: int) -> tuple[list[Limb], bool]:
+def _limb_options(tree: _Tree, start: int) -> list[Limb]:
     """Readings of the limb beginning at ``start`` (shoulder/elbow/wrist or hip/knee/ankle), best first.
 
     The middle joint is the one a name calls elbow or knee if exactly one does; otherwise the joint that
-    joins the two longest adjacent bones of the chain (upper arm and forearm, thigh and shin), then the
-    other inner joints by the same measure (the caller may reject a reading, see :func:`_pair`). Twist bones
-    are skipped. Also whether a name chose the first reading.
+    joins the two longest adjacent bones of the chain (upper arm and forearm, thigh and shin), unless its
+    upper joint would lie on the trunk joint (zero OFFSETs between them), then the other inner joints by the
+    same measures. Twist bones are skipped.
     """
     names = tree.bvh.names
     chain = [j for j in tree.main_chain(start) if not _has(names[j], "twist")]
     if len(chain) < _MIN_LIMB:
-        return [], False
+        return []
     base = tree.bvh.parents[start]
     pts = [base, *chain]
     seg = [tree.seg(pts[k], pts[k + 1]) for k in range(len(chain))]  # seg[k]: into chain[k]
@@ -183,13 +183,23 @@ def _limb_options(tree: _Tree, start: int) -> tuple[list[Limb], bool]:
     if named is not None and named in order:
         order.remove(named)
         order.insert(0, named)
+    else:
+        # A shoulder (hip) joint never sits on the trunk joint itself: where the OFFSETs from the trunk to
+        # the upper joint are all zero (a CMU rig's LeftShoulder at Spine1), it is a clavicle's base.
+        order.sort(key=lambda e: sum(seg[:e]) < 0.1 * seg[e])
     out = []
     for e in order:
         votes = sum(name_side(names[j]) for j in chain[: e + 2])
         side = int(np.sign(votes))
         end = chain[e + 2] if e + 2 < len(chain) else None
         out.append(Limb(tuple(chain), chain[e - 1], chain[e], chain[e + 1], end, side))
-    return out, bool(out) and named == order[0]
+    return out
+
+
+def _limb(tree: _Tree, start: int) -> Limb | None:
+    """The best reading of the limb beginning at ``start`` (see :func:`_limb_options`), None if none."""
+    options = _limb_options(tree, start)
+    return options[0] if options else None
 
 
 def _mirror_side(a: str, b: str) -> int:
@@ -221,16 +231,6 @@ def _sided(tree: _Tree, a: Limb, b: Limb) -> tuple[Limb, Limb]:
     return replace(a, side=s), replace(b, side=-s)
 
 
-def _apart(tree: _Tree, a: Limb, b: Limb) -> bool:
-    """Whether the upper joints of two limbs are apart in the rest pose (not both at the midline).
-
-    The clavicles of a CMU rig (``LeftShoulder``, ``RightShoulder``) start at the same point; a shoulder
-    (hip) joint never coincides with its mirror image, so such a reading of the pair is wrong.
-    """
-    gap = float(np.linalg.norm(tree.rest[a.upper] - tree.rest[b.upper]))
-    return gap > 0.2 * min(tree.seg(a.upper, a.middle), tree.seg(b.upper, b.middle))
-
-
 def _dissimilarity(tree: _Tree, a: Limb, b: Limb) -> float:
     """How far two limbs are from mirror images (bone lengths and shape); 0 for an exact mirror."""
     la = [tree.seg(a.chain[0], a.upper), tree.seg(a.upper, a.middle), tree.seg(a.middle, a.lower)]
@@ -241,32 +241,16 @@ def _dissimilarity(tree: _Tree, a: Limb, b: Limb) -> float:
 
 
 def _pair(tree: _Tree, starts: list[int]) -> tuple[tuple[Limb, Limb], list[int]] | None:
-    """The most mirror-like pair of limbs among children ``starts``, and the children left over.
-
-    Each limb is read as its best reading (see :func:`_limb_options`) unless the two upper joints of the
-    pair then coincide (clavicles read as shoulders) and names did not choose both; then the best reading
-    with the middle joint at the same place in both chains that keeps them apart is taken.
-    """
+    """The most mirror-like pair of limbs among children ``starts``, and the children left over."""
     tall = sorted((s for s in starts if tree.height[s] >= _MIN_LIMB), key=lambda s: -tree.height[s])
-    options = {s: _limb_options(tree, s) for s in tall[:_MAX_PAIR]}
-    cands = [(s, op, named) for s, (op, named) in options.items() if op]
+    limbs = {s: _limb(tree, s) for s in tall[:_MAX_PAIR]}
+    cands = [(s, lb) for s, lb in limbs.items() if lb is not None]
     best = None
     for i in range(len(cands)):
         for k in range(i + 1, len(cands)):
-            (sa, oa, na), (sb, ob, nb) = cands[i], cands[k]
-            a, b = oa[0], ob[0]
-            if not (na and nb) and not _apart(tree, a, b):
-                fixed = [
-                    (x, y)
-                    for x in oa[:3]
-                    for y in ob[:3]
-                    if x.chain.index(x.middle) == y.chain.index(y.middle) and _apart(tree, x, y)
-                ]
-                if fixed:
-                    a, b = fixed[0]
-            d = _dissimilarity(tree, a, b)
+            d = _dissimilarity(tree, cands[i][1], cands[k][1])
             if best is None or d < best[0]:
-                best = (d, (sa, a), (sb, b))
+                best = (d, cands[i], cands[k])
     if best is None:
         return None
     used = {best[1][0], best[2][0]}
