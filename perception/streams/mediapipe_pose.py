@@ -504,6 +504,14 @@ def _csv_frames(fh: Any, path: Path, fps: float) -> Iterator[_Frame]:
                 f"{path}:1: header lacks {len(missing)} landmark columns: {', '.join(missing[:6])}"
             )
         layout = [[wide.get((i, c)) for c in range(5)] for i in range(_N)]  # column per landmark field
+        xyz_cols = [wide[(i, c)] for i in range(_N) for c in range(3)]
+        score_cols = [
+            (
+                np.array([i for i in range(_N) if (i, c) in wide]),
+                [wide[(i, c)] for i in range(_N) if (i, c) in wide],
+            )
+            for c in (3, 4)
+        ]
         for row in reader:
             line = reader.line_num
             if not row or all(not c.strip() for c in row):
@@ -512,6 +520,10 @@ def _csv_frames(fh: Any, path: Path, fps: float) -> Iterator[_Frame]:
             if len(row) != len(cols):
                 raise MalformedInputError(f"{where}: expected {len(cols)} columns, got {len(row)}")
             t = _row_time(row, where, cols, time_col, frame_col, fps)
+            fast = _plain_row(row, xyz_cols, score_cols)
+            if fast is not None:
+                yield where, t, *fast
+                continue
             cells = [[_blank_nan(row[k]) if k is not None else "" for k in ks] for ks in layout]
             if not any(c[0] or c[1] or c[2] for c in cells):
                 yield where, t, None, None  # no pose in this frame
@@ -535,6 +547,30 @@ def _row_time(
     if frame_col is not None:
         return _cell(row[frame_col], f"{where}: {cols[frame_col]}") / fps
     return None
+
+
+def _plain_row(
+    row: list[str], xyz_cols: list[int], score_cols: list[tuple[np.ndarray, list[int]]]
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """A wide row of plain numbers at once (landmarks, scores); None sends it to the cell-by-cell parser."""
+    toks = [row[k] for k in xyz_cols]
+    if not _PLAIN_SEQ.fullmatch(",".join(toks)):
+        return None
+    lm = np.array(toks, dtype=np.float64).reshape(_N, 3)
+    if not np.isfinite(lm).all():
+        return None
+    sc = np.ones(_N)
+    for landmarks, cols in score_cols:
+        if not cols:
+            continue
+        toks = [row[k] for k in cols]
+        if not _PLAIN_SEQ.fullmatch(",".join(toks)):
+            return None
+        v = np.array(toks, dtype=np.float64)
+        if not ((v >= 0.0) & (v <= 1.0)).all():
+            return None
+        sc[landmarks] = np.minimum(sc[landmarks], v)
+    return lm, sc
 
 
 def _blank_nan(tok: str) -> str:
