@@ -279,27 +279,42 @@ def train_face_cnn(
                     }
                     save_checkpoint(checkpoint, model, info, half=half)
             if state_path is not None:
-                payload = {
-                    "format": _STATE_FORMAT,
-                    "config": asdict(config),
-                    "n_train": n,
-                    "init": init_digest,
-                    "model": model.state_dict(),
-                    "optimizer": opt.state_dict(),
-                    "generator": g.get_state(),
-                    "torch_rng": torch.get_rng_state(),
-                    "history": result.history,
-                    "best_epoch": result.best_epoch,
-                    "best_score": best_acc,
-                    "best": best_state,
-                }
-                _save_train_state(state_path, payload)
+                extra = {"n_train": n, "init": init_digest, "best_score": best_acc, "best": best_state}
+                _save_train_state(state_path, _state_payload(config, opt, g, result, **extra))
             if on_epoch is not None:
                 on_epoch(entry)
     assert best_state is not None
     model.load_state_dict(best_state)
     model.eval()
     return result
+
+
+def _state_payload(
+    config: TrainConfig,
+    opt: torch.optim.Optimizer,
+    g: torch.Generator,
+    result: TrainResult,
+    *,
+    n_train: int,
+    init: str | None,
+    best_score: float,
+    best: dict[str, torch.Tensor] | None,
+) -> dict[str, Any]:
+    # What a resume needs after an epoch: weights, optimiser, both generators, history, the best so far.
+    return {
+        "format": _STATE_FORMAT,
+        "config": asdict(config),
+        "n_train": n_train,
+        "init": init,
+        "model": result.model.state_dict(),
+        "optimizer": opt.state_dict(),
+        "generator": g.get_state(),
+        "torch_rng": torch.get_rng_state(),
+        "history": result.history,
+        "best_epoch": result.best_epoch,
+        "best_score": best_score,
+        "best": best,
+    }
 
 
 def _check_init(init: FaceCNN | None, config: TrainConfig) -> str | None:
