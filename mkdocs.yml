@@ -10,6 +10,7 @@ nav:
       - Architecture: architecture.md
       - Training agents: training.md
       - Design decisions: design.md
+      - The robot model: robot.md
       - Servos: servo.md
       - Inverse kinematics: ik.md
       - Gestures: gestures.md

@@ -1,9 +1,9 @@
 """Seamless robot geometry, joint limits, inertias and drive data: the one source of truth.
 
 Every other module (kinematics, MJCF/URDF generation, servo model, IK) reads the numbers here.
-Each figure names its source: the thesis table it comes from, SPEC.md, or "choice" where both are silent.
+Each figure names its source: the thesis table it comes from, or "choice" where the thesis is silent.
 
-Frames (SPEC.md section 2):
+Frames:
 
 * robot frame: x forward, y left, z up, origin on the floor below the centre of the shoulder line.
 * arm DH base frames: origin at the centre of the shoulder line. The left base is the robot frame turned
@@ -52,7 +52,7 @@ __all__ = [
     "urdf",
 ]
 
-# --- segment lengths (SPEC.md section 2; the thesis gives only the 695 mm total) -----------------------
+# --- segment lengths (choice; the thesis gives only the 695 mm total) ------------------------------------
 SHOULDER_OFFSET = 0.200  # L_sh: trunk centre line to shoulder joint [m]
 UPPER_ARM_LENGTH = 0.280  # L_UA [m]
 LOWER_ARM_LENGTH = 0.270  # L_LA [m]
@@ -65,7 +65,7 @@ SHOULDER_HEIGHT = 1.20  # shoulder line above the floor [m]
 # hold an unbalanced head. The head site (centre of the "eyes" screen) is HEAD_OFFSET from the yaw joint, in the
 # robot frame at zero neck angles.
 # The robot's "SpineBase": the bottom of the trunk on its centre line, the reference point of the robot's own LMA
-# triangle (the human reference is the Kinect SpineBase, SPEC.md section 3). Choice: 0.40 m below the shoulder line.
+# triangle (the human reference is a Kinect joint, see perception.lma). Choice: 0.40 m below the shoulder line.
 SPINE_BASE = (0.0, 0.0, SHOULDER_HEIGHT - 0.40)  # [m] robot frame
 NECK_OFFSET = 0.10  # [m] shoulder line -> neck yaw joint
 NECK_ROLL_HEIGHT = 0.14  # [m] neck yaw joint -> nodding axis
@@ -90,7 +90,7 @@ class DHRow:
 
 
 _H = math.pi / 2
-# SPEC.md section 2 (thesis Table 3-13 with its d-column typos corrected). Rows 0..5 are q1..q6,
+# Modified DH (Craig): thesis Table 3-13 with its d-column typos corrected. Rows 0..5 are q1..q6,
 # row 6 is the fixed hand frame.
 DH_TABLE: tuple[DHRow, ...] = (
     DHRow(+_H, 0.0, SHOULDER_OFFSET, -_H),
@@ -196,7 +196,7 @@ class Drive:
 
 
 # Drives. Neck and shoulder: thesis Tables 3-1..3-3. Elbow and wrist: the thesis' Tables 3-4/3-5 are images,
-# so these are SPEC.md's suggested Maxon flat drives (choice). Hall steps = 6 x pole pairs (Maxon catalogue:
+# so these are plausible Maxon flat drives of the right size (choice). Hall steps = 6 x pole pairs (Maxon catalogue:
 # EC 60 flat 7 pole pairs, EC 45 flat 8, EC 32 flat 4). Rotor inertias: Maxon catalogue order of magnitude for
 # these motors (choice). Stall torques (choice, the thesis gives none): 4.5 x the nominal torque, the ratio of the
 # Maxon EC 45 flat 30 W data sheet (253 / 55.3 mNm); only the top of the torque-speed line depends on it, because
@@ -216,12 +216,12 @@ DRIVES: dict[str, Drive] = {
     ),
     "elbow": Drive(
         "Maxon EC 45 flat 50 W", "planetary 100:1", 100.0, 8.0, 6110.0, 135e-7,
-        hall_steps=48, driver="ESCON 36/3 EC", source="choice (SPEC.md section 2; thesis Table 3-4 illegible)",
+        hall_steps=48, driver="ESCON 36/3 EC", source="choice (thesis Table 3-4 illegible)",
         stall_torque=0.38,
     ),
     "wrist": Drive(
         "Maxon EC 32 flat 15 W", "planetary 100:1", 100.0, 2.0, 4530.0, 20.3e-7,
-        hall_steps=24, driver="ESCON 36/3 EC", source="choice (SPEC.md section 2; thesis Table 3-5 illegible)",
+        hall_steps=24, driver="ESCON 36/3 EC", source="choice (thesis Table 3-5 illegible)",
         stall_torque=0.115,
     ),
     "gripper": Drive(
@@ -238,7 +238,7 @@ class JointSpec:
     """One actuated joint of the twin.
 
     Attributes:
-        name: Joint (and actuator) name, SPEC.md section 2.
+        name: Joint (and actuator) name (one of ``JOINT_NAMES``).
         lower: Lower limit in [rad] (gripper: [rad] of the primary finger).
         upper: Upper limit in [rad].
         drive: Key into ``DRIVES``.

@@ -32,10 +32,11 @@ def test_build_assets_writes_elsewhere(tmp_path, capsys):
     assert (tmp_path / "scene.xml").read_text() == assets.SCENE_XML.read_text()
 
 
-def test_readme_tables_match_the_code():
-    readme = (assets.REPO_ROOT / "README.md").read_text()
-    assert info.joint_markdown() in readme, "README joint table is stale: paste `seamless-sim info --markdown`"
-    assert info.gains_markdown() in readme, "README gains table is stale: paste `seamless-sim info --markdown`"
+def test_robot_doc_tables_match_the_code():
+    page = (assets.REPO_ROOT / "docs" / "robot.md").read_text()
+    stale = "docs/robot.md's {} table is stale: paste it from `seamless-sim info --markdown`"
+    assert info.joint_markdown() in page, stale.format("joint")
+    assert info.gains_markdown() in page, stale.format("gains")
 
 
 def test_demo_without_video(tmp_path, capsys):
