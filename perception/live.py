@@ -25,6 +25,7 @@ import numpy as np
 
 from perception.errors import MalformedInputError, PerceptionError
 from perception.estimator import MoodEstimate, MoodEstimator
+from perception.states import LATENCY
 from perception.streams.face import FACE_SIZE, NEUTRAL_SCORES, FaceDetector, FaceSequence, to_gray
 from perception.streams.skeleton import N_JOINTS, SkeletonSequence
 from perception.thesis import KINECT_FPS, KINECT_JOINTS, STATE_PERIOD
@@ -603,7 +604,9 @@ class LivePerception:
 
     The 100 ms steps are driven by the skeleton stream. Without one (or while it is silent for
     ``fill_after`` seconds) frames with no tracked joint fill the stream, so that the face alone still moves
-    the steps on; real frames that arrive after such filler are counted as late.
+    the steps on; real frames that arrive after such filler are counted as late. Without a skeleton stream
+    the filler runs :data:`perception.states.LATENCY` ahead of the session clock (no body state waits for
+    it), so each step's mood is final when the step ends.
 
     Args:
         estimator: The estimator (its ``t0`` should be 0: the session clock starts at 0).
@@ -630,6 +633,10 @@ class LivePerception:
         self.faces = faces
         self.body = body
         self.fill_after = 0.0 if body is None else fill_after
+        # Face only: no body state needs the tracker's look-ahead, so the filler runs that far ahead and
+        # a step's mood is final as soon as the step has ended.
+        self._lead = LATENCY if body is None else 0.0
+        self._last_face_t = -math.inf
         self.on_update = on_update
         self.timing = _Timing()
         self.filler_frames = 0
@@ -651,6 +658,7 @@ class LivePerception:
             raise PerceptionError("this live session has no face channel")
         wall = time.perf_counter() if wall is None else wall
         faces = self.faces.process(frame, t)
+        self._last_face_t = t
         self._mark(t, wall)
         out = self._advance(t, faces, wall)
         self.timing.frame_s.append(time.perf_counter() - wall)
@@ -681,7 +689,7 @@ class LivePerception:
         if self.fill_after is None:
             return None
         last = float(real.t[-1]) if real is not None else self._last_t
-        until = now - self.fill_after
+        until = now - self.fill_after + self._lead
         if until <= last:
             return None
         base = last if math.isfinite(last) else self._t0 - 1.0 / KINECT_FPS  # the grid starts at t0
@@ -707,7 +715,12 @@ class LivePerception:
         return frame
 
     def finish(self) -> LiveFrame:
-        """End of the session: the steps still waiting for later data."""
+        """End of the session: the steps still waiting for later data (up to the last frame's step)."""
+        if self.body is None and math.isfinite(self._last_face_t):
+            # Face only: the filler already runs ahead; move it just past the end of the last frame's step
+            # (one grid frame more), which makes exactly that step final, and no later one.
+            end = self._t0 + (self._step_of(self._last_face_t) + 1) * STATE_PERIOD
+            return self._advance(end + 1.0 / KINECT_FPS, None, time.perf_counter())
         steps = self.estimator.flush()
         return self._emitted(LiveFrame(self._last_t, None, None, steps))
 

@@ -302,10 +302,18 @@ def test_live_video_equals_the_batch_estimate(tmp_path, synthetic_classifier):
 
     video = _write_video(tmp_path / "happy.avi", 3)
     clf = synthetic_classifier
-    live = LivePerception(MoodEstimator(MoodHMM(), clf, t0=0.0), faces=FaceChannel(clf))
+    emitted = []  # (session time of the update, start of each step it made final)
+
+    def on_update(f):
+        emitted.extend((f.now, float(t)) for t in f.steps.t)
+
+    live = LivePerception(MoodEstimator(MoodHMM(), clf, t0=0.0), faces=FaceChannel(clf), on_update=on_update)
     result = _deadline(lambda: run_live(live, VideoSource(str(video)), pace=False))
     got = live.estimator.history()
-    n = live.filler_frames
+    # Face only, no body look-ahead: each step is final at the first frame after it (the last one at the end).
+    assert len(emitted) == 20
+    assert all(now == pytest.approx(start + 0.1, abs=0.02) for now, start in emitted[:-1]), emitted
+    n = 60  # the step clock over the video's frames: untracked skeleton frames at 0, 1/30, ..., 59/30 s
     clock = SkeletonSequence(np.arange(n) / 30.0, np.full((n, 25, 3), np.nan), np.zeros((n, 25), bool))
     faces = read_video_faces(video, detector=live.faces.detector)
     want = MoodEstimator(MoodHMM(), clf, t0=0.0).estimate(clock, clf.classify(faces))
