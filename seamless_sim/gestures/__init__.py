@@ -37,7 +37,6 @@ from seamless_sim.gestures.render import render_gesture, render_segments
 from seamless_sim.gestures.sampling import random_genome, symmetric_genome
 from seamless_sim.gestures.style import MOOD_STYLES, MoodStyle
 
-_check_mood = check_mood  # the older private name, kept for callers
 
 __all__ = [
     "GENES_PER_CHROMOSOME",
