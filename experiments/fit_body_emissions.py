@@ -33,14 +33,16 @@ from seamless_sim.provenance import source_state  # noqa: E402
 MOOD_INDEX = {"positive": 0, "negative": 1}
 STYLES4 = ("happy", "sad", "angry", "normal")
 SMOOTHING = (0.5, 1.0, 5.0)
+GATES = (0.10, 0.18, 0.30, 0.50, 0.80)  # [m/s] hands-moving gates compared on validation (0.18 is shipped)
 
 
-def clip_states(clips: list, root: Path) -> dict[str, np.ndarray]:
+def clip_states(clips: list, root: Path, motion_min: float | None = None) -> dict[str, np.ndarray]:
     """Body-state labels of each clip (by id); a clip whose file fails to load is reported and skipped."""
     out = {}
+    kw = {} if motion_min is None else {"motion_min": motion_min}
     for c in clips:
         try:
-            out[c.id] = np.asarray(body_states(read_skeleton(c.path(root))).labels)
+            out[c.id] = np.asarray(body_states(read_skeleton(c.path(root)), **kw).labels)
         except Exception as exc:  # noqa: BLE001 - a failing file is noted, the rest goes on
             print(f"skipped {c.id}: {exc}", file=sys.stderr)
     return out
@@ -95,6 +97,17 @@ def main() -> int:
         f"chosen: extras={best['extras']} smoothing={best['smoothing']}; thesis table on validation: "
         f"log p {thesis_val['mean_log_p_true']:+.4f} step acc {thesis_val['step_accuracy']:.3f}"
     )
+    # Evidence on the state thresholds: the hands-moving gate (the one threshold body_states takes), with the
+    # chosen smoothing and styles; reported, not shipped (the gate is shared by the whole body-state layer).
+    gate_check = []
+    for gate in GATES:
+        st = clip_states(use, args.bandai, gate)
+        fit_clips = [c for c in train if c.mood in MOOD_INDEX and (c.core or best["extras"]) and c.id in st]
+        counts_g = count_states([st[c.id] for c in fit_clips], [MOOD_INDEX[c.mood] for c in fit_clips])
+        score = val_score(fit_emissions(counts_g, best["smoothing"]), val, st)
+        gate_check.append({"motion_min": gate, "validation": score})
+        print(f"motion gate {gate:.2f} m/s | validation log p {score['mean_log_p_true']:+.4f} "
+              f"step acc {score['step_accuracy']:.3f}")
     fit4 = [c for c in train if c.style in STYLES4]
     counts4 = count_states([states[c.id] for c in fit4], [STYLES4.index(c.style) for c in fit4], n_moods=4)
     table4 = fit_emissions(counts4, best["smoothing"])
@@ -119,6 +132,7 @@ def main() -> int:
             "validation_thesis_table": thesis_val,
             "candidates": [{k: v for k, v in d.items() if k in ("extras", "smoothing", "clips", "validation")}
                            for d in candidates],
+            "motion_gate_check": gate_check,
             "style_table": {"styles": list(STYLES4), "counts": counts4.tolist(), "table": table4.tolist()},
             "date": datetime.date.today().isoformat(),
             "command": "experiments/fit_body_emissions.py " + " ".join(sys.argv[1:]),
