@@ -49,6 +49,8 @@ _CMU = (
 )
 _BANDAI = "CC BY-NC 4.0 (c) 2022 Bandai Namco Research Inc.: evaluation only, not redistributed"
 _FORTH = "FORTH MocapNET licence (personal, non-commercial research, no redistribution): evaluation only"
+_AMMR = "AnyBody Technology licence (AMMR; copies only as GitHub forks): evaluation only"
+_X = "Application/MocapExamples/"
 _UNSTATED = "repository {}; the data's own licence is not stated: evaluation only"
 _R = {
     "pybvh": ("VictorS-67/pybvh", "22a3b51f58e361ee6ac20731a567e0f89dc6aff5"),
@@ -60,6 +62,8 @@ _R = {
     "pymo": ("omimo/PyMO", "ba24f5f8d8911173f41e2ea1a367fa7955a6da9f"),
     "three": ("mrdoob/three.js", "4bd7c4d6a4805d83a659102601667abac49c0e58"),
     "mann": ("Digital-Humans-23/motion-matching", "ed104bc1d31629b0ec10864c1f4c68ab27b91f41"),
+    "ammr": ("AnyBody/ammr", "ef387217a8c69ed97b237d6cd6eec92c77049b9f"),
+    "ammr_neuron": ("AnyBody/ammr", "50c516f85e8082f47a3a2e6a24688884fd6c6d57"),
 }  # fmt: skip
 _B1 = "dataset/Bandai-Namco-Research-Motiondataset-1/data/dataset-1_"
 _B2 = "dataset/Bandai-Namco-Research-Motiondataset-2/data/dataset-2_"
@@ -82,8 +86,15 @@ MANIFEST: dict[str, tuple[str, str, str, str]] = {
     "bandai2_raise_both_100": ("Bandai Namco", "bandai", _B2 + "raise-up-both-hands_active_100.bvh", _BANDAI),
     "collar_mocapbank": ("Collar/Shoulder/Elbow/Wrist", "bvhpy", "tests/test_mocapbank.bvh",
                          _UNSTATED.format("MIT")),
-    "collar_pybvh_test2": ("Collar/Shoulder/Elbow/Wrist", "pybvh", "bvh_data/bvh_test2.bvh",
-                           _UNSTATED.format("MIT")),
+    "xsens_pybvh_test2": ("Xsens MVN", "pybvh", "bvh_data/bvh_test2.bvh", _UNSTATED.format("MIT")),
+    "xsens_ammr_s01_trial02": ("Xsens MVN", "ammr", _X + "BVH_Xsens/BVH-files/S01_Trial02.bvh", _AMMR),
+    "xsens_ammr_s02_trial01": ("Xsens MVN", "ammr", _X + "BVH_Xsens/BVH-files/S02_Trial01.bvh", _AMMR),
+    "xsens_ammr_boxlift_t01": ("Xsens MVN", "ammr", _X + "BVH_BoxLift/BVH-files/S01_T01.bvh", _AMMR),
+    "xsens_ammr_boxlift_t03": ("Xsens MVN", "ammr", _X + "BVH_BoxLift/BVH-files/S01_T03.bvh", _AMMR),
+    "xsens_ammr_origin_s01": ("Xsens MVN", "ammr", _X + "BVH_Xsens_OptimizeOrigin/BVH-files/S01_Trial01.bvh",
+                              _AMMR),
+    "neuron_ammr_sit_stand": ("Perception Neuron", "ammr_neuron",
+                              _X + "BVH_NeuronMoCap/BVH-files/Sit-Stand3_chr00.bvh", _AMMR),
     "humanik_zup_example": ("MotionBuilder/HumanIK names, z up", "pybvh", "bvh_data/bvh_example.bvh",
                             _UNSTATED.format("MIT")),
     "humanik_zup_test3": ("MotionBuilder/HumanIK names, z up", "pybvh", "bvh_data/bvh_test3.bvh",

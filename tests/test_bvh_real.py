@@ -217,3 +217,25 @@ def test_elbow_named_where_bone_lengths_mislead(tmp_path: Path) -> None:
     body = find_humanoid(parse_bvh(plain), plain)
     names = re.findall(r"(?m)^\s*(?:ROOT|JOINT)\s+(\S+)", text)
     assert {names[a.middle] for a in body.arms} == {"LeftArm", "RightArm"}  # what the lengths alone say
+
+
+def test_palm_from_the_knuckle_not_the_metacarpal_base(tmp_path: Path) -> None:
+    # Perception Neuron rigs put a joint at each metacarpal's base (LeftInHandMiddle, 3.7 cm from the
+    # wrist) before the knuckle (LeftHandMiddle1): the palm is halfway to the knuckle.
+    src = DATA / "conventions" / "mixamo.bvh"
+    text = src.read_text()
+    for side in ("Left", "Right"):
+        text = text.replace(f"mixamorig:{side}HandMiddle1", f"mixamorig:{side}InHandMiddle")
+        text = text.replace(f"mixamorig:{side}HandMiddle2", f"mixamorig:{side}HandMiddle1")
+    path = tmp_path / "neuron_hand.bvh"
+    path.write_text(text)
+    bvh = parse_bvh(path)
+    body = find_humanoid(bvh, path)
+    assert {bvh.names[j] for j in body.middle if j is not None} == {
+        "mixamorig:LeftHandMiddle1",
+        "mixamorig:RightHandMiddle1",
+    }
+    x, x0 = read_skeleton(path).xyz, read_skeleton(src).xyz
+    # the palm moved out by half the metacarpal; the wrists did not move
+    np.testing.assert_allclose(x[:, J["WristLeft"]], x0[:, J["WristLeft"]], atol=1e-9)
+    assert np.all(_dist(x, "WristLeft", "HandLeft") > _dist(x0, "WristLeft", "HandLeft") + 0.005)

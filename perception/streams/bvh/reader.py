@@ -22,7 +22,7 @@ UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": 0.0254}
 _PATH_RANGE = (1.0, 2.2)
 NOMINAL_PATH = 1.45  # [m]
 # Scale without a unit (and height=): from the leg (hip-knee-ankle), the most constant length of real rigs
-# (0.77..0.88 m in the files of docs/body_sources_bvh.md, against 1.21..1.54 m for the path above, whose
+# (0.77..0.91 m in the real files of docs/body_sources_bvh.md, against 1.20..1.61 m for the path above, whose
 # spine and head joints sit differently in every rig). 0.85 m is 0.5 of the nominal stature (Winter's
 # segment table gives 0.49).
 NOMINAL_LEG = 0.85  # [m]

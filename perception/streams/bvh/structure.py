@@ -294,11 +294,19 @@ def _head(tree: _Tree, chest: int, neck_child: int) -> tuple[int, int]:
 
 
 def _finger(tree: _Tree, wrist: int, key: str) -> int | None:
-    """The first joint below the wrist (breadth first) whose name says ``key`` (middle finger, thumb)."""
+    """The first joint below the wrist (breadth first) whose name says ``key`` (middle finger, thumb).
+
+    A metacarpal base inside the palm (``LeftInHandMiddle`` of Perception Neuron rigs, ``...Metacarpal``) is
+    passed over for its child of the same finger, the knuckle.
+    """
     names = tree.bvh.names
     queue = list(tree.children[wrist])
     for j in queue:
         if _has(names[j], key):
+            if any(w in _canonical(names[j]) for w in ("inhand", "metacarpal", "carpal")):
+                knuckle = [c for c in tree.children[j] if _has(names[c], key)]
+                if knuckle:
+                    return knuckle[0]
             return j
         queue.extend(tree.children[j])
     return None
