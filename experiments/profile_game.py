@@ -58,7 +58,7 @@ def profile(steps: int, seed: int) -> tuple[str, float]:
         "estimator push (all, CNN included)": cum("perception/estimator.py", "push"),
         "body-state tracker (BodyStateTracker.push)": cum("perception/states.py", "push"),
         "servo targets (Twin.set_targets / tick_controls)": cum("seamless_sim/twin.py", "set_targets")
-        + cum("envs/guessing_game_v0.py", "tick_controls"),
+        + cum("envs/game/arm.py", "tick_controls"),
     }
     game = steps * env.unwrapped.dt
     lines = [f"code: {root}",
