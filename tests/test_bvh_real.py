@@ -8,6 +8,7 @@ names (MakeHuman rigs).
 
 from __future__ import annotations
 
+import json
 import re
 import warnings
 from pathlib import Path
@@ -239,3 +240,26 @@ def test_palm_from_the_knuckle_not_the_metacarpal_base(tmp_path: Path) -> None:
     # the palm moved out by half the metacarpal; the wrists did not move
     np.testing.assert_allclose(x[:, J["WristLeft"]], x0[:, J["WristLeft"]], atol=1e-9)
     assert np.all(_dist(x, "WristLeft", "HandLeft") > _dist(x0, "WristLeft", "HandLeft") + 0.005)
+
+
+def test_bvh_real_script_smoke(tmp_path: Path, run_script) -> None:
+    # The real-file experiment on what is here: the CMU excerpt passes, the dog is refused, the rest of its
+    # manifest is reported absent; JSON and figure written.
+    data, out = tmp_path / "data", tmp_path / "out"
+    data.mkdir()
+    (data / "cmu_12_01_walk.bvh").write_bytes(CMU.read_bytes())
+    (data / "quadruped_mann_dog.bvh").write_text(_dog())
+    proc = run_script("bvh_real", "--data", str(data), "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    got = json.loads((out / "bvh_real.json").read_text())
+    files = got["files"]
+    assert files["cmu_12_01_walk"]["passed"] is True
+    assert files["cmu_12_01_walk"]["units"].startswith("scaled")
+    assert files["cmu_12_01_walk"]["mapping"]["arms"][0][1].endswith("ForeArm")
+    assert (
+        files["quadruped_mann_dog"]["loads"] is False
+        and "not upright" in files["quadruped_mann_dog"]["error"]
+    )
+    assert (files["mixamo_freebvh"]["loads"], files["mixamo_freebvh"]["error"]) == (False, "file not present")
+    assert got["summary"]["load_unhinted"] == 1 and got["summary"]["quadruped_refused"] is True
+    assert (out / "bvh_real.png").stat().st_size > 10_000
