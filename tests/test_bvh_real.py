@@ -263,3 +263,20 @@ def test_bvh_real_script_smoke(tmp_path: Path, run_script) -> None:
     assert (files["mixamo_freebvh"]["loads"], files["mixamo_freebvh"]["error"]) == (False, "file not present")
     assert got["summary"]["load_unhinted"] == 1 and got["summary"]["quadruped_refused"] is True
     assert (out / "bvh_real.png").stat().st_size > 10_000
+
+
+def test_seated_and_leaning_bodies_are_upright() -> None:
+    # The upright rule on the clip-mean directions: a seated actor leaning back 20 degrees (thighs
+    # forward, shins down) and a z-up file are accepted; spine or legs lying flat are not.
+    from perception.streams.bvh.reader import _up_rotation
+
+    def up(spine: list[float], legs: list[float]) -> np.ndarray:
+        pelvis = np.zeros((1, 3))
+        return _up_rotation("x.bvh:2", np.array([spine]), pelvis, -np.array([legs]))
+
+    lean = np.radians(20.0)
+    np.testing.assert_allclose(up([-np.sin(lean), np.cos(lean), 0], [0.43, 0.42, 0]), np.eye(3))
+    np.testing.assert_allclose(up([0, 0, 0.6], [0, 0.05, 0.8]) @ [0, 0, 1.0], [0, 1.0, 0])  # z up
+    for spine, legs in (([0, 0.1, 0.6], [0, 0.8, 0]), ([0, 0.6, 0], [0.8, 0.05, 0])):  # dog; legs flat
+        with pytest.raises(MalformedInputError, match=r"x.bvh:2: the body is not upright"):
+            up(spine, legs)

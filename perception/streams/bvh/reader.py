@@ -110,22 +110,25 @@ def _up_rotation(where: str, head: np.ndarray, pelvis: np.ndarray, ankles: np.nd
     """Rotation to y up: the file axis along which the head is above the pelvis and the pelvis the ankles.
 
     Both directions are averaged over the clip. Most BVH files are y up; exports from z-up tools are z up.
-    A body whose spine and legs do not point the same way (more than 60 degrees apart on average: a
-    quadruped rig, or an actor lying down all through the clip) is refused: no sensor placement would show
-    it as the Kinect does.
+    The body must be upright on that axis: its spine within 60 degrees of it and its legs within 75 degrees
+    (a seated actor leaning back passes); a four-legged rig with human joint names, or an actor lying down
+    all through the clip, is refused: no sensor placement would show it as the Kinect does.
     """
     spine = _mean_dir(head - pelvis)
     legs = _mean_dir(pelvis - ankles)
-    cos = float(spine @ legs) / max(float(np.linalg.norm(spine) * np.linalg.norm(legs)), 1e-12)
-    if not cos > 0.5:
-        raise MalformedInputError(
-            f"{where}: the body is not upright: on average the pelvis-to-head direction is "
-            f"{math.degrees(math.acos(max(-1.0, min(1.0, cos)))):.0f} degrees from the ankle-to-pelvis "
-            "direction (a four-legged rig, or an actor lying down throughout?)"
-        )
     v = spine + legs
     a = int(np.argmax(np.abs(v)))
-    return _TO_Y_UP[(a, 1 if v[a] >= 0 else -1)]
+    sign = 1 if v[a] >= 0 else -1
+    cos = [sign * float(d[a]) / max(float(np.linalg.norm(d)), 1e-12) for d in (spine, legs)]
+    if not (cos[0] >= 0.5 and cos[1] >= math.cos(math.radians(75.0))):
+        deg = [math.degrees(math.acos(max(-1.0, min(1.0, c)))) for c in cos]
+        axis = ("+" if sign > 0 else "-") + "xyz"[a]
+        raise MalformedInputError(
+            f"{where}: the body is not upright: on average its spine is {deg[0]:.0f} degrees and its legs "
+            f"{deg[1]:.0f} degrees from the up axis ({axis}; at most 60 and 75): "
+            "a four-legged rig, or an actor lying down throughout?"
+        )
+    return _TO_Y_UP[(a, sign)]
 
 
 def _left_right(
