@@ -1,9 +1,11 @@
 """BVH from real motion-capture files: a CMU conversion, and the habits of real files found on other rigs.
 
 ``tests/data/bvh/real/`` holds a few frames of a public CMU conversion (see its README). The other tests
-write small files by hand in the shape that real files showed: clavicles that start at one point and are
-longer than the forearm (CMU), a z-up world (Blender and MotionBuilder exports), all-lower-case ``l``/``r``
-names (MakeHuman rigs).
+write small files by hand in the shape that real files showed: clavicles that start on the chest joint and
+are longer than the forearm (CMU), a z-up world (MotionBuilder-named exports), all-lower-case ``l``/``r``
+names (MakeHuman, Poser), a joint at each metacarpal's base (Perception Neuron), a four-legged rig with
+human joint names (the MANN dog); every convention with its names removed; and the real-file experiment
+(experiments/bvh_real.py) on what is here.
 """
 
 from __future__ import annotations
