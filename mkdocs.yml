@@ -8,6 +8,7 @@ nav:
   - Home: index.md
   - Guides:
       - Architecture: architecture.md
+      - The guessing game: guessing_game.md
       - Training agents: training.md
       - Design decisions: design.md
       - The robot model: robot.md

@@ -1,4 +1,4 @@
-"""The seamless-sim command line: subcommands run, bad input exits non-zero, README tables are current."""
+"""The seamless-sim command line: subcommands run, bad input exits non-zero, doc tables and --help are current."""
 
 import json
 import subprocess

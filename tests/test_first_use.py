@@ -182,3 +182,25 @@ def test_robot_urdf_has_our_joint_names_and_kinematics():
     T_urdf = u.get_transform("left_hand", "world")
     T_fk = robot.transform_base_to_robot("left") @ kinematics.fk("left", q_left)
     np.testing.assert_allclose(T_urdf[:3, 3], T_fk[:3, 3], atol=1e-6)
+
+
+def _readme_python_blocks() -> list[str]:
+    import re
+
+    from seamless_sim import assets
+
+    text = (assets.REPO_ROOT / "README.md").read_text()
+    return [__import__("textwrap").dedent(b) for b in re.findall(r"```python\n(.*?)```", text, flags=re.S)]
+
+
+def test_readme_python_runs_as_printed(tmp_path):
+    """The README's quickstart episode and its check_env line run unchanged, outside the repository."""
+    blocks = _readme_python_blocks()
+    quickstart = next(b for b in blocks if "env.reset(seed=1)" in b)
+    checker = next(b for b in blocks if "check_env(" in b)
+    code = quickstart + "\n" + checker + "\nprint('README OK')\n"
+    res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert res.stdout.strip().endswith("README OK")
+    preferred, outcome, _ = res.stdout.splitlines()[0].split()
+    assert preferred in "AB" and outcome in ("A", "B", "None")
