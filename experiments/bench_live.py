@@ -1,4 +1,4 @@
-"""Live perception on one core: frames/s and frame-to-mood latency of a video file plus a UDP skeleton stream.
+"""Live perception on one core: frames/s and frame-to-mood latency of a video, with or without skeletons.
 
 Writes ``experiments/results/live/live.json``. Method and numbers: ``docs/live_and_view.md``.
 """
@@ -109,10 +109,11 @@ class _Sender:
                 self.sent += 1
 
 
-def run_once(video: Path, checkpoint: str, *, pace: bool, seed: int) -> dict[str, Any]:
-    """One live session over ``video`` with a UDP skeleton stream; the session's stats and final mood."""
+def run_once(video: Path, checkpoint: str, *, pace: bool, body: bool, seed: int) -> dict[str, Any]:
+    """One live session over ``video``, with a UDP skeleton stream or face only; its stats and final mood."""
     from perception.estimator import MoodEstimator
     from perception.face import FaceClassifier
+    from perception.hmm import MoodHMM
     from perception.live import (
         FaceChannel,
         LivePerception,
@@ -121,30 +122,32 @@ def run_once(video: Path, checkpoint: str, *, pace: bool, seed: int) -> dict[str
         VideoSource,
         run_live,
     )
-    from perception.hmm import MoodHMM
 
     clf = FaceClassifier.load(checkpoint, num_threads=1)
     src = VideoSource(str(video))
     n_frames = int(round(src._cap.get(7)))  # CAP_PROP_FRAME_COUNT
-    udp = UdpSkeletonSource("127.0.0.1", 0)
-    sender = _Sender(udp.address[1], n_frames, seed, follow_video=not pace)
-    live = LivePerception(MoodEstimator(MoodHMM(), clf, t0=0.0), faces=FaceChannel(clf),
-                          body=SkeletonChannel(udp, resync_after=2.0 if pace else None))  # fmt: skip
-    sender.thread.start()
+    udp = UdpSkeletonSource("127.0.0.1", 0) if body else None
+    sender = _Sender(udp.address[1], n_frames, seed, follow_video=not pace) if udp is not None else None
+    channel = SkeletonChannel(udp, resync_after=2.0 if pace else None) if udp is not None else None
+    live = LivePerception(MoodEstimator(MoodHMM(), clf, t0=0.0), faces=FaceChannel(clf), body=channel)
+    if sender is not None:
+        sender.thread.start()
     cpu0 = time.process_time()
     try:
-        res = run_live(live, src, pace=pace, on_frame=sender.frame_read)
+        res = run_live(live, src, pace=pace, on_frame=sender.frame_read if sender is not None else None)
         cpu = time.process_time() - cpu0
     finally:
-        sender.stop.set()
-        sender.frame_read(10**9)
-        sender.thread.join(5)
+        if sender is not None:
+            sender.stop.set()
+            sender.frame_read(10**9)
+            sender.thread.join(5)
         src.close()
-        udp.close()
+        if udp is not None:
+            udp.close()
     hist = live.estimator.history()
     res["cpu_s"] = cpu  # this process's CPU time (all its threads, pinned to one core)
     res["frames_per_cpu_s"] = res["frames"] / cpu if cpu > 0 else None
-    res["skeleton_sent"] = sender.sent
+    res["skeleton_sent"] = sender.sent if sender is not None else 0
     res["video_frames"] = n_frames
     res["body_valid_share"] = float(np.mean(hist.states >= 0)) if len(hist) else 0.0
     res["filtered_positive_share"] = float(np.mean(hist.p_positive >= 0.5)) if len(hist) else 0.0
@@ -192,9 +195,10 @@ def reference_stages(video: Path, checkpoint: str) -> dict[str, float]:
 
 def _summary(run: dict[str, Any]) -> str:
     """One line of a run: rates, the same run's stage rates, latencies, counters."""
-    ref, fp, lat, sk = run["reference"], run["frame_processing_s"], run["evidence_to_mood_s"], run["skeleton"]
+    ref, fp, lat = run["reference"], run["frame_processing_s"], run["evidence_to_mood_s"]
+    sk = run.get("skeleton", {"accepted": 0, "late": 0})
     return (
-        f"{run['video']:9s} {run['mode']:19s} {run['fps']:5.1f} frames/s wall, "
+        f"{run['video']:9s} {run['mode']:30s} {run['fps']:5.1f} frames/s wall, "
         f"{run['frames_per_cpu_s']:5.1f} per CPU second = {run['cpu_rate_vs_decode']:.3f} x decoding alone "
         f"({ref['decode_per_cpu_s']:.0f}/s; "
         f"Haar {ref['haar_per_cpu_s']:.1f}/s, at full size {ref['haar_full_size_per_cpu_s']:.1f}/s; "
@@ -250,9 +254,9 @@ def main(argv: list[str] | None = None) -> int:
         for kind in args.videos.split(","):
             video = make_video(Path(tmp) / f"{kind}.avi", kind, args.seconds, size, args.seed)
             ref = reference_stages(video, checkpoints[kind])
-            for pace in (False, True):
-                res = run_once(video, checkpoints[kind], pace=pace, seed=args.seed)
-                mode = "native rate" if pace else "as fast as possible"
+            for pace, body in ((False, True), (True, True), (True, False)):
+                res = run_once(video, checkpoints[kind], pace=pace, body=body, seed=args.seed)
+                mode = ("native rate" if pace else "as fast as possible") + ("" if body else ", face only")
                 run = {"video": kind, "checkpoint": checkpoints[kind], "mode": mode, "reference": ref, **res}
                 run["cpu_rate_vs_decode"] = res["frames_per_cpu_s"] / ref["decode_per_cpu_s"]
                 results["runs"].append(run)
