@@ -123,7 +123,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"seamless-sim {args.command}: interrupted{detail}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except (SeamlessError, PerceptionError, OSError, ValueError) as exc:
-        # One-line reason on bad input (SPEC.md section 7).
+        # One line naming the reason on bad input, never a traceback (--verbose shows it).
         if args.verbose:
             raise
         print(f"seamless-sim {args.command}: error: {_one_line(exc)}", file=sys.stderr)

@@ -6,6 +6,7 @@ runs the commands a new user runs first.
 """
 
 import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -17,6 +18,13 @@ import perception
 import seamless_assets
 import seamless_sim
 from seamless_sim import cli
+
+# A new user's first call, in a fresh interpreter: the "envs:" prefix registers the envs; no torch for scores.
+first = ("import sys, gymnasium as gym; env = gym.make('envs:Seamless/GuessingGame-v0', face_images=False); "
+         "env.reset(seed=0); env.step(0); print('torch' in sys.modules)")  # fmt: skip
+res = subprocess.run([sys.executable, "-c", first], capture_output=True, text=True, check=True)
+assert res.stdout.strip().splitlines()[-1] == "False", res.stdout
+print("gym.make('envs:...') without importing envs first, no torch")
 
 prefix = Path(sys.prefix).resolve()
 for module in (envs, perception, seamless_assets, seamless_sim):
