@@ -14,7 +14,7 @@ from seamless_sim import robot
 
 __all__ = ["ACTION_JOINTS", "GuessingGameJointEnv"]
 
-# The 14 arm and neck joints of SPEC.md, then the left gripper, so that the agent can open the hand.
+# The 14 arm and neck joints (robot.JOINT_NAMES), then the left gripper, so that the agent can open the hand.
 ACTION_JOINTS: tuple[str, ...] = (
     "neck_roll", "neck_yaw", *robot.arm_joint_names("left"), *robot.arm_joint_names("right"), "left_grip",
 )  # fmt: skip

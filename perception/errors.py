@@ -1,6 +1,6 @@
 """Exceptions raised by the perception package.
 
-``perception`` depends on nothing else of ours (SPEC.md section 1), so its errors have their own root,
+``perception`` depends on nothing else of ours, so its errors have their own root,
 ``PerceptionError``; ``seamless_sim`` code that wraps perception may re-raise them as ``SeamlessError``.
 """
 

@@ -58,7 +58,7 @@ DC_FREQS.setflags(write=False)
 MEDIAN_TAPS = 5  # running median before smoothing and before the hand-motion derivative [frames]
 SG_TAPS = 11  # Savitzky-Golay first-derivative window of the hand motion [frames] (quadratic)
 _SG_ORDER = 2
-REFERENCE_JOINT = "SpineMid"  # default centroid reference (SPEC.md section 3)
+REFERENCE_JOINT = "SpineMid"  # default centroid reference (choice: the thesis does not say)
 _DC_MIN_WEIGHT = 0.5  # fraction of the window weight an elbow needs
 _GRID_TOL = 1e-6  # [s] a timestamp this close to a grid point sits on it
 _STEP_EPS = 1e-6  # fraction of a step: float slack when assigning times to steps
@@ -286,8 +286,8 @@ def lma_features(
         t0: Start of step 0 [s]; see :func:`step_grid`.
         steps: ``(n_start, n_stop)`` to compute only those steps of the grid (the online tracker uses it);
             ``None`` = all steps.
-        reference: Kinect joint the centroid offsets are measured from (default SpineMid, SPEC.md
-            section 3; ``"SpineBase"`` gives the first version's features).
+        reference: Kinect joint the centroid offsets are measured from (default SpineMid, a
+            choice; ``"SpineBase"`` gives the first version's features).
 
     Returns:
         The features; ``len == n_steps`` of :func:`step_grid` (or ``n_stop - n_start``).

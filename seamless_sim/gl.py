@@ -13,7 +13,7 @@ def select_backend() -> str:
 
     MuJoCo reads ``MUJOCO_GL`` once, when ``mujoco`` is first imported, so this runs from
     ``seamless_sim/__init__.py``. EGL (Mesa llvmpipe works without a GPU) comes first; OSMesa is used only when
-    no EGL library exists and ``libOSMesa`` does (SPEC.md section 9: with ``MUJOCO_GL=osmesa`` but no library,
+    no EGL library exists and ``libOSMesa`` does (with ``MUJOCO_GL=osmesa`` but no library,
     even ``import mujoco`` fails, so it is never chosen blindly).
 
     Returns:

@@ -119,7 +119,7 @@ def fk_frames(arm: str, q: np.ndarray) -> np.ndarray:
 
 
 def fk(arm: str, q: np.ndarray) -> np.ndarray:
-    """Hand pose of one arm in its DH base frame (SPEC.md section 7).
+    """Hand pose of one arm in its DH base frame.
 
     Both arms use the same DH table; the right arm's base frame is the mirror-compatible one described in
     ``seamless_sim.robot``, so ``fk("right", MIRROR_SIGN * q) == mirror_pose(fk("left", q))``.

@@ -32,7 +32,7 @@ __all__ = [
     "urdf",
 ]
 
-# --- scene layout (choice; SPEC.md section 2 fixes only the names) -------------------------------------------
+# --- scene layout (choice; only the names are fixed) --------------------------------------------------------
 TABLE_TOP = 0.70  # [m] table surface height
 TABLE_CENTER = (0.55, 0.10)  # [m] x, y of the table centre in the robot frame
 TABLE_HALF = (0.25, 0.45, 0.02)  # [m] half sizes (x, y, thickness)
@@ -217,7 +217,7 @@ def _arm_bodies(arm: str) -> list[BodySpec]:
 
 
 def robot_hand_site(arm: str) -> str:
-    """Name of the hand-tip site of an arm (SPEC.md section 2)."""
+    """Name of the hand-tip site of an arm."""
     return HAND_SITES[arm]
 
 

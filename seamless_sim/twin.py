@@ -355,7 +355,7 @@ class Twin:
             camera: Camera name (``front``, ``kinect``, ``side``).
             width: Image width in [px].
             height: Image height in [px].
-            shadows: Render shadows (about 10x slower in software rendering, SPEC.md section 9).
+            shadows: Render shadows (about 10x slower in software rendering).
             scene_callback: Called as ``scene_callback(scene)`` after the scene is built, to add marker geoms.
 
         Returns:

@@ -6,7 +6,7 @@ least one of) a 48x48 grey crop and a 7-class score vector in FER2013 order
 
 Frames without a detected face are **kept and marked**, never dropped: ``detected[m]`` is False, the crop
 is all zeros, the box is ``(-1, -1, -1, -1)``, and the score row (if any) is the one-hot *neutral* vector.
-Neutral is what SPEC.md section 3 prescribes for "no face" (transition probabilities 0.5/0.5), so a
+Neutral is what the mood model reads as "no face" (transition probabilities 0.5/0.5), so a
 consumer that ignores the mask still gets the documented behaviour; :meth:`FaceSequence.select` with
 ``seq.detected`` gives the face frames only.
 
@@ -19,7 +19,7 @@ Sources:
 - :func:`read_faces` / :func:`write_faces`: dispatch on the path, and the project's own ``.npz`` format.
 
 Each frame goes through :class:`FaceDetector`: OpenCV's Haar frontal-face cascade (``cv2.data.haarcascades``,
-OpenCV 4.x; 5.x does not ship it, SPEC.md section 9), the largest face wins, and its box is cropped,
+OpenCV 4.x; 5.x does not ship it), the largest face wins, and its box is cropped,
 converted to grey and resized to 48x48 with ``INTER_AREA``.
 
 Own format (``.npz``, written by :func:`write_faces`, read with ``allow_pickle=False``):

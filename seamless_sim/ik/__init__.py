@@ -1,6 +1,6 @@
 """Neural-network inverse kinematics of the Seamless arms, refined by damped least squares.
 
-``solve(arm, pos, rot=None, q_seed=None)`` is the public entry point (SPEC.md section 7); importing this
+``solve(arm, pos, rot=None, q_seed=None)`` is the public entry point; importing this
 package does not import torch. Data, network, refinement, restarts, the multi-solution problem and the
 measured figures: docs/ik.md.
 """

@@ -330,7 +330,7 @@ def solve(
     max_starts: int = 24,
     weights: str | Path | None = None,
 ) -> IKResult:
-    """Inverse kinematics of one arm for a batch of hand targets (SPEC.md section 7).
+    """Inverse kinematics of one arm for a batch of hand targets.
 
     Args:
         arm: ``"left"`` or ``"right"``.
