@@ -30,6 +30,7 @@ __all__ = [
     "fit_emissions",
     "net_odds_table",
     "read_emission_set",
+    "resolve_emissions",
     "write_emission_set",
 ]
 
@@ -159,8 +160,8 @@ def write_emission_set(path: str | Path, es: EmissionSet) -> Path:
 def emission_set(name: str = "thesis") -> EmissionSet:
     """A named body emission table: ``"thesis"`` (Eq. 3-8), ``"bandai_fitted"``, ``"net_odds"``.
 
-    Use it as ``MoodHMM(emissions=emission_set("bandai_fitted").table)`` or
-    ``MoodFusionHMM(body_emissions=...)``.
+    The mood models take the name directly (``MoodHMM(emissions="bandai_fitted")``,
+    ``MoodFusionHMM(body_emissions="net_odds")``); the set also carries the table's provenance.
 
     Raises:
         MalformedInputError: Unknown name (the message lists the valid ones).
@@ -180,3 +181,20 @@ def emission_set(name: str = "thesis") -> EmissionSet:
     if name in _FILES:
         return read_emission_set(seamless_assets.path("weights", _FILES[name]), name)
     raise MalformedInputError(f"unknown emission set {name!r}; valid: {', '.join(EMISSION_SETS)}")
+
+
+def resolve_emissions(emissions: ArrayLike | str | None) -> ArrayLike:
+    """The body emission table a mood model was given: a name of :data:`EMISSION_SETS`, a table, or None.
+
+    Args:
+        emissions: A set's name (its :func:`emission_set` table), an array (returned as it is, checked by
+            the model), or None (the thesis' ``thesis.EMISSIONS``).
+
+    Raises:
+        MalformedInputError: Unknown name (the message lists the valid ones).
+    """
+    if emissions is None:
+        return thesis.EMISSIONS
+    if isinstance(emissions, str):
+        return emission_set(emissions).table
+    return emissions

@@ -13,6 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from perception import thesis
 from perception.errors import MalformedInputError
 from perception.hmm.discrete import TIE_TOL, DiscreteHMM, OnlineFilter
+from perception.hmm.emission_sets import resolve_emissions
 from perception.hmm.validate import (
     MISSING,
     PROB_FLOOR,
@@ -167,7 +168,9 @@ class MoodFusionHMM:
     two-state Viterbi, filter and smoother apply.
 
     Args:
-        body_emissions: (2, 10) P(body state | mood); default ``thesis.EMISSIONS``.
+        body_emissions: (2, 10) P(body state | mood), or the name of a set of
+            :mod:`perception.hmm.emission_sets` (``"thesis"``, ``"bandai_fitted"``, ``"net_odds"``); default
+            ``thesis.EMISSIONS``.
         face_emissions: (2, 3 * K) P(face symbol | mood); default :data:`FUSION_FACE_EMISSIONS` (K = 1).
         body_weight: Exponent of the body likelihood, in [0, 1].
         face_weight: Exponent of the face likelihood, in [0, 1].
@@ -194,7 +197,7 @@ class MoodFusionHMM:
 
     def __init__(
         self,
-        body_emissions: ArrayLike | None = None,
+        body_emissions: ArrayLike | str | None = None,
         face_emissions: ArrayLike | None = None,
         *,
         body_weight: float = FUSION_BODY_WEIGHT,
@@ -212,7 +215,7 @@ class MoodFusionHMM:
                 f"confidence_bins {self.confidence_bins} need face_emissions of shape (2, {nf}) "
                 "(e.g. from fit)"
             )
-        body = check_emissions(thesis.EMISSIONS if body_emissions is None else body_emissions)
+        body = check_emissions(resolve_emissions(body_emissions))
         face = check_emissions(FUSION_FACE_EMISSIONS if face_emissions is None else face_emissions)
         if body.shape != (2, len(thesis.BODY_STATES)):
             raise MalformedInputError(f"body_emissions must have shape (2, 10), got {body.shape}")
@@ -256,7 +259,7 @@ class MoodFusionHMM:
         face: list[ArrayLike],
         moods: list[ArrayLike],
         *,
-        body_emissions: ArrayLike | None = None,
+        body_emissions: ArrayLike | str | None = None,
         smoothing: float = 1.0,
         calibrate: bool = False,
         calibrate_switch: bool = False,
@@ -284,7 +287,8 @@ class MoodFusionHMM:
             obs: Per recording, body states (N,) ints 0..9 or ``MISSING``.
             face: Per recording, FER scores (N, 7) (all-zero rows: no face).
             moods: Per recording, the true mood per step (N,), 0 / 1.
-            body_emissions: Body table to keep; default the thesis rows (the generator follows them).
+            body_emissions: Body table to keep, or a set's name (as in the constructor); default the thesis
+                rows (the generator follows them).
             smoothing: Added to every face-group count (Laplace smoothing).
             calibrate: Calibrate the body and face weights (see above).
             calibrate_switch: Calibrate the switch probability as well (needs ``calibrate``).
@@ -310,6 +314,7 @@ class MoodFusionHMM:
         if calibrate_switch and not calibrate:
             raise MalformedInputError("fit: calibrate_switch=True needs calibrate=True")
         bins = check_confidence_bins(confidence_bins)
+        body_emissions = resolve_emissions(body_emissions)  # a named set read once, not per calibration step
         nf = N_FACE_SYMBOLS * (len(bins) + 1)
         kwargs = {**kwargs, "confidence_bins": bins}
         counts = np.full((2, nf), float(smoothing))

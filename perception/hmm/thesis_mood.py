@@ -8,6 +8,7 @@ from numpy.typing import ArrayLike, NDArray
 from perception import thesis
 from perception.errors import MalformedInputError
 from perception.hmm.discrete import TIE_TOL, BaseHMM, OnlineFilter
+from perception.hmm.emission_sets import resolve_emissions
 from perception.hmm.validate import check_face
 
 _N_FER = len(thesis.FER_CLASSES)
@@ -86,7 +87,9 @@ class MoodHMM(BaseHMM):
     neutral face or no face) when neither face scores nor transitions are given.
 
     Args:
-        emissions: (2, 10) emission probabilities, rows positive / negative; default ``thesis.EMISSIONS``.
+        emissions: (2, 10) emission probabilities, rows positive / negative, or the name of a set of
+            :mod:`perception.hmm.emission_sets` (``"thesis"``, ``"bandai_fitted"``, ``"net_odds"``); default
+            ``thesis.EMISSIONS``.
         start: (2,) start distribution; default ``thesis.START_PROB``.
         window: Face window for the transitions, in 100 ms steps (default 10 = 1 s).
         min_prob: Clip margin for face-derived stay probabilities (default 1e-3): a fully confident face
@@ -99,14 +102,14 @@ class MoodHMM(BaseHMM):
 
     def __init__(
         self,
-        emissions: ArrayLike | None = None,
+        emissions: ArrayLike | str | None = None,
         start: ArrayLike | None = None,
         *,
         window: int = DEFAULT_FACE_WINDOW,
         min_prob: float = DEFAULT_MIN_PROB,
         tie_tol: float = TIE_TOL,
     ) -> None:
-        em = thesis.EMISSIONS if emissions is None else emissions
+        em = resolve_emissions(emissions)
         st = thesis.START_PROB if start is None else start
         em_arr = np.asarray(em, dtype=np.float64)
         if em_arr.shape != (len(thesis.MOODS), len(thesis.BODY_STATES)):
