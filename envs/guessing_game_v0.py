@@ -29,6 +29,7 @@ from envs.person import BOXES, GamePersonTraits, PersonTraitRanges, sample_trait
 from envs.physics import CpuPhysics
 from perception.estimator import FaceScorer
 from perception.synthetic import RealFaceBank
+from perception.synthetic.recorded_body import RecordedBodyBank
 from perception.thesis import BODY_STATES, MOODS
 from seamless_sim import robot
 from seamless_sim.twin import Twin
@@ -111,7 +112,8 @@ class GuessingGameEnv(gym.Env):
 
     ``gym.make("Seamless/GuessingGame-v0", render_mode=None, obs_mode="default", camera="front", width=480,
     height=360, config=GameConfig(), person_ranges=PersonTraitRanges(), face_images=True, use_body=True,
-    use_face=True, face_stride=2, show_person=True, real_faces=None, face_classifier=None)``.
+    use_face=True, face_stride=2, show_person=True, real_faces=None, face_classifier=None,
+    real_bodies=None)``.
     ``render_mode="rgb_array"`` renders ``camera``
     (``front``, ``kinect``, ``overview``, ``side``) with the person's tracked skeleton drawn in front of the
     Kinect (``show_person``); ``"human"`` opens MuJoCo's viewer (needs a display). ``face_images=False`` gives
@@ -121,6 +123,9 @@ class GuessingGameEnv(gym.Env):
     ``real_faces=RealFaceBank.from_fer2013(DIR)`` shows real FER2013 photographs of the same expressions instead,
     read by the real-camera CNN (``"fer2013"``): the sim-to-real experiment ``experiments/face_sim2real.py``.
     ``face_classifier=`` replaces the shipped CNN by any object with ``predict_proba(images) -> (M, 7)``.
+    ``real_bodies=RecordedBodyBank(...)`` (``perception.synthetic.recorded_body``) plays back recorded
+    skeleton clips of the shown mood's valence instead of the synthetic body
+    (``experiments/game_real_persons.py``).
     ``env.unwrapped.model`` / ``.data`` are the MuJoCo model and data, as in Gymnasium's ``MujocoEnv``.
 
     ## Vector env
@@ -150,7 +155,8 @@ class GuessingGameEnv(gym.Env):
                  person_ranges: PersonTraitRanges | None = None, face_images: bool = True, use_body: bool = True,
                  use_face: bool = True, face_stride: int = 2, show_person: bool = True,
                  real_faces: RealFaceBank | None = None,
-                 face_classifier: FaceScorer | None = None) -> None:  # fmt: skip
+                 face_classifier: FaceScorer | None = None,
+                 real_bodies: RecordedBodyBank | None = None) -> None:  # fmt: skip
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise EnvError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
                            f"got {render_mode!r}")
@@ -162,7 +168,7 @@ class GuessingGameEnv(gym.Env):
         self.show_person = show_person
         self.senses = Senses(face_images=face_images, use_body=use_body, use_face=use_face,
                              face_stride=int(face_stride), real_faces=real_faces,
-                             face_classifier=face_classifier)  # fmt: skip
+                             face_classifier=face_classifier, real_bodies=real_bodies)  # fmt: skip
         self.twin = Twin(control_rate=100.0, timestep=self.config.physics_timestep)
         self.view = GameView(self.twin, camera, width, height)
         fps = 1.0 / self.dt

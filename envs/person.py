@@ -28,6 +28,7 @@ from envs.errors import EnvError
 from perception.synthetic import RealFaceBank
 from perception.synthetic.person import PersonChunk, SyntheticPerson, mood_timeline
 from perception.synthetic.person import PersonTraits as StreamTraits
+from perception.synthetic.recorded_body import RecordedBodyBank
 from perception.thesis import STATE_PERIOD
 
 __all__ = ["BOXES", "GamePerson", "GamePersonTraits", "PersonTraitRanges", "sample_traits", "with_preference"]
@@ -116,11 +117,14 @@ class GamePerson:
         face_image_stride: Draw the cartoon face only on every k-th 100 ms step (the steps the robot's
             estimator classifies, its ``face_stride``); the other steps' face frames are marked undetected.
             The random streams, and so every drawn face, are those of ``face_image_stride=1``.
+        real_bodies: Play back recorded skeleton clips of the shown mood's valence instead of the synthetic
+            body (:class:`perception.synthetic.recorded_body.RecordedBodyBank`); the face is unchanged.
     """
 
     def __init__(self, rng: np.random.Generator, preferred_box: str, traits: GamePersonTraits | None = None,
                  *, face_images: bool = True, real_faces: RealFaceBank | None = None,
-                 face_image_stride: int = 1) -> None:  # fmt: skip
+                 face_image_stride: int = 1,
+                 real_bodies: RecordedBodyBank | None = None) -> None:  # fmt: skip
         if preferred_box not in BOXES:
             raise EnvError(f"preferred_box must be one of {BOXES}, got {preferred_box!r}")
         self.preferred_box = preferred_box
@@ -135,6 +139,7 @@ class GamePerson:
             face_fps=_FACE_FPS,
             real_faces=real_faces,
             face_image_stride=face_image_stride if face_images else 1,
+            real_bodies=real_bodies,
         )
         self._own = mood_timeline(r_own, 6000)  # 10 min of a mood of their own (used when preference < 1)
         self._delay = deque([None] * max(0, round(t.reaction_delay / STATE_PERIOD)))

@@ -1,4 +1,4 @@
-"""Recorded-body playback: frames from the right valence's clip, cuts at the right step, placement, determinism."""
+"""Recorded-body playback: the right valence's clip, cuts at the right step, placement, determinism."""
 
 from __future__ import annotations
 
@@ -34,7 +34,12 @@ def decode(seq: SkeletonSequence) -> tuple[np.ndarray, np.ndarray]:
 
 def bank() -> RecordedBodyBank:
     # Codes 1, 2 positive (clips of 40 and 25 frames); 5, 6 negative (30 and 50 frames).
-    clips = [(marked_clip(1, 40), 0), (marked_clip(2, 25), 0), (marked_clip(5, 30), 1), (marked_clip(6, 50), 1)]
+    clips = [
+        (marked_clip(1, 40), 0),
+        (marked_clip(2, 25), 0),
+        (marked_clip(5, 30), 1),
+        (marked_clip(6, 50), 1),
+    ]
     return RecordedBodyBank(clips, ["p1", "p2", "n5", "n6"], source="hand-built")
 
 
@@ -54,7 +59,9 @@ def test_frames_come_from_the_valence_clip_and_cut_at_the_switch() -> None:
         at_switch = k in (21, 81)
         clip_ended = frame[k - 1] == lengths[code[k - 1]] - 1
         assert at_switch or (clip_ended and frame[k] == 0), (k, code[k - 1], frame[k - 1], code[k], frame[k])
-    assert {21, 81} <= set(new.tolist())  # the other valence starts exactly at the switched step's first frame
+    assert {21, 81} <= set(
+        new.tolist()
+    )  # the other valence starts exactly at the switched step's first frame
     assert (chunk.states == NO_STATE).all() and np.array_equal(chunk.moods, moods)
     assert [k for k, _, _ in body.log] == [0, *new.tolist()]
 
@@ -75,12 +82,20 @@ def test_deterministic_under_a_seed_and_the_same_however_chunked() -> None:
         return RecordedBody(bank(), np.random.default_rng(seed), **kw).advance(moods).skeleton
 
     a, b = whole(11), whole(11)
-    assert np.array_equal(a.t, b.t) and np.array_equal(a.xyz, b.xyz, equal_nan=True) and np.array_equal(a.tracked, b.tracked)
+    assert (
+        np.array_equal(a.t, b.t)
+        and np.array_equal(a.xyz, b.xyz, equal_nan=True)
+        and np.array_equal(a.tracked, b.tracked)
+    )
     assert not np.array_equal(a.xyz, whole(12).xyz, equal_nan=True)  # another seed, another playback
     stepwise = RecordedBody(bank(), np.random.default_rng(11), **kw)
     parts = [stepwise.advance(moods[i : i + 4]).skeleton for i in range(0, moods.size, 4)]
     c = SkeletonSequence.concatenate(parts)
-    assert np.array_equal(a.t, c.t) and np.array_equal(a.xyz, c.xyz, equal_nan=True) and np.array_equal(a.tracked, c.tracked)
+    assert (
+        np.array_equal(a.t, c.t)
+        and np.array_equal(a.xyz, c.xyz, equal_nan=True)
+        and np.array_equal(a.tracked, c.tracked)
+    )
 
 
 def test_placed_like_the_synthetic_body() -> None:
@@ -92,7 +107,7 @@ def test_placed_like_the_synthetic_body() -> None:
     assert np.allclose(np.asarray(rec.skeleton.xyz)[:, BASE], traits.position, atol=1e-12)
     assert np.allclose(np.asarray(syn.skeleton.xyz)[:, BASE].mean(0), traits.position, atol=0.02)
     assert np.allclose(rec.skeleton.t, syn.skeleton.t) and np.allclose(rec.t, syn.t)
-    # Yaw: a point 1 m to the clip's right lands at (cos yaw, 0, sin yaw) from the place, as the synthetic turn.
+    # Yaw: a point 1 m to the clip's right lands at (cos yaw, 0, sin yaw) from the place (the synthetic turn).
     yawed = BodyTraits(position=(0.1, -0.2, 2.0), yaw=0.3)
     xyz = np.zeros((4, 25, 3))
     xyz[:, HAND] = [1.0, 0.0, 0.0]
@@ -125,3 +140,24 @@ def test_bad_input_is_refused() -> None:
     with pytest.raises(PerceptionError, match="drop_rate"):
         RecordedBody(bank(), np.random.default_rng(0), drop_rate=0.9)
     assert body.time == 0.0  # nothing was rendered by the refused calls
+
+
+def test_a_person_with_real_bodies_keeps_its_face_and_plays_the_bank() -> None:
+    from perception.synthetic import SyntheticPerson
+
+    moods = np.array([0] * 12 + [1] * 12)
+    kw = {"face_images": False, "face_scores": True}
+    plain = SyntheticPerson(np.random.default_rng(4), **kw).record(moods)
+    real = SyntheticPerson(np.random.default_rng(4), real_bodies=bank(), **kw).record(moods)
+    assert np.array_equal(plain.faces.scores, real.faces.scores)  # the face stream is untouched
+    assert np.array_equal(plain.faces.labels, real.faces.labels)
+    assert (real.states == NO_STATE).all() and not (plain.states == NO_STATE).any()
+    # The body is the bank's (placed, with sensor noise): its HandLeft sits about a clip code from the place.
+    hand = np.asarray(real.skeleton.xyz)[:, HAND, 0] - np.asarray(real.skeleton.xyz)[:, BASE, 0]
+    t = np.asarray(real.skeleton.t)
+    ok = np.isfinite(hand)
+    pos = ok & (t < 1.2)
+    neg = ok & (t >= 1.2)
+    assert np.median(np.abs(hand[pos])) < 2.5 and np.median(np.abs(hand[neg])) > 4.5
+    with pytest.raises(MalformedInputError, match="real_bodies"):
+        SyntheticPerson(np.random.default_rng(4), real_bodies="clips")

@@ -15,6 +15,7 @@ from envs.person import GamePerson, GamePersonTraits
 from perception.estimator import FaceScorer, MoodEstimate, MoodEstimator
 from perception.synthetic import RealFaceBank
 from perception.synthetic.person import PersonChunk
+from perception.synthetic.recorded_body import RecordedBodyBank
 from perception.thesis import KINECT_JOINTS
 
 __all__ = ["BONES", "Senses"]
@@ -51,15 +52,21 @@ class Senses:
         face_classifier: Reads the face crops: any object with ``predict_proba(images (M, 48, 48) uint8) ->
             (M, 7)``; None: the shipped CNN for the faces shown (cartoons: ``"synthetic"``, real photographs:
             ``"fer2013"``), loaded when a game first needs it.
+        real_bodies: Play back recorded skeleton clips of the person's shown valence instead of the synthetic
+            body (:class:`perception.synthetic.recorded_body.RecordedBodyBank`).
     """
 
     def __init__(self, *, face_images: bool, use_body: bool, use_face: bool, face_stride: int,
-                 real_faces: RealFaceBank | None, face_classifier: FaceScorer | None) -> None:  # fmt: skip
+                 real_faces: RealFaceBank | None, face_classifier: FaceScorer | None,
+                 real_bodies: RecordedBodyBank | None = None) -> None:  # fmt: skip
         if real_faces is not None and not isinstance(real_faces, RealFaceBank):
             raise EnvError("real_faces must be a perception.synthetic.RealFaceBank or None")
         if face_classifier is not None and not callable(getattr(face_classifier, "predict_proba", None)):
             raise EnvError(f"face_classifier must have a predict_proba(images) method, got "
                            f"{type(face_classifier).__name__}")  # fmt: skip
+        if real_bodies is not None and not isinstance(real_bodies, RecordedBodyBank):
+            raise EnvError("real_bodies must be a perception.synthetic.recorded_body.RecordedBodyBank")
+        self.real_bodies = real_bodies
         self.face_images, self.use_body, self.use_face = face_images, use_body, use_face
         self.face_stride = face_stride
         self.real_faces = real_faces
@@ -82,7 +89,8 @@ class Senses:
         # the person draws just those (the others' random numbers are still drawn: the same episode).
         self.person = GamePerson(rng, preferred_box, traits, face_images=self.face_images,
                                  real_faces=self.real_faces,
-                                 face_image_stride=max(self.face_stride, 1))  # fmt: skip
+                                 face_image_stride=max(self.face_stride, 1),
+                                 real_bodies=self.real_bodies)  # fmt: skip
         self.estimator = MoodEstimator(classifier=self.face_classifier if self.face_images else None,
                                        use_body=self.use_body, use_face=self.use_face,
                                        face_stride=self.face_stride, t0=0.0)  # fmt: skip

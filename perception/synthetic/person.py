@@ -19,6 +19,7 @@ from perception.synthetic.body import DEFAULT_DROP_RATE, DEFAULT_NOISE_STD, Synt
 from perception.synthetic.face import SyntheticFace
 from perception.synthetic.face_render import FaceTraits
 from perception.synthetic.photos import RealFaceBank
+from perception.synthetic.recorded_body import RecordedBody, RecordedBodyBank
 from perception.thesis import KINECT_FPS, STATE_PERIOD
 
 __all__ = ["DEFAULT_EXPRESSIVENESS", "PersonChunk", "PersonTraits", "SyntheticPerson", "mood_timeline"]
@@ -142,6 +143,9 @@ class SyntheticPerson:
             :class:`~perception.synthetic.RealFaceBank`); every other stream is unchanged.
         face_image_stride: Draw cartoon faces only on every k-th delivered face frame (``image_stride`` of
             :class:`~perception.synthetic.SyntheticFace`; needs ``face_scores=False``).
+        real_bodies: Play back recorded skeleton clips of the mood's valence instead of the synthetic body
+            (:class:`~perception.synthetic.recorded_body.RecordedBody`, same body random stream and sensor);
+            the chunks' ``states`` are then ``NO_STATE`` (-1).
     """
 
     def __init__(
@@ -159,6 +163,7 @@ class SyntheticPerson:
         t0: float = 0.0,
         real_faces: RealFaceBank | None = None,
         face_image_stride: int = 1,
+        real_bodies: RecordedBodyBank | None = None,
     ) -> None:
         if not isinstance(rng, np.random.Generator):
             raise MalformedInputError(f"rng must be a numpy Generator, got {type(rng).__name__}")
@@ -170,8 +175,15 @@ class SyntheticPerson:
         self.traits = traits
         if face_traits is None:
             face_traits = FaceTraits.sample(r_traits, expressiveness=traits.expressiveness)
-        self.body = SyntheticBody(
-            r_body, body_traits, noise_std=traits.noise_std, drop_rate=traits.drop_rate, t0=t0
+        if real_bodies is not None and not isinstance(real_bodies, RecordedBodyBank):
+            raise MalformedInputError(
+                f"real_bodies must be a RecordedBodyBank or None, got {type(real_bodies).__name__}"
+            )
+        body_kw = {"noise_std": traits.noise_std, "drop_rate": traits.drop_rate, "t0": t0}
+        self.body: SyntheticBody | RecordedBody = (
+            SyntheticBody(r_body, body_traits, **body_kw)
+            if real_bodies is None
+            else RecordedBody(real_bodies, r_body, body_traits, **body_kw)
         )
         self.face = SyntheticFace(
             r_face,
