@@ -41,11 +41,12 @@ sys.path.insert(0, str(ROOT))
 
 from perception import MoodHMM, SkeletonSequence, body_states, read_skeleton  # noqa: E402
 from perception.synthetic.kinect_noise import KinectNoise, KinectNoiseProcess  # noqa: E402
-from perception.thesis import BODY_STATES, TRIANGLE_BY_MOOD  # noqa: E402
+from perception.thesis import BODY_STATE_TABLE, BODY_STATES, TRIANGLE_BY_MOOD  # noqa: E402
 
 STYLES = ("happy", "sad", "angry", "normal")
 TRUTH = {"happy": 0, "sad": 1, "angry": 1}  # thesis moods: anger is a negative mood
 FEATURES = ("dx", "dy", "dz", "l2")
+MOBILE = [i for i, r in enumerate(BODY_STATE_TABLE) if r["motion"] == "mobile"]  # hands moving (A-D)
 _BONES = (
     ("SpineBase", "SpineMid"), ("SpineMid", "SpineShoulder"), ("SpineShoulder", "Neck"), ("Neck", "Head"),
     ("SpineShoulder", "ShoulderLeft"), ("ShoulderLeft", "ElbowLeft"), ("ElbowLeft", "WristLeft"),
@@ -74,7 +75,7 @@ def clip_result(seq: SkeletonSequence, hmm: MoodHMM) -> dict:
         "steps": int(len(st)),
         "valid": int(ok.sum()),
         "letters": st.letters,
-        "counts": np.bincount(lab[ok], minlength=10).tolist(),
+        "counts": np.bincount(lab[ok], minlength=len(BODY_STATES)).tolist(),
         "features": {n: float(np.nanmean(getattr(f, n)[ok])) if ok.any() else None for n in FEATURES},
         "viterbi_positive_share": float((path[ok] == 0).mean()) if ok.any() else None,
         "filter_mean_p_positive": float(np.nanmean(p_pos[ok])) if ok.any() else None,
@@ -93,7 +94,7 @@ def summarize(clips: list[dict]) -> dict:
             "clips": len(cs),
             "steps": int(sum(c["valid"] for c in cs)),
             "state_share": {s: float(v) for s, v in zip(BODY_STATES, counts / max(counts.sum(), 1))},
-            "mobile_share": float(counts[:4].sum() / max(counts.sum(), 1)),
+            "mobile_share": float(counts[MOBILE].sum() / max(counts.sum(), 1)),
             "features": {n: float(np.mean([c["features"][n] for c in valid])) for n in FEATURES},
             "viterbi_positive_share_of_steps": float(
                 np.sum([c["viterbi_positive_share"] * c["valid"] for c in valid]) / max(sum(c["valid"] for c in valid), 1)
@@ -134,8 +135,9 @@ def plot_states(summaries: dict, out: Path) -> None:
         s = summaries[cond]
         w = 0.8 / len(s)
         for k, style in enumerate(s):
-            ax.bar(np.arange(10) + k * w, [s[style]["state_share"][b] for b in BODY_STATES], w, label=style)
-        ax.set_xticks(np.arange(10) + 0.4 - w / 2, BODY_STATES)
+            share = [s[style]["state_share"][b] for b in BODY_STATES]
+            ax.bar(np.arange(len(BODY_STATES)) + k * w, share, w, label=style)
+        ax.set_xticks(np.arange(len(BODY_STATES)) + 0.4 - w / 2, BODY_STATES)
         ax.set_title(f"body states per style ({cond})", fontsize=9)
         ax.set_ylabel("share of steps")
         ax.legend(fontsize=7)

@@ -46,7 +46,7 @@ from perception import body_states, read_skeleton  # noqa: E402
 from perception.smoothing import fill_gaps, gaussian_filter, median_filter  # noqa: E402
 from perception.states import MOTION_SPEED_MIN, classify  # noqa: E402
 from perception.streams.skeleton import JOINT_INDEX as J  # noqa: E402
-from perception.thesis import BODY_STATES, STATE_PERIOD  # noqa: E402
+from perception.thesis import BODY_STATE_TABLE, BODY_STATES, STATE_PERIOD  # noqa: E402
 
 STILL_SPEED = 0.05  # [m/s] visibly still wrists
 STILL_MEDIAN = 15  # [frames]
@@ -55,8 +55,11 @@ IMMOBILE_MIN = 0.9
 NORMAL_MIN = 0.8
 CAL_QUANTILE = 95.0
 CAL_MARGIN = 1.25
-IMMOBILE = np.arange(4, 10)
-NORMAL = np.array([5, 7, 9])  # F, H, J
+# States by their condition in the thesis' table: hands moving (A-D), still (E-J), still at normal height
+# (F, H, J).
+MOBILE = np.array([i for i, r in enumerate(BODY_STATE_TABLE) if r["motion"] == "mobile"])
+IMMOBILE = np.array([i for i, r in enumerate(BODY_STATE_TABLE) if r["motion"] == "still"])
+NORMAL = np.array([i for i in IMMOBILE if BODY_STATE_TABLE[i]["height"] == "normal"])
 
 _BEFORE_SCRIPT = r"""
 import json, sys
@@ -169,12 +172,12 @@ def plot(files: list[dict], out: Path) -> None:
             ax.plot(t[hang] + 0.05, np.full(hang.sum(), -0.8), "k_", ms=6)
             ok = lab >= 0
             ax.scatter(t[ok] + 0.05, lab[ok], c=[cmap(v) for v in lab[ok]], s=14, marker="s")
-            ax.set_yticks(range(10), list(BODY_STATES))
-            ax.set_ylim(-1.2, 9.6)
-            ax.axhline(3.5, color="0.6", lw=0.6, ls=":")
+            ax.set_yticks(range(len(BODY_STATES)), list(BODY_STATES))
+            ax.set_ylim(-1.2, len(BODY_STATES) - 0.4)
+            ax.axhline(MOBILE.max() + 0.5, color="0.6", lw=0.6, ls=":")  # mobile states below, still above
             sh = res["shares"]
-            mob = sum(sh[s] for s in "ABCD")
-            normal = sum(sh[s] for s in "FHJ")
+            mob = sum(sh[BODY_STATES[s]] for s in MOBILE)
+            normal = sum(sh[BODY_STATES[s]] for s in NORMAL)
             ax.set_title(f"{f['name']} {name}: mobile {mob:.0%}, normal-height {normal:.0%}", fontsize=8)
             ax.tick_params(labelsize=7)
             if r == n - 1:
@@ -205,7 +208,7 @@ def main() -> int:
         secs = still_seconds(ref["wrist_speed"])
         still_steps = np.zeros(len(st), dtype=bool)
         for i in secs:
-            still_steps[i : i + 10] = True
+            still_steps[i : i + int(round(1.0 / STATE_PERIOD))] = True
         rec = {
             "name": p.stem,
             "file": p.name,

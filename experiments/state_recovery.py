@@ -69,8 +69,8 @@ def plot_confusion(cm: np.ndarray, agreement: float, path: Path) -> None:
             if cm[i, j]:
                 ax.text(j, i, str(cm[i, j]), ha="center", va="center", fontsize=7,
                         color="white" if frac[i, j] > 0.5 else "black")  # fmt: skip
-    ax.set_xticks(range(11), [*BODY_STATES, "-"])
-    ax.set_yticks(range(10), BODY_STATES)
+    ax.set_xticks(range(len(BODY_STATES) + 1), [*BODY_STATES, "-"])
+    ax.set_yticks(range(len(BODY_STATES)), BODY_STATES)
     ax.set_xlabel("decoded by body_states ('-' = flagged, no usable data)")
     ax.set_ylabel("intended by SyntheticBody")
     ax.set_title(f"Body states at Kinect-like noise: {100 * agreement:.1f} % of 100 ms steps agree")
@@ -122,15 +122,16 @@ def main() -> int:
     moods = np.concatenate(moods_all)
     tri = np.concatenate(tri_all)
     agreement = float((decoded == intended).mean())
-    cm = np.zeros((10, 11), dtype=np.int64)
-    np.add.at(cm, (intended, np.where(decoded >= 0, decoded, 10)), 1)
-    recall = {BODY_STATES[s]: float(cm[s, s] / cm[s].sum()) if cm[s].sum() else None for s in range(10)}
+    n_states = len(BODY_STATES)
+    cm = np.zeros((n_states, n_states + 1), dtype=np.int64)  # last column: flagged steps
+    np.add.at(cm, (intended, np.where(decoded >= 0, decoded, n_states)), 1)
+    recall = {BODY_STATES[s]: float(cm[s, s] / cm[s].sum()) if cm[s].sum() else None for s in range(n_states)}
 
     freq = {}
     triangle = {}
     for m, name in enumerate(MOODS):
         sel = moods == m
-        freq[name] = (np.bincount(intended[sel], minlength=10) / sel.sum()).round(4).tolist()
+        freq[name] = (np.bincount(intended[sel], minlength=n_states) / sel.sum()).round(4).tolist()
         ok = sel & np.isfinite(tri).all(axis=1)
         triangle[name] = dict(zip(("dx", "dy", "dz", "l2"), tri[ok].mean(axis=0).round(4).tolist()))
 
@@ -145,9 +146,10 @@ def main() -> int:
     print(f"agreement with the intended states: {100 * agreement:.2f} % of {intended.size} steps "
           f"(per person {people}); flagged steps {100 * (decoded < 0).mean():.2f} %")  # fmt: skip
     print("per-state recall: " + "  ".join(f"{k} {100 * v:.1f}" for k, v in recall.items() if v is not None))
-    print("confusion (rows intended A..J, columns decoded A..J, -):")
+    print(f"confusion (rows intended {BODY_STATES[0]}..{BODY_STATES[-1]}, columns decoded "
+          f"{BODY_STATES[0]}..{BODY_STATES[-1]}, -):")
     print("      " + " ".join(f"{c:>5}" for c in [*BODY_STATES, "-"]))
-    for s in range(10):
+    for s in range(n_states):
         print(f"  {BODY_STATES[s]}   " + " ".join(f"{v:5d}" for v in cm[s]))
     for name in MOODS:
         print(f"{name}: state frequencies {freq[name]}")

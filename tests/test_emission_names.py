@@ -70,6 +70,6 @@ def test_fit_takes_a_name_and_keeps_that_table():
                                   lambda n: MoodFusionHMM.fit([[0, 1]], [np.zeros((2, 7))], [[0, 0]],
                                                               body_emissions=n)])  # fmt: skip
 def test_unknown_name_lists_the_valid_ones(make):
-    with pytest.raises(MalformedInputError, match=r"unknown emission set 'bandai'; valid: thesis, bandai_fitted, "
-                                                  r"net_odds"):  # fmt: skip
+    valid = r"valid: thesis, bandai_fitted, net_odds"
+    with pytest.raises(MalformedInputError, match=r"unknown emission set 'bandai'; " + valid):
         make("bandai")

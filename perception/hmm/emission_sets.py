@@ -1,6 +1,6 @@
 """Named body emission tables P(body symbol | mood) for the mood models, with their provenance.
 
-``"thesis"`` is the thesis' Eq. 3-8 table; ``"bandai_fitted"`` is the same ten-state table counted on the
+``"thesis"`` is the thesis' Eq. 3-8 table; ``"bandai_fitted"`` is the same table of body states counted on the
 training split of real acted-emotion motion capture; ``"net_odds"`` turns the body-mood network's binned
 P(positive) into a table (docs/body_mood_real.md).
 """
@@ -43,11 +43,11 @@ _MAX_BYTES = 1 << 20  # an emission-set file is a few kB
 
 @dataclass(frozen=True)
 class EmissionSet:
-    """A named (2, 10) body emission table, rows positive / negative, columns the body symbols.
+    """A named (2, S) body emission table, rows positive / negative, columns the S body symbols.
 
     Attributes:
         name: The set's name.
-        table: (2, 10) read-only, rows normalised.
+        table: (2, S) read-only, rows normalised (S = ``len(thesis.BODY_STATES)``).
         provenance: Where the table comes from (source, split, date, command, counts, smoothing ...).
     """
 
@@ -58,21 +58,23 @@ class EmissionSet:
     def __post_init__(self) -> None:
         t = check_emissions(self.table)
         if t.shape != (_N_MOODS, _N_STATES):
-            raise MalformedInputError(f"emission set {self.name!r}: table must be (2, 10), got {t.shape}")
+            raise MalformedInputError(
+                f"emission set {self.name!r}: table must be ({_N_MOODS}, {_N_STATES}), got {t.shape}"
+            )
         t.setflags(write=False)
         object.__setattr__(self, "table", t)
 
 
 def count_states(labels: list[ArrayLike], moods: list[int], n_moods: int = _N_MOODS) -> NDArray[np.float64]:
-    """Counts ``[mood, state]`` of the valid body states (0..9) of labelled clips; invalid (< 0) are skipped.
+    """Counts ``[mood, state]`` of the valid body states (0 .. S-1) of labelled clips; invalid (< 0) skipped.
 
     Args:
-        labels: Per clip, body-state labels (N,) ints in -1..9.
+        labels: Per clip, body-state labels (N,) ints in -1 .. S-1.
         moods: Per clip, its mood index (0 .. n_moods-1).
         n_moods: Number of rows.
 
     Returns:
-        (n_moods, 10) float counts.
+        (n_moods, S) float counts.
     """
     if len(labels) != len(moods):
         raise MalformedInputError(f"count_states: {len(labels)} clips of labels but {len(moods)} moods")
@@ -80,7 +82,9 @@ def count_states(labels: list[ArrayLike], moods: list[int], n_moods: int = _N_MO
     for i, (lab, m) in enumerate(zip(labels, moods, strict=True)):
         a = np.asarray(lab)
         if a.ndim != 1 or not np.issubdtype(a.dtype, np.integer) or (a >= _N_STATES).any():
-            raise MalformedInputError(f"count_states: clip {i}: labels must be (N,) ints in -1..9")
+            raise MalformedInputError(
+                f"count_states: clip {i}: labels must be (N,) ints in -1..{_N_STATES - 1}"
+            )
         if not (isinstance(m, (int, np.integer)) and 0 <= m < n_moods):
             raise MalformedInputError(f"count_states: clip {i}: mood {m!r} is not in 0..{n_moods - 1}")
         counts[m] += np.bincount(a[a >= 0], minlength=_N_STATES)
@@ -88,18 +92,18 @@ def count_states(labels: list[ArrayLike], moods: list[int], n_moods: int = _N_MO
 
 
 def fit_emissions(counts: ArrayLike, smoothing: float = 1.0) -> NDArray[np.float64]:
-    """Emission table from counts with additive (Laplace) smoothing: ``(c + s) / (sum_row + 10 s)``.
+    """Emission table from counts with additive (Laplace) smoothing: ``(c + s) / (sum_row + S s)``.
 
     Args:
-        counts: (K, 10) non-negative counts.
+        counts: (K, S) non-negative counts, S = ``len(thesis.BODY_STATES)``.
         smoothing: Pseudo-count added to every cell, >= 0 (a row of zeros needs > 0).
 
     Returns:
-        (K, 10) rows summing to 1.
+        (K, S) rows summing to 1.
     """
     c = np.asarray(counts, dtype=np.float64)
     if c.ndim != 2 or c.shape[1] != _N_STATES:
-        raise MalformedInputError(f"fit_emissions: counts must be (K, 10), got {c.shape}")
+        raise MalformedInputError(f"fit_emissions: counts must be (K, {_N_STATES}), got {c.shape}")
     if not np.isfinite(c).all() or (c < 0).any():
         raise MalformedInputError("fit_emissions: counts must be finite and non-negative")
     if not (np.isfinite(smoothing) and smoothing >= 0):
@@ -144,7 +148,9 @@ def read_emission_set(path: str | Path, name: str | None = None) -> EmissionSet:
     try:
         table = np.asarray(d["table"], dtype=np.float64)
     except (TypeError, ValueError):
-        raise MalformedInputError(f"{p}: field 'table' is not a (2, 10) table of numbers") from None
+        raise MalformedInputError(
+            f"{p}: field 'table' is not a ({_N_MOODS}, {_N_STATES}) table of numbers"
+        ) from None
     try:
         return EmissionSet(name or d["name"], table, d["provenance"])
     except MalformedInputError as exc:
@@ -173,9 +179,8 @@ def emission_set(name: str = "thesis") -> EmissionSet:
         })  # fmt: skip
     if name == "net_odds":
         return EmissionSet("net_odds", net_odds_table(), {
-            "source": "constructed: symbols are 10 equal bins of the body-mood network's P(positive); "
-                "the row "
-            "ratio in each bin is the odds at the bin centre",
+            "source": f"constructed: symbols are {_N_STATES} equal bins of the body-mood network's "
+            "P(positive); the row ratio in each bin is the odds at the bin centre",
             "date": datetime.date(2026, 12, 22).isoformat(),
         })  # fmt: skip
     if name in _FILES:

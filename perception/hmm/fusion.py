@@ -35,6 +35,7 @@ __all__ = [
 ]
 
 _log = logging.getLogger(__name__)
+_N_STATES = len(thesis.BODY_STATES)  # body symbols 0 .. S-1; S marks "no body state" in the joint symbol
 
 N_FACE_SYMBOLS = 3  # face groups: 0 positive (happy, surprise), 1 negative (angry, disgust, fear, sad), 2 neutral
 # Defaults of MoodFusionHMM: fitted with MoodFusionHMM.fit(calibrate=True) on the labelled synthetic training
@@ -130,7 +131,8 @@ class MoodFusionHMM:
 
     Hidden moods {0 positive, 1 negative} follow a constant Markov chain that switches with probability
     ``switch_prob`` per 100 ms step. Each step brings two observations, both optional: the body state
-    (symbols 0..9, ``MISSING``) with the thesis emission rows (Eq. 3-8), and the face group of the step's
+    (symbols 0 .. S-1 for the S states of ``thesis.BODY_STATES``, or ``MISSING``) with the thesis emission
+    rows (Eq. 3-8), and the face group of the step's
     face (:func:`face_symbols`: positive, negative or neutral top class, or no face) with
     ``face_emissions`` = P(group | mood). The per-step likelihood is a weighted (tempered) product::
 
@@ -162,13 +164,13 @@ class MoodFusionHMM:
     ``experiments/mood_accuracy.py`` (CNN scores saturated near 1) it changed nothing beyond noise (3 s clips
     0.966 -> 0.968, perception/README.md), so the defaults use the groups alone.
 
-    Implementation: the pair (body, face) is one symbol of a :class:`DiscreteHMM` over 11 x (3 K + 1) symbols
-    (``MISSING`` included), whose tempered emission table is scaled by one common constant (an extra,
+    Implementation: the pair (body, face) is one symbol of a :class:`DiscreteHMM` over (S + 1) x (3 K + 1)
+    symbols (``MISSING`` included), whose tempered emission table is scaled by one common constant (an extra,
     never observed symbol takes up the rest of each row), so the likelihood ratios are exact and the fast
     two-state Viterbi, filter and smoother apply.
 
     Args:
-        body_emissions: (2, 10) P(body state | mood), or the name of a set of
+        body_emissions: (2, S) P(body state | mood), or the name of a set of
             :mod:`perception.hmm.emission_sets` (``"thesis"``, ``"bandai_fitted"``, ``"net_odds"``); default
             ``thesis.EMISSIONS``.
         face_emissions: (2, 3 * K) P(face symbol | mood); default :data:`FUSION_FACE_EMISSIONS` (K = 1).
@@ -182,7 +184,7 @@ class MoodFusionHMM:
             ``group * K + bin``; it must then be given (e.g. by :meth:`fit`). None or () = groups only.
 
     Attributes:
-        body_emissions_: (2, 10) body table (rows normalised).
+        body_emissions_: (2, S) body table (rows normalised).
         face_emissions_: (2, 3 * K) face table (rows normalised; K = 1 without confidence bins).
         confidence_bins: The edges, a tuple (empty: groups only).
         n_face_symbols: 3 * K.
@@ -217,8 +219,8 @@ class MoodFusionHMM:
             )
         body = check_emissions(resolve_emissions(body_emissions))
         face = check_emissions(FUSION_FACE_EMISSIONS if face_emissions is None else face_emissions)
-        if body.shape != (2, len(thesis.BODY_STATES)):
-            raise MalformedInputError(f"body_emissions must have shape (2, 10), got {body.shape}")
+        if body.shape != (2, _N_STATES):
+            raise MalformedInputError(f"body_emissions must have shape (2, {_N_STATES}), got {body.shape}")
         if face.shape != (2, nf):
             raise MalformedInputError(
                 f"face_emissions must have shape (2, {nf}) (3 groups x {nf // N_FACE_SYMBOLS} confidence "
@@ -241,7 +243,7 @@ class MoodFusionHMM:
         self.startprob_ = check_prob_vector("start", thesis.START_PROB if start is None else start, 2)
         for arr in (self.body_emissions_, self.face_emissions_, self.transmat_, self.startprob_):
             arr.setflags(write=False)
-        # Joint symbol b * (nf + 1) + f with b in 0..10 (10 = no body state) and f in 0..nf (nf = no face).
+        # Joint symbol b * (nf + 1) + f with b in 0..S (S = no body state) and f in 0..nf (nf = no face).
         pb = np.concatenate([np.maximum(body, PROB_FLOOR) ** self.body_weight, np.ones((2, 1))], axis=1)
         pf = np.concatenate([np.maximum(face, PROB_FLOOR) ** self.face_weight, np.ones((2, 1))], axis=1)
         joint = (pb[:, :, None] * pf[:, None, :]).reshape(2, -1)
@@ -249,7 +251,7 @@ class MoodFusionHMM:
         # Scaled by one constant; the never-observed last symbol makes the rows sum to 1 (ratios exact).
         table = np.concatenate([joint * scale, 1.0 - joint.sum(axis=1, keepdims=True) * scale], axis=1)
         self._hmm = DiscreteHMM(self.startprob_, table, self.transmat_, tie_tol=tie_tol)
-        self._log_lik = np.log(joint)  # (2, 11 * (nf + 1)) per-step log-likelihoods (unscaled)
+        self._log_lik = np.log(joint)  # (2, (S + 1) * (nf + 1)) per-step log-likelihoods
         self.fit_info_: dict[str, Any] | None = None  # set by fit
 
     @classmethod
@@ -284,7 +286,7 @@ class MoodFusionHMM:
         tends to push it above the true rate).
 
         Args:
-            obs: Per recording, body states (N,) ints 0..9 or ``MISSING``.
+            obs: Per recording, body states (N,) ints 0 .. S-1 or ``MISSING``.
             face: Per recording, FER scores (N, 7) (all-zero rows: no face).
             moods: Per recording, the true mood per step (N,), 0 / 1.
             body_emissions: Body table to keep, or a set's name (as in the constructor); default the thesis
@@ -404,7 +406,7 @@ class MoodFusionHMM:
         that ``fit(calibrate=True)`` maximises (0 is perfect, log 0.5 = -0.693 is a coin).
 
         Args:
-            obs: Per recording, body states (N,) ints 0..9 or ``MISSING``.
+            obs: Per recording, body states (N,) ints 0 .. S-1 or ``MISSING``.
             face: Per recording, FER scores (N, 7), or None (no face).
             moods: Per recording, the true mood per step (N,), 0 / 1.
         """
@@ -439,10 +441,10 @@ class MoodFusionHMM:
         """Joint (body, face) symbols (..., N) of the internal :class:`DiscreteHMM`.
 
         Args:
-            obs: Body states (N,) or (B, N), ints 0..9, ``MISSING`` or masked.
+            obs: Body states (N,) or (B, N), ints 0 .. S-1, ``MISSING`` or masked.
             face: FER scores (..., N, 7) or None (no face at any step).
         """
-        o = as_obs(obs, len(thesis.BODY_STATES))  # MISSING -> 10
+        o = as_obs(obs, len(thesis.BODY_STATES))  # MISSING -> S
         nf = self.n_face_symbols
         if face is None:
             g = np.full(o.shape, nf, dtype=np.intp)
@@ -537,7 +539,7 @@ class MoodFusionOnlineFilter:
         """Absorb one 100 ms step.
 
         Args:
-            obs: Body state 0..9, or ``MISSING``.
+            obs: Body state 0 .. S-1, or ``MISSING``.
             face: FER scores (7,) of this step's face, or None (no face).
             transmat: Transition matrix (2, 2) from the previous step to this one instead of the constant
                 ``transmat_``, or None.

@@ -33,7 +33,7 @@ class MoodFilter(Protocol):
         """Absorb one step.
 
         Args:
-            obs: Body state 0..9, or ``MISSING``.
+            obs: Body state 0 .. S-1 (S = ``len(thesis.BODY_STATES)``), or ``MISSING``.
             face: FER scores (7,) of this step's face frame, or None: no face (each model handles it).
             transmat: Transition matrix (2, 2) into this step instead of the model's own, or None.
 
@@ -59,7 +59,7 @@ class MoodModel(Protocol):
         """P(positive | observations up to n), (..., N).
 
         Args:
-            obs: Body states (N,) or (B, N), ints 0..9, ``MISSING`` or masked where undecided.
+            obs: Body states (N,) or (B, N), ints 0 .. S-1, ``MISSING`` or masked where undecided.
             face: FER scores (..., N, 7), all-zero rows where there is no face; None: no face at all.
             transitions: Transition matrices (2, 2), (N, 2, 2) or (..., N, 2, 2) instead of the model's own.
         """

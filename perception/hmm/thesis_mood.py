@@ -80,14 +80,16 @@ def _stay_to_matrices(a_pp: NDArray[np.float64], a_nn: NDArray[np.float64]) -> N
 
 
 class MoodHMM(BaseHMM):
-    """The thesis' mood model: hidden moods {0 positive, 1 negative}, observed body states A..J (0..9).
+    """The thesis' mood model: hidden moods {0 positive, 1 negative}, observed body states 0 .. S-1.
+
+    The S body states are those of ``thesis.BODY_STATES`` (A..J).
 
     Emissions and start default to the thesis' Eq. 3-8 and Table 3-12 values (``perception.thesis``);
     transitions come from the face (:meth:`transitions`), or default to 0.5/0.5 (the thesis' value for a
     neutral face or no face) when neither face scores nor transitions are given.
 
     Args:
-        emissions: (2, 10) emission probabilities, rows positive / negative, or the name of a set of
+        emissions: (2, S) emission probabilities, rows positive / negative, or the name of a set of
             :mod:`perception.hmm.emission_sets` (``"thesis"``, ``"bandai_fitted"``, ``"net_odds"``); default
             ``thesis.EMISSIONS``.
         start: (2,) start distribution; default ``thesis.START_PROB``.
@@ -161,7 +163,7 @@ class MoodHMM(BaseHMM):
         """Most likely mood path (0 positive, 1 negative), (..., N) int8.
 
         Args:
-            obs: Body states (N,) or (B, N), ints 0..9, ``MISSING`` or masked where undecided.
+            obs: Body states (N,) or (B, N), ints 0 .. S-1, ``MISSING`` or masked where undecided.
             face: FER scores (..., N, 7), turned into transitions by :meth:`transitions`.
             transitions: Transition matrices (2, 2), (N, 2, 2) or (..., N, 2, 2), instead of ``face``.
         """
@@ -238,7 +240,7 @@ class MoodOnlineFilter:
         """Absorb one 100 ms step.
 
         Args:
-            obs: Body state 0..9, or ``MISSING``.
+            obs: Body state 0 .. S-1, or ``MISSING``.
             face: FER scores (7,) of this step's face frame, or None (no face).
             transmat: Transition matrix (2, 2) from the previous step to this one instead of the one the
                 face window gives (as ``transitions`` in the batch methods); None: from the face window.
