@@ -161,3 +161,29 @@ def test_a_person_with_real_bodies_keeps_its_face_and_plays_the_bank() -> None:
     assert np.median(np.abs(hand[pos])) < 2.5 and np.median(np.abs(hand[neg])) > 4.5
     with pytest.raises(MalformedInputError, match="real_bodies"):
         SyntheticPerson(np.random.default_rng(4), real_bodies="clips")
+
+
+def test_the_game_plays_the_bank_as_its_person_and_its_default_is_unchanged() -> None:
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the ids)
+
+    def skeletons(**kw: object) -> list[np.ndarray]:
+        env = gym.make("Seamless/GuessingGame-v0", face_images=False, **kw)
+        try:
+            env.reset(seed=3)
+            out = []
+            for _ in range(4):
+                env.step(0)
+                out.append(np.asarray(env.unwrapped.senses.last_chunk.skeleton.xyz))
+            return out
+        finally:
+            env.close()
+
+    real = np.concatenate(skeletons(real_bodies=bank()))
+    off = real[:, HAND, 0] - real[:, BASE, 0]
+    assert np.isfinite(off).sum() > 10 and (np.abs(off[np.isfinite(off)]) > 0.8).all()  # the marked clips
+    plain = np.concatenate(skeletons())
+    assert np.nanmax(np.abs(plain[:, HAND, 0] - plain[:, BASE, 0])) < 0.6  # a synthetic hand is near the body
+    with pytest.raises(Exception, match="real_bodies"):
+        gym.make("Seamless/GuessingGame-v0", real_bodies="clips")
