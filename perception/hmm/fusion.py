@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -124,6 +125,100 @@ def _golden_max(f: Callable[[float], float], lo: float, hi: float, xtol: float) 
             fd = f(d)
     best = max(((c, fc), (d, fd), (lo, f(lo)), (hi, f(hi))), key=lambda t: t[1])
     return best
+
+
+@dataclass(frozen=True)
+class _Counts:
+    """What :meth:`MoodFusionHMM.fit` counts on labelled recordings before any calibration."""
+
+    face_table: NDArray[np.float64]  # (2, nf) per-mood face-symbol frequencies (smoothed)
+    body_syms: list[NDArray[np.intp]]  # per recording, body states (N,) with MISSING
+    face_syms: list[NDArray[np.intp]]  # per recording, face symbols (N,) with MISSING
+    switch_prob: float  # mood switches per step, clipped to [1e-4, 0.5]
+
+
+def _count_recordings(
+    obs: list[ArrayLike],
+    face: list[ArrayLike],
+    moods: list[ArrayLike],
+    bins: tuple[float, ...],
+    smoothing: float,
+) -> _Counts:
+    """Validate the recordings and count the face symbols per mood and the mood switches."""
+    nf = N_FACE_SYMBOLS * (len(bins) + 1)
+    counts = np.full((2, nf), float(smoothing))
+    body_syms, face_syms = [], []
+    n_switch = n_pairs = 0
+    for i, (o, f, m) in enumerate(zip(obs, face, moods, strict=True)):
+        o = as_obs(np.asarray(o), _N_STATES)
+        o = np.where(o == _N_STATES, MISSING, o)
+        g = face_symbols(f, bins)
+        m = np.asarray(m)
+        if not (o.ndim == 1 and g.shape == o.shape and m.shape == o.shape and np.isin(m, (0, 1)).all()):
+            raise MalformedInputError(
+                f"fit: recording {i}: obs {o.shape}, face {np.shape(f)} and moods {m.shape} must be "
+                f"(N,), (N, 7) and (N,) with moods 0/1"
+            )
+        ok = g != MISSING
+        np.add.at(counts, (m[ok], g[ok]), 1.0)
+        body_syms.append(o)
+        face_syms.append(g)
+        n_switch += int(np.count_nonzero(m[1:] != m[:-1]))
+        n_pairs += max(m.size - 1, 0)
+    switch = min(max(n_switch / max(n_pairs, 1), 1e-4), 0.5)
+    return _Counts(counts / counts.sum(axis=1, keepdims=True), body_syms, face_syms, switch)
+
+
+def _padded_joint_symbols(
+    body_syms: list[NDArray[np.intp]], face_syms: list[NDArray[np.intp]], moods: list[ArrayLike], nf: int
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.bool_]]:
+    """Joint symbols, true moods and valid-step mask, each (B, N_max), of recordings of unequal length.
+
+    Recordings are padded at the end with "no body, no face" (the filter is causal, so padding changes no
+    real step) and left out of the calibration's sum by the mask.
+    """
+    n_max = max(s.size for s in body_syms)
+    none = _N_STATES * (nf + 1) + nf
+    sym = np.full((len(body_syms), n_max), none, dtype=np.intp)
+    true = np.zeros((len(body_syms), n_max), dtype=np.intp)
+    valid = np.zeros((len(body_syms), n_max), dtype=bool)
+    for i, (o, g, m) in enumerate(zip(body_syms, face_syms, moods, strict=True)):
+        b = np.where(o == MISSING, _N_STATES, o)
+        sym[i, : o.size] = b * (nf + 1) + np.where(g == MISSING, nf, g)
+        true[i, : o.size] = np.asarray(m)
+        valid[i, : o.size] = True
+    return sym, true, valid
+
+
+_CALIB_BOUNDS = {"body_weight": (1e-4, 1.0), "face_weight": (1e-4, 1.0), "switch_prob": (1e-4, 0.5)}
+
+
+def _calibrate(
+    objective: Callable[[dict[str, float]], float], start: dict[str, float], names: list[str], best: float
+) -> tuple[dict[str, float], float, int]:
+    """Cyclic golden-section line searches in log-parameter over ``names``, from ``start`` (scoring ``best``).
+
+    Returns:
+        The parameters, their objective and the number of sweeps.
+    """
+    params = dict(start)
+    for _sweep in range(_CALIB_SWEEPS):
+        moved = 0.0
+        for name in names:
+            lo, hi = _CALIB_BOUNDS[name]
+            x0 = math.log(params[name])
+
+            def f(x: float, name: str = name, lo: float = lo, hi: float = hi) -> float:
+                return objective({**params, name: min(max(math.exp(x), lo), hi)})
+
+            x, fx = _golden_max(f, math.log(lo), math.log(hi), _CALIB_XTOL)
+            if fx > best:  # a line search never makes the objective worse
+                params[name] = min(max(math.exp(x), lo), hi)
+                best = fx
+                moved = max(moved, abs(x - x0))
+        if moved <= _CALIB_XTOL:
+            break
+    return params, best, _sweep + 1
 
 
 class MoodFusionHMM:
@@ -317,76 +412,27 @@ class MoodFusionHMM:
             raise MalformedInputError("fit: calibrate_switch=True needs calibrate=True")
         bins = check_confidence_bins(confidence_bins)
         body_emissions = resolve_emissions(body_emissions)  # a named set read once, not per calibration step
-        nf = N_FACE_SYMBOLS * (len(bins) + 1)
         kwargs = {**kwargs, "confidence_bins": bins}
-        counts = np.full((2, nf), float(smoothing))
-        body_syms, face_syms = [], []
-        n_switch = n_pairs = 0
-        for i, (o, f, m) in enumerate(zip(obs, face, moods, strict=True)):
-            o = as_obs(np.asarray(o), len(thesis.BODY_STATES))
-            o = np.where(o == len(thesis.BODY_STATES), MISSING, o)
-            g = face_symbols(f, bins)
-            m = np.asarray(m)
-            if not (o.ndim == 1 and g.shape == o.shape and m.shape == o.shape and np.isin(m, (0, 1)).all()):
-                raise MalformedInputError(
-                    f"fit: recording {i}: obs {o.shape}, face {np.shape(f)} and moods {m.shape} must be "
-                    f"(N,), (N, 7) and (N,) with moods 0/1"
-                )
-            ok = g != MISSING
-            np.add.at(counts, (m[ok], g[ok]), 1.0)
-            body_syms.append(o)
-            face_syms.append(g)
-            n_switch += int(np.count_nonzero(m[1:] != m[:-1]))
-            n_pairs += max(m.size - 1, 0)
-        switch = min(max(n_switch / max(n_pairs, 1), 1e-4), 0.5)
-        face_table = counts / counts.sum(axis=1, keepdims=True)
+        c = _count_recordings(obs, face, moods, bins, smoothing)
         counted = {
-            "body_weight": min(1.0, 1.0 / _mean_run_length(body_syms)),
-            "face_weight": min(1.0, 1.0 / _mean_run_length(face_syms)),
-            "switch_prob": switch,
+            "body_weight": min(1.0, 1.0 / _mean_run_length(c.body_syms)),
+            "face_weight": min(1.0, 1.0 / _mean_run_length(c.face_syms)),
+            "switch_prob": c.switch_prob,
         }
-        model = cls(body_emissions, face_table, **counted, **kwargs)
+        model = cls(body_emissions, c.face_table, **counted, **kwargs)
         info: dict[str, Any] = {"counted": dict(counted), "calibrated": False}
         if calibrate:
-            # Joint symbols once; recordings padded at the end with "no body, no face" (the filter is
-            # causal, so padding changes no real step) and left out of the sum by the weights.
-            n_max = max(s.size for s in body_syms)
-            none = len(thesis.BODY_STATES) * (nf + 1) + nf
-            sym = np.full((len(body_syms), n_max), none, dtype=np.intp)
-            true = np.zeros((len(body_syms), n_max), dtype=np.intp)
-            valid = np.zeros((len(body_syms), n_max), dtype=bool)
-            for i, (o, g, m) in enumerate(zip(body_syms, face_syms, moods, strict=True)):
-                b = np.where(o == MISSING, len(thesis.BODY_STATES), o)
-                sym[i, : o.size] = b * (nf + 1) + np.where(g == MISSING, nf, g)
-                true[i, : o.size] = np.asarray(m)
-                valid[i, : o.size] = True
-            names = ["body_weight", "face_weight"] + (["switch_prob"] if calibrate_switch else [])
-            bounds = {"body_weight": (1e-4, 1.0), "face_weight": (1e-4, 1.0), "switch_prob": (1e-4, 0.5)}
-            params = dict(counted)
+            sym, true, valid = _padded_joint_symbols(c.body_syms, c.face_syms, moods, c.face_table.shape[1])
 
             def objective(values: dict[str, float]) -> float:
-                h = cls(body_emissions, face_table, **values, **kwargs)
+                h = cls(body_emissions, c.face_table, **values, **kwargs)
                 return h._filtered_log_lik(sym, true, valid)
 
-            info["log_lik_counted"] = best = objective(params)
-            for _sweep in range(_CALIB_SWEEPS):
-                moved = 0.0
-                for name in names:
-                    lo, hi = bounds[name]
-                    x0 = math.log(params[name])
-
-                    def f(x: float, name: str = name) -> float:
-                        return objective({**params, name: min(max(math.exp(x), lo), hi)})
-
-                    x, fx = _golden_max(f, math.log(lo), math.log(hi), _CALIB_XTOL)
-                    if fx > best:  # a line search never makes the objective worse
-                        params[name] = min(max(math.exp(x), lo), hi)
-                        best = fx
-                        moved = max(moved, abs(x - x0))
-                if moved <= _CALIB_XTOL:
-                    break
-            model = cls(body_emissions, face_table, **params, **kwargs)
-            info.update(calibrated=True, log_lik=best, sweeps=_sweep + 1)
+            names = ["body_weight", "face_weight"] + (["switch_prob"] if calibrate_switch else [])
+            info["log_lik_counted"] = objective(counted)
+            params, best, sweeps = _calibrate(objective, counted, names, info["log_lik_counted"])
+            model = cls(body_emissions, c.face_table, **params, **kwargs)
+            info.update(calibrated=True, log_lik=best, sweeps=sweeps)
             _log.info(
                 "MoodFusionHMM.fit calibrated %s -> %s (mean filtered log-lik per step %.4f -> %.4f)",
                 {k: round(v, 4) for k, v in counted.items()},
