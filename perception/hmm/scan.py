@@ -5,6 +5,7 @@ The maths is described in docs/mood.md ("Algorithms"); each kernel equals the te
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -156,6 +157,83 @@ def viterbi2_chunked(
     the path (m + 1,), all ``d`` (m + 1,) if ``want_d`` (else None), ``d`` before each step of the chunks
     in chunk layout (length, n_lanes), and ``d`` over the remaining steps (from the last chunk's exit).
     """
+    layout = _chunk_layout(lo, hi, k, n_lanes)
+    length, main, m = layout.length, layout.main, layout.m
+    # 1. Composite maps; 2. the value entering each chunk (d0, then each chunk's exit).
+    exits = _chunk_entries(d0, *_composite_maps(layout))
+    # 3. Exact recursion from the entry values.
+    d_prev = np.empty((length, n_lanes))
+    v = exits[:-1].copy()
+    for i in range(length):
+        d_prev[i] = v
+        layout.advance(v, i)
+    lo_l, hi_l = _lanes(lo, n_lanes, length), _lanes(hi, n_lanes, length)
+    psi0 = d_prev < np.subtract(lo_l, tol)
+    psi1 = d_prev < np.subtract(hi_l, tol)
+    # Remaining steps (fewer than one chunk): plain scan from the last exit.
+    tail_lo = lo if np.ndim(lo) == 0 else lo[main:]
+    tail_hi = hi if np.ndim(hi) == 0 else hi[main:]
+    d_tail = viterbi2_diff_scan(float(v[-1]), tail_lo, tail_hi, layout.k_tail)
+    last = int(d_tail[-1] < -tol)
+    x_tail = backtrack2(
+        d_tail[:-1] < np.subtract(tail_lo, tol),
+        d_tail[:-1] < np.subtract(tail_hi, tol),
+        last,
+        with_swaps=layout.flips,
+    )
+    # 4. Back-tracking per chunk from both end states, then which end state each chunk really has.
+    x_main = _backtrack_chunks(psi0, psi1, int(x_tail[0]))
+    path = np.empty(m + 1, dtype=np.int8)
+    path[:main] = x_main.T.reshape(-1)
+    path[main:] = x_tail
+    if not want_d:
+        return path, None, d_prev, d_tail
+    d = np.empty(m + 1)
+    d[:main] = d_prev.T.reshape(-1)
+    d[main:] = d_tail
+    return path, d, d_prev, d_tail
+
+
+@dataclass(frozen=True)
+class _ChunkLayout:
+    """The chunks' steps side by side: lane j of each (length, n_lanes) array holds chunk j's steps.
+
+    A step maps ``x -> rho * clip(x, a, b) + c``; ``a`` and ``b`` may be scalars (constant transitions),
+    ``rho`` is None when no step flips. ``k_tail`` holds ``k`` of the ``m - main`` steps after the chunks.
+    """
+
+    m: int
+    n_lanes: int
+    length: int
+    a: Any
+    b: Any
+    c: NDArray[np.float64]
+    rho: NDArray[np.float64] | None
+    flips: bool
+    k_tail: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        # Decided once: advance() runs once per step and lane row, so it keeps to plain indexing.
+        object.__setattr__(self, "_a_const", np.ndim(self.a) == 0)
+        object.__setattr__(self, "_b_const", np.ndim(self.b) == 0)
+
+    @property
+    def main(self) -> int:
+        """Steps in whole chunks."""
+        return self.n_lanes * self.length
+
+    def advance(self, v: NDArray[np.float64], i: int) -> None:
+        """Apply step ``i`` of every lane to ``v`` (n_lanes,) in place."""
+        _clip(v, self.a if self._a_const else self.a[i], self.b if self._b_const else self.b[i], out=v)
+        if self.rho is not None:
+            v *= self.rho[i]
+        v += self.c[i]
+
+
+def _chunk_layout(
+    lo: Any, hi: Any, k: NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.intp]], n_lanes: int
+) -> _ChunkLayout:
+    """The step maps of :func:`viterbi2_chunked`'s inputs, in chunk layout."""
     if isinstance(k, tuple):
         table, sym = k
         m = sym.shape[0]
@@ -163,35 +241,36 @@ def viterbi2_chunked(
         m = k.shape[0]
     length = m // n_lanes
     main = n_lanes * length
-    big = 1e300
     if isinstance(k, tuple) and not np.any(np.greater(lo, hi)):
         # Constant, staying favoured: c = k - hi per symbol, gathered straight into lanes.
-        a_l, b_l, flip_f, flips = lo, hi, False, False
         c_table = table - hi
         c_l = c_table[sym[:main].reshape(n_lanes, length).T]
-        rho_l = None
-        k_tail = table[sym[main:]]
-    else:
-        if isinstance(k, tuple):
-            k = table[sym]
-        a_f, b_f, c_f, flip_f = _step_params(lo, hi, k)
-        flips = bool(np.any(flip_f))
-        a_l, b_l = _lanes(a_f, n_lanes, length), _lanes(b_f, n_lanes, length)
-        c_l = _lanes(c_f, n_lanes, length)
-        rho_l = 1.0 - 2.0 * _lanes(np.broadcast_to(flip_f, (m,)), n_lanes, length) if flips else None
-        k_tail = k[main:]
-    a_row = (lambda i: a_l) if np.ndim(a_l) == 0 else (lambda i: a_l[i])
-    b_row = (lambda i: b_l) if np.ndim(b_l) == 0 else (lambda i: b_l[i])
+        return _ChunkLayout(m, n_lanes, length, lo, hi, c_l, None, False, table[sym[main:]])
+    if isinstance(k, tuple):
+        k = table[sym]
+    a_f, b_f, c_f, flip_f = _step_params(lo, hi, k)
+    flips = bool(np.any(flip_f))
+    a_l, b_l = _lanes(a_f, n_lanes, length), _lanes(b_f, n_lanes, length)
+    c_l = _lanes(c_f, n_lanes, length)
+    rho_l = 1.0 - 2.0 * _lanes(np.broadcast_to(flip_f, (m,)), n_lanes, length) if flips else None
+    return _ChunkLayout(m, n_lanes, length, a_l, b_l, c_l, rho_l, flips, k[main:])
 
-    # 1. Composite maps.
+
+def _composite_maps(
+    layout: _ChunkLayout,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Each chunk's composite map ``G(x) = clip(sigma x + C, lower, upper)``: ``(lower, upper, sigma, C)``.
+
+    Its images of -BIG and +BIG give ``lower, upper``; ``sigma`` and ``C`` come from the steps' signs and
+    shifts.
+    """
+    big = 1e300
+    n_lanes, c_l, rho_l = layout.n_lanes, layout.c, layout.rho
     v_lo = np.full(n_lanes, -big)
     v_hi = np.full(n_lanes, big)
-    for i in range(length):
+    for i in range(layout.length):
         for v in (v_lo, v_hi):
-            _clip(v, a_row(i), b_row(i), out=v)
-            if rho_l is not None:
-                v *= rho_l[i]
-            v += c_l[i]
+            layout.advance(v, i)
     lower = np.minimum(v_lo, v_hi)
     upper = np.maximum(v_lo, v_hi)
     if rho_l is None:
@@ -203,35 +282,34 @@ def viterbi2_chunked(
         after = np.cumsum(neg[::-1], axis=0, dtype=np.int64)[::-1] - neg  # flips strictly after step i
         shift = ((1.0 - 2.0 * (after & 1)) * c_l).sum(axis=0)
         sigma = 1.0 - 2.0 * (neg.sum(axis=0) & 1)
-    # 2. Entry values: F_c = clip(sigma F + C, lower, upper) = rho' clip(F, a', b') + C.
+    return lower, upper, sigma, shift
+
+
+def _chunk_entries(
+    d0: float,
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    sigma: NDArray[np.float64],
+    shift: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """``d0`` and each chunk's exit value (n_lanes + 1,): the chunk-level recursion ``F_c = G_c(F_{c-1})``.
+
+    ``F_c = clip(sigma F + C, lower, upper) = rho' clip(F, a', b') + C``, a scan
+    (:func:`_signed_clamp_prefix`).
+    """
     pos = sigma > 0
     ca = np.where(pos, lower - shift, shift - upper)
     cb = np.where(pos, upper - shift, shift - lower)
-    exits = _signed_clamp_prefix(d0, ca, cb, shift, ~pos)  # (n_lanes + 1,): d0, then each chunk's exit
-    # 3. Exact recursion from the entry values.
-    d_prev = np.empty((length, n_lanes))
-    v = exits[:-1].copy()
-    for i in range(length):
-        d_prev[i] = v
-        _clip(v, a_row(i), b_row(i), out=v)
-        if rho_l is not None:
-            v *= rho_l[i]
-        v += c_l[i]
-    lo_l, hi_l = _lanes(lo, n_lanes, length), _lanes(hi, n_lanes, length)
-    psi0 = d_prev < np.subtract(lo_l, tol)
-    psi1 = d_prev < np.subtract(hi_l, tol)
-    # Remaining steps (fewer than one chunk): plain scan from the last exit.
-    tail_lo = lo if np.ndim(lo) == 0 else lo[main:]
-    tail_hi = hi if np.ndim(hi) == 0 else hi[main:]
-    d_tail = viterbi2_diff_scan(float(v[-1]), tail_lo, tail_hi, k_tail)
-    last = int(d_tail[-1] < -tol)
-    x_tail = backtrack2(
-        d_tail[:-1] < np.subtract(tail_lo, tol),
-        d_tail[:-1] < np.subtract(tail_hi, tol),
-        last,
-        with_swaps=flips,
-    )
-    # 4. Back-tracking: per chunk from both end states, then which end state each chunk really has.
+    return _signed_clamp_prefix(d0, ca, cb, shift, ~pos)
+
+
+def _backtrack_chunks(psi0: NDArray[np.bool_], psi1: NDArray[np.bool_], tail_start: int) -> NDArray[np.bool_]:
+    """Path over the chunks (length, n_lanes) from their back-pointers and the state the tail starts in.
+
+    Per chunk from both possible end states (two lanes), then the chunk-level composition of the resulting
+    maps {0,1} -> {0,1} (:func:`backtrack2`), then the per-chunk pick.
+    """
+    length, n_lanes = psi0.shape
     diff = psi0 ^ psi1
     x0 = np.empty((length, n_lanes), dtype=np.bool_)
     x1 = np.empty((length, n_lanes), dtype=np.bool_)
@@ -244,17 +322,8 @@ def viterbi2_chunked(
         np.logical_and(cur1, diff[i], out=tmp)
         np.logical_xor(psi0[i], tmp, out=x1[i])
         cur0, cur1 = x0[i], x1[i]
-    ends = backtrack2(x0[0, 1:], x1[0, 1:], int(x_tail[0]), with_swaps=True)  # state after each chunk
-    x_main = x0 ^ (ends.astype(np.bool_) & (x0 ^ x1))
-    path = np.empty(m + 1, dtype=np.int8)
-    path[:main] = x_main.T.reshape(-1)
-    path[main:] = x_tail
-    if not want_d:
-        return path, None, d_prev, d_tail
-    d = np.empty(m + 1)
-    d[:main] = d_prev.T.reshape(-1)
-    d[main:] = d_tail
-    return path, d, d_prev, d_tail
+    ends = backtrack2(x0[0, 1:], x1[0, 1:], tail_start, with_swaps=True)  # state after each chunk
+    return x0 ^ (ends.astype(np.bool_) & (x0 ^ x1))
 
 
 def backtrack2(
