@@ -138,14 +138,7 @@ def map_tasks(
     """
     from tqdm import tqdm
 
-    if mode not in MODES:
-        raise InvalidInputError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
-    if workers < 0 or max_in_flight < 0:
-        raise InvalidInputError(f"workers and max_in_flight must be >= 0, got {workers}, {max_in_flight}")
-    tasks = list(tasks)
-    names = [f"task {i}" for i in range(len(tasks))] if names is None else list(names)
-    if len(names) != len(tasks):
-        raise InvalidInputError(f"{len(names)} names for {len(tasks)} tasks")
+    tasks, names = _checked_tasks(tasks, names, mode, workers, max_in_flight)
     common = dict(common or {})
     results: list[Any] = [None] * len(tasks)
     if not tasks:
@@ -161,15 +154,9 @@ def map_tasks(
 
     if mode == "serial":
         with tqdm(total=len(tasks), desc=desc, disable=not progress) as bar:
-            for i, kwargs in enumerate(tasks):
-                try:
-                    result = fn(**kwargs, **common)
-                except Exception as exc:
-                    raise TaskError(f"{desc}: {names[i]} failed: {_one_line(exc)}") from exc
-                done(i, result, bar)
+            _run_serial(fn, tasks, common, names, desc, lambda i, result: done(i, result, bar))
         if stats is not None:
-            stats.update(mode="serial", tasks=len(tasks), **timing, tasks_s=time.perf_counter() - t_call)
-            stats["bytes"] = _sizes(fn, tasks, common, results)
+            _fill_stats(stats, "serial", timing, time.perf_counter() - t_call, fn, tasks, common, results)
         return results
 
     with (
@@ -179,38 +166,105 @@ def map_tasks(
         timing["cluster_start_s"] = time.perf_counter() - t_call if started else 0.0
         timing["cpus"] = int(ray.cluster_resources().get("CPU", 1))
         t_call = time.perf_counter()
-        remote = ray.remote(num_cpus=1)(fn)
-        shared = {k: ray.put(v) for k, v in common.items()}  # top-level refs reach the task as their values
         limit = max_in_flight or _IN_FLIGHT_PER_CPU * max(1, timing["cpus"])
-        queue = iter(range(len(tasks)))
-        pending: dict[Any, int] = {}  # object ref -> task index
-
-        def submit() -> None:
-            i = next(queue, None)
-            if i is not None:
-                pending[remote.remote(**tasks[i], **shared)] = i
-
-        for _ in range(limit):
-            submit()
-        try:
-            while pending:
-                ready, _ = ray.wait(list(pending), num_returns=1)
-                i = pending.pop(ready[0])
-                try:
-                    result = ray.get(ready[0])
-                except ray.exceptions.RayError as exc:
-                    cause = _one_line(getattr(exc, "cause", None) or exc)
-                    raise TaskError(f"{desc}: {names[i]} failed on a Ray worker: {cause}") from None
-                done(i, result, bar)
-                submit()
-        except BaseException:
-            for ref in pending:  # on a cluster that stays up, the queued tasks would run on for nothing
-                ray.cancel(ref)
-            raise
+        _run_ray(ray, fn, tasks, common, names, desc, limit, lambda i, result: done(i, result, bar))
         if stats is not None:
-            stats.update(mode="ray", tasks=len(tasks), **timing, tasks_s=time.perf_counter() - t_call)
-            stats["bytes"] = _sizes(fn, tasks, common, results)
+            _fill_stats(stats, "ray", timing, time.perf_counter() - t_call, fn, tasks, common, results)
     return results
+
+
+def _checked_tasks(
+    tasks: Sequence[Mapping[str, Any]],
+    names: Sequence[str] | None,
+    mode: str,
+    workers: int,
+    max_in_flight: int,
+) -> tuple[list[Mapping[str, Any]], list[str]]:
+    """The tasks and their names as lists, after checking :func:`map_tasks`' arguments."""
+    if mode not in MODES:
+        raise InvalidInputError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+    if workers < 0 or max_in_flight < 0:
+        raise InvalidInputError(f"workers and max_in_flight must be >= 0, got {workers}, {max_in_flight}")
+    tasks = list(tasks)
+    names = [f"task {i}" for i in range(len(tasks))] if names is None else list(names)
+    if len(names) != len(tasks):
+        raise InvalidInputError(f"{len(names)} names for {len(tasks)} tasks")
+    return tasks, names
+
+
+def _run_serial(
+    fn: Callable[..., Any],
+    tasks: list[Mapping[str, Any]],
+    common: dict[str, Any],
+    names: list[str],
+    desc: str,
+    done: Callable[[int, Any], None],
+) -> None:
+    """Call the tasks one after another in this process, handing each result to ``done(i, result)``."""
+    for i, kwargs in enumerate(tasks):
+        try:
+            result = fn(**kwargs, **common)
+        except Exception as exc:
+            raise TaskError(f"{desc}: {names[i]} failed: {_one_line(exc)}") from exc
+        done(i, result)
+
+
+def _run_ray(
+    ray: Any,
+    fn: Callable[..., Any],
+    tasks: list[Mapping[str, Any]],
+    common: dict[str, Any],
+    names: list[str],
+    desc: str,
+    limit: int,
+    done: Callable[[int, Any], None],
+) -> None:
+    """Run the tasks as Ray tasks of one CPU, at most ``limit`` in flight, ``done(i, result)`` as each ends.
+
+    On an error (or an interrupt) the tasks still queued are cancelled.
+    """
+    remote = ray.remote(num_cpus=1)(fn)
+    shared = {k: ray.put(v) for k, v in common.items()}  # top-level refs reach the task as their values
+    queue = iter(range(len(tasks)))
+    pending: dict[Any, int] = {}  # object ref -> task index
+
+    def submit() -> None:
+        i = next(queue, None)
+        if i is not None:
+            pending[remote.remote(**tasks[i], **shared)] = i
+
+    for _ in range(limit):
+        submit()
+    try:
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            i = pending.pop(ready[0])
+            try:
+                result = ray.get(ready[0])
+            except ray.exceptions.RayError as exc:
+                cause = _one_line(getattr(exc, "cause", None) or exc)
+                raise TaskError(f"{desc}: {names[i]} failed on a Ray worker: {cause}") from None
+            done(i, result)
+            submit()
+    except BaseException:
+        for ref in pending:  # on a cluster that stays up, the queued tasks would run on for nothing
+            ray.cancel(ref)
+        raise
+
+
+def _fill_stats(
+    stats: dict[str, Any],
+    mode: str,
+    timing: dict[str, Any],
+    tasks_s: float,
+    fn: Callable[..., Any],
+    tasks: list[Any],
+    common: Mapping[str, Any],
+    results: list[Any],
+) -> None:
+    """Fill :func:`map_tasks`' ``stats`` (see there)."""
+    stats.update(mode=mode, tasks=len(tasks), **timing, tasks_s=tasks_s)
+    stats["bytes"] = _sizes(fn, tasks, common, results)
 
 
 def _sizes(fn: Callable[..., Any], tasks: list[Any], common: Mapping[str, Any], results: list[Any]) -> dict:
