@@ -178,27 +178,10 @@ def _plot_history(history: list[dict[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Train, evaluate and write the checkpoint and report."""
-    _check(args)
-    out: Path = args.out
-    from perception.io import prepare_output_dir, publish_files, remove_stale_temps
+def _config(args: argparse.Namespace) -> Any:
+    """The training config: the thesis' (synthetic) or the FER2013 recipe, with the flags' overrides."""
+    from perception.face import TrainConfig
 
-    prepare_output_dir(out)  # fail before loading data or training, not after
-    import torch
-
-    from perception.face import (
-        FaceClassifier,
-        TrainConfig,
-        evaluate,
-        plot_confusion,
-        save_checkpoint,
-        train_face_cnn,
-    )
-
-    if args.threads is not None:
-        torch.set_num_threads(args.threads)
-    real = args.data is not None
     overrides: dict[str, Any] = {
         "batch_size": args.batch_size,
         "seed": args.seed,
@@ -209,10 +192,20 @@ def run(args: argparse.Namespace) -> int:
         overrides["epochs"] = args.epochs
     if args.lr is not None:
         overrides["lr"] = args.lr
-    if real:
-        config = TrainConfig.fer2013(**overrides)
-    else:
-        config = TrainConfig(**{"epochs": 5, **overrides})
+    if args.data is not None:
+        return TrainConfig.fer2013(**overrides)
+    return TrainConfig(**{"epochs": 5, **overrides})
+
+
+def _outputs(args: argparse.Namespace) -> tuple[Path, Path, Path, Path]:
+    """``(checkpoint, training state, report, scratch)`` paths, after clearing what a killed run left.
+
+    Raises:
+        InvalidInputError: An earlier run's training state is there without ``--resume``.
+    """
+    from perception.io import remove_stale_temps
+
+    out: Path = args.out
     ckpt = out / f"{args.name}.pt"
     state = out / f"{args.name}.state.pt"
     record = out / f"{args.name}.json"
@@ -227,38 +220,109 @@ def run(args: argparse.Namespace) -> int:
             f"{state}: an earlier run's training state is there; pass --resume to continue it, "
             "or delete it to start again"
         )
-    init = None
-    if args.init is not None:
-        clf0 = FaceClassifier.load(args.init)  # validates the file or name; fails before loading the data
-        init = clf0.model
-        arch = init.architecture
-        if arch != (overrides["convs_per_block"], args.width):
-            from seamless_sim.errors import InvalidInputError
+    return ckpt, state, record, scratch
 
-            raise InvalidInputError(
-                f"--init {args.init}: a network with {arch[0]} conv(s) per block and width {arch[1]}; "
-                f"pass --arch {'double' if arch[0] == 2 else 'thesis'} --width {arch[1]} to restart it"
-            )
-        init_info = {
-            "checkpoint": args.init,
-            "file": Path(clf0.meta["path"]).name,
-            "command": clf0.meta.get("command"),
-            "best_epoch": clf0.meta.get("best_epoch"),
-            "train_seconds": clf0.meta.get("train_seconds"),
-        }
-    train, val, test, data_info = _data(args)
-    command = (
+
+def _warm_start(args: argparse.Namespace) -> tuple[Any, dict[str, Any] | None]:
+    """``--init``: the network to start from and what the report says of it; ``(None, None)`` without it.
+
+    Raises:
+        InvalidInputError: The checkpoint's architecture is not the one ``--arch``/``--width`` ask for.
+    """
+    if args.init is None:
+        return None, None
+    from perception.face import FaceClassifier
+
+    clf0 = FaceClassifier.load(args.init)  # validates the file or name; fails before loading the data
+    init = clf0.model
+    arch = init.architecture
+    if arch != (2 if args.arch == "double" else 1, args.width):
+        from seamless_sim.errors import InvalidInputError
+
+        raise InvalidInputError(
+            f"--init {args.init}: a network with {arch[0]} conv(s) per block and width {arch[1]}; "
+            f"pass --arch {'double' if arch[0] == 2 else 'thesis'} --width {arch[1]} to restart it"
+        )
+    return init, {
+        "checkpoint": args.init,
+        "file": Path(clf0.meta["path"]).name,
+        "command": clf0.meta.get("command"),
+        "best_epoch": clf0.meta.get("best_epoch"),
+        "train_seconds": clf0.meta.get("train_seconds"),
+    }
+
+
+def _command(args: argparse.Namespace, config: Any) -> str:
+    """The command line that repeats this run, for the checkpoint's record."""
+    return (
         "seamless-sim train-face "
-        + (f"--data {args.data}" if real else f"--synthetic {args.synthetic}")
+        + (f"--data {args.data}" if args.data is not None else f"--synthetic {args.synthetic}")
         + f" --epochs {config.epochs} --batch-size {config.batch_size} --lr {config.lr} --seed {config.seed}"
         + (f" --arch {args.arch}" if args.arch != "thesis" else "")
         + (f" --width {args.width}" if args.width != 1.0 else "")
         + (f" --init {args.init}" if args.init is not None else "")
         + (" --half" if args.half else "")
     )
+
+
+def _evaluate_as_stored(
+    args: argparse.Namespace,
+    scratch: Path,
+    model: Any,
+    val: Any,
+    test: Any,
+    meta_final: dict[str, Any],
+    report: dict[str, Any],
+) -> None:
+    """Evaluate the weights as stored (float16 rounding included), filling ``meta_final`` and ``report``.
+
+    Test-time flip averaging is kept only where it helps on the validation split (never decided on the test
+    split); the test split is evaluated once, with that choice, and its confusion plotted.
+    """
+    from perception.face import FaceClassifier, evaluate, plot_confusion, save_checkpoint
+
+    save_checkpoint(scratch, model, meta_final, half=args.half)
+    clf = FaceClassifier.load(scratch, flip=False)
+    if val is not None:
+        plain = evaluate(clf, val)
+        flipped = evaluate(FaceClassifier.load(scratch, flip=True), val)
+        meta_final["tta_flip"] = bool(flipped["accuracy"] > plain["accuracy"])
+        report["val"] = {
+            k: v for k, v in (flipped if meta_final["tta_flip"] else plain).items() if k != "confusion"
+        }
+        report["val_accuracy_plain"] = plain["accuracy"]
+        report["val_accuracy_flip"] = flipped["accuracy"]
+    else:
+        meta_final["tta_flip"] = False
+    report["tta_flip"] = meta_final["tta_flip"]
+    if test is not None:
+        clf = FaceClassifier.load(scratch, flip=meta_final["tta_flip"])
+        report["test"] = evaluate(clf, test)
+        meta_final["test_accuracy"] = report["test"]["accuracy"]
+        meta_final["test_group_accuracy"] = report["test"]["group_accuracy"]
+        plot_confusion(report["test"], args.out / f"{args.name}_confusion.png", title=f"{args.name} test")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Train, evaluate and write the checkpoint and report."""
+    _check(args)
+    out: Path = args.out
+    from perception.io import prepare_output_dir, publish_files
+
+    prepare_output_dir(out)  # fail before loading data or training, not after
+    import torch
+
+    from perception.face import save_checkpoint, train_face_cnn
+
+    if args.threads is not None:
+        torch.set_num_threads(args.threads)
+    config = _config(args)
+    ckpt, state, record, scratch = _outputs(args)
+    init, init_info = _warm_start(args)
+    train, val, test, data_info = _data(args)
     meta: dict[str, Any] = {
         "data": data_info,
-        "command": command,
+        "command": _command(args, config),
         "torch": torch.__version__,
         "threads": torch.get_num_threads(),
     }
@@ -293,28 +357,7 @@ def run(args: argparse.Namespace) -> int:
         "best_epoch": result.best_epoch,
         "train_seconds": train_seconds,
     }
-    # Evaluate the weights as stored (float16 rounding included); test-time flip averaging is kept
-    # only where it helps on the validation split (never decided on the test split).
-    save_checkpoint(scratch, result.model, meta_final, half=args.half)
-    clf = FaceClassifier.load(scratch, flip=False)
-    if val is not None:
-        plain = evaluate(clf, val)
-        flipped = evaluate(FaceClassifier.load(scratch, flip=True), val)
-        meta_final["tta_flip"] = bool(flipped["accuracy"] > plain["accuracy"])
-        report["val"] = {
-            k: v for k, v in (flipped if meta_final["tta_flip"] else plain).items() if k != "confusion"
-        }
-        report["val_accuracy_plain"] = plain["accuracy"]
-        report["val_accuracy_flip"] = flipped["accuracy"]
-    else:
-        meta_final["tta_flip"] = False
-    report["tta_flip"] = meta_final["tta_flip"]
-    if test is not None:
-        clf = FaceClassifier.load(scratch, flip=meta_final["tta_flip"])
-        report["test"] = evaluate(clf, test)
-        meta_final["test_accuracy"] = report["test"]["accuracy"]
-        meta_final["test_group_accuracy"] = report["test"]["group_accuracy"]
-        plot_confusion(report["test"], out / f"{args.name}_confusion.png", title=f"{args.name} test")
+    _evaluate_as_stored(args, scratch, result.model, val, test, meta_final, report)
     # The weights and their report as one set: a kill leaves the old pair or the new pair (perception.io).
     with publish_files(ckpt, record) as (tmp_ckpt, tmp_record):
         save_checkpoint(tmp_ckpt, result.model, meta_final, half=args.half)
