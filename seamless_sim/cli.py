@@ -44,7 +44,7 @@ COMMANDS: dict[str, tuple[str, str]] = {  # fmt: skip
     "demo": ("seamless_sim.commands.game_demo",
              "play one headless guessing-game episode (thesis policy); write .mp4 and .rrd"),
     "train-ppo": ("seamless_sim.commands.train_ppo",
-                  "train a PPO agent on the joint-action game (imitation warm start), write its checkpoints"),
+                  "train a PPO agent on the guessing game (from imitation of the thesis rule), write its policy"),
 }
 
 
