@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import textwrap
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -626,3 +628,80 @@ def test_set_checkpoint_meta_keeps_the_weights(tmp_path):
     assert json.loads((tmp_path / "m.json").read_text()) == {"a": 1, "crop_margin": 0.1}
     with pytest.raises(MalformedInputError):
         set_checkpoint_meta(tmp_path / "nope.pt", x=1)
+
+
+def _checkpoint_set(d: Path) -> tuple[Path, Path]:
+    """A checkpoint ``m.pt`` (meta ``{"a": 1}``) and its record ``m.json`` (``{"a": 1}``) in ``d``."""
+    path = save_checkpoint(d / "m.pt", FaceCNN(width=0.25), {"a": 1}, half=True)
+    (d / "m.json").write_text(json.dumps({"a": 1}))
+    return path, d / "m.json"
+
+
+def _seen(path: Path, record: Path) -> tuple[Any, Any]:
+    """What readers see of the update: ``crop_margin`` in the checkpoint's meta and in its record."""
+    from perception.io import resolve_published
+
+    _, meta = load_checkpoint(path)
+    return meta.get("crop_margin"), json.loads(resolve_published(record).read_text()).get("crop_margin")
+
+
+_META_KILLER = textwrap.dedent("""
+    import os, sys
+    from pathlib import Path
+    from perception.face import set_checkpoint_meta
+    k, real, n = int(sys.argv[2]), os.replace, [0]
+    def replace(a, b):
+        n[0] += 1
+        if n[0] == k:
+            os._exit(9)  # killed before this rename
+        return real(a, b)
+    os.replace = replace
+    set_checkpoint_meta(Path(sys.argv[1]) / "m.pt", crop_margin=0.25)
+""")
+
+
+@pytest.mark.parametrize("kill_at", [1, 2, 3, 99])
+def test_set_checkpoint_meta_killed_at_any_rename_leaves_the_old_or_the_new_set(tmp_path, kill_at):
+    """os.replace calls: 1 commits the set's journal, 2 and 3 move the checkpoint and the record (99: none)."""
+    import subprocess
+    import sys
+
+    path, record = _checkpoint_set(tmp_path)
+    weights = torch.load(path, weights_only=True)["state_dict"]
+    proc = subprocess.run([sys.executable, "-c", _META_KILLER, str(tmp_path), str(kill_at)], capture_output=True,
+                          text=True, timeout=300)  # fmt: skip
+    assert proc.returncode == (9 if kill_at <= 3 else 0), proc.stderr
+    assert _seen(path, record) == ((None, None) if kill_at == 1 else (0.25, 0.25))
+    # The next update completes or drops what the killed one left, and leaves no temporary file.
+    from perception.face import set_checkpoint_meta
+
+    set_checkpoint_meta(path, crop_size=48)
+    assert _seen(path, record) == ((None, None) if kill_at == 1 else (0.25, 0.25))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.json", "m.pt"]
+    on_disk = torch.load(path, weights_only=True)
+    assert on_disk["meta"]["crop_size"] == json.loads(record.read_text())["crop_size"] == 48
+    assert all(torch.equal(weights[k], on_disk["state_dict"][k]) for k in weights)
+
+
+def test_set_checkpoint_meta_without_a_record_and_bad_records(tmp_path):
+    from perception.face import set_checkpoint_meta
+
+    path, record = _checkpoint_set(tmp_path)
+    record.unlink()
+    set_checkpoint_meta(path, crop_margin=0.5)
+    assert load_checkpoint(path)[1]["crop_margin"] == 0.5 and not record.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.pt"]
+    before = path.read_bytes()
+    for text, match in (("[1, 2]", "not a JSON object"), ("{oops", "not a JSON record")):
+        record.write_text(text)
+        with pytest.raises(MalformedInputError, match=match):
+            set_checkpoint_meta(path, crop_margin=0.75)
+        assert path.read_bytes() == before  # refused before anything was written
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    (other / "r.json").write_text("{}")
+    record.unlink()
+    record.symlink_to(other / "r.json")
+    with pytest.raises(MalformedInputError, match="another folder"):
+        set_checkpoint_meta(path, crop_margin=0.75)
+    assert path.read_bytes() == before

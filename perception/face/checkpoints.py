@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -12,7 +13,7 @@ import torch
 import seamless_assets
 from perception.errors import MalformedInputError
 from perception.face.network import FaceCNN
-from perception.io import atomic_write, resolve_published, write_text
+from perception.io import atomic_write, publish_files, remove_stale_temps, resolve_published
 
 __all__ = [
     "CHECKPOINTS",
@@ -46,6 +47,7 @@ _DEFAULT_NAME = "fer2013"  # real cameras; the simulated person loads "synthetic
 DEFAULT_CHECKPOINT = CHECKPOINTS[_DEFAULT_NAME]
 CHECKPOINT_FORMAT = "seamless-face-cnn"
 _CHECKPOINT_VERSION = 1
+_MAX_RECORD_BYTES = 16 << 20  # a train-face report (history, confusions) is about 10 kB
 # How to rebuild each shipped checkpoint (said when one is missing).
 _REBUILD = {
     "synthetic": "rebuild it with `seamless-sim train-face --synthetic 14000 --epochs 5 --seed 0 --half "
@@ -126,22 +128,57 @@ def load_checkpoint(path: str | Path) -> tuple[FaceCNN, dict[str, Any]]:
 
 
 def set_checkpoint_meta(path: str | Path, **updates: Any) -> Path:
-    """Add or replace ``meta`` entries of a checkpoint file in place (atomically); weights stay bit-identical.
+    """Add or replace ``meta`` entries of a checkpoint file in place; weights stay bit-identical.
 
     Also updates the JSON record next to it (``NAME.json``, as ``seamless-sim train-face`` writes), if any.
+    The checkpoint and its record are published as one set (:func:`perception.io.publish_files`): a kill at
+    any moment leaves readers (:func:`load_checkpoint`, :func:`perception.io.resolve_published`) both old
+    files or both new ones.
 
     Raises:
-        MalformedInputError: Not a readable face-CNN checkpoint.
+        MalformedInputError: Not a readable face-CNN checkpoint; a record that is not a JSON object, or one
+            that lies in another folder than the checkpoint (through a symbolic link).
     """
     path = Path(path)
-    load_checkpoint(path)  # validates
-    payload = torch.load(path, map_location="cpu", weights_only=True)
-    payload["meta"].update(json.loads(json.dumps(updates)))
-    with atomic_write(path, "wb") as fh:
-        torch.save(payload, fh)
+    load_checkpoint(path)  # validates (through an unfinished set, as readers see it)
     record = path.with_suffix(".json")
-    if record.is_file():
-        doc = json.loads(record.read_text())
-        doc.update(json.loads(json.dumps(updates)))
-        write_text(record, json.dumps(doc, indent=2) + "\n")
+    real, real_record = Path(os.path.realpath(path)), Path(os.path.realpath(record))
+    # What a killed earlier update left: its committed set completed, its temporary files removed.
+    remove_stale_temps(real.parent, [real.name, real_record.name])
+    payload = torch.load(resolve_published(path), map_location="cpu", weights_only=True)
+    new = json.loads(json.dumps(updates))  # plain types only, as weights_only loading needs
+    payload["meta"].update(new)
+    doc = _read_record(record)
+    if doc is None:
+        with publish_files(path) as (tmp,):
+            with open(tmp, "wb") as fh:
+                torch.save(payload, fh)
+        return path
+    if real_record.parent != real.parent:
+        raise MalformedInputError(
+            f"{path}: its record {record} lies in another folder (through a symbolic link), so the two "
+            "cannot be replaced as one set"
+        )
+    doc.update(new)
+    with publish_files(path, record) as (tmp, tmp_record):
+        with open(tmp, "wb") as fh:
+            torch.save(payload, fh)
+        tmp_record.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     return path
+
+
+def _read_record(record: Path) -> dict[str, Any] | None:
+    """The JSON object of a checkpoint's record (read as readers see it), or None if there is none."""
+    src = resolve_published(record)
+    if not src.is_file():
+        return None
+    size = src.stat().st_size
+    if size > _MAX_RECORD_BYTES:
+        raise MalformedInputError(f"{record}: {size} bytes, too large for a checkpoint record")
+    try:
+        doc = json.loads(src.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise MalformedInputError(f"{record}: not a JSON record ({exc})") from None
+    if not isinstance(doc, dict):
+        raise MalformedInputError(f"{record}: not a JSON object but a {type(doc).__name__}")
+    return doc
