@@ -41,21 +41,12 @@ sys.path.insert(0, str(ROOT))
 
 from perception import MoodHMM, SkeletonSequence, body_states, read_skeleton  # noqa: E402
 from perception.synthetic.kinect_noise import KinectNoise, KinectNoiseProcess  # noqa: E402
-from perception.thesis import BODY_STATE_TABLE, BODY_STATES, TRIANGLE_BY_MOOD  # noqa: E402
+from perception.thesis import BODY_STATE_TABLE, BODY_STATES, KINECT_BONES, TRIANGLE_BY_MOOD  # noqa: E402
 
 STYLES = ("happy", "sad", "angry", "normal")
 TRUTH = {"happy": 0, "sad": 1, "angry": 1}  # thesis moods: anger is a negative mood
 FEATURES = ("dx", "dy", "dz", "l2")
 MOBILE = [i for i, r in enumerate(BODY_STATE_TABLE) if r["motion"] == "mobile"]  # hands moving (A-D)
-_BONES = (
-    ("SpineBase", "SpineMid"), ("SpineMid", "SpineShoulder"), ("SpineShoulder", "Neck"), ("Neck", "Head"),
-    ("SpineShoulder", "ShoulderLeft"), ("ShoulderLeft", "ElbowLeft"), ("ElbowLeft", "WristLeft"),
-    ("WristLeft", "HandLeft"), ("HandLeft", "HandTipLeft"), ("HandLeft", "ThumbLeft"),
-    ("SpineShoulder", "ShoulderRight"), ("ShoulderRight", "ElbowRight"), ("ElbowRight", "WristRight"),
-    ("WristRight", "HandRight"), ("HandRight", "HandTipRight"), ("HandRight", "ThumbRight"),
-    ("SpineBase", "HipLeft"), ("HipLeft", "KneeLeft"), ("KneeLeft", "AnkleLeft"), ("AnkleLeft", "FootLeft"),
-    ("SpineBase", "HipRight"), ("HipRight", "KneeRight"), ("KneeRight", "AnkleRight"), ("AnkleRight", "FootRight"),
-)  # fmt: skip
 
 
 def with_noise(seq: SkeletonSequence, rng: np.random.Generator) -> SkeletonSequence:
@@ -164,14 +155,12 @@ def plot_frames(paths: list[Path], out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from perception.streams.skeleton import JOINT_INDEX as J
-
     fig, axes = plt.subplots(1, len(paths), figsize=(3.0 * len(paths), 4.2))
     for ax, p in zip(np.atleast_1d(axes), paths):
         seq = read_skeleton(p)
         x = np.asarray(seq.xyz[0])
-        for a, b in _BONES:
-            ax.plot([x[J[a], 0], x[J[b], 0]], [x[J[a], 1], x[J[b], 1]], "k-", lw=1.5)
+        for a, b in KINECT_BONES:
+            ax.plot([x[a, 0], x[b, 0]], [x[a, 1], x[b, 1]], "k-", lw=1.5)
         ax.plot(x[:, 0], x[:, 1], "o", ms=3, color="tab:red")
         ax.set_aspect("equal")
         height = x[:, 1].max() - x[:, 1].min()

@@ -21,6 +21,8 @@ __all__ = [
     "FER_CLASSES",
     "HAND_SPEED_HIGH",
     "KINECT_FPS",
+    "KINECT_BONES",
+    "KINECT_BONE_NAMES",
     "KINECT_JOINTS",
     "L2_CLOSED_MAX",
     "MOODS",
@@ -45,6 +47,20 @@ KINECT_JOINTS: tuple[str, ...] = (
     "SpineShoulder", "HandTipLeft", "ThumbLeft", "HandTipRight", "ThumbRight",
 )  # fmt: skip
 KINECT_FPS = 30.0
+# The Kinect V2 skeleton's 24 bones (parent, child), by joint name; KINECT_BONES holds their joint indices.
+KINECT_BONE_NAMES: tuple[tuple[str, str], ...] = (
+    ("SpineBase", "SpineMid"), ("SpineMid", "SpineShoulder"), ("SpineShoulder", "Neck"), ("Neck", "Head"),
+    ("SpineShoulder", "ShoulderLeft"), ("ShoulderLeft", "ElbowLeft"), ("ElbowLeft", "WristLeft"),
+    ("WristLeft", "HandLeft"), ("HandLeft", "HandTipLeft"), ("WristLeft", "ThumbLeft"),
+    ("SpineShoulder", "ShoulderRight"), ("ShoulderRight", "ElbowRight"), ("ElbowRight", "WristRight"),
+    ("WristRight", "HandRight"), ("HandRight", "HandTipRight"), ("WristRight", "ThumbRight"),
+    ("SpineBase", "HipLeft"), ("HipLeft", "KneeLeft"), ("KneeLeft", "AnkleLeft"), ("AnkleLeft", "FootLeft"),
+    ("SpineBase", "HipRight"), ("HipRight", "KneeRight"), ("KneeRight", "AnkleRight"),
+    ("AnkleRight", "FootRight"),
+)  # fmt: skip
+KINECT_BONES: tuple[tuple[int, int], ...] = tuple(
+    (KINECT_JOINTS.index(a), KINECT_JOINTS.index(b)) for a, b in KINECT_BONE_NAMES
+)
 
 # Hidden moods; index 0 = positive, 1 = negative.
 MOODS: tuple[str, ...] = ("positive", "negative")

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from perception.errors import PerceptionError
-from perception.thesis import BODY_STATES, FER_CLASSES, KINECT_JOINTS
+from perception.thesis import BODY_STATES, FER_CLASSES, KINECT_BONES, KINECT_JOINTS
 
 if TYPE_CHECKING:
     from perception.estimator import MoodEstimate
@@ -64,19 +64,6 @@ VITERBI = f"{MOOD}/viterbi"  # the Viterbi path, 1 = positive
 TRUE_MOOD = f"{MOOD}/true"  # the true mood where it is known, 1 = positive
 LOG = f"{ROOT}/log"  # text: source, summary, live counters
 
-_BONE_NAMES = (
-    ("SpineBase", "SpineMid"), ("SpineMid", "SpineShoulder"), ("SpineShoulder", "Neck"), ("Neck", "Head"),
-    ("SpineShoulder", "ShoulderLeft"), ("ShoulderLeft", "ElbowLeft"), ("ElbowLeft", "WristLeft"),
-    ("WristLeft", "HandLeft"), ("HandLeft", "HandTipLeft"), ("WristLeft", "ThumbLeft"),
-    ("SpineShoulder", "ShoulderRight"), ("ShoulderRight", "ElbowRight"), ("ElbowRight", "WristRight"),
-    ("WristRight", "HandRight"), ("HandRight", "HandTipRight"), ("WristRight", "ThumbRight"),
-    ("SpineBase", "HipLeft"), ("HipLeft", "KneeLeft"), ("KneeLeft", "AnkleLeft"), ("AnkleLeft", "FootLeft"),
-    ("SpineBase", "HipRight"), ("HipRight", "KneeRight"), ("KneeRight", "AnkleRight"),
-    ("AnkleRight", "FootRight"),
-)  # fmt: skip
-KINECT_BONES: tuple[tuple[int, int], ...] = tuple(
-    (KINECT_JOINTS.index(a), KINECT_JOINTS.index(b)) for a, b in _BONE_NAMES
-)  # the Kinect V2 skeleton's 24 bones, joint indices in Kinect order
 _TRIANGLE = tuple(KINECT_JOINTS.index(n) for n in ("Head", "HandLeft", "HandRight"))
 _SPINE_MID = KINECT_JOINTS.index("SpineMid")
 _JOINT_COLOUR = (240, 190, 140)

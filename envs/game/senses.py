@@ -16,20 +16,11 @@ from perception.estimator import FaceScorer, MoodEstimate, MoodEstimator
 from perception.synthetic import RealFaceBank
 from perception.synthetic.person import PersonChunk
 from perception.synthetic.recorded_body import RecordedBodyBank
-from perception.thesis import KINECT_JOINTS
+from perception.thesis import KINECT_BONES
 
 __all__ = ["BONES", "Senses"]
 
-_BONE_NAMES = (
-    ("SpineBase", "SpineMid"), ("SpineMid", "SpineShoulder"), ("SpineShoulder", "Neck"), ("Neck", "Head"),
-    ("SpineShoulder", "ShoulderLeft"), ("ShoulderLeft", "ElbowLeft"), ("ElbowLeft", "WristLeft"),
-    ("WristLeft", "HandLeft"), ("HandLeft", "HandTipLeft"), ("WristLeft", "ThumbLeft"),
-    ("SpineShoulder", "ShoulderRight"), ("ShoulderRight", "ElbowRight"), ("ElbowRight", "WristRight"),
-    ("WristRight", "HandRight"), ("HandRight", "HandTipRight"), ("WristRight", "ThumbRight"),
-    ("SpineBase", "HipLeft"), ("HipLeft", "KneeLeft"), ("KneeLeft", "AnkleLeft"), ("AnkleLeft", "FootLeft"),
-    ("SpineBase", "HipRight"), ("HipRight", "KneeRight"), ("KneeRight", "AnkleRight"), ("AnkleRight", "FootRight"),
-)  # fmt: skip
-BONES = tuple((KINECT_JOINTS.index(a), KINECT_JOINTS.index(b)) for a, b in _BONE_NAMES)  # Kinect V2 skeleton
+BONES = KINECT_BONES  # the Kinect V2 skeleton (joint index pairs), kept under its old name
 
 
 @functools.cache

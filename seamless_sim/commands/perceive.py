@@ -168,7 +168,7 @@ def plot_timeline(est: Any, path: Path, title: str = "", truth: Any = None) -> P
     )
     ok = est.states >= 0
     axes[0].scatter(t[ok], est.states[ok], s=6, c=np.where(est.states[ok] <= 3, "tab:orange", "tab:blue"))
-    axes[0].set_yticks(range(10), BODY_STATES)
+    axes[0].set_yticks(range(len(BODY_STATES)), BODY_STATES)
     axes[0].set_ylabel("body state")
     axes[0].invert_yaxis()
     conf = est.face.max(axis=1)
