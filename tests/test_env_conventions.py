@@ -53,8 +53,10 @@ def test_dt_and_render_fps_agree_with_the_step(env_id):
     slow.close()
 
 
+@pytest.mark.extras
 def test_record_video_plays_in_real_time(tmp_path):
-    pytest.importorskip("moviepy")
+    pytest.importorskip("moviepy", reason="RecordVideo needs moviepy (the rl extra)")
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
     from gymnasium.wrappers import RecordVideo
 
     env = RecordVideo(gym.make("Seamless/GuessingGame-v0", render_mode="rgb_array", width=96, height=64, **FAST),
@@ -63,7 +65,6 @@ def test_record_video_plays_in_real_time(tmp_path):
     for _ in range(4):
         env.step(0)
     env.close()
-    import imageio_ffmpeg
 
     (video,) = tmp_path.glob("*.mp4")
     meta = next(imageio_ffmpeg.read_frames(str(video)))
