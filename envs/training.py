@@ -462,27 +462,53 @@ def _truncate_log(path: Path, timesteps: int) -> int:
 
 
 def plot_curves(rows: list[dict[str, Any]], path: str | Path, window: int = 100) -> Path:
-    """Rolling success rate, return and decision time of the training episodes against the steps (PNG)."""
+    """Rolling success rate, return and decision time of the training episodes against the steps (PNG).
+
+    Grey dots are single episodes; the line is the mean of the last ``window`` episodes, with its 95 %
+    interval as a band from 10 episodes on (Wilson for the success rate, Student t for the others). The success
+    axis spans 0-100 %.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from envs.rollout import wilson_interval
     from perception.io import atomic_write
+    from seamless_sim.stats import t_ppf
 
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    fig, axes = plt.subplots(1, 3, figsize=(13.5, 4.0))
+    panels = (("success", "success (ball in the preferred box) [%]", 100.0),
+              ("return", "episode return", 1.0), ("decision_time", "decision time [s]", 1.0))  # fmt: skip
+    k = min(window, len(rows)) if rows else window
     if rows:
         t = np.array([r["timesteps"] for r in rows])
-        for ax, key, label in zip(axes, ("success", "return", "decision_time"),
-                                  ("success rate", "episode return", "decision time [s]")):  # fmt: skip
+        for ax, (key, label, scale) in zip(axes, panels):
             v = np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
-            k = min(window, len(v))
-            roll = np.array([np.nanmean(v[max(0, i - k + 1) : i + 1]) for i in range(len(v))])
-            ax.plot(t, v, ".", ms=2, alpha=0.25, color="0.5")
-            ax.plot(t, roll, lw=2)
-            ax.set_xlabel("environment steps")
-            ax.set_title(f"{label} (rolling {k} episodes)")
+            mean, lo, hi = (np.full(len(v), np.nan) for _ in range(3))
+            for i in range(len(v)):
+                w = v[max(0, i - k + 1) : i + 1]
+                w = w[np.isfinite(w)]
+                if len(w) == 0:
+                    continue
+                mean[i] = w.mean()
+                if len(w) < 10:  # no interval over fewer than 10 episodes
+                    continue
+                if key == "success":
+                    lo[i], hi[i] = wilson_interval(int(w.sum()), len(w))
+                else:
+                    half = t_ppf(0.975, len(w) - 1) * w.std(ddof=1) / np.sqrt(len(w))
+                    lo[i], hi[i] = mean[i] - half, mean[i] + half
+            ax.plot(t, scale * v, ".", ms=2, alpha=0.25, color="0.5", label="one training episode")
+            ax.fill_between(t, scale * lo, scale * hi, alpha=0.25, color="tab:blue", lw=0,
+                            label="95 % interval of the mean")  # fmt: skip
+            ax.plot(t, scale * mean, lw=2, color="tab:blue", label=f"mean of the last {k} episodes")
+            ax.set_xlabel("environment steps (PPO)")
+            ax.set_ylabel(label)
             ax.grid(alpha=0.3)
+        axes[0].set_ylim(-3, 103)
+        axes[0].legend(fontsize=7, loc="lower right", framealpha=0.95)
+    fig.suptitle(f"PPO training episodes: rolling means over {k} episodes", fontsize=10)
     fig.tight_layout()
     with atomic_write(path, "wb") as fh:
         fig.savefig(fh, format="png", dpi=110)
