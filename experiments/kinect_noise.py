@@ -19,7 +19,7 @@ search (then a finer one over the two SDs) that matches the log median and log 9
 still-joint speed on a simulated still joint (about 5 min on one core). The shipped parameters
 (``KinectNoise.fitted``) are that fit, with the torso adjusted by hand on synthetic persons (see there). Check: synthetic persons
 (``SyntheticBody`` with the fitted default noise, several minutes of every state) go through the same
-still-joint measurement; the issue asks for median and 90th percentile within 25 % of the real ones.
+still-joint measurement; the target is median and 90th percentile within 25 % of the real ones.
 """
 
 from __future__ import annotations

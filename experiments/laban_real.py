@@ -19,7 +19,7 @@ Ground truth (fixed before the gate was run on these files, and independent of i
   recorded timestamps onto a 30 Hz grid starting at the first 100 ms step, a 15-frame (0.5 s) running median,
   a Gaussian of 0.25 s, central differences; per 100 ms step the mean over its three grid frames;
 * **still second**: a 1 s window (10 steps, sliding by one step) in which both wrists' reference speed
-  averages below 0.05 m/s (the definition of issue 12's must-show, unchanged);
+  averages below 0.05 m/s (the definition ``ntu_real.py`` uses, unchanged);
 * **moving second**: a 1 s window in which at least one wrist's reference speed averages at least 0.25 m/s
   (the hand travels at least 25 cm in that second: a visible gesture); windows between the two are not scored.
   The scores are also given for moving levels of 0.15 and 0.40 m/s.
@@ -64,7 +64,7 @@ from perception.thesis import BODY_STATES, STATE_PERIOD  # noqa: E402
 from seamless_sim.scripting import fail, markdown_table, run_config, write_results  # noqa: E402
 
 FPS = 30.0  # [Hz] grid of the reference signal
-STILL_SPEED = 0.05  # [m/s] both wrists below: visibly still (issue 12's definition)
+STILL_SPEED = 0.05  # [m/s] both wrists below: visibly still (as in ntu_real.py)
 MOVE_SPEED = 0.25  # [m/s] one wrist at or above: visibly moving
 MOVE_LEVELS = (0.15, 0.25, 0.40)  # [m/s] moving levels reported
 STILL_MEDIAN = 15  # [frames]
@@ -73,7 +73,7 @@ SHARE_MIN = 0.9  # share of a second's steps that must agree
 STEPS_PER_SECOND = int(round(1.0 / STATE_PERIOD))  # 10
 IMMOBILE = np.arange(4, 10)  # E..J
 NORMAL = np.array([5, 7, 9])  # F, H, J
-NORMAL_MIN = 0.8  # issue 12: share of immobile hanging steps that must be normal-height
+NORMAL_MIN = 0.8  # the real-recording check: share of immobile hanging steps that must be normal-height
 CAL_QUANTILE, CAL_MARGIN = 95.0, 1.25  # the rule the shipped gate came from (ntu_real.py)
 COVERAGE_MIN = 0.8  # post-hoc: share of a window's frames in which each wrist must be fully tracked
 SWEEP = np.round(np.arange(0.02, 0.601, 0.01), 3)  # [m/s] gate values scanned (analysis only, not a fit)

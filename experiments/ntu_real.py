@@ -11,8 +11,8 @@ from the public GitHub repository LevelCA/NTU-RGB-D-skeleton-dataset-visualizati
 
 Per file: the body-state timeline and the share of steps per state with the current code ("after") and,
 with ``--before-commit``, with the ``perception`` package of that commit ("before", run in a subprocess
-from ``git archive``), side by side. It also measures the issue's two checks, with definitions that do not
-use the gate:
+from ``git archive``), side by side. It also measures the two real-recording checks, with definitions that
+do not use the gate:
 
 * **visibly still seconds**: every 1 s window (10 steps, sliding by one step) in which both wrists' heavily
   smoothed speed averages below 0.05 m/s. Heavily smoothed: only fully tracked wrist samples (NTU tracking
@@ -111,7 +111,7 @@ def still_seconds(step_speed: np.ndarray) -> list[int]:
 
 
 def checks(labels: np.ndarray, seconds: list[int], hanging: np.ndarray) -> dict:
-    """The issue's two checks on one file's labels."""
+    """The two real-recording checks on one file's labels."""
     spw = int(round(1.0 / STATE_PERIOD))
     per_second = [float(np.isin(labels[i : i + spw], IMMOBILE).mean()) for i in seconds]
     imm = np.isin(labels, IMMOBILE)

@@ -30,7 +30,7 @@ def _trans(axis, dist):
 
 
 def _fk_reference(q):
-    """Textbook modified-DH product, one configuration at a time, from the SPEC.md table."""
+    """Textbook modified-DH product, one configuration at a time, from robot.DH_TABLE."""
     T = np.eye(4)
     for row, qi in zip(robot.DH_TABLE, list(q) + [0.0]):
         T = T @ _rot("x", row.alpha) @ _trans("x", row.a) @ _rot("z", qi + row.theta_offset) @ _trans("z", row.d)

@@ -49,7 +49,7 @@ def _npy_bytes(a: np.ndarray) -> bytes:
 
 
 def test_huge_header_fails_before_allocating(tmp_path):
-    # The 5.46 TiB file: a few hundred bytes whose xyz header claims (1e10, 25, 3) float64.
+    # A claimed 5.46 TiB file: a few hundred bytes whose xyz header claims (1e10, 25, 3) float64.
     members = {k: _npy_bytes(v) for k, v in _skeleton_members().items()}
     members["xyz"] = _npy_header((10**10, N_JOINTS, 3)) + b"\0" * 16
     path = _zip(tmp_path / "huge.npz", members)

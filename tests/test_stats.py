@@ -396,14 +396,12 @@ def test_exp2_thesis_part_writes_json_and_plot(tmp_path, run_script):
 
 
 def _thesis_text():
-    candidates = [
-        os.environ.get("SEAMLESS_THESIS_TXT", ""),
-        REPO.parent / "shared/seed/mood-perception-thesis.txt",
-    ]
-    for c in candidates:
-        if c and Path(c).is_file():
-            return Path(c).read_text().splitlines()
-    pytest.skip("thesis text not found (set SEAMLESS_THESIS_TXT)")
+    """The thesis' plain text (J. Inthiam, "Mood perception model for social robot based on human facial and
+    bodily expression"), from the file that SEAMLESS_THESIS_TXT names; skipped without it."""
+    c = os.environ.get("SEAMLESS_THESIS_TXT", "")
+    if c and Path(c).is_file():
+        return Path(c).read_text().splitlines()
+    pytest.skip("thesis text not found (set SEAMLESS_THESIS_TXT to its plain-text file)")
 
 
 def test_typed_tables_match_the_thesis_text():

@@ -91,7 +91,7 @@ def test_expressiveness_means_less_neutral_and_clearer_scores():
 
 
 def test_scores_group_confidence_separates_moods():
-    # SPEC section 3 builds a_pp / a_nn from the mean confidence of positive / negative top-class frames:
+    # The thesis model builds a_pp / a_nn from the mean confidence of positive / negative top-class frames:
     # mood-congruent expressions are stronger, so each mood's own group scores higher.
     def group_conf(seq: FaceSequence) -> tuple[float, float]:
         top, conf = seq.scores.argmax(1), seq.scores.max(1)
