@@ -465,8 +465,8 @@ def plot_curves(rows: list[dict[str, Any]], path: str | Path, window: int = 100)
     """Rolling success rate, return and decision time of the training episodes against the steps (PNG).
 
     Grey dots are single episodes; the line is the mean of the last ``window`` episodes, with its 95 %
-    interval as a band from 10 episodes on (Wilson for the success rate, Student t for the others). The success
-    axis spans 0-100 %.
+    interval as a band from 10 episodes on (Wilson for the success rate, Student t for the others). The
+    success axis spans 0-100 %.
     """
     import matplotlib
 
@@ -483,7 +483,7 @@ def plot_curves(rows: list[dict[str, Any]], path: str | Path, window: int = 100)
     k = min(window, len(rows)) if rows else window
     if rows:
         t = np.array([r["timesteps"] for r in rows])
-        for ax, (key, label, scale) in zip(axes, panels):
+        for ax, (key, label, scale) in zip(axes, panels, strict=True):
             v = np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
             mean, lo, hi = (np.full(len(v), np.nan) for _ in range(3))
             for i in range(len(v)):

@@ -1,4 +1,4 @@
-"""The PPO training curves (``envs.training.plot_curves``): labelled axes, a legend and 95 % bands that are right."""
+"""The PPO training curves (``envs.training.plot_curves``): labelled axes, a legend, right 95 % bands."""
 
 import math
 
@@ -28,7 +28,8 @@ def figures(monkeypatch):
 
 def _rows():
     # 20 missed episodes (no decision time), then 20 successes with returns 0..19 / 19 and decision time 2 s.
-    rows = [{"timesteps": 10 * (i + 1), "success": 0, "return": -1.0, "decision_time": None} for i in range(20)]
+    rows = [{"timesteps": 10 * (i + 1), "success": 0, "return": -1.0, "decision_time": None}
+            for i in range(20)]  # fmt: skip
     rows += [{"timesteps": 210 + 10 * i, "success": 1, "return": i / 19, "decision_time": 2.0 + 0.1 * (i % 2)}
              for i in range(20)]  # fmt: skip
     return rows
