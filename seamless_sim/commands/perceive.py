@@ -153,24 +153,40 @@ def summary(est: Any, truth: Any = None) -> dict[str, Any]:
 
 
 def plot_timeline(est: Any, path: Path, title: str = "", truth: Any = None) -> Path:
-    """Save the state/face/mood timeline as a PNG (matplotlib, Agg)."""
+    """Save the state/face/mood timeline as a PNG (matplotlib, Agg), written atomically.
+
+    Top: the body state of each 100 ms step, orange where the person moves (A-D), blue where still (E-J).
+    Middle: the face CNN's top score, up for a positive emotion, down for a negative one. Bottom: the filtered
+    P(positive), the Viterbi path and, for synthetic input, the true mood.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from perception.thesis import BODY_STATES, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
+    from perception.io import atomic_write
+    from perception.thesis import BODY_STATE_TABLE, BODY_STATES, NEGATIVE_EMOTIONS, POSITIVE_EMOTIONS
 
+    mobile = np.array([r.condition.get("motion") == "mobile" for r in BODY_STATE_TABLE])
     t = est.t
     fig, axes = plt.subplots(
-        3, 1, figsize=(11, 6.5), sharex=True, gridspec_kw={"height_ratios": [2, 1.2, 1.5]}
+        3, 1, figsize=(11, 6.8), sharex=True, gridspec_kw={"height_ratios": [2, 1.2, 1.5]}
     )
     ok = est.states >= 0
-    axes[0].scatter(t[ok], est.states[ok], s=6, c=np.where(est.states[ok] <= 3, "tab:orange", "tab:blue"))
+    moving = np.zeros(len(est.states), dtype=bool)
+    moving[ok] = mobile[est.states[ok]]
+    letters = "".join(np.array(BODY_STATES)[mobile])
+    still = "".join(np.array(BODY_STATES)[~mobile])
+    axes[0].scatter(t[ok & moving], est.states[ok & moving], s=6, c="tab:orange",
+                    label=f"mobile ({letters[0]}-{letters[-1]})")  # fmt: skip
+    axes[0].scatter(t[ok & ~moving], est.states[ok & ~moving], s=6, c="tab:blue",
+                    label=f"immobile ({still[0]}-{still[-1]})")  # fmt: skip
     axes[0].set_yticks(range(len(BODY_STATES)), BODY_STATES)
-    axes[0].set_ylabel("body state")
+    axes[0].set_ylim(-0.5, len(BODY_STATES) - 0.5)
+    axes[0].set_ylabel("body state (per 100 ms step)")
     axes[0].invert_yaxis()
+    axes[0].legend(loc="upper right", fontsize=7, title="body", title_fontsize=7)
     conf = est.face.max(axis=1)
     top = est.face.argmax(axis=1)
     has = est.face.any(axis=1)
@@ -180,24 +196,29 @@ def plot_timeline(est: Any, path: Path, title: str = "", truth: Any = None) -> P
     axes[1].vlines(t[neg], 0, -conf[neg], color="tab:red", lw=1, label="negative face")
     axes[1].axhline(0, color="k", lw=0.5)
     axes[1].set_ylim(-1.05, 1.05)
-    axes[1].set_ylabel("face conf.")
+    axes[1].set_ylabel("face CNN confidence\n(+ positive / - negative group)", fontsize=8)
     axes[1].legend(loc="upper right", fontsize=7)
     axes[2].plot(t, est.p_positive, color="tab:purple", lw=1, label="filtered P(positive)")
-    axes[2].step(t, 1 - est.path, where="post", color="k", lw=1, alpha=0.7, label="Viterbi (1 = positive)")
+    if est.path is not None:
+        axes[2].step(t, 1 - est.path, where="post", color="k", lw=1, alpha=0.7,
+                     label="Viterbi (1 = positive)")  # fmt: skip
     if truth is not None:
         axes[2].step(
             t, 1 - np.asarray(truth), where="post", color="tab:green", lw=2, alpha=0.35, label="true mood"
         )
     axes[2].set_ylim(-0.05, 1.05)
-    axes[2].set_ylabel("mood")
-    axes[2].set_xlabel("t [s]")
+    axes[2].set_ylabel("P(positive) / mood\n(1 = positive)", fontsize=8)
+    axes[2].set_xlabel("time [s]")
     axes[2].legend(loc="upper right", fontsize=7)
     if title:
         fig.suptitle(title)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        with atomic_write(path, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=110)
+    finally:
+        plt.close(fig)
     return path
 
 
