@@ -1,7 +1,8 @@
 """A learned policy against the thesis' rule on the same held-out persons, and the rule's threshold trade-off.
 
 Plays ``ThesisPolicy`` at drop thresholds ``--thresholds`` (the thesis: 80 points) and, with ``--policy``, learned
-policies (``sb3:PPO:ppo_game.zip`` or any ``rollout --policy`` value, ``LABEL=`` to name one) on the same seeded persons
+policies (``ppo:OUT/ppo_game.json`` or any other ``rollout --policy`` value except a pickled ``sb3:`` zip, which
+needs a trust flag this script does not take; ``LABEL=`` to name one) on the same seeded persons
 (``--episodes`` from ``--seed``, default population) and on a no-preference control (``--control-episodes`` from
 ``--control-seed``). Reports success with 95 % Wilson intervals and decision time mean / median / 90th
 percentile per cell, and plots success against mean decision time (the rule's curve, the learned policy's
@@ -170,7 +171,7 @@ def _plot_only(out: Path) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--policy", action="append", default=None, metavar="[LABEL=]SPEC",
-                        help="a learned policy (a rollout --policy value, e.g. sb3:PPO:ppo_game.zip), labelled "
+                        help="a learned policy (a rollout --policy value, e.g. ppo:OUT/ppo_game.json), labelled "
                         "LABEL in the tables (default: learned); repeatable")  # fmt: skip
     parser.add_argument("--thresholds", type=float, nargs="+", default=[60.0, 70.0, 80.0, 90.0, 100.0])
     parser.add_argument("--episodes", type=int, default=200, help="held-out persons")

@@ -1,7 +1,9 @@
 """Train PPO (Stable-Baselines3) on ``Seamless/GuessingGame-v0`` in the native vector env; resumable.
 
-Writes OUT/ppo_game.zip (load it with ``seamless-sim rollout --policy sb3:PPO:OUT/ppo_game.zip``), the
-resume point ppo_state.zip, one row per training episode in episodes.csv, ppo_curves.png and ppo_record.json.
+Writes the policy in the safe format, OUT/ppo_game.json + .pt (play it with
+``seamless-sim rollout --policy ppo:OUT/ppo_game.json``), SB3's own pickled OUT/ppo_game.zip
+(``--policy sb3:PPO:OUT/ppo_game.zip --trust-pickle``), the resume point ppo_state.pt, one row per training
+episode in episodes.csv, ppo_curves.png and ppo_record.json.
 Needs the ``[rl]`` extra (``pip install 'seamless-sim[rl]'``).
 """
 
