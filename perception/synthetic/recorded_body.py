@@ -1,4 +1,4 @@
-"""Recorded skeleton clips played back as a person's body: a clip of the current mood's valence, cut at each switch.
+"""Recorded skeleton clips played back as a body: a clip of the current mood's valence, cut at each switch.
 
 :class:`RecordedBody` has the interface of :class:`~perception.synthetic.SyntheticBody` (``time``,
 ``advance(mood, duration) -> BodyChunk``), so :class:`~perception.synthetic.SyntheticPerson` can use either.
@@ -84,7 +84,7 @@ class RecordedBodyBank:
                 raise MalformedInputError(f"RecordedBodyBank: clips[{i}] must be (SkeletonSequence, valence)")
             seq, v = item
             if isinstance(v, bool) or v not in (0, 1):
-                raise MalformedInputError(f"RecordedBodyBank: clips[{i}] ({names[i]}): valence must be 0 or 1, "
+                raise MalformedInputError(f"RecordedBodyBank: clips[{i}] ({names[i]}): valence not 0 / 1, "
                                           f"got {v!r}")  # fmt: skip
             xyz, tracked = _resample(seq, f"RecordedBodyBank: clips[{i}] ({names[i]})")
             self.valences[i] = int(v)
@@ -100,7 +100,7 @@ class RecordedBodyBank:
     @classmethod
     def from_corpus(cls, index: str | Path, root: str | Path, split: str, *, core_only: bool = True,
                     suffix: str = ".bvh") -> RecordedBodyBank:  # fmt: skip
-        """The positive and negative clips of one split of a corpus index (``perception.body_mood.read_corpus``).
+        """The positive and negative clips of one split of a corpus index (``perception.body_mood.corpus``).
 
         Args:
             index: The corpus index JSON.
@@ -118,7 +118,9 @@ class RecordedBodyBank:
         if split not in SPLITS:
             raise MalformedInputError(f"{index}: split {split!r} not in {SPLITS}")
         clips, _ = read_corpus(index)
-        chosen = [c for c in clips if c.split == split and c.mood in _VALENCE_OF_MOOD and (c.core or not core_only)]
+        chosen = [
+            c for c in clips if c.split == split and c.mood in _VALENCE_OF_MOOD and (c.core or not core_only)
+        ]
         pairs = [(read_skeleton(c.path(root, suffix)), _VALENCE_OF_MOOD[c.mood]) for c in chosen]
         return cls(pairs, [c.id for c in chosen], source=f"{index} ({split}) in {root}")
 
@@ -134,7 +136,7 @@ class RecordedBodyBank:
         return self._of[int(valence)].copy()
 
     def frames(self, i: int, start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
-        """Frames ``start:stop`` of clip ``i``, centred on its mean SpineBase: joints (n, 25, 3), tracked (n, 25)."""
+        """Frames start:stop of clip ``i`` about its mean SpineBase: joints (n, 25, 3), tracked (n, 25)."""
         return self._xyz[i][start:stop] - self._centre[i], self._tracked[i][start:stop]
 
     def body(self, rng: np.random.Generator, traits: BodyTraits | None = None, **kwargs) -> RecordedBody:
@@ -185,7 +187,8 @@ class RecordedBody:
             raise PerceptionError(f"RecordedBody: rng must be a numpy Generator, got {type(rng).__name__}")
         for name, v, hi in (("noise_std", noise_std, 0.1), ("drop_rate", drop_rate, 0.5),
                             ("hand_dropout_rate", hand_dropout_rate, 5.0),
-                            ("limb_dropout_rate", limb_dropout_rate, 5.0), ("flaky_rate", flaky_rate, 0.5)):  # fmt: skip
+                            ("limb_dropout_rate", limb_dropout_rate, 5.0),
+                            ("flaky_rate", flaky_rate, 0.5)):  # fmt: skip
             if not (isinstance(v, (int, float)) and math.isfinite(v) and 0.0 <= v <= hi):
                 raise PerceptionError(f"RecordedBody: {name} must be in [0, {hi}], got {v!r}")
         if not math.isfinite(t0):
@@ -223,7 +226,9 @@ class RecordedBody:
         """
         moods = np.atleast_1d(np.asarray(mood))
         if moods.ndim != 1 or moods.size == 0 or not np.isin(moods, (0, 1)).all():
-            raise PerceptionError(f"RecordedBody.advance: mood must be 0 (positive) or 1 (negative), got {mood!r}")
+            raise PerceptionError(
+                f"RecordedBody.advance: mood must be 0 (positive) or 1 (negative), got {mood!r}"
+            )
         if duration is not None:
             n = round(duration / STATE_PERIOD)
             if not math.isfinite(duration) or n < 1 or abs(n * STATE_PERIOD - duration) > 1e-6:
