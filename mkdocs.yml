@@ -8,22 +8,25 @@ nav:
   - Home: index.md
   - Guides:
       - Architecture: architecture.md
-      - The guessing game: guessing_game.md
-      - Training agents: training.md
       - Design decisions: design.md
+      - Safe files: safe_files.md
+  - The robot:
       - The robot model: robot.md
       - Servos: servo.md
       - Inverse kinematics: ik.md
       - Gestures: gestures.md
+  - Perception:
       - Body perception: perception.md
-      - Mood models: mood.md
-      - Synthetic person: synthetic_person.md
-      - Distributed runs and RL: distributed.md
-      - Body sources, BVH: body_sources_bvh.md
       - Body sources, trackers: body_sources_trackers.md
-      - Body mood on real data: body_mood_real.md
+      - Body sources, BVH: body_sources_bvh.md
       - Live perception and the view: live_and_view.md
-      - Safe files: safe_files.md
+      - Mood models: mood.md
+      - Body mood on real motion: body_mood_real.md
+      - Synthetic person: synthetic_person.md
+  - The game and learning:
+      - The guessing game: guessing_game.md
+      - Training agents: training.md
+      - Distributed runs and RL: distributed.md
   - API reference:
       - envs: api/envs.md
       - perception: api/perception.md
