@@ -20,7 +20,9 @@ reactions are the same in all; only the body source and the estimator differ):
 * ``real_body``: recorded bodies, the default estimator;
 * ``real_body_fitted``: recorded bodies, the thesis' model with the body table fitted on the training
   contents (``emission_set("bandai_fitted")``), put in place of the env's estimator at each reset;
-* ``real_body_fusion_fitted``: recorded bodies, the evidence-fusion model with the fitted table;
+* ``real_body_fusion_fitted``: recorded bodies, the evidence-fusion model (shipped weights) with the fitted
+  table;
+* ``synthetic_body_fitted``, ``synthetic_body_fusion_fitted``: the same two estimators on the synthetic body;
 * ``face_only``: the body channel off (the body source does not matter then).
 
 The env exposes no way to give the learned body network's evidence to its estimator (the estimator computes
@@ -32,6 +34,7 @@ nothing from either is written out.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 import time
@@ -48,11 +51,14 @@ from seamless_sim.scripting import fail, markdown_table, run_config, write_resul
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE / "results" / "game_real_persons"
 CORPUS = HERE / "data" / "body_corpus.json"
-CELLS = ("synthetic_body", "real_body", "real_body_fitted", "real_body_fusion_fitted", "face_only")
+CELLS = ("synthetic_body", "real_body", "synthetic_body_fitted", "real_body_fitted",
+         "synthetic_body_fusion_fitted", "real_body_fusion_fitted", "face_only")  # fmt: skip
 LABELS = {
     "synthetic_body": "synthetic body\nthesis table",
     "real_body": "real body\nthesis table",
+    "synthetic_body_fitted": "synthetic body\nfitted table",
     "real_body_fitted": "real body\nfitted table",
+    "synthetic_body_fusion_fitted": "synthetic body\nfusion + fitted",
     "real_body_fusion_fitted": "real body\nfusion + fitted",
     "face_only": "face only",
 }
@@ -98,7 +104,7 @@ def make_env(cell: str, real_bodies: Any, faces: Any) -> Any:
     if cell == "face_only":
         kwargs["use_body"] = False
     env = gym.make("Seamless/GuessingGame-v0", **kwargs)
-    if cell not in ("real_body_fitted", "real_body_fusion_fitted"):
+    if not cell.endswith("_fitted"):
         return env
     fitted = emission_set("bandai_fitted").table
 
@@ -108,11 +114,7 @@ def make_env(cell: str, real_bodies: Any, faces: Any) -> Any:
         def reset(self, **kw: Any) -> Any:
             out = self.env.reset(**kw)
             s = self.env.unwrapped.senses
-            hmm = (
-                MoodHMM(emissions=fitted)
-                if cell == "real_body_fitted"
-                else MoodFusionHMM(body_emissions=fitted)
-            )
+            hmm = MoodFusionHMM(body_emissions=fitted) if "fusion" in cell else MoodHMM(emissions=fitted)
             s.estimator = MoodEstimator(hmm=hmm, classifier=s.face_classifier, use_body=s.use_body,
                                         use_face=s.use_face, face_stride=s.face_stride, t0=0.0)  # fmt: skip
             return out
@@ -189,24 +191,26 @@ def plot(doc: dict[str, Any], path: Path) -> None:
     cells = [c for c in CELLS if c in doc["cells"]]
     res = [doc["cells"][c] for c in cells]
     x = np.arange(len(cells))
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2), dpi=100)
+    fig, ax = plt.subplots(1, 2, figsize=(14, 4.6), dpi=100)
     for j, (key, name) in enumerate(
         (("success", "success (preferred box)"), ("missed", "missed (ball off the boxes)"))
     ):
         v = np.array([r[key] for r in res])
         ci = np.array([r[f"{key}_ci95"] for r in res])
-        ax[0].bar(x + (j - 0.5) * 0.38, v, 0.38, yerr=[v - ci[:, 0], ci[:, 1] - v], capsize=3, label=name)
+        err = np.clip([v - ci[:, 0], ci[:, 1] - v], 0.0, None)  # Wilson bounds at 0 / 1 round to either side
+        ax[0].bar(x + (j - 0.5) * 0.38, v, 0.38, yerr=err, capsize=3, label=name)
     ax[0].axhline(0.5, color="grey", ls=":", lw=1)
     ax[0].set(ylim=(0, 1.05), ylabel="share of games", title="outcome (95 % Wilson CI)")
-    ax[0].set_xticks(x, [LABELS[c] for c in cells], fontsize=8)
+    ax[0].set_xticks(x, [LABELS[c] for c in cells], fontsize=7)
     ax[0].legend(fontsize=8, loc="upper right")
     m = np.array([r["decision_time"]["mean_s"] or np.nan for r in res])
     ci = np.array([r["decision_time"]["mean_ci95_s"] or [np.nan, np.nan] for r in res])
     med = np.array([r["decision_time"]["median_s"] or np.nan for r in res])
-    ax[1].bar(x, m, 0.6, yerr=[m - ci[:, 0], ci[:, 1] - m], capsize=3, color="C2", label="mean (95 % t-CI)")
+    err = np.clip([m - ci[:, 0], ci[:, 1] - m], 0.0, None)
+    ax[1].bar(x, m, 0.6, yerr=err, capsize=3, color="C2", label="mean (95 % t-CI)")
     ax[1].plot(x, med, "kD", ms=5, label="median")
     ax[1].set(ylabel="decision time [s] (game time of the release)", title="decision time, released games")
-    ax[1].set_xticks(x, [LABELS[c] for c in cells], fontsize=8)
+    ax[1].set_xticks(x, [LABELS[c] for c in cells], fontsize=7)
     ax[1].legend(fontsize=8)
     for a in ax:
         a.grid(axis="y", alpha=0.3)
@@ -221,8 +225,8 @@ def plot(doc: dict[str, Any], path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run the cells, write the JSON and the figure, print a table."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--bandai", type=Path, required=True, help="folder of the Bandai dataset-1 BVH files")
-    parser.add_argument("--fer", type=Path, required=True, help="FER2013 csv or image-folder tree")
+    parser.add_argument("--bandai", type=Path, help="folder of the Bandai dataset-1 BVH files")
+    parser.add_argument("--fer", type=Path, help="FER2013 csv or image-folder tree")
     parser.add_argument("--body-split", default="test", choices=("train", "validation", "test"))
     parser.add_argument("--face-split", default="PrivateTest")
     parser.add_argument("--episodes", type=int, default=60, help="games per cell")
@@ -230,10 +234,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cells", nargs="+", default=list(CELLS), choices=CELLS)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.add_argument("--plot-only", action="store_true", help="redraw the PNG and table from OUT's JSON")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
+    if not args.plot_only and (args.bandai is None or args.fer is None):
+        parser.error("--bandai and --fer are needed (except with --plot-only)")
     try:
+        if args.plot_only:
+            doc = json.loads((args.out / "game_real_persons.json").read_text())
+            plot(doc, args.out / "game_real_persons.png")
+            _print_table(doc)
+            return 0
         import torch
 
         from perception.synthetic import RealFaceBank
@@ -271,6 +283,11 @@ def main(argv: list[str] | None = None) -> int:
         plot(doc, args.out / "game_real_persons.png")
     except Exception as exc:  # noqa: BLE001 - one line on stderr
         return fail("game_real_persons.py", exc)
+    _print_table(doc)
+    return 0
+
+
+def _print_table(doc: dict[str, Any]) -> None:
     rows = []
     for c, r in doc["cells"].items():
         d = r["decision_time"]
@@ -282,7 +299,6 @@ def main(argv: list[str] | None = None) -> int:
                           "median [s]"], rows))  # fmt: skip
     for c, p in doc.get("paired_vs_synthetic_body", {}).items():
         print(f"paired vs synthetic_body, {c}: {p}")
-    return 0
 
 
 if __name__ == "__main__":
