@@ -7,24 +7,63 @@ The replay (rerun-sdk 0.41, written offline; ``rerun FILE`` opens it) holds, on 
   triangle, centroid}``, drawn by ``perception.view``: joints, bones, head-hands triangle and its centroid);
 * ``joints/...``: joint angles and servo targets;
 * ``game/p_positive``, ``game/true_mood``, ``game/score_A``, ``game/score_B``, ``game/body_state``: what the robot
-  perceived and the hidden truth, as time series;
+  perceived and the hidden truth, as time series; ``game/state``: the body state as a lane of letters A..J;
 * ``game/events``: the episode's text log (the release, the outcome).
+
+The file carries its layout (:func:`game_blueprint`), with the panels of ``perception.view`` that apply.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from envs.episode import EpisodeResult, EpisodeSpec, make_env, run_episode
 from envs.guessing_game_v0 import GuessingGameEnv
+from perception.thesis import BODY_STATES
 from perception.view import log_skeleton_frame
 from seamless_sim import replay
 from seamless_sim.twin import VideoWriter
 
-__all__ = ["record_episode"]
+__all__ = ["game_blueprint", "record_episode"]
+
+_NO_DATA = "no data"  # the body state before the first decoded step (as perception's view names it)
+
+
+def game_blueprint() -> Any:
+    """The game replay's layout, in the style of ``perception.view.blueprint``.
+
+    Left: the scene in 3D (robot, boxes, ball and the person's Kinect skeleton) over the game's event log.
+    Right: the person alone (skeleton and head-hands triangle, as perception draws it), the body-state lane,
+    the mood (filtered P(positive) and the true mood, 1 = positive), the box scores, and the joint angles.
+    """
+    import rerun.blueprint as rrb
+
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial3DView(origin="world", name="robot, boxes, ball and the person"),
+                rrb.TextLogView(origin="game/events", name="game events"),
+                row_shares=[5, 1],
+            ),
+            rrb.Vertical(
+                rrb.Spatial3DView(origin="world/person", name="person: skeleton and head-hands triangle"),
+                rrb.StateTimelineView(origin="game/state", name="body state per 100 ms"),
+                rrb.TimeSeriesView(origin="game", contents=["/game/p_positive", "/game/true_mood"],
+                                   name="mood: filtered P(positive), true mood (1 = positive)",
+                                   axis_y=rrb.ScalarAxis(range=(-0.05, 1.05))),  # fmt: skip
+                rrb.TimeSeriesView(origin="game", contents=["/game/score_A", "/game/score_B"],
+                                   name="box scores (points)"),  # fmt: skip
+                rrb.TimeSeriesView(origin="joints", name="joint angles and servo targets [rad]"),
+                row_shares=[3, 1, 2, 2, 2],
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
 
 
 class _EpisodeRecorder:
@@ -79,7 +118,7 @@ class _EpisodeRecorder:
 
         s = self.samples
         t = np.asarray(s["t"])
-        rec = replay.new_recording(self.rrd_path)
+        rec = replay.new_recording(self.rrd_path, blueprint=game_blueprint())
         try:
             replay.log_twin_trajectory(rec, self.env.twin.model, t, np.asarray(s["qpos"]), q=np.asarray(s["q"]),
                                        targets=np.asarray(s["targets"]))  # fmt: skip
@@ -87,6 +126,9 @@ class _EpisodeRecorder:
                        "score_B": (50, 120, 220), "body_state": (120, 120, 120)}  # fmt: skip
             for key, colour in colours.items():
                 replay.log_scalar_series(rec, f"game/{key}", t, np.asarray(s[key], dtype=float), color=colour)
+            letters = [BODY_STATES[b] if 0 <= b < len(BODY_STATES) else _NO_DATA for b in s["body_state"]]
+            rec.send_columns("game/state", indexes=[rr.TimeColumn("time", duration=t)],
+                             columns=rr.StateChange.columns(state=letters))  # fmt: skip
             for tk, pts in zip(t, s["person"]):
                 if pts is None:
                     continue

@@ -10,9 +10,10 @@ Generic parts, usable for any episode of the twin (the guessing game writes its 
 * :class:`TwinRecorder`: a ``Twin`` callback (e.g. ``twin.move_to(..., callback=recorder)``) that samples
   the state every control period; :meth:`TwinRecorder.log` writes it.
 
-Gesture parts: :func:`log_lma_triangle`, :func:`log_fitness_history`, :func:`write_gesture_replay`.
-Reading: :func:`summarize_recording` (entities, rows, time ranges), :func:`verify_recording` (``rerun rrd
-verify``), :func:`open_viewer` (spawns ``rerun FILE`` when a display exists).
+Gesture parts: :func:`log_lma_triangle`, :func:`log_fitness_history`, :func:`write_gesture_replay` (laid
+out by :func:`gesture_blueprint`). Reading: :func:`summarize_recording` (entities, rows, time ranges, the
+layout's views), :func:`verify_recording` (``rerun rrd verify``), :func:`open_viewer` (spawns ``rerun FILE``
+when a display exists).
 
 Timelines: ``time`` (simulation time, a duration in seconds) and ``generation`` (a sequence). Frames: the
 robot (world) frame, x forward, y left, z up, in metres (``ViewCoordinates.RIGHT_HAND_Z_UP``).
@@ -50,6 +51,7 @@ __all__ = [
     "log_scalar_series",
     "log_twin_trajectory",
     "close_recording",
+    "gesture_blueprint",
     "new_recording",
     "open_viewer",
     "rerun_cli",
@@ -85,16 +87,23 @@ def _rr():
     return rr
 
 
-def new_recording(path: str | Path | None = None, *, recording_id: str | None = None) -> Any:
+def new_recording(path: str | Path | None = None, *, recording_id: str | None = None,
+                  blueprint: Any = None) -> Any:  # fmt: skip
     """A rerun ``RecordingStream`` (application ``seamless_sim``), saving to ``path`` when given.
 
     Nothing is spawned or served: the data goes to the file only. Finish with :func:`close_recording`.
+
+    Args:
+        path: The ``.rrd`` file to write, or None.
+        recording_id: Rerun recording id (None: a random one).
+        blueprint: A ``rerun.blueprint.Blueprint`` stored in the file as its default layout (the viewer opens
+            the file with it), or None for the viewer's own heuristics.
     """
     rr = _rr()
     rec = rr.RecordingStream(APP_ID, recording_id=recording_id)
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        rec.save(str(path))
+        rec.save(str(path), default_blueprint=blueprint)
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     return rec
 
@@ -490,6 +499,37 @@ class TwinRecorder:
                 )
 
 
+def gesture_blueprint(*, fitness: bool = False) -> Any:
+    """The gesture replay's layout: the robot, tracks and LMA triangle in 3D left; its series right.
+
+    Right, top to bottom: joint angles and servo targets, the per-step LMA features, the eye channel, the
+    population fitness per generation (``fitness=True``; it plots on the ``generation`` timeline), and the
+    genes and measured features as text.
+    """
+    import rerun.blueprint as rrb
+
+    plots: list[Any] = [
+        rrb.TimeSeriesView(origin="joints", name="joint angles and servo targets [rad]"),
+        rrb.TimeSeriesView(
+            origin="lma", name="LMA per 100 ms step: dy, l2 [m], speed [m/s], direction change [rad]"
+        ),
+        rrb.TimeSeriesView(origin="eyes", name="eye channel (gaze side, gaze up, radius)"),
+    ]
+    if fitness:
+        plots.append(
+            rrb.TimeSeriesView(origin="fitness", name="fitness per generation (timeline: generation)")
+        )
+    plots.append(rrb.TextDocumentView(origin="gesture", name="genes and measured features"))
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="world", name="robot, hand and head tracks, LMA triangle"),
+            rrb.Vertical(*plots, row_shares=[2, 2, 1, 2, 2] if fitness else [2, 2, 1, 2]),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
 def write_gesture_replay(
     result: Any,
     path: str | Path,
@@ -506,7 +546,8 @@ def write_gesture_replay(
     LMA triangle with its centroid and SpineBase (``world/lma``), joint angles and targets
     (``joints/<joint>/measured|target``), the eye channel (``eyes/*``), the per-step LMA features
     (``lma/dy``, ``lma/l2``, ``lma/speed``, ``lma/direction_change``) on the ``time`` timeline, the fitness
-    history (``fitness/mean|max|min``) on the ``generation`` timeline, and a text summary (``gesture``).
+    history (``fitness/mean|max|min``) on the ``generation`` timeline, and a text summary (``gesture``), laid
+    out by :func:`gesture_blueprint`.
 
     Args:
         result: A ``seamless_sim.gestures.GestureResult``.
@@ -526,7 +567,7 @@ def write_gesture_replay(
 
     rr = _rr()
     path = Path(path)
-    rec = new_recording(path)
+    rec = new_recording(path, blueprint=gesture_blueprint(fitness=bool(history)))
     plan = result.plan
     sl = slice(None, None, max(1, int(every)))
     t = result.t[sl]
@@ -569,7 +610,9 @@ def summarize_recording(path: str | Path) -> dict[str, Any]:
 
     Returns:
         ``{"path", "application_id", "recording_id", "entities": {path: {"rows", "static_rows",
-        "timelines": {name: [min, max]}}}}`` (durations in [s], sequences as integers).
+        "timelines": {name: [min, max]}}}, "views": [{"kind", "name", "origin", "contents"}]}``
+        (durations in [s], sequences as integers; ``views``: the stored default layout's views, with their
+        entity queries, sorted by kind, origin and name; empty when the file has no blueprint).
 
     Raises:
         NotFoundError: No such file.
@@ -600,6 +643,7 @@ def summarize_recording(path: str | Path) -> dict[str, Any]:
                 lo, hi = float(np.min(col)), float(np.max(col))
                 old = e["timelines"].get(name)
                 e["timelines"][name] = [lo, hi] if old is None else [min(old[0], lo), max(old[1], hi)]
+        views = _blueprint_views(reader)
     except (OSError, ValueError, RuntimeError) as exc:
         raise InvalidInputError(f"{path}: cannot read the recording ({exc})") from None
     return {
@@ -607,7 +651,39 @@ def summarize_recording(path: str | Path) -> dict[str, Any]:
         "application_id": stores[0].application_id,
         "recording_id": stores[0].recording_id,
         "entities": dict(sorted(entities.items())),
+        "views": views,
     }
+
+
+def _blueprint_views(reader: Any) -> list[dict[str, Any]]:
+    """The views of the first blueprint store of an ``RrdReader`` (kind, name, origin, contents), sorted."""
+    stores = reader.blueprints()
+    if not stores:
+        return []
+    fields = {"kind": "ViewBlueprint:class_identifier", "name": "ViewBlueprint:display_name",
+              "origin": "ViewBlueprint:space_origin"}  # fmt: skip
+    query = "ViewContents:query"
+    views: dict[str, dict[str, Any]] = {}
+    contents: dict[str, list[str]] = {}
+    for chunk in reader.stream(store=stores[0]):
+        batch = chunk.to_record_batch()
+        names = batch.schema.names
+        if query in names:
+            cells = [c for c in batch.column(names.index(query)).to_pylist() if c]
+            if cells:
+                contents[chunk.entity_path.rsplit("/", 1)[0]] = list(cells[-1])
+        if fields["kind"] not in names:
+            continue
+        for key, column in fields.items():
+            if column in names:
+                cells = [c for c in batch.column(names.index(column)).to_pylist() if c]
+                if cells:  # the last logged value of a component (a list cell of one string)
+                    value = cells[-1]
+                    value = value[0] if isinstance(value, list) else value
+                    views.setdefault(chunk.entity_path, {})[key] = value
+    out = [{"kind": v.get("kind", ""), "name": v.get("name", ""), "origin": v.get("origin", ""),
+            "contents": contents.get(path, [])} for path, v in views.items()]  # fmt: skip
+    return sorted(out, key=lambda v: (v["kind"], v["origin"], v["name"]))
 
 
 def rerun_cli() -> str | None:

@@ -47,6 +47,29 @@ def test_gesture_replay_verifies_and_holds_robot_joints_lma_and_fitness(gesture,
     lo, hi = ents["/world/right_q4_link"]["timelines"]["time"]
     assert lo == 0.0 and hi == pytest.approx(gesture.t[::2][-1])
     assert "/gesture" in ents
+    # The stored layout: the 3D scene and one panel per series group, each over entities the file holds.
+    views = replay.summarize_recording(path)["views"]
+    assert [(v["kind"], v["origin"]) for v in views] == [
+        ("3D", "world"), ("TextDocument", "gesture"), ("TimeSeries", "eyes"), ("TimeSeries", "fitness"),
+        ("TimeSeries", "joints"), ("TimeSeries", "lma")]  # fmt: skip
+    assert_views_show_logged_entities(views, ents)
+
+
+def assert_views_show_logged_entities(views, ents):
+    """Each view's origin (or each entity its query names) is an entity in the file, or a parent of one."""
+    for v in views:
+        queries = [q for q in v["contents"] if q != "$origin/**"] or ["/" + v["origin"].strip("/")]
+        for q in queries:
+            q = q.lstrip("+ ").rstrip("/")
+            assert any(e == q or e.startswith(q + "/") for e in ents), (v, q)
+
+
+def test_gesture_replay_without_history_has_no_fitness_panel(gesture, tmp_path):
+    path = replay.write_gesture_replay(gesture, tmp_path / "g.rrd", every=4)
+    summary = replay.summarize_recording(path)
+    origins = [v["origin"] for v in summary["views"]]
+    assert "fitness" not in origins and {"world", "joints", "lma", "eyes", "gesture"} == set(origins)
+    assert_views_show_logged_entities(summary["views"], summary["entities"])
 
 
 def test_twin_recorder_logs_any_episode(tmp_path):
@@ -63,9 +86,11 @@ def test_twin_recorder_logs_any_episode(tmp_path):
     replay.close_recording(rec)
     ok, out = replay.verify_recording(tmp_path / "ep.rrd")
     assert ok, out
-    ents = replay.summarize_recording(tmp_path / "ep.rrd")["entities"]
+    summary = replay.summarize_recording(tmp_path / "ep.rrd")
+    ents = summary["entities"]
     assert ents["/world/right_q2_link"]["rows"] == n and ents["/joints/right_q2/target"]["rows"] == n
     assert "/world/tracks/head" in ents
+    assert summary["views"] == []  # no blueprint given: the viewer's own layout
 
 
 def test_model_geometry_skips_the_floor_and_robot_collision_duplicates(tmp_path):
@@ -95,6 +120,7 @@ def test_replay_command_summarises_verifies_and_resimulates(gesture, tmp_path, c
     assert cli.main(["replay", str(path)]) == 0
     out = capsys.readouterr().out
     assert "/world/right_q4_link" in out and "time 0.." in out
+    assert "layout: 5 views" in out and "TextDocument  /gesture" in out
     assert cli.main(["replay", str(path), "--verify"]) == 0
     assert "verified without error" in capsys.readouterr().out
     lib = G.save_library(
@@ -132,6 +158,8 @@ def test_evolve_command_end_to_end_and_resume(tmp_path, capsys):
     assert "resuming" in out and "wrote" in out
     for d in ("full", "split"):
         assert replay.verify_recording(tmp_path / d / "replay.rrd")[0]
+        views = replay.summarize_recording(tmp_path / d / "replay.rrd")["views"]
+        assert ("TimeSeries", "fitness") in [(v["kind"], v["origin"]) for v in views]  # the run's history
     a = json.loads((tmp_path / "full" / "gestures.json").read_text())
     b = json.loads((tmp_path / "split" / "gestures.json").read_text())
     assert a["mood"] == "negative" and len(a["gestures"]) == 2 and a["generations"] == 2

@@ -37,6 +37,10 @@ def _print_summary(summary: dict) -> None:
     for name, e in ents.items():
         rng = ", ".join(f"{tl} {lo:g}..{hi:g}" for tl, (lo, hi) in e["timelines"].items())
         print(f"  {name:<44} {e['rows']:>6} {e['static_rows']:>6}  {rng}")
+    views = summary.get("views") or []
+    print(f"  layout: {len(views)} views" if views else "  layout: none stored (the viewer's own)")
+    for v in views:
+        print(f"    {v['kind']:<13} {'/' + v['origin'].strip('/'):<20} {v['name']}")
 
 
 def run(args: argparse.Namespace) -> int:
