@@ -79,8 +79,9 @@ def run(args: argparse.Namespace) -> int:
                        env_workers=min(args.workers, args.envs))  # fmt: skip
     if record.get("imitation"):
         im = record["imitation"]
+        rate = "n/a" if im["teacher_success_rate"] is None else f"{im['teacher_success_rate']:.3f}"
         print(f"imitation: {im['steps']} teacher steps ({im['teacher_episodes']} episodes, teacher success "
-              f"{im['teacher_success_rate']:.3f}), agreement {im['agreement']:.3f}")  # fmt: skip
+              f"{rate}), agreement {im['agreement']:.3f}")  # fmt: skip
     last = record["last_200_episodes"]
     success = "n/a" if last["success_rate"] is None else f"{last['success_rate']:.3f}"
     decision = "n/a" if last["decision_time_mean_s"] is None else f"{last['decision_time_mean_s']:.1f} s"
