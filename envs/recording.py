@@ -52,11 +52,15 @@ def game_blueprint() -> Any:
             rrb.Vertical(
                 rrb.Spatial3DView(origin="world/person", name="person: skeleton and head-hands triangle"),
                 rrb.StateTimelineView(origin="game/state", name="body state per 100 ms"),
-                rrb.TimeSeriesView(origin="game", contents=["/game/p_positive", "/game/true_mood"],
-                                   name="mood: filtered P(positive), true mood (1 = positive)",
-                                   axis_y=rrb.ScalarAxis(range=(-0.05, 1.05))),  # fmt: skip
-                rrb.TimeSeriesView(origin="game", contents=["/game/score_A", "/game/score_B"],
-                                   name="box scores (points)"),  # fmt: skip
+                rrb.TimeSeriesView(
+                    origin="game",
+                    contents=["/game/p_positive", "/game/true_mood"],
+                    name="mood: filtered P(positive), true mood (1 = positive)",
+                    axis_y=rrb.ScalarAxis(range=(-0.05, 1.05)),
+                ),
+                rrb.TimeSeriesView(
+                    origin="game", contents=["/game/score_A", "/game/score_B"], name="box scores (points)"
+                ),
                 rrb.TimeSeriesView(origin="joints", name="joint angles and servo targets [rad]"),
                 row_shares=[3, 1, 2, 2, 2],
             ),
