@@ -671,7 +671,9 @@ class LivePerception:
     def _advance(self, now: float, faces: FaceSequence | None, wall: float) -> LiveFrame:
         real = None
         if self.body is not None:
-            real = self.body.take(now, self._last_t)
+            # Frames mapped before the session's start are late too: the offset is rounded to a whole step,
+            # so the first messages of a sender that started before the session can land before t0.
+            real = self.body.take(now, max(self._last_t, math.nextafter(self._t0, -math.inf)))
             if real is not None:
                 for tk in np.unique(np.floor((real.t - self._t0) / STATE_PERIOD + _STEP_EPS)):
                     self._mark(self._t0 + (float(tk) + 0.5) * STATE_PERIOD, wall)

@@ -171,6 +171,21 @@ def test_channel_counts_and_retimes():
     assert ch.stats.resyncs == 2 and out.t[0] == pytest.approx(9.0)
 
 
+def test_frames_mapped_before_the_session_start_are_late_not_an_error():
+    # The sender started a few frames before the session: its first message (t = 2/30 s) arrives at 0.01 s,
+    # the offset rounds to -0.1 s, and the frames it then sends for t = 1/30 s... would map before 0.
+    src = _ListSource()
+    live = LivePerception(MoodEstimator(MoodHMM(), t0=0.0), body=SkeletonChannel(src), fill_after=None)
+    seq = _skeleton(6)
+    msg = lambda k: format_skeleton_message(k / 30, seq.xyz[k], seq.tracked[k])  # noqa: E731
+    src.pending = [msg(2), msg(3), msg(4), msg(5)]  # mapped to -1/30, 0, 1/30, 2/30 s
+    live.poll(0.01)
+    assert live.body.offset == pytest.approx(-0.1)
+    assert live.body.stats.late == 1 and live.body.stats.accepted == 3
+    live.finish()
+    assert live.estimator.history().t[0] >= 0.0
+
+
 def test_udp_stream_gives_the_batch_body_states():
     # A sender thread streams a recording over UDP to an ephemeral port, with a malformed datagram, a
     # too-long one, a duplicate and one pair out of order; the live session's body states equal the
