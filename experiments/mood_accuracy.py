@@ -377,15 +377,13 @@ def intervals(results: dict[str, Any]) -> dict[str, dict[str, list[float]]]:
     Clips: Wilson score interval of the share of clips right.
     """
     from envs.rollout import wilson_interval
-    from seamless_sim.stats import t_ppf
+    from seamless_sim.stats import t_interval
 
     out: dict[str, dict[str, list[float]]] = {}
     for m in results["summary"]:
         cells: dict[str, list[float]] = {}
         for key in ("filtered", "viterbi"):
-            v = np.asarray(results["per_person"][m][key], dtype=float)
-            half = float(t_ppf(0.975, len(v) - 1) * v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else np.nan
-            cells[f"switching_{key}"] = [float(v.mean()) - half, float(v.mean()) + half]
+            cells[f"switching_{key}"] = t_interval(results["per_person"][m][key])
         clips = results["per_clip_viterbi_majority"][m]
         cells["clips_viterbi_majority"] = wilson_interval(int(sum(clips)), len(clips))
         out[m] = cells

@@ -18,6 +18,7 @@ __all__ = [
     "paired_t_test_from_differences",
     "regularized_incomplete_beta",
     "t_cdf",
+    "t_interval",
     "t_pdf",
     "t_ppf",
     "t_sf",
@@ -147,6 +148,28 @@ def t_pdf(t: float | np.ndarray, df: float | np.ndarray) -> float | np.ndarray:
         InvalidInputError: ``t`` is NaN or ``df`` is not finite and > 0.
     """
     return _out(_sps.t.pdf(_check_not_nan("t", t), _check_positive("df", df)))
+
+
+def t_interval(values: object, level: float = 0.95) -> list[float]:
+    """Student-t confidence interval ``[low, high]`` of the mean of ``values`` (one value per unit).
+
+    Args:
+        values: The measurements, shape (n,); n >= 2 gives an interval, n == 1 gives [nan, nan].
+        level: Two-sided confidence level in (0, 1).
+
+    Returns:
+        ``[mean - h, mean + h]`` with ``h = t_ppf((1 + level) / 2, n - 1) * sd / sqrt(n)`` (``sd`` with ddof 1).
+    """
+    v = _check_not_nan("values", np.asarray(values, dtype=float).ravel())
+    if not 0.0 < float(level) < 1.0:
+        raise InvalidInputError(f"level must lie in (0, 1), got {level!r}")
+    if v.size == 0:
+        raise InvalidInputError("values is empty")
+    mean = float(v.mean())
+    if v.size == 1:
+        return [float("nan"), float("nan")]
+    half = float(t_ppf((1.0 + float(level)) / 2.0, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
+    return [mean - half, mean + half]
 
 
 def t_ppf(q: float | np.ndarray, df: float | np.ndarray) -> float | np.ndarray:

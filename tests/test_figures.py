@@ -1,22 +1,17 @@
 """Result figures redrawn from their committed JSON (``--plot-only``), with the intervals they show."""
 
-import importlib.util
 import json
 import shutil
 
 import numpy as np
 import pytest
 
+from envs.rollout import wilson_interval
 from seamless_sim import assets
+from seamless_sim.errors import InvalidInputError
+from seamless_sim.stats import t_interval
 
 RESULTS = assets.REPO_ROOT / "experiments" / "results"
-
-
-def _script(name):
-    spec = importlib.util.spec_from_file_location(name, assets.REPO_ROOT / "experiments" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_rl_vs_thesis_plot_only_redraws_from_json(tmp_path, run_script):
@@ -36,25 +31,20 @@ def test_bench_game_plot_only_redraws_from_json(tmp_path, run_script):
     assert (tmp_path / "bench_game.png").stat().st_size > 10_000
 
 
-def test_bench_game_spread_is_min_and_max_over_rounds():
-    bench = _script("bench_game")
-    rounds = [{"single_cnn": {"env_steps_per_s": v}} for v in (30.0, 35.0, 31.0)]
-    assert bench._spread(rounds, lambda r: [r["single_cnn"]["env_steps_per_s"]]) == (30.0, 35.0)
-    assert bench._spread(rounds, lambda r: [r["missing"]]) is None and bench._spread(None, len) is None
-
-
-def test_mood_accuracy_intervals_by_hand():
-    mood = _script("mood_accuracy")
-    results = {
-        "summary": {"m": {}},
-        "per_person": {"m": {"filtered": [0.8, 0.9, 1.0], "viterbi": [0.5, 0.5, 0.5]}},
-        "per_clip_viterbi_majority": {"m": [1] * 8 + [0] * 2},
-    }
-    ci = mood.intervals(results)["m"]
+def test_t_interval_by_hand():
+    # The per-person intervals of the mood figure: Student t over the persons.
     half = 4.302652729911275 * 0.1 / np.sqrt(3)  # t(0.975, 2) * sd / sqrt(n)
-    np.testing.assert_allclose(ci["switching_filtered"], [0.9 - half, 0.9 + half], rtol=1e-9)
-    np.testing.assert_allclose(ci["switching_viterbi"], [0.5, 0.5], atol=1e-12)  # no spread, no interval
-    np.testing.assert_allclose(ci["clips_viterbi_majority"], [0.4901625, 0.9433178], atol=1e-6)  # Wilson 8/10
+    np.testing.assert_allclose(t_interval([0.8, 0.9, 1.0]), [0.9 - half, 0.9 + half], rtol=1e-9)
+    np.testing.assert_allclose(t_interval([0.5, 0.5, 0.5]), [0.5, 0.5], atol=1e-12)  # no spread, no interval
+    assert np.isnan(t_interval([0.7])).all()  # one person: no interval
+    half90 = 2.919985580355516 * 0.1 / np.sqrt(3)  # t(0.95, 2)
+    np.testing.assert_allclose(t_interval([0.8, 0.9, 1.0], level=0.9), [0.9 - half90, 0.9 + half90], rtol=1e-9)
+    with pytest.raises(InvalidInputError):
+        t_interval([])
+    with pytest.raises(InvalidInputError):
+        t_interval([0.1, float("nan")])
+    # ... and Wilson over the clips.
+    np.testing.assert_allclose(wilson_interval(8, 10), [0.4901625, 0.9433178], atol=1e-6)
 
 
 @pytest.mark.slow

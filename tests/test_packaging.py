@@ -2,6 +2,7 @@
 
 import ast
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -83,22 +84,29 @@ def test_dependency_floors_and_declared_imports():
     assert not missing, f"imported but not declared in [project].dependencies: {sorted(missing)}"
 
 
+def _min_constraints(*argv: str) -> subprocess.CompletedProcess:
+    """Run ``tools/min_constraints.py`` (a script: run, never imported) with ``argv``."""
+    return subprocess.run([sys.executable, str(REPO / "tools" / "min_constraints.py"), *argv],
+                          capture_output=True, text=True, cwd=REPO, timeout=120, check=False)  # fmt: skip
+
+
 def test_every_requirement_has_one_floor_for_make_test_min():
     """``tools/min_constraints.py`` pins each ``>=`` floor with ``==`` (so a floor must be a released version)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("min_constraints", REPO / "tools" / "min_constraints.py")
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
     project = PYPROJECT["project"]
-    reqs = project["dependencies"] + [r for extra in project["optional-dependencies"].values() for r in extra]
-    pins = tool.floors(reqs)
+    extras = project["optional-dependencies"]
+    res = _min_constraints(*(a for name in extras for a in ("--extra", name)))
+    assert res.returncode == 0, res.stderr
+    pins = dict(line.split("==") for line in res.stdout.splitlines() if line and not line.startswith("#"))
     assert pins["numpy"] == "2.0.0" and pins["opencv-python-headless"] == "4.10.0.84"
+    reqs = project["dependencies"] + [r for extra in extras.values() for r in extra]
     assert set(pins) == _requirement_names(reqs) - {"seamless-sim"}
-    with pytest.raises(ValueError, match="exactly one"):
-        tool.floors(["numpy"])
+    # Every pin is the requirement's own '>=' floor, written in full.
+    for req in reqs:
+        name = re.match(r"[A-Za-z0-9._-]+", req).group(0).lower()
+        if name != "seamless-sim":
+            assert f">={pins[name]}" in req.replace(" ", ""), (req, pins[name])
     # The old name of the RL extra stays an alias of it.
-    assert project["optional-dependencies"]["sb3"] == ["seamless-sim[rl]"]
+    assert extras["sb3"] == ["seamless-sim[rl]"]
 
 
 def test_metadata():
