@@ -128,122 +128,156 @@ def _float(src: _Lines, lineno: int, tok: str, what: str) -> float:
     return v
 
 
-def _hierarchy(src: _Lines) -> BvhSkeleton:
+@dataclass
+class _Tree:
+    """The hierarchy read so far: the joints in file order and the blocks still open."""
+
+    names: list[str] = field(default_factory=list)
+    parents: list[int] = field(default_factory=list)
+    offsets: list[list[float] | None] = field(default_factory=list)
+    channels: list[tuple[str, ...] | None] = field(default_factory=list)
+    lines: list[int] = field(default_factory=list)
+    end_sites: dict[int, np.ndarray] = field(default_factory=dict)
+    # One entry per open block: (joint index, or -1 - owner for an End Site, the line that opened it).
+    stack: list[tuple[int, int]] = field(default_factory=list)
+    end_offset: list[float] | None = None
+
+
+def _expect_hierarchy(src: _Lines) -> None:
+    """Check that the first line is ``HIERARCHY`` (after a byte-order mark, if any)."""
     first = src.next()
     if first is not None and first[1][0].startswith("\ufeff"):  # a byte-order mark from some Windows tools
         first[1][0] = first[1][0][1:]
     if first is None or [t.upper() for t in first[1]] != ["HIERARCHY"]:
         raise src.err(first[0] if first else 1, "expected 'HIERARCHY' (not a BVH file?)")
-    names: list[str] = []
-    parents: list[int] = []
-    offsets: list[list[float] | None] = []
-    channels: list[tuple[str, ...] | None] = []
-    lines: list[int] = []
-    end_sites: dict[int, np.ndarray] = {}
-    # One entry per open block: (joint index, or -1 - owner for an End Site, the line that opened it).
-    stack: list[tuple[int, int]] = []
-    end_offset: list[float] | None = None
+
+
+def _open_block(src: _Lines, tree: _Tree, lineno: int, toks: list[str], in_end: bool) -> None:
+    """A ``ROOT``, ``JOINT`` or ``End Site`` line and the ``{`` after it: a new joint or End Site is open."""
+    key = toks[0].upper()
+    stack = tree.stack
+    if key == "ROOT" and (tree.names or stack):
+        raise src.err(lineno, "a second ROOT (only one skeleton per file is supported)")
+    if key != "ROOT" and not stack:
+        raise src.err(lineno, f"{toks[0]} outside the ROOT's braces")
+    if in_end:
+        raise src.err(lineno, f"{toks[0]} inside an End Site")
+    if key == "END":
+        if toks[1:] and [t.lower() for t in toks[1:]] != ["site"]:
+            raise src.err(lineno, f"expected 'End Site', got {' '.join(toks)[:60]!r}")
+        what = "End Site"
+    else:
+        if len(toks) < 2:
+            raise src.err(lineno, f"{toks[0]} without a name")
+        what = f"{toks[0]} {' '.join(toks[1:])!r}"
+    brace = src.next()
+    if brace is None or brace[1] != ["{"]:
+        got = f"got {' '.join(brace[1])[:40]!r}" if brace else "the file ends"
+        raise src.err(brace[0] if brace else lineno, f"expected '{{' to open {what} (line {lineno}); {got}")
+    if key == "END":
+        stack.append((-1 - stack[-1][0], lineno))
+        tree.end_offset = None
+        return
+    if len(tree.names) >= MAX_JOINTS:
+        raise src.err(lineno, f"more than {MAX_JOINTS} joints (the limit of this reader)")
+    tree.names.append(" ".join(toks[1:]))
+    tree.parents.append(stack[-1][0] if stack else -1)
+    tree.offsets.append(None)
+    tree.channels.append(None)
+    tree.lines.append(lineno)
+    stack.append((len(tree.names) - 1, lineno))
+
+
+def _close_block(src: _Lines, tree: _Tree, lineno: int, toks: list[str]) -> None:
+    """A ``}`` line: the innermost open block is closed, once it has its OFFSET."""
+    if len(toks) != 1:
+        raise src.err(lineno, f"unexpected {' '.join(toks[1:])[:40]!r} after '}}'")
+    if not tree.stack:
+        raise src.err(lineno, "'}' without an open '{'")
+    top, opened = tree.stack.pop()
+    if top < 0:
+        if tree.end_offset is None:
+            raise src.err(lineno, f"the End Site opened at line {opened} has no OFFSET")
+        tree.end_sites[-1 - top] = np.array(tree.end_offset)
+    elif tree.offsets[top] is None:
+        raise src.err(lineno, f"joint {tree.names[top]!r} (line {opened}) has no OFFSET")
+
+
+def _offset(src: _Lines, tree: _Tree, lineno: int, toks: list[str], in_end: bool) -> None:
+    """An ``OFFSET`` line: three numbers for the open joint or End Site, once."""
+    if not tree.stack:
+        raise src.err(lineno, "OFFSET outside a joint")
+    if len(toks) != 4:
+        raise src.err(lineno, f"OFFSET: expected 3 values, got {len(toks) - 1}")
+    vals = [_float(src, lineno, t, f"OFFSET value {k + 1}") for k, t in enumerate(toks[1:])]
+    if in_end:
+        if tree.end_offset is not None:
+            raise src.err(lineno, "a second OFFSET in this End Site")
+        tree.end_offset = vals
+    else:
+        j = tree.stack[-1][0]
+        if tree.offsets[j] is not None:
+            raise src.err(lineno, f"a second OFFSET for joint {tree.names[j]!r}")
+        tree.offsets[j] = vals
+
+
+def _channels(src: _Lines, tree: _Tree, lineno: int, toks: list[str], in_end: bool) -> None:
+    """A ``CHANNELS`` line: a count and as many distinct position/rotation names for the open joint, once."""
+    if not tree.stack or in_end:
+        raise src.err(lineno, "CHANNELS outside a joint")
+    j = tree.stack[-1][0]
+    if tree.channels[j] is not None:
+        raise src.err(lineno, f"a second CHANNELS line for joint {tree.names[j]!r}")
+    try:
+        n = parse_ascii_int(toks[1]) if len(toks) > 1 else -1
+    except ValueError:
+        n = -1
+    if n < 0:
+        raise src.err(lineno, "CHANNELS: expected a channel count")
+    ch = tuple(toks[2:])
+    if len(ch) != n:
+        raise src.err(lineno, f"CHANNELS: count says {n}, {len(ch)} names follow")
+    seen = set()
+    for c in ch:
+        lc = c.lower()
+        if lc not in _ROT_AXES and lc not in _POS_AXES:
+            raise src.err(lineno, f"CHANNELS: unknown channel {c!r} (expected X/Y/Z position/rotation)")
+        if lc in seen:
+            raise src.err(lineno, f"CHANNELS: {c!r} twice")
+        seen.add(lc)
+    tree.channels[j] = ch
+
+
+def _hierarchy(src: _Lines) -> BvhSkeleton:
+    """The HIERARCHY section, line by line up to the ``}`` that closes the root."""
+    _expect_hierarchy(src)
+    tree = _Tree()
     while True:
         item = src.next()
         if item is None:
-            raise src.err(src.n, "the hierarchy ends before its braces close" if stack else "no ROOT joint")
+            raise src.err(
+                src.n, "the hierarchy ends before its braces close" if tree.stack else "no ROOT joint"
+            )
         lineno, toks = item
         key = toks[0].upper()
-        in_end = bool(stack) and stack[-1][0] < 0
+        in_end = bool(tree.stack) and tree.stack[-1][0] < 0
         if key in ("ROOT", "JOINT", "END"):
-            if key == "ROOT" and (names or stack):
-                raise src.err(lineno, "a second ROOT (only one skeleton per file is supported)")
-            if key != "ROOT" and not stack:
-                raise src.err(lineno, f"{toks[0]} outside the ROOT's braces")
-            if in_end:
-                raise src.err(lineno, f"{toks[0]} inside an End Site")
-            if key == "END":
-                if toks[1:] and [t.lower() for t in toks[1:]] != ["site"]:
-                    raise src.err(lineno, f"expected 'End Site', got {' '.join(toks)[:60]!r}")
-                what = "End Site"
-            else:
-                if len(toks) < 2:
-                    raise src.err(lineno, f"{toks[0]} without a name")
-                what = f"{toks[0]} {' '.join(toks[1:])!r}"
-            brace = src.next()
-            if brace is None or brace[1] != ["{"]:
-                got = f"got {' '.join(brace[1])[:40]!r}" if brace else "the file ends"
-                raise src.err(
-                    brace[0] if brace else lineno, f"expected '{{' to open {what} (line {lineno}); {got}"
-                )
-            if key == "END":
-                stack.append((-1 - stack[-1][0], lineno))
-                end_offset = None
-                continue
-            if len(names) >= MAX_JOINTS:
-                raise src.err(lineno, f"more than {MAX_JOINTS} joints (the limit of this reader)")
-            names.append(" ".join(toks[1:]))
-            parents.append(stack[-1][0] if stack else -1)
-            offsets.append(None)
-            channels.append(None)
-            lines.append(lineno)
-            stack.append((len(names) - 1, lineno))
+            _open_block(src, tree, lineno, toks, in_end)
         elif key == "{":
             raise src.err(lineno, "'{' without a ROOT, JOINT or End Site before it")
         elif key == "}":
-            if len(toks) != 1:
-                raise src.err(lineno, f"unexpected {' '.join(toks[1:])[:40]!r} after '}}'")
-            if not stack:
-                raise src.err(lineno, "'}' without an open '{'")
-            top, opened = stack.pop()
-            if top < 0:
-                if end_offset is None:
-                    raise src.err(lineno, f"the End Site opened at line {opened} has no OFFSET")
-                end_sites[-1 - top] = np.array(end_offset)
-            elif offsets[top] is None:
-                raise src.err(lineno, f"joint {names[top]!r} (line {opened}) has no OFFSET")
-            if not stack:
+            _close_block(src, tree, lineno, toks)
+            if not tree.stack:
                 break  # the root's block is closed
         elif key == "OFFSET":
-            if not stack:
-                raise src.err(lineno, "OFFSET outside a joint")
-            if len(toks) != 4:
-                raise src.err(lineno, f"OFFSET: expected 3 values, got {len(toks) - 1}")
-            vals = [_float(src, lineno, t, f"OFFSET value {k + 1}") for k, t in enumerate(toks[1:])]
-            if in_end:
-                if end_offset is not None:
-                    raise src.err(lineno, "a second OFFSET in this End Site")
-                end_offset = vals
-            else:
-                if offsets[stack[-1][0]] is not None:
-                    raise src.err(lineno, f"a second OFFSET for joint {names[stack[-1][0]]!r}")
-                offsets[stack[-1][0]] = vals
+            _offset(src, tree, lineno, toks, in_end)
         elif key == "CHANNELS":
-            if not stack or in_end:
-                raise src.err(lineno, "CHANNELS outside a joint")
-            j = stack[-1][0]
-            if channels[j] is not None:
-                raise src.err(lineno, f"a second CHANNELS line for joint {names[j]!r}")
-            try:
-                n = parse_ascii_int(toks[1]) if len(toks) > 1 else -1
-            except ValueError:
-                n = -1
-            if n < 0:
-                raise src.err(lineno, "CHANNELS: expected a channel count")
-            ch = tuple(toks[2:])
-            if len(ch) != n:
-                raise src.err(lineno, f"CHANNELS: count says {n}, {len(ch)} names follow")
-            seen = set()
-            for c in ch:
-                lc = c.lower()
-                if lc not in _ROT_AXES and lc not in _POS_AXES:
-                    raise src.err(
-                        lineno, f"CHANNELS: unknown channel {c!r} (expected X/Y/Z position/rotation)"
-                    )
-                if lc in seen:
-                    raise src.err(lineno, f"CHANNELS: {c!r} twice")
-                seen.add(lc)
-            channels[j] = ch
+            _channels(src, tree, lineno, toks, in_end)
         else:
             raise src.err(lineno, f"unexpected {toks[0][:40]!r} in the hierarchy")
     return BvhSkeleton(
-        names, parents, np.asarray(offsets, dtype=np.float64).reshape(-1, 3), [c or () for c in channels],
-        end_sites, lines=lines,
+        tree.names, tree.parents, np.asarray(tree.offsets, dtype=np.float64).reshape(-1, 3),
+        [c or () for c in tree.channels], tree.end_sites, lines=tree.lines,
     )  # fmt: skip
 
 

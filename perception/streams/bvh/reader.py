@@ -164,6 +164,166 @@ def _left_right(
     return order(*body.arms), order(*body.legs)
 
 
+def _check_sensor(sensor_distance: float, sensor_height: float) -> None:
+    """Refuse a virtual sensor placed out of range."""
+    if not (math.isfinite(sensor_distance) and 0.5 <= sensor_distance <= 10.0):
+        raise PerceptionError(f"sensor_distance must be in [0.5, 10] m, got {sensor_distance!r}")
+    if not (math.isfinite(sensor_height) and 0.0 <= sensor_height <= 3.0):
+        raise PerceptionError(f"sensor_height must be in [0, 3] m, got {sensor_height!r}")
+
+
+def _rest_lengths(bvh: BvhSkeleton, body: Humanoid) -> tuple[float, float]:
+    """(hips-to-head plus first leg path, mean leg length) of the rest pose, in file units."""
+    leg0 = body.legs[0]
+    raw_len = _path_length(bvh, _up_chain(bvh, body.head, body.pelvis)) + _path_length(
+        bvh, _up_chain(bvh, leg0.lower, leg0.upper)
+    )
+    raw_leg = 0.5 * sum(_path_length(bvh, _up_chain(bvh, g.lower, g.upper)) for g in body.legs)
+    return raw_len, raw_leg
+
+
+def _used_joints(body: Humanoid) -> list[int]:
+    """The file joints that the Kinect skeleton is built from (and nothing else), sorted."""
+    want = {body.pelvis, body.neck, body.head, *body.spine}
+    for limb in (*body.arms, *body.legs):
+        want |= {limb.upper, limb.middle, limb.lower}
+        if limb.end is not None:
+            want.add(limb.end)
+    want |= {j for j in (*body.middle, *body.thumb) if j is not None}
+    return sorted(want)
+
+
+def _toes(
+    bvh: BvhSkeleton,
+    body: Humanoid,
+    pos: dict[int, np.ndarray],
+    ankle_rot: dict[int, np.ndarray],
+    scale: float,
+    body_scale: float,
+) -> dict[int, np.ndarray]:
+    """Toe position per ankle: the toe joint, else the End Site, else along the ankle's z axis."""
+    toe: dict[int, np.ndarray] = {}
+    for leg in body.legs:
+        if leg.end is not None:
+            toe[leg.lower] = pos[leg.end]
+        elif leg.lower in bvh.end_sites:
+            tip = bvh.end_sites[leg.lower] * scale
+            toe[leg.lower] = pos[leg.lower] + np.einsum("fij,j->fi", ankle_rot[leg.lower], tip)
+        else:  # the ankle's own z axis, which BVH rigs point forward
+            toe[leg.lower] = pos[leg.lower] + 0.12 * body_scale * ankle_rot[leg.lower][:, :, 2]
+    return toe
+
+
+def _spine_mid(spine: np.ndarray) -> np.ndarray:
+    """SpineMid: halfway along the spine chain ``(F, S, 3)`` by length, per frame."""
+    if spine.shape[1] == 1:
+        return spine[:, 0]
+    n_f = spine.shape[0]
+    seg = np.linalg.norm(np.diff(spine, axis=1), axis=-1)  # (F, S - 1)
+    cum = np.concatenate([np.zeros((n_f, 1)), np.cumsum(seg, axis=1)], axis=1)
+    half = cum[:, -1:] / 2.0
+    s_i = np.clip((cum < half).sum(axis=1) - 1, 0, spine.shape[1] - 2)
+    rows = np.arange(n_f)
+    lo, hi = spine[rows, s_i], spine[rows, s_i + 1]
+    w = ((half[:, 0] - cum[rows, s_i]) / np.maximum(seg[rows, s_i], 1e-12))[:, None]
+    return lo + w * (hi - lo)
+
+
+def _hand_joints(
+    out: np.ndarray,
+    k: dict[str, int],
+    side: str,
+    arm: Limb,
+    fingers: tuple[int | None, int | None],
+    pos: dict[int, np.ndarray],
+    body_scale: float,
+) -> None:
+    """Fill Hand, HandTip and Thumb of one side: from the finger joints, else along the forearm."""
+    wrist, elbow = pos[arm.lower], pos[arm.middle]
+    fore = wrist - elbow
+    fore /= np.maximum(np.linalg.norm(fore, axis=-1, keepdims=True), 1e-12)
+    mid_j, thumb_j = fingers
+    if mid_j is not None:
+        mid = pos[mid_j]
+        out[:, k[f"Hand{side}"]] = 0.5 * (wrist + mid)
+        out[:, k[f"HandTip{side}"]] = mid + (mid - wrist)
+    else:
+        out[:, k[f"Hand{side}"]] = wrist + 0.08 * body_scale * fore
+        out[:, k[f"HandTip{side}"]] = wrist + 0.16 * body_scale * fore
+    if thumb_j is not None:
+        out[:, k[f"Thumb{side}"]] = pos[thumb_j]
+    else:
+        # Off the palm toward the body's front: the hand's own x axis is scheme-dependent, so use the
+        # forearm and the world up.
+        side_v = np.cross(fore, np.array([0.0, 1.0, 0.0]))
+        side_v /= np.maximum(np.linalg.norm(side_v, axis=-1, keepdims=True), 1e-12)
+        out[:, k[f"Thumb{side}"]] = out[:, k[f"Hand{side}"]] + 0.05 * body_scale * side_v
+
+
+def _kinect_joints(
+    body: Humanoid,
+    pos: dict[int, np.ndarray],
+    toe: dict[int, np.ndarray],
+    arms: tuple[Limb, Limb],
+    legs: tuple[Limb, Limb],
+    body_scale: float,
+) -> np.ndarray:
+    """The 25 Kinect joints (F, 25, 3) in the y-up world: file joints where they match, the rest derived."""
+    n_f = pos[body.pelvis].shape[0]
+    fingers = {
+        id(limb): (mid, th) for limb, mid, th in zip(body.arms, body.middle, body.thumb, strict=True)
+    }  # fmt: skip
+    k = {n: i for i, n in enumerate(KINECT_JOINTS)}
+    out = np.zeros((n_f, len(KINECT_JOINTS), 3))
+    sides = (("Left", arms[0], legs[0]), ("Right", arms[1], legs[1]))
+    for side, arm, leg in sides:
+        out[:, k[f"Shoulder{side}"]] = pos[arm.upper]
+        out[:, k[f"Elbow{side}"]] = pos[arm.middle]
+        out[:, k[f"Wrist{side}"]] = pos[arm.lower]
+        out[:, k[f"Hip{side}"]] = pos[leg.upper]
+        out[:, k[f"Knee{side}"]] = pos[leg.middle]
+        out[:, k[f"Ankle{side}"]] = pos[leg.lower]
+    out[:, k["SpineBase"]] = pos[body.pelvis]
+    # SpineMid halfway along the spine chain (by length), SpineShoulder at the neck base.
+    out[:, k["SpineMid"]] = _spine_mid(np.stack([pos[j] for j in body.spine], axis=1))
+    neck, head = pos[body.neck], pos[body.head]
+    out[:, k["SpineShoulder"]] = neck
+    out[:, k["Neck"]] = 0.5 * (neck + head)
+    up = head - neck
+    up /= np.maximum(np.linalg.norm(up, axis=-1, keepdims=True), 1e-12)
+    out[:, k["Head"]] = head + 0.09 * body_scale * up
+    for side, arm, leg in sides:
+        _hand_joints(out, k, side, arm, fingers[id(arm)], pos, body_scale)
+        out[:, k[f"Foot{side}"]] = pos[leg.end] if leg.end is not None else toe[leg.lower]
+    return out
+
+
+def _sensor_view(
+    where: str,
+    out: np.ndarray,
+    hips: tuple[np.ndarray, np.ndarray],
+    pelvis: np.ndarray,
+    sensor_distance: float,
+    sensor_height: float,
+) -> np.ndarray:
+    """The joints ``out`` in the camera frame of a sensor in front of the actor (facing from the hips)."""
+    k = {n: i for i, n in enumerate(KINECT_JOINTS)}
+    left = hips[0] - hips[1]
+    left[:, 1] = 0.0
+    world_up = np.array([0.0, 1.0, 0.0])
+    fwd = np.cross(left, world_up).mean(axis=0)
+    if np.linalg.norm(fwd) < 1e-9:
+        raise MalformedInputError(f"{where}: cannot tell which way the actor faces (hips collapsed)")
+    fwd /= np.linalg.norm(fwd)
+    z_cam = -fwd  # from the sensor toward the actor
+    x_cam = np.cross(world_up, z_cam)  # the person's right
+    rot = np.stack([x_cam, world_up, z_cam])  # rows: camera axes in the world
+    floor = float(min(out[:, k[j], 1].min() for j in ("FootLeft", "FootRight", "AnkleLeft", "AnkleRight")))
+    centre = pelvis.mean(axis=0)
+    cam = np.array([centre[0], floor + sensor_height, centre[2]]) + fwd * sensor_distance
+    return (out - cam) @ rot.T
+
+
 def read_bvh_arrays(
     path: str | Path,
     *,
@@ -192,31 +352,18 @@ def read_bvh_arrays(
         PerceptionError: Bad ``units``, ``height`` or sensor placement.
     """
     path = Path(path)
-    if not (math.isfinite(sensor_distance) and 0.5 <= sensor_distance <= 10.0):
-        raise PerceptionError(f"sensor_distance must be in [0.5, 10] m, got {sensor_distance!r}")
-    if not (math.isfinite(sensor_height) and 0.0 <= sensor_height <= 3.0):
-        raise PerceptionError(f"sensor_height must be in [0, 3] m, got {sensor_height!r}")
+    _check_sensor(sensor_distance, sensor_height)
     found: list[Humanoid] = []
     bvh = read_bvh(path, on_hierarchy=lambda b: found.append(find_humanoid(b, path)))  # before any frame
     body = found[0]
     if bvh.motion.shape[0] == 0:
         raise MalformedInputError(f"{path}:{bvh.motion_line}: no frames")
     # Scale from the rest pose (names decided below do not change these lengths).
-    leg0 = body.legs[0]
-    raw_len = _path_length(bvh, _up_chain(bvh, body.head, body.pelvis)) + _path_length(
-        bvh, _up_chain(bvh, leg0.lower, leg0.upper)
-    )
-    raw_leg = 0.5 * sum(_path_length(bvh, _up_chain(bvh, g.lower, g.upper)) for g in body.legs)
+    raw_len, raw_leg = _rest_lengths(bvh, body)
     where = f"{path}:{bvh.lines[0]}"  # the ROOT line, for errors about the whole skeleton
     scale = _scale(where, raw_len, raw_leg, units, height)
     # Positions of the joints the Kinect skeleton uses (and nothing else).
-    want = {body.pelvis, body.neck, body.head, *body.spine}
-    for limb in (*body.arms, *body.legs):
-        want |= {limb.upper, limb.middle, limb.lower}
-        if limb.end is not None:
-            want.add(limb.end)
-    want |= {j for j in (*body.middle, *body.thumb) if j is not None}
-    joints = sorted(want)
+    joints = _used_joints(body)
     ankles = [leg.lower for leg in body.legs]
     pos_a, rot_a = joint_positions(bvh, joints, ankles)
     n_f = bvh.motion.shape[0]
@@ -231,83 +378,11 @@ def read_bvh_arrays(
     pos = {j: pos_a[:, i] for i, j in enumerate(joints)}
     ankle_rot = {j: rot_a[:, i] for i, j in enumerate(ankles)}
     body_scale = (raw_leg * scale) / NOMINAL_LEG
-    toe: dict[int, np.ndarray] = {}
-    for leg in body.legs:
-        if leg.end is not None:
-            toe[leg.lower] = pos[leg.end]
-        elif leg.lower in bvh.end_sites:
-            tip = bvh.end_sites[leg.lower] * scale
-            toe[leg.lower] = pos[leg.lower] + np.einsum("fij,j->fi", ankle_rot[leg.lower], tip)
-        else:  # the ankle's own z axis, which BVH rigs point forward
-            toe[leg.lower] = pos[leg.lower] + 0.12 * body_scale * ankle_rot[leg.lower][:, :, 2]
-    (arm_l, arm_r), (leg_l, leg_r) = _left_right(where, body, pos, toe)
-    fingers = {
-        id(limb): (mid, th) for limb, mid, th in zip(body.arms, body.middle, body.thumb, strict=True)
-    }  # fmt: skip
-    k = {n: i for i, n in enumerate(KINECT_JOINTS)}
-    out = np.zeros((n_f, len(KINECT_JOINTS), 3))
-    for side, arm, leg in (("Left", arm_l, leg_l), ("Right", arm_r, leg_r)):
-        out[:, k[f"Shoulder{side}"]] = pos[arm.upper]
-        out[:, k[f"Elbow{side}"]] = pos[arm.middle]
-        out[:, k[f"Wrist{side}"]] = pos[arm.lower]
-        out[:, k[f"Hip{side}"]] = pos[leg.upper]
-        out[:, k[f"Knee{side}"]] = pos[leg.middle]
-        out[:, k[f"Ankle{side}"]] = pos[leg.lower]
-    out[:, k["SpineBase"]] = pos[body.pelvis]
-    # SpineMid halfway along the spine chain (by length), SpineShoulder at the neck base.
-    spine = np.stack([pos[j] for j in body.spine], axis=1)  # (F, S, 3)
-    if spine.shape[1] == 1:
-        out[:, k["SpineMid"]] = spine[:, 0]
-    else:
-        seg = np.linalg.norm(np.diff(spine, axis=1), axis=-1)  # (F, S - 1)
-        cum = np.concatenate([np.zeros((n_f, 1)), np.cumsum(seg, axis=1)], axis=1)
-        half = cum[:, -1:] / 2.0
-        s_i = np.clip((cum < half).sum(axis=1) - 1, 0, spine.shape[1] - 2)
-        rows = np.arange(n_f)
-        lo, hi = spine[rows, s_i], spine[rows, s_i + 1]
-        w = ((half[:, 0] - cum[rows, s_i]) / np.maximum(seg[rows, s_i], 1e-12))[:, None]
-        out[:, k["SpineMid"]] = lo + w * (hi - lo)
-    neck, head = pos[body.neck], pos[body.head]
-    out[:, k["SpineShoulder"]] = neck
-    out[:, k["Neck"]] = 0.5 * (neck + head)
-    up = head - neck
-    up /= np.maximum(np.linalg.norm(up, axis=-1, keepdims=True), 1e-12)
-    out[:, k["Head"]] = head + 0.09 * body_scale * up
-    for side, arm, leg in (("Left", arm_l, leg_l), ("Right", arm_r, leg_r)):
-        wrist, elbow = pos[arm.lower], pos[arm.middle]
-        fore = wrist - elbow
-        fore /= np.maximum(np.linalg.norm(fore, axis=-1, keepdims=True), 1e-12)
-        mid_j, thumb_j = fingers[id(arm)]
-        if mid_j is not None:
-            mid = pos[mid_j]
-            out[:, k[f"Hand{side}"]] = 0.5 * (wrist + mid)
-            out[:, k[f"HandTip{side}"]] = mid + (mid - wrist)
-        else:
-            out[:, k[f"Hand{side}"]] = wrist + 0.08 * body_scale * fore
-            out[:, k[f"HandTip{side}"]] = wrist + 0.16 * body_scale * fore
-        if thumb_j is not None:
-            out[:, k[f"Thumb{side}"]] = pos[thumb_j]
-        else:
-            # Off the palm toward the body's front: the hand's own x axis is scheme-dependent, so use the
-            # forearm and the world up.
-            side_v = np.cross(fore, np.array([0.0, 1.0, 0.0]))
-            side_v /= np.maximum(np.linalg.norm(side_v, axis=-1, keepdims=True), 1e-12)
-            out[:, k[f"Thumb{side}"]] = out[:, k[f"Hand{side}"]] + 0.05 * body_scale * side_v
-        out[:, k[f"Foot{side}"]] = pos[leg.end] if leg.end is not None else toe[leg.lower]
+    toe = _toes(bvh, body, pos, ankle_rot, scale, body_scale)
+    arms, legs = _left_right(where, body, pos, toe)
+    out = _kinect_joints(body, pos, toe, arms, legs, body_scale)
     # Virtual sensor in front of the actor.
-    left = pos[leg_l.upper] - pos[leg_r.upper]
-    left[:, 1] = 0.0
-    world_up = np.array([0.0, 1.0, 0.0])
-    fwd = np.cross(left, world_up).mean(axis=0)
-    if np.linalg.norm(fwd) < 1e-9:
-        raise MalformedInputError(f"{where}: cannot tell which way the actor faces (hips collapsed)")
-    fwd /= np.linalg.norm(fwd)
-    z_cam = -fwd  # from the sensor toward the actor
-    x_cam = np.cross(world_up, z_cam)  # the person's right
-    rot = np.stack([x_cam, world_up, z_cam])  # rows: camera axes in the world
-    floor = float(min(out[:, k[j], 1].min() for j in ("FootLeft", "FootRight", "AnkleLeft", "AnkleRight")))
-    centre = pos[body.pelvis].mean(axis=0)
-    cam = np.array([centre[0], floor + sensor_height, centre[2]]) + fwd * sensor_distance
-    xyz = (out - cam) @ rot.T
+    hips = (pos[legs[0].upper], pos[legs[1].upper])
+    xyz = _sensor_view(where, out, hips, pos[body.pelvis], sensor_distance, sensor_height)
     t = np.arange(n_f) * bvh.frame_time
     return t, xyz, np.ones((n_f, len(KINECT_JOINTS)), dtype=bool)
