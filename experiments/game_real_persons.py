@@ -199,10 +199,10 @@ def plot(doc: dict[str, Any], path: Path) -> None:
         ci = np.array([r[f"{key}_ci95"] for r in res])
         err = np.clip([v - ci[:, 0], ci[:, 1] - v], 0.0, None)  # Wilson bounds at 0 / 1 round to either side
         ax[0].bar(x + (j - 0.5) * 0.38, v, 0.38, yerr=err, capsize=3, label=name)
-    ax[0].axhline(0.5, color="grey", ls=":", lw=1)
-    ax[0].set(ylim=(0, 1.05), ylabel="share of games", title="outcome (95 % Wilson CI)")
+    ax[0].axhline(0.5, color="grey", ls=":", lw=1, label="chance (a guess)")
+    ax[0].set(ylim=(0, 1.22), ylabel="share of games", title="outcome (95 % Wilson CI)")
     ax[0].set_xticks(x, [LABELS[c] for c in cells], fontsize=7)
-    ax[0].legend(fontsize=8, loc="upper right")
+    ax[0].legend(fontsize=8, loc="upper center", ncol=3)
     m = np.array([r["decision_time"]["mean_s"] or np.nan for r in res])
     ci = np.array([r["decision_time"]["mean_ci95_s"] or [np.nan, np.nan] for r in res])
     med = np.array([r["decision_time"]["median_s"] or np.nan for r in res])
