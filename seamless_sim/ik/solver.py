@@ -109,6 +109,86 @@ def _restart_pool(n: int = 16, seed: int = 20261213) -> np.ndarray:
     return np.concatenate([np.zeros((1, 6)), lim[:, 0] + u * (lim[:, 1] - lim[:, 0])])
 
 
+def _check_options(arm: str, pos_tol, rot_tol, orientation: str, max_starts) -> None:
+    """Refuse an unknown arm or orientation mode, and tolerances or a start budget that are not positive."""
+    if arm not in robot.ARMS:
+        raise NotFoundError("arm", arm, robot.ARMS)
+    if orientation not in ORIENTATIONS:
+        raise NotFoundError("orientation mode", orientation, ORIENTATIONS)
+    if isinstance(max_starts, bool) or not isinstance(max_starts, int | np.integer):
+        raise InvalidInputError(f"max_starts must be an integer >= 1, got {max_starts!r}")
+    for name, tol in (("pos_tol", pos_tol), ("rot_tol", rot_tol)):
+        if isinstance(tol, bool) or not isinstance(tol, int | float | np.integer | np.floating):
+            raise InvalidInputError(f"{name} must be a number > 0, got {tol!r}")
+    if not (pos_tol > 0 and rot_tol > 0 and max_starts >= 1):
+        raise InvalidInputError(
+            f"need pos_tol > 0, rot_tol > 0, max_starts >= 1; got {pos_tol}, {rot_tol}, {max_starts}"
+        )
+
+
+def _batch(pos, rot, q_seed):
+    """``(batch, P, R, S)``: the broadcast batch shape and the inputs flattened to it.
+
+    ``P`` is ``(n, 3)``, ``R`` ``(n, 3, 3)`` and ``S`` ``(n, 6)`` (``R`` and ``S`` None when not given), after
+    their trailing shapes are checked.
+    """
+    pos = _numeric(pos, "pos")
+    if pos.ndim < 1 or pos.shape[-1] != 3:
+        raise InvalidInputError(f"pos must have shape (..., 3), got {pos.shape}")
+    shapes = [pos.shape[:-1]]
+    if rot is not None:
+        rot = _numeric(rot, "rot")
+        if rot.ndim < 2 or rot.shape[-2:] != (3, 3):
+            raise InvalidInputError(f"rot must have shape (..., 3, 3) or be None, got {rot.shape}")
+        shapes.append(rot.shape[:-2])
+    if q_seed is not None:
+        q_seed = _numeric(q_seed, "q_seed")
+        if q_seed.ndim < 1 or q_seed.shape[-1] != 6:
+            raise InvalidInputError(f"q_seed must have shape (..., 6) or be None, got {q_seed.shape}")
+        shapes.append(q_seed.shape[:-1])
+    try:
+        batch = np.broadcast_shapes(*shapes)
+    except ValueError:
+        raise InvalidInputError(
+            f"batch shapes do not broadcast: pos {pos.shape}, rot {None if rot is None else rot.shape}, "
+            f"q_seed {None if q_seed is None else q_seed.shape}"
+        ) from None
+    n = math.prod(batch)
+    P = np.broadcast_to(pos, batch + (3,)).reshape(n, 3)
+    R = None if rot is None else np.broadcast_to(rot, batch + (3, 3)).reshape(n, 3, 3)
+    S = None if q_seed is None else np.broadcast_to(q_seed, batch + (6,)).reshape(n, 6)
+    return batch, P, R, S
+
+
+def _valid_targets(P: np.ndarray, R: np.ndarray | None) -> np.ndarray:
+    """(n,) bool: the position is finite and the orientation (if any) a finite proper rotation matrix."""
+    valid = np.isfinite(P).all(axis=1)
+    if R is not None:
+        finite = np.isfinite(R).all(axis=(1, 2))
+        Rf = np.where(finite[:, None, None], R, np.eye(3))
+        with np.errstate(over="ignore", invalid="ignore"):  # huge finite entries overflow: not rotations
+            ortho = np.abs(np.swapaxes(Rf, -1, -2) @ Rf - np.eye(3)).max(axis=(1, 2))
+        valid &= finite & (ortho < _ROT_ORTHO_TOL)
+        valid &= np.linalg.det(np.where(valid[:, None, None], Rf, np.eye(3))) > 0
+    return valid
+
+
+def _residuals(arm: str, q_arm: np.ndarray, P, R, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(pos_err, rot_err) of ``q_arm`` on the requested arm's own FK against the caller's targets.
+
+    Only the rows ``idx`` (the valid targets) are measured; the others are infinite (``rot_err`` is 0
+    everywhere when no orientation was given).
+    """
+    T = kinematics.fk(arm, q_arm)
+    pos_err = np.full(len(q_arm), np.inf)
+    rot_err = np.zeros(len(q_arm))
+    pos_err[idx] = safe_norm(T[idx, :3, 3] - P[idx])
+    if R is not None:
+        rot_err[:] = np.inf
+        rot_err[idx] = kinematics.rotation_error(T[idx, :3, :3], R[idx])
+    return pos_err, rot_err
+
+
 class Solver:
     """IK solver for both arms around one left-arm network (the right arm is solved through the mirror).
 
@@ -143,68 +223,17 @@ class Solver:
         max_starts: int = 24,
     ) -> IKResult:
         """Joint angles that put the hand of ``arm`` at the targets; see ``seamless_sim.ik.solve``."""
-        if arm not in robot.ARMS:
-            raise NotFoundError("arm", arm, robot.ARMS)
-        if orientation not in ORIENTATIONS:
-            raise NotFoundError("orientation mode", orientation, ORIENTATIONS)
-        if isinstance(max_starts, bool) or not isinstance(max_starts, int | np.integer):
-            raise InvalidInputError(f"max_starts must be an integer >= 1, got {max_starts!r}")
-        for name, tol in (("pos_tol", pos_tol), ("rot_tol", rot_tol)):
-            if isinstance(tol, bool) or not isinstance(tol, int | float | np.integer | np.floating):
-                raise InvalidInputError(f"{name} must be a number > 0, got {tol!r}")
-        if not (pos_tol > 0 and rot_tol > 0 and max_starts >= 1):
-            raise InvalidInputError(
-                f"need pos_tol > 0, rot_tol > 0, max_starts >= 1; got {pos_tol}, {rot_tol}, {max_starts}"
-            )
-        pos = _numeric(pos, "pos")
-        if pos.ndim < 1 or pos.shape[-1] != 3:
-            raise InvalidInputError(f"pos must have shape (..., 3), got {pos.shape}")
-        shapes = [pos.shape[:-1]]
-        if rot is not None:
-            rot = _numeric(rot, "rot")
-            if rot.ndim < 2 or rot.shape[-2:] != (3, 3):
-                raise InvalidInputError(f"rot must have shape (..., 3, 3) or be None, got {rot.shape}")
-            shapes.append(rot.shape[:-2])
-        if q_seed is not None:
-            q_seed = _numeric(q_seed, "q_seed")
-            if q_seed.ndim < 1 or q_seed.shape[-1] != 6:
-                raise InvalidInputError(f"q_seed must have shape (..., 6) or be None, got {q_seed.shape}")
-            shapes.append(q_seed.shape[:-1])
-        try:
-            batch = np.broadcast_shapes(*shapes)
-        except ValueError:
-            raise InvalidInputError(
-                f"batch shapes do not broadcast: pos {pos.shape}, rot {None if rot is None else rot.shape}, "
-                f"q_seed {None if q_seed is None else q_seed.shape}"
-            ) from None
-        n = math.prod(batch)
-        P = np.broadcast_to(pos, batch + (3,)).reshape(n, 3)
-        R = None if rot is None else np.broadcast_to(rot, batch + (3, 3)).reshape(n, 3, 3)
-        S = None if q_seed is None else np.broadcast_to(q_seed, batch + (6,)).reshape(n, 6)
-
-        valid = np.isfinite(P).all(axis=1)
-        if R is not None:
-            finite = np.isfinite(R).all(axis=(1, 2))
-            Rf = np.where(finite[:, None, None], R, np.eye(3))
-            with np.errstate(over="ignore", invalid="ignore"):  # huge finite entries overflow: not rotations
-                ortho = np.abs(np.swapaxes(Rf, -1, -2) @ Rf - np.eye(3)).max(axis=(1, 2))
-            valid &= finite & (ortho < _ROT_ORTHO_TOL)
-            valid &= np.linalg.det(np.where(valid[:, None, None], Rf, np.eye(3))) > 0
+        _check_options(arm, pos_tol, rot_tol, orientation, max_starts)
+        batch, P, R, S = _batch(pos, rot, q_seed)
+        n = len(P)
+        valid = _valid_targets(P, R)
         n_bad = int(n - valid.sum())
         if n_bad:
             log.debug("ik.solve: %d of %d targets not finite or not rotations: flagged", n_bad, n)
 
         # Work on the left arm: mirror right-arm targets and seeds.
         mirror = arm == "right"
-        PL = P @ kinematics.MIRROR.T if mirror else P
-        RL = None if R is None else (kinematics.MIRROR @ R @ kinematics.HAND_MIRROR if mirror else R)
-        SL = None
-        if S is not None:
-            SL = S * robot.MIRROR_SIGN if mirror else S
-            good_seed = np.isfinite(SL).all(axis=1)
-            clipped = np.clip(np.where(good_seed[:, None], SL, 0.0), *self.limits.T)
-            SL = np.where(good_seed[:, None], clipped, np.nan)
-            # NaN rows mean "no seed" from here on.
+        PL, RL, SL = self._to_left(mirror, P, R, S)
 
         q = np.zeros((n, 6))
         if SL is not None:
@@ -214,20 +243,18 @@ class Solver:
         if len(idx):
             mode = "position" if RL is None else ("full" if orientation == "required" else "preferred")
             q[idx], n_starts[idx] = self._solve_left(
-                PL[idx], None if RL is None else RL[idx], None if SL is None else SL[idx], mode,
-                pos_tol, rot_tol, max_starts,
+                PL[idx],
+                None if RL is None else RL[idx],
+                None if SL is None else SL[idx],
+                mode,
+                pos_tol,
+                rot_tol,
+                max_starts,
             )
 
         q_arm = q * robot.MIRROR_SIGN if mirror else q
         q_arm = q_arm + 0.0  # -0.0 -> 0.0
-        # Residuals measured on the requested arm's own FK, against the caller's targets.
-        T = kinematics.fk(arm, q_arm)
-        pos_err = np.full(n, np.inf)
-        rot_err = np.zeros(n)
-        pos_err[idx] = safe_norm(T[idx, :3, 3] - P[idx])
-        if R is not None:
-            rot_err[:] = np.inf
-            rot_err[idx] = kinematics.rotation_error(T[idx, :3, :3], R[idx])
+        pos_err, rot_err = _residuals(arm, q_arm, P, R, idx)
         reached = valid & (pos_err <= pos_tol)
         if R is not None and orientation == "required":
             reached &= rot_err <= rot_tol
@@ -239,6 +266,22 @@ class Solver:
             valid.reshape(batch),
             n_starts.reshape(batch),
         )
+
+    def _to_left(self, mirror: bool, P, R, S):
+        """Targets ``(n, 3)``, ``(n, 3, 3)`` and seeds ``(n, 6)`` as the left arm's (mirrored for the right).
+
+        Seeds are clipped to the limits; a seed row with a non-finite entry becomes NaN ("no seed").
+        """
+        PL = P @ kinematics.MIRROR.T if mirror else P
+        RL = None if R is None else (kinematics.MIRROR @ R @ kinematics.HAND_MIRROR if mirror else R)
+        SL = None
+        if S is not None:
+            SL = S * robot.MIRROR_SIGN if mirror else S
+            good_seed = np.isfinite(SL).all(axis=1)
+            clipped = np.clip(np.where(good_seed[:, None], SL, 0.0), *self.limits.T)
+            SL = np.where(good_seed[:, None], clipped, np.nan)
+            # NaN rows mean "no seed" from here on.
+        return PL, RL, SL
 
     def _solve_left(self, pos, rot, seed, mode, pos_tol, rot_tol, max_starts):
         """Left-arm core on valid targets: starts in the order seed, network hypotheses, fixed pool."""
@@ -362,6 +405,12 @@ def solve(
         NotFoundError: Unknown arm or orientation mode.
     """
     return default_solver(weights).solve(
-        arm, pos, rot, q_seed,
-        pos_tol=pos_tol, rot_tol=rot_tol, orientation=orientation, max_starts=max_starts,
+        arm,
+        pos,
+        rot,
+        q_seed,
+        pos_tol=pos_tol,
+        rot_tol=rot_tol,
+        orientation=orientation,
+        max_starts=max_starts,
     )
