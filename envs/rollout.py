@@ -86,73 +86,11 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
     bar = tqdm(total=len(specs), desc="episodes", unit="ep", disable=not progress)
     results: list[EpisodeResult | None] = [None] * len(specs)
     if mode == "serial":
-        env = make_env(specs[0])
-        try:
-            for i, s in enumerate(specs):
-                results[i] = run_episode(s, env=env)
-                if on_result is not None:
-                    on_result(i, results[i])
-                bar.update(1)
-        finally:
-            env.close()
-            bar.close()
-        return results  # type: ignore[return-value]
-    spec0 = specs[0]
-    if mode == "native":
-        n_env = min(len(specs), workers if workers > 0 else _NATIVE_GAMES * processes)
-        venv = gym.make_vec(spec0.env_id, num_envs=n_env, vectorization_mode="vector_entry_point",
-                            autoreset_mode=AutoresetMode.DISABLED, n_workers=min(processes, n_env),
-                            **spec0.env_kwargs)  # fmt: skip
-    else:
-        n_env = min(len(specs), workers if workers > 0 else (os.cpu_count() or 1))
-        vec_cls = gym.vector.AsyncVectorEnv if mode == "async" else gym.vector.SyncVectorEnv
-        make = functools.partial(_make_worker_env, spec0) if mode == "async" else functools.partial(make_env, spec0)
-        venv = vec_cls([make for _ in range(n_env)], autoreset_mode=AutoresetMode.DISABLED)
+        return _run_serial(specs, results, on_result, bar)
+    venv, n_env = _vector_env(specs, mode, workers, processes)
     interrupted = False
     try:
-        slot = list(range(n_env))  # spec index per sub-env, -1 idle
-        next_spec = n_env
-        seeds = [specs[i].seed for i in slot]
-        obs, infos = venv.reset(seed=seeds)
-        space = venv.single_action_space
-        idle = np.zeros(space.shape, space.dtype) if space.shape else 0  # what an idle sub-env is stepped with
-        policies = [make_policy(specs[i].policy, seed=specs[i].seed, action_space=space, **specs[i].policy_kwargs)
-                    for i in slot]  # fmt: skip
-        totals = np.zeros(n_env)
-        steps = np.zeros(n_env, dtype=int)
-        while any(s >= 0 for s in slot):
-            actions = np.array([
-                policies[k](_index(obs, k), public_info(_index(infos, k))) if slot[k] >= 0 else idle for k in range(n_env)
-            ])  # fmt: skip
-            obs, rewards, term, trunc, infos = venv.step(actions)
-            totals += rewards
-            steps += 1
-            done = np.asarray(term) | np.asarray(trunc)
-            if not done.any():
-                continue
-            reset_mask = np.zeros(n_env, dtype=bool)
-            new_seeds: list[int | None] = [None] * n_env
-            for k in np.flatnonzero(done):
-                i = slot[k]
-                if i >= 0:
-                    info_k = _index(infos, k)
-                    traits = GamePersonTraits(**info_k["traits"])  # traits travel in info
-                    results[i] = episode_result(specs[i], traits, info_k, float(totals[k]), int(steps[k]),
-                                         bool(trunc[k]) and not bool(term[k]), float(_index(obs, k)["time"][0]))  # fmt: skip
-                    if on_result is not None:
-                        on_result(i, results[i])
-                    bar.update(1)
-                totals[k], steps[k] = 0.0, 0
-                reset_mask[k] = True
-                if next_spec < len(specs):
-                    slot[k] = next_spec
-                    new_seeds[k] = specs[next_spec].seed
-                    policies[k] = make_policy(specs[next_spec].policy, seed=specs[next_spec].seed, action_space=space,
-                                              **specs[next_spec].policy_kwargs)  # fmt: skip
-                    next_spec += 1
-                else:
-                    slot[k] = -1  # idle: reset so that it can keep stepping, results ignored
-            obs, infos = _masked_reset(venv, obs, infos, reset_mask, new_seeds)
+        _run_vector(venv, n_env, specs, results, on_result, bar)
     except KeyboardInterrupt:
         interrupted = True
         raise
@@ -167,6 +105,89 @@ def run_episodes(specs: Sequence[EpisodeSpec], *, workers: int = 0, mode: str = 
         else:
             venv.close()
     return results  # type: ignore[return-value]
+
+
+def _run_serial(specs: list[EpisodeSpec], results: list[EpisodeResult | None],
+                on_result: Callable[[int, EpisodeResult], None] | None, bar: tqdm) -> list[EpisodeResult]:  # fmt: skip
+    """``mode="serial"``: one env reused by ``run_episode`` for every spec in turn; closes the env and bar."""
+    env = make_env(specs[0])
+    try:
+        for i, s in enumerate(specs):
+            results[i] = run_episode(s, env=env)
+            if on_result is not None:
+                on_result(i, results[i])
+            bar.update(1)
+    finally:
+        env.close()
+        bar.close()
+    return results  # type: ignore[return-value]
+
+
+def _vector_env(specs: list[EpisodeSpec], mode: str, workers: int, processes: int) -> tuple[Any, int]:
+    """The vector env of ``mode`` (native, async or sync) for the specs' env, and its number of sub-envs."""
+    spec0 = specs[0]
+    if mode == "native":
+        n_env = min(len(specs), workers if workers > 0 else _NATIVE_GAMES * processes)
+        venv = gym.make_vec(spec0.env_id, num_envs=n_env, vectorization_mode="vector_entry_point",
+                            autoreset_mode=AutoresetMode.DISABLED, n_workers=min(processes, n_env),
+                            **spec0.env_kwargs)  # fmt: skip
+    else:
+        n_env = min(len(specs), workers if workers > 0 else (os.cpu_count() or 1))
+        vec_cls = gym.vector.AsyncVectorEnv if mode == "async" else gym.vector.SyncVectorEnv
+        make = functools.partial(_make_worker_env, spec0) if mode == "async" else functools.partial(make_env, spec0)
+        venv = vec_cls([make for _ in range(n_env)], autoreset_mode=AutoresetMode.DISABLED)
+    return venv, n_env
+
+
+def _run_vector(venv: Any, n_env: int, specs: list[EpisodeSpec], results: list[EpisodeResult | None],
+                on_result: Callable[[int, EpisodeResult], None] | None, bar: tqdm) -> None:  # fmt: skip
+    """Step every sub-env with its spec's policy; a finished one is reset with the next spec (or idles).
+
+    Fills ``results`` in spec order; the caller closes ``venv`` and ``bar``.
+    """
+    slot = list(range(n_env))  # spec index per sub-env, -1 idle
+    next_spec = n_env
+    seeds = [specs[i].seed for i in slot]
+    obs, infos = venv.reset(seed=seeds)
+    space = venv.single_action_space
+    idle = np.zeros(space.shape, space.dtype) if space.shape else 0  # what an idle sub-env is stepped with
+    policies = [make_policy(specs[i].policy, seed=specs[i].seed, action_space=space, **specs[i].policy_kwargs)
+                for i in slot]  # fmt: skip
+    totals = np.zeros(n_env)
+    steps = np.zeros(n_env, dtype=int)
+    while any(s >= 0 for s in slot):
+        actions = np.array([
+            policies[k](_index(obs, k), public_info(_index(infos, k))) if slot[k] >= 0 else idle for k in range(n_env)
+        ])  # fmt: skip
+        obs, rewards, term, trunc, infos = venv.step(actions)
+        totals += rewards
+        steps += 1
+        done = np.asarray(term) | np.asarray(trunc)
+        if not done.any():
+            continue
+        reset_mask = np.zeros(n_env, dtype=bool)
+        new_seeds: list[int | None] = [None] * n_env
+        for k in np.flatnonzero(done):
+            i = slot[k]
+            if i >= 0:
+                info_k = _index(infos, k)
+                traits = GamePersonTraits(**info_k["traits"])  # traits travel in info
+                results[i] = episode_result(specs[i], traits, info_k, float(totals[k]), int(steps[k]),
+                                     bool(trunc[k]) and not bool(term[k]), float(_index(obs, k)["time"][0]))  # fmt: skip
+                if on_result is not None:
+                    on_result(i, results[i])
+                bar.update(1)
+            totals[k], steps[k] = 0.0, 0
+            reset_mask[k] = True
+            if next_spec < len(specs):
+                slot[k] = next_spec
+                new_seeds[k] = specs[next_spec].seed
+                policies[k] = make_policy(specs[next_spec].policy, seed=specs[next_spec].seed, action_space=space,
+                                          **specs[next_spec].policy_kwargs)  # fmt: skip
+                next_spec += 1
+            else:
+                slot[k] = -1  # idle: reset so that it can keep stepping, results ignored
+        obs, infos = _masked_reset(venv, obs, infos, reset_mask, new_seeds)
 
 
 def _make_worker_env(spec: EpisodeSpec) -> gym.Env:
