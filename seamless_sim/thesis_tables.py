@@ -161,7 +161,18 @@ def analyse_table(name: str, tab: dict, other: dict | None, tables: dict) -> dic
     dd2 = np.array([parse_number(s) for s in tab["d_minus_dbar_sq"]])
     res: dict = {"title": tab["title"], "mood": tab["mood"], "n": n, "df": n - 1, "printed": printed}
 
-    # --- d = x - y, row by row
+    res["rows_with_d_not_x_minus_y"], res["human_scores_off_175_judge_grid"] = _row_checks(tab, x, y, d)
+    rows = res["rows_with_d_not_x_minus_y"]
+    _dbar_checks(name, tab, x, y, d, rows, tables, res)
+    res["deviation_columns"] = _deviation_columns(tab, other, x, y, d, dd, dd2)
+    res["S_D"] = _s_d(printed, x, y, d, dd2)
+    res["t_test"] = _t_tests(tab, x, y, d, dd2, rows)
+    return res
+
+
+def _row_checks(tab: dict, x: np.ndarray, y: np.ndarray, d: np.ndarray) -> tuple[list[dict], list]:
+    """Rows whose printed d is not x - y (with repair candidates), and clips whose y is off the judge grid."""
+    n = len(x)
     rows = []
     for i in range(n):
         if abs(x[i] - y[i] - d[i]) > _ROW_TOL:
@@ -176,12 +187,22 @@ def analyse_table(name: str, tab: dict, other: dict | None, tables: dict) -> dic
                     "candidates": _repair_candidates(tab["x"][i], tab["y"][i], tab["d"][i]),
                 }
             )
-    res["rows_with_d_not_x_minus_y"] = rows
     off_grid = [tab["clip"][i] for i in range(n) if not _on_judge_grid(y[i])]
-    res["human_scores_off_175_judge_grid"] = off_grid
+    return rows, off_grid
 
-    # --- dbar: which d column went into it?
-    dbar_p = parse_number(printed["dbar"])
+
+def _dbar_checks(
+    name: str,
+    tab: dict,
+    x: np.ndarray,
+    y: np.ndarray,
+    d: np.ndarray,
+    rows: list[dict],
+    tables: dict,
+    res: dict,
+) -> None:
+    """Which d column the printed dbar was taken from (``res["dbar"]``); each bad row's repair is picked."""
+    printed = tab["printed"]
     res["dbar"] = {
         "printed": printed["dbar"],
         "mean_printed_d": float(d.mean()),
@@ -199,7 +220,19 @@ def analyse_table(name: str, tab: dict, other: dict | None, tables: dict) -> dic
                     if w != f"Table {name} {c['field']} clip {r['clip']}"
                 ]
 
-    # --- the d - dbar and (d - dbar)^2 columns
+
+def _deviation_columns(
+    tab: dict,
+    other: dict | None,
+    x: np.ndarray,
+    y: np.ndarray,
+    d: np.ndarray,
+    dd: np.ndarray,
+    dd2: np.ndarray,
+) -> dict:
+    """The printed d - dbar and (d - dbar)^2 columns against d, their SUM, and copies from the other table."""
+    printed = tab["printed"]
+    n = len(x)
     dev = d - d.mean()
     dev_ok = np.abs(dd - dev) <= 0.001 + 1e-9
     sq_ok = np.abs(dd2 - dd**2) <= np.abs(dd) * 0.001 + 0.0005 + 1e-9  # square of a value rounded to 0.001
@@ -222,11 +255,14 @@ def analyse_table(name: str, tab: dict, other: dict | None, tables: dict) -> dic
         col["squares_copied_from_other_table"] = tab["d_minus_dbar_sq"][:m] == other["d_minus_dbar_sq"][
             :m
         ] and n <= len(other["d_minus_dbar_sq"])
-    res["deviation_columns"] = col
+    return col
 
-    # --- S_D
+
+def _s_d(printed: dict, x: np.ndarray, y: np.ndarray, d: np.ndarray, dd2: np.ndarray) -> dict:
+    """S_D re-computed from every column, and whether the printed one is rounded or truncated."""
+    n = len(x)
     sd_d = float(np.std(d, ddof=1))
-    res["S_D"] = {
+    out = {
         "printed": printed["S_D"],
         "from_printed_d": sd_d,
         "from_x_minus_y": float(np.std(x - y, ddof=1)),
@@ -234,17 +270,30 @@ def analyse_table(name: str, tab: dict, other: dict | None, tables: dict) -> dic
         "from_printed_squares_column": math.sqrt(dd2.sum() / (n - 1)),
     }
     if printed["S_D"] is not None:
-        res["S_D"]["printed_d_rounds_to_printed"] = _fmt(sd_d, printed["S_D"]) == printed["S_D"]
-        res["S_D"]["printed_d_truncates_to_printed"] = math.floor(
+        out["printed_d_rounds_to_printed"] = _fmt(sd_d, printed["S_D"]) == printed["S_D"]
+        out["printed_d_truncates_to_printed"] = math.floor(
             sd_d * 10 ** _decimals(printed["S_D"])
         ) / 10 ** _decimals(printed["S_D"]) == parse_number(printed["S_D"])
 
-    # --- t and p, every way
+    return out
+
+
+def _t_tests(
+    tab: dict, x: np.ndarray, y: np.ndarray, d: np.ndarray, dd2: np.ndarray, rows: list[dict]
+) -> dict:
+    """Every t and p: from raw pairs, printed d, printed summaries, repairs, full-precision judges."""
+    printed = tab["printed"]
+    n = len(x)
+    dbar_p = parse_number(printed["dbar"])
     ways = {
         "raw_pairs": _test_summary(stats.paired_t_test(x, y), printed),
         "printed_d": _test_summary(stats.paired_t_test_from_differences(d), printed),
         "printed_dbar_and_SUM": _from_summary(
-            dbar_p, math.sqrt(parse_number(printed["sum_sq"]) / (n - 1)), n, printed, "dbar and SUM as printed"
+            dbar_p,
+            math.sqrt(parse_number(printed["sum_sq"]) / (n - 1)),
+            n,
+            printed,
+            "dbar and SUM as printed",
         ),
         "printed_dbar_and_squares_column": _from_summary(
             dbar_p,
@@ -271,8 +320,7 @@ def analyse_table(name: str, tab: dict, other: dict | None, tables: dict) -> dic
         ways["repaired_raw_pairs"]["repairs"] = repairs
     if all(_on_judge_grid(v) for v in yr):
         ways["full_precision_judges"] = reconstruct_full_precision(tab, xr, yr, repairs)
-    res["t_test"] = ways
-    return res
+    return ways
 
 
 def _trunc(v: float, like: str) -> str:
