@@ -187,3 +187,18 @@ def test_the_game_plays_the_bank_as_its_person_and_its_default_is_unchanged() ->
     assert np.nanmax(np.abs(plain[:, HAND, 0] - plain[:, BASE, 0])) < 0.6  # a synthetic hand is near the body
     with pytest.raises(Exception, match="real_bodies"):
         gym.make("Seamless/GuessingGame-v0", real_bodies="clips")
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("noise_std", 0.2), ("drop_rate", -0.1), ("hand_dropout_rate", float("nan")), ("limb_dropout_rate", 6.0),
+     ("flaky_rate", "x")],
+)  # fmt: skip
+def test_both_bodies_check_the_sensor_rates_alike(field, value) -> None:
+    # One sensor model, one check: the recorded and the synthetic body refuse the same rates the same way.
+    for name, make in (("SyntheticBody", lambda **kw: SyntheticBody(np.random.default_rng(0), **kw)),
+                       ("RecordedBody", lambda **kw: RecordedBody(bank(), np.random.default_rng(0), **kw))):  # fmt: skip
+        with pytest.raises(PerceptionError, match=rf"^{name}: {field} must be in \[0, "):
+            make(**{field: value})
+        with pytest.raises(PerceptionError, match=rf"^{name}: kinect_noise must be"):
+            make(kinect_noise="measured")

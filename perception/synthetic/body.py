@@ -10,7 +10,6 @@ It composes the body (:mod:`~perception.synthetic.anatomy`), the state process
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,7 +17,13 @@ import numpy as np
 from perception.errors import PerceptionError
 from perception.streams.skeleton import SkeletonSequence
 from perception.synthetic.anatomy import BodyGeometry, BodySkeleton, BodyTraits
-from perception.synthetic.kinect_noise import KinectNoise, KinectNoiseProcess, KinectTracking
+from perception.synthetic.kinect_noise import (
+    KinectNoise,
+    KinectNoiseProcess,
+    KinectTracking,
+    check_sensor_rates,
+    resolve_kinect_noise,
+)
 from perception.synthetic.motion import HandMotion, Segment
 from perception.synthetic.state_process import FRAMES_PER_STEP, draw_segment, plan_steps
 from perception.thesis import KINECT_FPS, STATE_PERIOD
@@ -79,22 +84,13 @@ class SyntheticBody:
         t0: float = 0.0,
         kinect_noise: KinectNoise | None | str = "fitted",
     ) -> None:
-        for name, v, hi in (
-            ("noise_std", noise_std, 0.1),
-            ("drop_rate", drop_rate, 0.5),
-            ("hand_dropout_rate", hand_dropout_rate, 5.0),
-            ("limb_dropout_rate", limb_dropout_rate, 5.0),
-            ("flaky_rate", flaky_rate, 0.5),
-        ):
-            if not (math.isfinite(v) and 0.0 <= v <= hi):
-                raise PerceptionError(f"SyntheticBody: {name} must be in [0, {hi}], got {v!r}")
+        check_sensor_rates("SyntheticBody", noise_std=noise_std, drop_rate=drop_rate,
+                           hand_dropout_rate=hand_dropout_rate, limb_dropout_rate=limb_dropout_rate,
+                           flaky_rate=flaky_rate)  # fmt: skip
         if not isinstance(rng, np.random.Generator):
             raise PerceptionError(f"SyntheticBody: rng must be a numpy Generator, got {type(rng).__name__}")
         r_traits, r_seg, self._r_noise, r_track, self._r_drop, r_kinect = rng.spawn(6)
-        if isinstance(kinect_noise, str):
-            if kinect_noise != "fitted":
-                raise PerceptionError("SyntheticBody: kinect_noise must be a KinectNoise, None or 'fitted'")
-            kinect_noise = KinectNoise.fitted()
+        kinect_noise = resolve_kinect_noise("SyntheticBody", kinect_noise)
         self.kinect_noise = kinect_noise
         self._kinect = None if kinect_noise is None else KinectNoiseProcess(kinect_noise, r_kinect)
         self.traits = traits if traits is not None else BodyTraits.sample(r_traits)

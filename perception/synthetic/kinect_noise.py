@@ -33,7 +33,16 @@ from perception.errors import PerceptionError
 from perception.streams.skeleton import JOINT_INDEX, N_JOINTS
 from perception.thesis import KINECT_FPS, KINECT_JOINTS
 
-__all__ = ["JOINT_GROUPS", "GroupNoise", "KinectNoise", "KinectNoiseProcess", "KinectTracking"]
+__all__ = [
+    "JOINT_GROUPS",
+    "SENSOR_RATE_LIMITS",
+    "GroupNoise",
+    "KinectNoise",
+    "KinectNoiseProcess",
+    "KinectTracking",
+    "check_sensor_rates",
+    "resolve_kinect_noise",
+]
 
 # Tracking dropouts.
 _HAND_GROUPS = (
@@ -265,3 +274,43 @@ class KinectTracking:
                 left = left - off
         self._group_left = left
         return tracked
+
+
+# Upper bounds of a simulated sensor's rates (the lower bound is 0): white noise [m], dropped frames (a share),
+# untracked episodes per second of a hand group / a limb joint, single-frame flicker of tips and thumbs (a share).
+SENSOR_RATE_LIMITS: dict[str, float] = {
+    "noise_std": 0.1,
+    "drop_rate": 0.5,
+    "hand_dropout_rate": 5.0,
+    "limb_dropout_rate": 5.0,
+    "flaky_rate": 0.5,
+}
+
+
+def check_sensor_rates(owner: str, **rates: float) -> None:
+    """Check a simulated body's sensor rates against :data:`SENSOR_RATE_LIMITS`.
+
+    Args:
+        owner: The class or function the rates are for, named in the error.
+        **rates: Rate name -> value; each must be a finite number in [0, its limit].
+
+    Raises:
+        PerceptionError: A rate is not a number or lies outside its range (one line naming it).
+    """
+    for name, v in rates.items():
+        hi = SENSOR_RATE_LIMITS[name]
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and 0.0 <= v <= hi):
+            raise PerceptionError(f"{owner}: {name} must be in [0, {hi}], got {v!r}")
+
+
+def resolve_kinect_noise(owner: str, kinect_noise: KinectNoise | None | str) -> KinectNoise | None:
+    """The joint-noise model a simulated body asks for: ``"fitted"`` (:meth:`KinectNoise.fitted`), a model or None.
+
+    Raises:
+        PerceptionError: A string other than ``"fitted"``.
+    """
+    if isinstance(kinect_noise, str):
+        if kinect_noise != "fitted":
+            raise PerceptionError(f"{owner}: kinect_noise must be a KinectNoise, None or 'fitted'")
+        return KinectNoise.fitted()
+    return kinect_noise

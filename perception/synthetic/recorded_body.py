@@ -24,7 +24,13 @@ from perception.errors import MalformedInputError, PerceptionError
 from perception.streams.skeleton import SkeletonSequence
 from perception.synthetic.anatomy import BodyTraits
 from perception.synthetic.body import DEFAULT_DROP_RATE, DEFAULT_NOISE_STD, BodyChunk
-from perception.synthetic.kinect_noise import KinectNoise, KinectNoiseProcess, KinectTracking
+from perception.synthetic.kinect_noise import (
+    KinectNoise,
+    KinectNoiseProcess,
+    KinectTracking,
+    check_sensor_rates,
+    resolve_kinect_noise,
+)
 from perception.synthetic.state_process import FRAMES_PER_STEP
 from perception.thesis import KINECT_FPS, KINECT_JOINTS, STATE_PERIOD
 
@@ -185,19 +191,13 @@ class RecordedBody:
             raise PerceptionError(f"RecordedBody: bank must be a RecordedBodyBank, got {type(bank).__name__}")
         if not isinstance(rng, np.random.Generator):
             raise PerceptionError(f"RecordedBody: rng must be a numpy Generator, got {type(rng).__name__}")
-        for name, v, hi in (("noise_std", noise_std, 0.1), ("drop_rate", drop_rate, 0.5),
-                            ("hand_dropout_rate", hand_dropout_rate, 5.0),
-                            ("limb_dropout_rate", limb_dropout_rate, 5.0),
-                            ("flaky_rate", flaky_rate, 0.5)):  # fmt: skip
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0.0 <= v <= hi):
-                raise PerceptionError(f"RecordedBody: {name} must be in [0, {hi}], got {v!r}")
+        check_sensor_rates("RecordedBody", noise_std=noise_std, drop_rate=drop_rate,
+                           hand_dropout_rate=hand_dropout_rate, limb_dropout_rate=limb_dropout_rate,
+                           flaky_rate=flaky_rate)  # fmt: skip
         if not math.isfinite(t0):
             raise PerceptionError(f"RecordedBody: t0 must be finite, got {t0!r}")
         r_traits, self._r_play, self._r_noise, r_track, self._r_drop, r_kinect = rng.spawn(6)
-        if isinstance(kinect_noise, str):
-            if kinect_noise != "fitted":
-                raise PerceptionError("RecordedBody: kinect_noise must be a KinectNoise, None or 'fitted'")
-            kinect_noise = KinectNoise.fitted()
+        kinect_noise = resolve_kinect_noise("RecordedBody", kinect_noise)
         self.kinect_noise = kinect_noise
         self._kinect = None if kinect_noise is None else KinectNoiseProcess(kinect_noise, r_kinect)
         self._tracking = KinectTracking(r_track, hand_dropout_rate, limb_dropout_rate, flaky_rate)
