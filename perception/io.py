@@ -34,6 +34,7 @@ __all__ = [
     "prepare_output_dir",
     "prepare_output_file",
     "publish_files",
+    "read_json_object",
     "remove_stale_temps",
     "resolve_published",
     "user_data_dir",
@@ -348,6 +349,39 @@ def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path) -> np.n
 _INT = re.compile(r"[+-]?[0-9]+", re.ASCII)
 _FLOAT = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf|infinity)",
                     re.ASCII | re.IGNORECASE)  # fmt: skip
+
+
+def read_json_object(path: str | Path, *, what: str, max_bytes: int, shown: str | Path | None = None) -> dict:
+    """Parse a small JSON file whose top level is an object, with a size cap checked before reading.
+
+    Args:
+        path: The file to read (a regular file).
+        what: What the file is, for the messages, e.g. ``"checkpoint record"``.
+        max_bytes: Largest file accepted [bytes].
+        shown: The name the messages give the file (default ``path``), e.g. the published name of a file read
+            through :func:`resolve_published`.
+
+    Returns:
+        The parsed object.
+
+    Raises:
+        MalformedInputError: Not a regular file, larger than ``max_bytes``, not UTF-8 JSON, or not an object
+            (one line naming the file).
+    """
+    p = Path(path)
+    name = p if shown is None else shown
+    if not p.is_file():
+        raise MalformedInputError(f"{name}: no such regular file")
+    size = p.stat().st_size
+    if size > max_bytes:
+        raise MalformedInputError(f"{name}: {size} bytes, too large for a {what}")
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise MalformedInputError(f"{name}: not a JSON {what} ({exc})") from None
+    if not isinstance(doc, dict):
+        raise MalformedInputError(f"{name}: not a JSON object but a {type(doc).__name__}")
+    return doc
 
 
 def parse_ascii_int(token: str) -> int:

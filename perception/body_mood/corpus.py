@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 from perception.errors import MalformedInputError
+from perception.io import read_json_object
 
 __all__ = ["SPLITS", "CorpusClip", "read_corpus"]
 
@@ -51,15 +51,8 @@ def read_corpus(path: str | Path) -> tuple[list[CorpusClip], dict]:
         MalformedInputError: Missing/non-regular/oversized file, not JSON, or a clip with a bad field (named).
     """
     p = Path(path)
-    if not p.is_file():
-        raise MalformedInputError(f"{p}: no such regular file")
-    if p.stat().st_size > _MAX_BYTES:
-        raise MalformedInputError(f"{p}: too large for a corpus index")
-    try:
-        d = json.loads(p.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise MalformedInputError(f"{p}: not JSON ({exc})") from None
-    if not isinstance(d, dict) or not isinstance(d.get("clips"), list):
+    d = read_json_object(p, what="corpus index", max_bytes=_MAX_BYTES)
+    if not isinstance(d.get("clips"), list):
         raise MalformedInputError(f"{p}: no 'clips' list")
     clips = []
     for i, c in enumerate(d["clips"]):

@@ -13,7 +13,7 @@ import torch
 import seamless_assets
 from perception.errors import MalformedInputError
 from perception.face.network import FaceCNN
-from perception.io import atomic_write, publish_files, remove_stale_temps, resolve_published
+from perception.io import atomic_write, publish_files, read_json_object, remove_stale_temps, resolve_published
 
 __all__ = [
     "CHECKPOINTS",
@@ -172,13 +172,4 @@ def _read_record(record: Path) -> dict[str, Any] | None:
     src = resolve_published(record)
     if not src.is_file():
         return None
-    size = src.stat().st_size
-    if size > _MAX_RECORD_BYTES:
-        raise MalformedInputError(f"{record}: {size} bytes, too large for a checkpoint record")
-    try:
-        doc = json.loads(src.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise MalformedInputError(f"{record}: not a JSON record ({exc})") from None
-    if not isinstance(doc, dict):
-        raise MalformedInputError(f"{record}: not a JSON object but a {type(doc).__name__}")
-    return doc
+    return read_json_object(src, what="record", max_bytes=_MAX_RECORD_BYTES, shown=record)

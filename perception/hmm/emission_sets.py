@@ -20,7 +20,7 @@ import seamless_assets
 from perception import thesis
 from perception.errors import MalformedInputError
 from perception.hmm.validate import check_emissions
-from perception.io import write_text
+from perception.io import read_json_object, write_text
 
 __all__ = [
     "EMISSION_SETS",
@@ -132,16 +132,7 @@ def read_emission_set(path: str | Path, name: str | None = None) -> EmissionSet:
         MalformedInputError: Missing or non-regular file, too large, not JSON, or a bad field (named).
     """
     p = Path(path)
-    if not p.is_file():
-        raise MalformedInputError(f"{p}: no such regular file")
-    if p.stat().st_size > _MAX_BYTES:
-        raise MalformedInputError(f"{p}: {p.stat().st_size} bytes, too large for an emission set")
-    try:
-        d = json.loads(p.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise MalformedInputError(f"{p}: not a JSON emission set ({exc})") from None
-    if not isinstance(d, dict):
-        raise MalformedInputError(f"{p}: top level must be an object")
+    d = read_json_object(p, what="emission set", max_bytes=_MAX_BYTES)
     for key, kind in (("name", str), ("table", list), ("provenance", dict)):
         if not isinstance(d.get(key), kind):
             raise MalformedInputError(f"{p}: field {key!r} missing or not a {kind.__name__}")
