@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import os
-import stat
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,6 +14,7 @@ import numpy as np
 
 from perception.errors import MalformedInputError
 from perception.io import parse_ascii_float, parse_ascii_int
+from perception.streams.source_file import open_regular_file
 
 __all__ = [
     "FRAME_TIME_RANGE",
@@ -70,23 +70,9 @@ class BvhSkeleton:
 def _open_regular(path: Path) -> BinaryIO:
     """Open a regular file for reading; a FIFO, device, socket or directory is refused without blocking."""
     try:
-        st = os.stat(path)
+        return open_regular_file(path)
     except FileNotFoundError:
         raise MalformedInputError(f"{path}: no such file") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise MalformedInputError(f"{path}: not a regular file; BVH files are read from regular files only")
-    # O_NONBLOCK: a file swapped for a FIFO after the stat opens at once instead of waiting for a writer.
-    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise MalformedInputError(
-                f"{path}: not a regular file; BVH files are read from regular files only"
-            )
-        os.set_blocking(fd, True)
-        return os.fdopen(fd, "rb")
-    except BaseException:
-        os.close(fd)
-        raise
 
 
 class _Lines:
